@@ -1,0 +1,187 @@
+"""The ``femhotspot`` command.
+
+Exit status: 0 success, 2 bad input, 3 numerical failure; each failure prints one
+line on stderr and no traceback (``--debug`` shows it).  This is the only module
+that turns exceptions into exit codes.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+
+from .errors import InputError, NumericalError
+
+__all__ = ["main"]
+
+EXIT_OK, EXIT_INPUT, EXIT_NUMERICAL = 0, 2, 3
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse, but a usage error is one line and exit status 2."""
+
+    def error(self, message: str) -> None:  # type: ignore[override]
+        raise InputError(f"{self.prog}: {message} (see {self.prog} --help)")
+
+
+def _speed(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    return value
+
+
+def _json_default(obj):
+    import numpy as np
+
+    if isinstance(obj, np.generic):
+        return obj.item()
+    if isinstance(obj, np.ndarray):
+        return obj.tolist()
+    raise TypeError(type(obj))
+
+
+def _print_json(data: dict) -> None:
+    def clean(v):
+        if isinstance(v, float) and not math.isfinite(v):
+            return None
+        if isinstance(v, dict):
+            return {k: clean(x) for k, x in v.items()}
+        if isinstance(v, list):
+            return [clean(x) for x in v]
+        return v
+
+    print(json.dumps(clean(data), default=_json_default, indent=2))
+
+
+# ------------------------------------------------------------------ commands
+def _cmd_endstate(args: argparse.Namespace) -> int:
+    from . import HMX, end_state, load_material
+
+    material = load_material(args.material) if args.material else HMX
+    es = end_state(D=args.D, up=args.up, phi0=args.phi0, material=material)
+    if args.json:
+        _print_json(es.as_dict())
+        return EXIT_OK
+    print(f"end state of a steady compaction wave, phi0 = {es.phi0:g}")
+    print(f"  D        = {es.D:12.4f} m/s   ({'supersonic' if es.supersonic else 'subsonic'}; "
+          f"Csonic = {es.Csonic:.2f} m/s)")
+    print(f"  up       = {es.up:12.4f} m/s")
+    print(f"  regime   = {es.regime}   (single-wave limit D_min = {es.D_min:.3f} m/s)")
+    print(f"  phi      = {es.phi:12.7f}     phit = {es.phit:.7f}")
+    print(f"  rhos     = {es.rhos:12.4f} kg/m3")
+    print(f"  Ps       = {es.Ps * 1e-6:12.4f} MPa   P = {es.P * 1e-6:.4f} MPa")
+    print(f"  T_bulk   = {es.T_bulk:12.4f} K")
+    if len(es.roots) > 1:
+        print("  all roots (phi, branch, up):")
+        for r in es.roots:
+            print(f"    {r.phi:.9f}  {r.branch:8s}  {r.up:.4f} m/s")
+    return EXIT_OK
+
+
+def _cmd_hugoniot(args: argparse.Namespace) -> int:
+    from . import HMX, hugoniot, load_material
+    from .io import OutputFolder, write_csv
+
+    material = load_material(args.material) if args.material else HMX
+    out = OutputFolder(args.out, force=args.force)
+    out.check()
+    h = hugoniot(args.phi0, material, D_max=args.D_max, n=args.n)
+    from .plot import hugoniot_figure
+
+    with out as tmp:
+        write_csv(tmp / "hugoniot.csv",
+                  {"D": h.D, "up": h.up, "phi": h.phi, "phit": h.phit, "rhos": h.rhos,
+                   "Ps": h.Ps, "P": h.P, "V": h.V, "T_bulk": h.T_bulk},
+                  {"D": "m/s", "up": "m/s", "rhos": "kg/m3", "Ps": "Pa", "P": "Pa",
+                   "V": "m3/kg", "T_bulk": "K"})
+        write_csv(tmp / "hugoniot_solid.csv",
+                  {"D": h.solid_D, "up": h.solid_up, "P": h.solid_P, "V": h.solid_V},
+                  {"D": "m/s", "up": "m/s", "P": "Pa", "V": "m3/kg"})
+        hugoniot_figure(h, tmp / "hugoniot.png")
+    if not args.quiet:
+        print(f"wrote {Path(args.out) / 'hugoniot.csv'}, hugoniot_solid.csv, hugoniot.png "
+              f"(D_min = {h.D_min:.3f} m/s)")
+    return EXIT_OK
+
+
+# -------------------------------------------------------------------- parser
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of the ``femhotspot`` command."""
+    from . import __version__
+
+    p = _Parser(prog="femhotspot",
+                description="Steady compaction waves and grain-contact hot spots in "
+                            "granular HMX.")
+    p.add_argument("--version", action="version", version=f"femhotspot {__version__}")
+    p.add_argument("--debug", action="store_true", help="show tracebacks on errors")
+    sub = p.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+
+    e = sub.add_parser("endstate", help="end state for a wave speed D or piston speed up")
+    g = e.add_mutually_exclusive_group(required=True)
+    g.add_argument("--D", type=_speed, metavar="SPEED", help="wave speed [m/s]")
+    g.add_argument("--up", type=_speed, metavar="SPEED", help="piston speed [m/s]")
+    e.add_argument("--phi0", type=float, default=0.81, help="initial solid volume fraction")
+    e.add_argument("--material", metavar="FILE.toml", help="material TOML (default HMX)")
+    e.add_argument("--json", action="store_true", help="print one JSON object")
+    e.set_defaults(func=_cmd_endstate)
+
+    h = sub.add_parser("hugoniot", help="Hugoniot loci (P-V and D-up planes): CSV and PNG")
+    h.add_argument("--phi0", type=float, default=0.81, help="initial solid volume fraction")
+    h.add_argument("--out", required=True, metavar="DIR", help="output folder")
+    h.add_argument("--D-max", type=float, default=5000.0, help="largest wave speed [m/s]")
+    h.add_argument("--n", type=int, default=60, help="number of wave speeds")
+    h.add_argument("--material", metavar="FILE.toml", help="material TOML (default HMX)")
+    h.add_argument("--force", action="store_true", help="replace an existing folder")
+    h.add_argument("--quiet", action="store_true", help="print nothing on success")
+    h.set_defaults(func=_cmd_hugoniot)
+    return p
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the command line; return the exit status."""
+    argv = list(sys.argv[1:] if argv is None else argv)
+    debug = "--debug" in argv
+    try:
+        args = build_parser().parse_args(argv)
+        if getattr(args, "func", None) is None:
+            build_parser().print_help()
+            return EXIT_INPUT
+        return args.func(args)
+    except InputError as exc:
+        if debug:
+            raise
+        print(f"femhotspot: error: {exc}", file=sys.stderr)
+        return EXIT_INPUT
+    except NumericalError as exc:
+        if debug:
+            raise
+        print(f"femhotspot: numerical failure: {exc}", file=sys.stderr)
+        return EXIT_NUMERICAL
+    except ValueError as exc:
+        if debug:
+            raise
+        print(f"femhotspot: error: {exc}", file=sys.stderr)
+        return EXIT_INPUT
+    except ArithmeticError as exc:
+        if debug:
+            raise
+        print(f"femhotspot: numerical failure: {exc!r}", file=sys.stderr)
+        return EXIT_NUMERICAL
+    except KeyboardInterrupt:
+        print("femhotspot: interrupted", file=sys.stderr)
+        return 130
+    except OSError as exc:
+        if debug:
+            raise
+        print(f"femhotspot: error: {exc}", file=sys.stderr)
+        return EXIT_INPUT
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

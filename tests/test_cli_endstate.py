@@ -1,0 +1,61 @@
+"""The endstate and hugoniot commands."""
+
+import json
+import subprocess
+import sys
+
+import pytest
+
+from femhotspot.cli import main
+
+
+def run(*args):
+    return subprocess.run([sys.executable, "-m", "femhotspot.cli", *args],
+                          capture_output=True, text=True)
+
+
+def test_endstate_json_keys(capsys):
+    assert main(["endstate", "--D", "748.2", "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    for key in ("D", "up", "phi", "phit", "rhos", "Ps", "T_bulk", "regime"):
+        assert key in data
+    assert abs(data["up"] - 106.08) < 0.02 and data["regime"] == "single"
+
+
+def test_endstate_up_inverse(capsys):
+    assert main(["endstate", "--up", "1052.7", "--json"]) == 0
+    assert abs(json.loads(capsys.readouterr().out)["D"] - 3500) < 0.2
+
+
+@pytest.mark.parametrize("args", [
+    ["endstate", "--D", "-1"],
+    ["endstate", "--up", "50"],
+    ["endstate", "--D", "800", "--phi0", "0.6"],
+    ["endstate", "--D", "nan"],
+    ["endstate"],
+    ["endstate", "--D", "800", "--up", "100"],
+    ["endstate", "--D", "abc"],
+])
+def test_bad_input_exit_2_one_line(args):
+    r = run(*args)
+    assert r.returncode == 2
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1 and "Traceback" not in r.stderr
+    assert r.stdout == ""
+
+
+def test_up_below_limit_message_names_limit():
+    r = run("endstate", "--up", "50")
+    assert "106.07" in r.stderr and "m/s" in r.stderr
+
+
+def test_hugoniot_writes_csv_png(tmp_path, capsys):
+    out = tmp_path / "h"
+    assert main(["hugoniot", "--phi0", "0.81", "--out", str(out), "--n", "8"]) == 0
+    lines = (out / "hugoniot.csv").read_text().splitlines()
+    assert lines[0].startswith("D [m/s],up [m/s]") and len(lines) == 9
+    assert (out / "hugoniot.png").stat().st_size > 1000
+    assert (out / "hugoniot_solid.csv").exists()
+    # no clobbering without --force
+    assert main(["hugoniot", "--out", str(out), "--n", "8"]) == 2
+    assert main(["hugoniot", "--out", str(out), "--n", "8", "--force", "--quiet"]) == 0

@@ -1,0 +1,129 @@
+"""End states, inverse solve, single-wave limit, shock jump, Hugoniot (Sections 4.2, 4.3.1)."""
+
+import math
+
+import numpy as np
+import pytest
+
+import femhotspot as fh
+from femhotspot import HMX, eos
+from femhotspot import compaction as cmp
+
+S, C = HMX.solid, HMX.compaction
+
+
+def test_thesis_pairs_D_to_up():
+    # Thesis Section 4.4: D = 748.2 m/s <-> up = 106 m/s, D = 3500 m/s <-> up = 1053 m/s;
+    # MODEL.md gives the digits 106.08 and 1052.7 that the algebra reproduces.
+    assert abs(fh.end_state(D=748.2).up - 106.08) < 0.02
+    assert abs(fh.end_state(D=3500.0).up - 1052.7) < 0.1
+
+
+@pytest.mark.parametrize("up", [106.08, 150.0, 500.0, 1052.7])
+def test_up_D_up_round_trip(up):
+    es = fh.end_state(up=up)
+    assert abs(es.up - up) < 1e-8 * up
+    assert abs(fh.end_state(D=es.D).up - up) < 1e-8 * up
+
+
+def test_minimum_wave_speed():
+    dmin = fh.minimum_wave_speed(0.81)
+    assert abs(dmin - 748.17) < 0.01
+    assert fh.end_state(D=dmin * (1 + 1e-7)).regime == "single"
+
+
+def test_three_roots_just_below_limit_one_above():
+    below = fh.end_state(D=748.17)
+    assert below.regime == "two-wave"
+    assert len(below.roots) == 3
+    el, pl, final = below.roots
+    assert el.branch == "elastic" and pl.branch == "plastic"
+    phiy = cmp.yield_fraction(0.81, C)
+    # The close pair straddles the yield point.
+    assert el.phi < phiy < pl.phi
+    assert pl.phi - el.phi < 1e-5
+    above = fh.end_state(D=748.18)
+    assert above.regime == "single" and len(above.roots) == 1
+    assert np.isclose(above.phi, final.phi, atol=1e-5)
+
+
+def test_close_elastic_pair_is_found_further_below():
+    es = fh.end_state(D=747.0)
+    assert len(es.roots) == 3
+    gap = es.roots[1].phi - es.roots[0].phi
+    assert 5e-5 < gap < 2e-4  # MODEL.md: ~1e-4 apart
+
+
+@pytest.mark.parametrize("D", [748.2, 1500.0, 2500.0, 3500.0, 6000.0])
+def test_end_state_satisfies_dimensional_jump_conditions(D):
+    es = fh.end_state(D=D)
+    rho00 = 0.81 * S.rhos0
+    rho = es.phi * es.rhos
+    # mass, momentum, energy between ambient and end state (lab frame, piston speed up)
+    assert math.isclose(rho00 * D, rho * (D - es.up), rel_tol=1e-12)
+    assert math.isclose(es.P, rho00 * D * es.up, rel_tol=1e-10)
+    e = eos.energy(es.rhos, es.T_bulk, S) + cmp.B(es.phi - es.phit, C, S.rhos0)
+    assert math.isclose(e, 0.5 * es.up ** 2, rel_tol=1e-9)
+    # equilibrium: Ps = beta and phit = f(phi)
+    beta = cmp.beta(es.rhos, es.phi, es.phi - es.phit, C, S.rhos0)
+    assert math.isclose(es.Ps, beta, rel_tol=1e-9)
+    assert math.isclose(es.phit, cmp.f(es.phi, C), rel_tol=1e-12)
+    assert math.isclose(eos.pressure(es.rhos, es.T_bulk, S), es.Ps, rel_tol=1e-9)
+
+
+@pytest.mark.parametrize("D", [2800.0, 3500.0, 5000.0, 8000.0])
+def test_shock_jump_residuals(D):
+    sh = fh.shock_jump(D, 0.81)
+    r0, r1 = S.rhos0, sh.rhos
+    v0, v1 = -D, sh.v
+    mass = (r0 * v0 - r1 * v1) / (r0 * D)
+    mom = (r0 * v0 ** 2 - (r1 * v1 ** 2 + sh.Ps)) / (r0 * D ** 2)
+    en = (r0 * v0 * (0.5 * v0 ** 2) - (r1 * v1 * (sh.es + 0.5 * v1 ** 2) + sh.Ps * v1)) / (
+        r0 * D ** 3)
+    assert max(abs(mass), abs(mom), abs(en)) < 1e-10
+    assert math.isclose(eos.pressure(sh.rhos, sh.T, S), sh.Ps, rel_tol=1e-10)
+    assert sh.rhos > S.rhos0 and sh.T > S.Ts0 and sh.u > 0
+
+
+def test_shock_tends_to_ambient_at_sound_speed():
+    cs = eos.ambient_sound_speed(S)
+    jumps = [fh.shock_jump(cs * (1 + eps)) for eps in (1e-1, 1e-2, 1e-3, 1e-4)]
+    drho = [j.rhos - S.rhos0 for j in jumps]
+    dT = [j.T - S.Ts0 for j in jumps]
+    assert all(a > b > 0 for a, b in zip(drho, drho[1:]))
+    assert all(a > b > 0 for a, b in zip(dT, dT[1:]))
+    # A weak shock's jump is linear in the overdrive (D - Csonic)/Csonic: each tenfold
+    # smaller overdrive gives a tenfold smaller jump, so the state tends to ambient.
+    ratios = np.array(drho[1:]) / np.array(drho[:-1])
+    assert np.all(np.abs(ratios[1:] - 0.1) < 0.01)
+    assert drho[-1] / S.rhos0 < 1e-4 and dT[-1] < 0.02
+    sub = fh.shock_jump(0.99 * cs)
+    assert sub.rhos == S.rhos0 and sub.Ps == 0.0
+
+
+def test_hugoniot_loci_monotone():
+    h = fh.hugoniot(0.81, n=12, D_max=4000)
+    assert np.all(np.diff(h.up) > 0)
+    assert np.all(np.diff(h.P) > 0)
+    assert np.all(np.diff(h.V) < 0)
+    assert np.all(h.V > h.solid_V.min() * 0.9)
+    assert np.isclose(h.D[0], h.D_min, rtol=1e-6)
+
+
+@pytest.mark.parametrize("phi0", [0.655, 0.5, 1.0, 1.2, float("nan"), 0.99])
+def test_bad_phi0(phi0):
+    with pytest.raises(ValueError, match="phi0"):
+        fh.end_state(D=800.0, phi0=phi0)
+
+
+@pytest.mark.parametrize("kw", [{"D": 0.0}, {"D": -5.0}, {"D": float("inf")},
+                                {"up": float("nan")}, {"up": -1.0}, {}, {"D": 800, "up": 100}])
+def test_bad_speeds(kw):
+    with pytest.raises(ValueError):
+        fh.end_state(**kw)
+
+
+def test_up_below_single_wave_limit_names_the_limit():
+    with pytest.raises(ValueError, match=r"106\.07\d m/s") as ei:
+        fh.end_state(up=80.0)
+    assert "two-wave" in str(ei.value)
