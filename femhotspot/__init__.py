@@ -36,6 +36,8 @@ from .params import (
                        save_config,
                        save_material,
 )
+from .result import WaveResult
+from .solve import solve, solve_wave
 
 __version__ = "0.1.0"
 
@@ -45,5 +47,5 @@ __all__ = [
     "load_config", "save_config", "EndState", "end_state", "end_state_roots",
     "minimum_wave_speed", "piston_speed", "wave_speed", "shock_jump", "hugoniot",
     "FemhotspotError", "InputError", "NumericalError", "IntegrationError",
-    "EnergyLedgerWarning", "__version__",
+    "EnergyLedgerWarning", "WaveResult", "solve_wave", "solve", "__version__",
 ]

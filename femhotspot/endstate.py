@@ -191,10 +191,10 @@ def density_scalar(phi: float, Bs: float, sc: WaveScales, x: float) -> float:
                 return math.nan
         else:
             xn = x - F / dF
-            if not (lo < xn < hi):
+            if abs(xn - x) <= 1e-15 * x:
+                return xn
+            if not (lo < xn <= hi):
                 xn = 0.5 * (lo + hi) if hi < math.inf else 2.0 * x
-        if abs(xn - x) <= 1e-15 * x:
-            return xn
         x = xn
     return x if abs(F) < 1e-12 else math.nan
 

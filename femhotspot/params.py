@@ -286,8 +286,8 @@ class BulkNumerics(_Validated):
     """
 
     _section = "bulk"
-    method: str = _c("Radau", ("Radau", "BDF", "LSODA"), "stiff solve_ivp method")
-    rtol: float = _p(1e-9, "-", 0, 1e-2, "", "relative tolerance")
+    method: str = _c("BDF", ("BDF", "Radau"), "stiff solve_ivp method")
+    rtol: float = _p(1e-10, "-", 0, 1e-2, "", "relative tolerance")
     atol: float = _p(1e-13, "-", 0, 1e-2, "", "absolute tolerance")
     head_perturbation: float = _p(1e-4, "-", 0, 1e-2, "App. 3 listing (phi0 + 1e-4)",
                                   "head perturbation of phi (subsonic)")

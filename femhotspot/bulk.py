@@ -1,0 +1,446 @@
+"""The steady bulk compaction wave (thesis Sections 4.1, 4.3; MODEL.md sections 3-4).
+
+In the wave frame (xi = x - D t, v = u - D < 0), with xi* = xi / L,
+L = muc / (rhos0 D), the state at each xi is (phi, phit) and the algebraic solid
+density rhos* from the energy line (:func:`femhotspot.endstate.density_scalar`,
+Newton from the right of the convex subsonic branch, bracketed).  The ODEs
+
+    dphi/dxi*  = phi (1 - phi) (Ps* - beta*) / v*
+    dphit/dxi* = Omega max(f(phi) - phit, 0) / v*
+
+are integrated from the wave head xi = 0 toward negative xi with
+``scipy.integrate.solve_ivp`` (a stiff method, Radau by default) and a terminal event
+at the end state.  Three quadratures ride along as extra ODE components:
+
+    E_c*  compaction dissipation per unit mass,  dE_c = ((Ps-beta) dphi + beta dphit)/(rhos phi)
+    E_p*  thermal compression heating per unit mass, dE_p = Cv T Grueneisen drhos / rhos
+    t*    material time t D / L, dt* = dxi* / v*
+
+Choices (and why):
+
+* **Yield switch.**  phit relaxes only while f(phi) > phit (the listing tests
+  ``phi0 > f(phi)`` instead, which would let phit fall back if phi ever decreased).
+  The switch makes the right-hand side non-smooth at the yield point phi_y, so the
+  integration stops there with an event and restarts with the plastic system: the
+  corner is located to solver precision instead of being stepped over.
+* **Subsonic head.**  The ambient state is an equilibrium; as in the listing the
+  integration starts at phi = phi0 + ``head_perturbation`` (1e-4), with rhos from the
+  energy line (the listing keeps rhos* = 1 there).  Near the head phi - phi0 grows like
+  exp(lambda |xi*|), so a perturbation delta shifts the whole structure by
+  ln(delta'/delta) / lambda in xi*, and changes nothing else; see
+  :func:`head_growth_rate` and docs/validation.md.
+* **Supersonic head.**  For D > Csonic the wave starts from the shock jump (frozen phi,
+  phit): the larger root of the energy line at phi = phi0, B = 0.
+* **Compression heating.**  E_p is the *thermal* part of the compressive work, the
+  isentropic temperature rise Cv T Gamma drhos/rhos, not the whole work
+  Ps d(1/rhos) that the listing deposits (which includes cold elastic energy).  With it,
+  E_c + E_p = Cv (T_bulk - T_head) holds along the wave, which the grain model's
+  energy ledger relies on; the whole work is kept as ``E_compression_work``.
+* **Zone length.**  The compaction zone ends where phi has completed ``zone_fraction``
+  (99.9 %) of its rise from phi0 to the end state.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.integrate import solve_ivp
+from scipy.optimize import brentq
+
+from . import compaction as cmp
+from . import eos
+from .endstate import EndState, check_phi0, check_speed, density_scalar, end_state, solve_density
+from .errors import InputError, IntegrationError
+from .params import HMX, BulkNumerics, Material
+from .scaling import WaveScales
+
+__all__ = ["BulkSolution", "integrate_bulk", "head_growth_rate", "bulk_fields"]
+
+#: State vector layout.
+PHI, PHIT, EC, EP, TIME = range(5)
+
+
+def _rhs_factory(sc: WaveScales, material: Material, omega: float, x0: float):
+    """Right-hand side in xi* (scalar, pure-float arithmetic for speed)."""
+    c = material.compaction
+    kap, fp, cf, sig = c.kap, c.fp, c.cf, sc.sig
+    phi0, g0, a3, a4, ak, n = sc.phi0, sc.g0, sc.a3, sc.a4, sc.ak, sc.N
+    last = [x0]
+    log = math.log
+    pe_c = kap * (1.0 - 1e-6)
+
+    def rhs(xi, y):
+        phi, phit = y[0], y[1]
+        # A granular bed carries no tension: phie < 0 (reached only by the solver's
+        # finite-difference Jacobian probes at the head) means beta = B = 0.
+        pe = max(phi - phit, 0.0)
+        if not (0.0 < phi < 1.0):
+            return np.full(5, np.nan)
+        ext = pe - pe_c
+        if ext > 0.0:
+            # Trial states of the implicit solver beyond the elastic limit: continue
+            # h and B by their Taylor expansion at kap (1 - 1e-6), far beyond any
+            # physical state (beta there exceeds Ps by orders of magnitude).
+            pe = pe_c
+        u = kap - pe
+        lu = log(u)
+        h = -pe * lu / u
+        t = pe / kap
+        # B*/sig = integral of h, cancellation-free form (see compaction.h_integral)
+        if t < 0.05:  # series: 0.05^15 / 15 < 1e-20
+            acc = 0.0
+            for m in range(15, 1, -1):
+                acc = t * (acc - 1.0 / m)
+            R = acc * t
+        else:  # cancellation error <= 2 eps / t = 1e-14 relative
+            R = math.log1p(-t) + t
+        L = R - t
+        Bs = sig * (-t * pe + R * (kap * (log(kap) - 1.0) + pe) + 0.5 * kap * L * L)
+        if ext > 0.0:
+            dh = (-lu * u + pe - pe * lu) / (u * u)
+            Bs += sig * (h * ext + 0.5 * dh * ext * ext)
+            h += dh * ext
+            pe += ext
+        x = density_scalar(phi, Bs, sc, last[0])
+        if not (x == x):
+            return np.full(5, np.nan)
+        last[0] = x
+        cc = phi0 / phi
+        b = cc * cc
+        ix = 1.0 / x
+        Ps = cc - b * ix
+        v = -cc * ix
+        beta = sig * x * phi * h
+        dphi = phi * (1.0 - phi) * (Ps - beta) / v
+        drive = fp + cf * (phi - fp) - phit
+        dphit = omega * drive / v if drive > 0.0 else 0.0
+        dEc = ((Ps - beta) * dphi + beta * dphit) / (x * phi)
+        # drhos*/dxi* from the energy line F(x; phi, B) = 0 by implicit differentiation
+        xn1 = x ** (n - 1.0)
+        Ts = 0.5 - Bs - cc * ix + 0.5 * b * ix * ix + a3 * (1.0 - ix) - a4 * (
+            xn1 - (n - 1.0) * (1.0 - ix) - 1.0)
+        dFdx = g0 * ((cc + a3) * ix * ix - b * ix ** 3 - a4 * (n - 1.0) * (xn1 * ix - ix * ix)) \
+            + ak * xn1 - b * ix * ix
+        dFdc = -g0 * ix - 1.0
+        dFdb = 0.5 * g0 * ix * ix + ix
+        dFdphi = (-dFdc * cc - 2.0 * dFdb * b) / phi
+        dB = sig * h * (dphi - dphit)
+        dx = -(dFdphi * dphi - g0 * dB) / dFdx
+        dEp = (g0 * Ts + a3) * dx * ix * ix
+        return np.array([dphi, dphit, dEc, dEp, 1.0 / v])
+
+    return rhs
+
+
+def head_growth_rate(D: float, phi0: float = 0.81, material: Material = HMX,
+                     delta: float = 1e-7) -> float:
+    """Spatial growth rate lambda of phi - phi0 at a subsonic head [1/L].
+
+    phi - phi0 ~ delta exp(lambda |xi*|) near the head: a change of the head
+    perturbation from delta to delta' shifts the structure by ln(delta/delta') / lambda
+    (in units of L = muc / (rhos0 D)).
+    """
+    sc = WaveScales.of(D, phi0, material)
+    rhs = _rhs_factory(sc, material, 0.0, 1.0)
+    y = np.array([phi0 + delta, phi0, 0.0, 0.0, 0.0])
+    return float(-rhs(0.0, y)[0] / delta)
+
+
+@dataclass(frozen=True)
+class BulkSolution:
+    """The integrated bulk wave (nondimensional internals, SI accessors).
+
+    Attributes
+    ----------
+    scales : WaveScales
+    material : Material
+    omega : float
+        Relaxation-rate ratio [-].
+    end : EndState
+        The algebraic end state for the same D.
+    xi_star : numpy.ndarray
+        Solver output positions xi / L (0 at the head, decreasing) [-].
+    y : numpy.ndarray
+        States (5, n) at ``xi_star``: phi, phit, E_c*, E_p*, t*.
+    xi_yield : float
+        xi* at which phi reached the yield point (NaN if it did not) [-].
+    head_x : float
+        rhos* at the head (post-shock value for supersonic waves) [-].
+    supersonic : bool
+    nfev : int
+        Right-hand-side evaluations.
+    """
+
+    scales: WaveScales
+    material: Material
+    omega: float
+    end: EndState
+    xi_star: np.ndarray
+    y: np.ndarray
+    xi_yield: float
+    head_x: float
+    supersonic: bool
+    nfev: int
+    _segments: tuple
+
+    @property
+    def xi(self) -> np.ndarray:
+        """Positions [m] (0 at the head, negative behind it)."""
+        return self.xi_star * self.scales.length
+
+    @property
+    def xi_end(self) -> float:
+        """Position where the integration stopped [m]."""
+        return float(self.xi_star[-1] * self.scales.length)
+
+    def state(self, xi: np.ndarray | float) -> np.ndarray:
+        """Dense-output state (5, n) at positions ``xi`` [m] (SciPy's continuous extension)."""
+        xs = np.atleast_1d(np.asarray(xi, float)) / self.scales.length
+        out = np.empty((5, xs.size))
+        done = np.zeros(xs.size, bool)
+        for lo, hi, sol in self._segments:  # lo > hi: xi* decreases along the wave
+            m = (xs <= lo) & (xs >= hi) & ~done
+            if m.any():
+                out[:, m] = sol(xs[m])
+                done |= m
+        if not done.all():
+            raise InputError(f"xi outside the integrated wave [{self.xi_end:.6g}, 0] m")
+        return out
+
+    def fields(self, xi: np.ndarray | None = None) -> dict[str, np.ndarray]:
+        """All bulk fields (SI) at ``xi`` [m] (default: the solver's output points)."""
+        if xi is None:
+            return bulk_fields(self.xi_star, self.y, self.scales, self.material, self.omega,
+                               self.head_x)
+        xs = np.atleast_1d(np.asarray(xi, float))
+        return bulk_fields(xs / self.scales.length, self.state(xs), self.scales,
+                           self.material, self.omega, self.head_x)
+
+    def zone_length(self, fraction: float) -> float:
+        """Distance behind the head at which phi completed ``fraction`` of its rise [m]."""
+        phi0, phie = self.scales.phi0, self.end.phi
+        target = phi0 + fraction * (phie - phi0)
+        phi = self.y[PHI]
+        i = int(np.argmax(phi >= target))
+        if phi[i] < target:
+            return float("nan")
+        if i == 0:
+            return 0.0
+
+        def g(xs):
+            return float(self.state(xs * self.scales.length)[PHI, 0]) - target
+
+        xs = brentq(g, self.xi_star[i], self.xi_star[i - 1], xtol=1e-12 * abs(self.xi_star[i]))
+        return float(-xs * self.scales.length)
+
+
+def bulk_fields(xi_star: np.ndarray, y: np.ndarray, sc: WaveScales, material: Material,
+                omega: float, head_x: float) -> dict[str, np.ndarray]:
+    """Dimensional bulk fields from nondimensional states (vectorised).
+
+    Returns a dict of arrays: ``xi`` [m], ``phi``, ``phit``, ``rhos`` [kg/m3], ``Ps`` [Pa],
+    ``P`` [Pa], ``u`` (lab frame) [m/s], ``v`` (wave frame) [m/s], ``T_bulk`` [K],
+    ``B`` [J/kg], ``es`` [J/kg], ``beta`` [Pa], ``E_c``, ``E_p``, ``E_compression_work``
+    [J/kg] (cumulative from the head), ``t`` (material time since the head) [s],
+    ``dEc_dt``, ``dEp_dt``, ``dWp_dt`` (per unit mass) [W/kg].
+    """
+    c = material.compaction
+    phi, phit = y[PHI], y[PHIT]
+    pe = np.maximum(phi - phit, 0.0)
+    Bs = sc.sig * cmp.h_integral(pe, c.kap)
+    x = solve_density(phi, Bs, sc, x0=np.maximum(1.5, 1.2 * head_x))
+    cc = sc.phi0 / phi
+    Ps = cc - cc * cc / x
+    v = -cc / x
+    beta = sc.sig * x * phi * cmp.h(pe, c.kap)
+    es = 0.5 - Bs - Ps / x - 0.5 * v * v
+    Ts = es + sc.a3 * (1 - 1 / x) - sc.a4 * (x ** (sc.N - 1) - (sc.N - 1) * (1 - 1 / x) - 1)
+    # rates along xi* from the same right-hand side as the integration
+    rhs = _rhs_factory(sc, material, omega, float(x[0]))
+    dy = np.array([rhs(0.0, y[:, i]) for i in range(y.shape[1])]).T
+    L, D = sc.length, sc.D
+    e2 = sc.energy
+    # d/dt = v d/dxi = (v* D / L) d/dxi*
+    rate = v * D / L
+    work_rate = Ps / (x * x) * _drho_dxi(y, dy, x, Bs, sc, material) * rate
+    return {
+        "xi": xi_star * L,
+        "phi": phi, "phit": phit,
+        "rhos": x * sc.rhos0,
+        "Ps": Ps * sc.pressure, "P": phi * Ps * sc.pressure,
+        "u": D * (1.0 + v), "v": D * v,
+        "T_bulk": sc.temperature(Ts),
+        "B": Bs * e2, "es": es * e2, "beta": beta * sc.pressure,
+        "E_c": y[EC] * e2, "E_p": y[EP] * e2,
+        "E_compression_work": _cumtrapz(Ps / (x * x), x) * e2,
+        "t": y[TIME] * L / D,
+        "dEc_dt": dy[EC] * rate * e2, "dEp_dt": dy[EP] * rate * e2,
+        "dWp_dt": work_rate * e2,
+    }
+
+
+def _drho_dxi(y, dy, x, Bs, sc, material):
+    """drhos*/dxi* by implicit differentiation of the energy line (vectorised)."""
+    from .endstate import _F
+
+    phi = y[PHI]
+    cc = sc.phi0 / phi
+    b = cc * cc
+    _, dFdx, _ = _F(x, cc, b, Bs, sc)
+    ix = 1.0 / x
+    dFdc = -sc.g0 * ix - 1.0
+    dFdb = 0.5 * sc.g0 * ix * ix + ix
+    dFdphi = (-dFdc * cc - 2.0 * dFdb * b) / phi
+    pe = np.maximum(phi - y[PHIT], 0.0)
+    dB = sc.sig * cmp.h(pe, material.compaction.kap) * (dy[PHI] - dy[PHIT])
+    return -(dFdphi * dy[PHI] - sc.g0 * dB) / dFdx
+
+
+def _cumtrapz(f: np.ndarray, x: np.ndarray) -> np.ndarray:
+    out = np.zeros_like(f)
+    out[1:] = np.cumsum(0.5 * (f[1:] + f[:-1]) * np.diff(x))
+    return out
+
+
+def integrate_bulk(D: float | None = None, up: float | None = None, phi0: float = 0.81,
+                   material: Material = HMX, omega: float = 1e4,
+                   numerics: BulkNumerics | None = None,
+                   end: EndState | None = None) -> BulkSolution:
+    """Integrate the steady bulk wave from its head to the end state.
+
+    Parameters
+    ----------
+    D, up : float, optional
+        Wave speed or piston speed [m/s] (exactly one).
+    phi0 : float
+        Initial solid volume fraction [-].
+    material : Material
+    omega : float
+        Relaxation-rate ratio Omega [-].
+    numerics : BulkNumerics, optional
+        Solver method, tolerances, head perturbation, stop criterion.
+    end : EndState, optional
+        Precomputed end state for the same wave (saves the root search).
+
+    Returns
+    -------
+    BulkSolution
+
+    Raises
+    ------
+    InputError
+        Bad input, or a wave in the two-wave regime (the message names the limit).
+    IntegrationError
+        The integration failed; carries the xi reached [m] and the solver's message.
+    """
+    numerics = numerics or BulkNumerics()
+    phi0 = check_phi0(phi0, material)
+    if isinstance(omega, bool) or not isinstance(omega, (int, float)) or not (
+            math.isfinite(omega) and omega > 0):
+        raise InputError(f"omega must be a finite number > 0, got {omega!r} "
+                         "(the thesis uses 1e4, 1 and 0.1)")
+    if end is None:
+        end = end_state(D=D, up=up, phi0=phi0, material=material)
+    D = check_speed("D", end.D)
+    if end.regime != "single":
+        raise InputError(
+            f"D = {D:.4f} m/s (up = {end.up:.4f} m/s) is in the two-wave regime for "
+            f"phi0 = {phi0}: no single steady wave exists below D_min = {end.D_min:.4f} m/s; "
+            f"use D > {end.D_min:.4f} m/s or up >= "
+            f"{_up_min(end, phi0, material):.4f} m/s")
+    sc = WaveScales.of(D, phi0, material)
+    c = material.compaction
+    phiy = cmp.yield_fraction(phi0, c)
+    cs = eos.ambient_sound_speed(material.solid)
+    supersonic = D > cs
+    if supersonic:
+        phi_head = phi0
+        x_head = float(solve_density(np.array([phi0]), np.array([0.0]), sc,
+                                     x0=np.array([1.5]))[0])
+    else:
+        phi_head = phi0 + numerics.head_perturbation
+        if phi_head >= phiy:
+            raise InputError(f"bulk.head_perturbation = {numerics.head_perturbation} reaches "
+                             f"the yield point; use a value below {phiy - phi0:.3g}")
+        x_head = float(solve_density(np.array([phi_head]),
+                                     np.array([sc.sig * float(cmp.h_integral(phi_head - phi0,
+                                                                             c.kap))]),
+                                     sc, x0=np.array([1.5]))[0])
+    dphi_tot = end.phi - phi0
+    dphit_tot = end.phit - phi0
+    tol = numerics.end_tolerance
+
+    def at_end(xi, y):
+        return max(abs(end.phi - y[PHI]) / dphi_tot, abs(end.phit - y[PHIT]) / dphit_tot) - tol
+
+    at_end.terminal = True
+
+    def at_yield(xi, y):
+        return y[PHI] - phiy
+
+    at_yield.terminal = True
+    at_yield.direction = 1
+
+    y0 = np.array([phi_head, phi0, 0.0, 0.0, 0.0])
+    # The stall near the yield point of slow waves is long: allow ample room.
+    xi_max = 1e9
+    segments = []
+    xs_all, ys_all = [np.array([0.0])], [y0[:, None]]
+    nfev = 0
+    xi_yield = float("nan")
+    start = 0.0
+    for phase in ("elastic", "plastic"):
+        om = 0.0 if phase == "elastic" else omega
+        rhs = _rhs_factory(sc, material, om, x_head)
+        events = [at_yield] if phase == "elastic" else [at_end]
+        reached_ok = [start]
+
+        def tracked(xi, y, rhs=rhs, reached_ok=reached_ok):
+            out = rhs(xi, y)
+            if np.isfinite(out).all() and xi < reached_ok[0]:
+                reached_ok[0] = xi
+            return out
+
+        try:
+            with np.errstate(all="ignore"):
+                sol = solve_ivp(tracked, (start, -xi_max), y0, method=numerics.method,
+                                rtol=numerics.rtol, atol=numerics.atol, dense_output=True,
+                                events=events)
+        except (ValueError, ArithmeticError, np.linalg.LinAlgError) as exc:
+            where = reached_ok[0] * sc.length
+            raise IntegrationError(
+                f"bulk integration failed in the {phase} region near xi = {where:.6g} m: "
+                f"{exc}", xi=where, message=str(exc)) from None
+        nfev += sol.nfev
+        reached = float(sol.t[-1])
+        if sol.status < 0 or not np.all(np.isfinite(sol.y)):
+            raise IntegrationError(
+                f"bulk integration failed in the {phase} region at xi = "
+                f"{reached * sc.length:.6g} m (phi = {sol.y[PHI, -1]:.8f}): {sol.message}",
+                xi=reached * sc.length, message=sol.message)
+        if sol.status == 0:
+            raise IntegrationError(
+                f"bulk integration did not reach the end state within xi = "
+                f"{reached * sc.length:.6g} m ({phase} region, phi = {sol.y[PHI, -1]:.8f})",
+                xi=reached * sc.length, message=sol.message)
+        segments.append((start, reached, sol.sol))
+        xs_all.append(sol.t[1:])
+        ys_all.append(sol.y[:, 1:])
+        start = reached
+        y0 = sol.y[:, -1].copy()
+        if phase == "elastic":
+            xi_yield = reached
+            y0[PHI] = phiy
+    xi_star = np.concatenate(xs_all)
+    y = np.concatenate(ys_all, axis=1)
+    return BulkSolution(scales=sc, material=material, omega=float(omega), end=end,
+                        xi_star=xi_star, y=y, xi_yield=xi_yield, head_x=x_head,
+                        supersonic=supersonic, nfev=nfev, _segments=tuple(segments))
+
+
+def _up_min(end: EndState, phi0: float, material: Material) -> float:
+    from .endstate import piston_speed
+
+    return piston_speed(end.D_min * (1 + 1e-12), phi0, material)

@@ -1,0 +1,251 @@
+"""WaveResult: the arrays of one solved wave, its headline numbers, lossless save/load."""
+
+from __future__ import annotations
+
+import dataclasses
+import io as _io
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .errors import InputError
+from .io import atomic_write_bytes
+
+__all__ = ["WaveResult", "BULK_FIELDS", "GRAIN_FIELDS"]
+
+#: Bulk arrays along xi (name -> unit).
+BULK_FIELDS = {
+    "xi": "m", "phi": "-", "phit": "-", "rhos": "kg/m3", "Ps": "Pa", "P": "Pa", "u": "m/s",
+    "T_bulk": "K", "B": "J/kg", "n": "1/m3", "nc": "1/m3", "R": "m", "r0": "m", "rc": "m",
+    "plastic_strain": "-", "S_compaction": "W/m3", "S_compression": "W/m3",
+    "S_compression_work": "W/m3", "E_compaction": "J/kg", "E_compression": "J/kg",
+    "E_compression_work": "J/kg", "t": "s",
+}
+
+#: Grain arrays (name -> unit); T, H, liquid_fraction are (len(grain_xi), len(grain_r)).
+GRAIN_FIELDS = {
+    "grain_xi": "m", "grain_r": "m", "T": "K", "H": "J/kg", "liquid_fraction": "-",
+    "grain_energy_error": "-", "march_xi": "m", "march_T_max": "K",
+    "march_liquid_fraction": "-", "march_energy_error": "-",
+}
+
+
+@dataclass(frozen=True)
+class WaveResult:
+    """One steady compaction wave and (optionally) its grain-scale hot spots.
+
+    Bulk arrays (length n, along xi; xi = 0 at the head, negative behind it):
+
+    Attributes
+    ----------
+    xi : numpy.ndarray
+        Position in the wave frame [m].
+    phi, phit : numpy.ndarray
+        Solid and no-load volume fractions [-].
+    rhos : numpy.ndarray
+        Solid density [kg/m3].
+    Ps, P : numpy.ndarray
+        Solid pressure and granular pressure phi Ps [Pa].
+    u : numpy.ndarray
+        Particle velocity in the lab frame [m/s].
+    T_bulk : numpy.ndarray
+        Bulk temperature [K].
+    B : numpy.ndarray
+        Compaction potential energy [J/kg].
+    n, nc : numpy.ndarray
+        Grain and localization-sphere number densities [1/m3].
+    R, r0, rc : numpy.ndarray
+        Grain, localization-sphere and hot-spot (localization-centre) radii [m].
+    plastic_strain : numpy.ndarray
+        (rc / r0)^3 [-].
+    S_compaction, S_compression : numpy.ndarray
+        Compaction dissipation and thermal compression heating rates per unit volume
+        of the bed [W/m3].
+    S_compression_work : numpy.ndarray
+        The whole compressive work rate rho Ps d(1/rhos)/dt (the listing's "S_compression"),
+        cold elastic energy included [W/m3].
+    E_compaction, E_compression : numpy.ndarray
+        Cumulative compaction and thermal compression heat per unit mass [J/kg].
+    E_compression_work : numpy.ndarray
+        Cumulative whole compressive work per unit mass, integral of Ps drhos / rhos^2
+        (trapezoidal in rhos) [J/kg].
+    t : numpy.ndarray
+        Material time since the head [s].
+
+    Grain arrays (None when the wave was solved with ``grain=None``):
+
+    grain_xi : numpy.ndarray
+        Stored stations [m] (subsampled; the station of the peak temperature is kept).
+    grain_r : numpy.ndarray
+        Radial nodes of the localization sphere, 0 at the contact [m].
+    T, H, liquid_fraction : numpy.ndarray
+        Grain temperature [K], specific enthalpy relative to Ts0 [J/kg] and liquid mass
+        fraction [-] at (grain_xi, grain_r).
+    grain_energy_error : numpy.ndarray
+        Energy-ledger relative error at the stored stations [-].
+    march_xi, march_T_max, march_liquid_fraction, march_energy_error : numpy.ndarray
+        At every step of the march: position [m], peak grain temperature [K], liquid
+        volume fraction of the sphere [-], ledger error [-].
+
+    Scalars: ``D, up, phi0, omega, muc`` [m/s, m/s, -, -, kg/(m s)], ``supersonic``,
+    ``Csonic``, ``D_min`` [m/s], ``zone_length`` [m], ``xi_yield`` [m], ``config`` (the
+    resolved :class:`femhotspot.RunConfig`), ``info`` (a dict of solver diagnostics).
+    """
+
+    xi: np.ndarray
+    phi: np.ndarray
+    phit: np.ndarray
+    rhos: np.ndarray
+    Ps: np.ndarray
+    P: np.ndarray
+    u: np.ndarray
+    T_bulk: np.ndarray
+    B: np.ndarray
+    n: np.ndarray
+    nc: np.ndarray
+    R: np.ndarray
+    r0: np.ndarray
+    rc: np.ndarray
+    plastic_strain: np.ndarray
+    S_compaction: np.ndarray
+    S_compression: np.ndarray
+    S_compression_work: np.ndarray
+    E_compaction: np.ndarray
+    E_compression: np.ndarray
+    E_compression_work: np.ndarray
+    t: np.ndarray
+    D: float
+    up: float
+    phi0: float
+    omega: float
+    muc: float
+    supersonic: bool
+    Csonic: float
+    D_min: float
+    zone_length: float
+    xi_yield: float
+    config: Any = field(repr=False, default=None)
+    info: dict = field(repr=False, default_factory=dict)
+    grain_xi: np.ndarray | None = field(repr=False, default=None)
+    grain_r: np.ndarray | None = field(repr=False, default=None)
+    T: np.ndarray | None = field(repr=False, default=None)
+    H: np.ndarray | None = field(repr=False, default=None)
+    liquid_fraction: np.ndarray | None = field(repr=False, default=None)
+    grain_energy_error: np.ndarray | None = field(repr=False, default=None)
+    march_xi: np.ndarray | None = field(repr=False, default=None)
+    march_T_max: np.ndarray | None = field(repr=False, default=None)
+    march_liquid_fraction: np.ndarray | None = field(repr=False, default=None)
+    march_energy_error: np.ndarray | None = field(repr=False, default=None)
+
+    # ------------------------------------------------------------------ derived
+    @property
+    def has_grain(self) -> bool:
+        """True when the grain (hot-spot) model was solved."""
+        return self.T is not None
+
+    @property
+    def S_compaction_mass(self) -> np.ndarray:
+        """Compaction dissipation rate per unit mass [W/kg]."""
+        return self.S_compaction / (self.phi * self.rhos)
+
+    @property
+    def S_compression_mass(self) -> np.ndarray:
+        """Thermal compression heating rate per unit mass [W/kg]."""
+        return self.S_compression / (self.phi * self.rhos)
+
+    def summary(self) -> dict[str, Any]:
+        """Headline numbers (SI, temperatures in K).
+
+        Keys: ``D, up, phi0, omega, supersonic, phi_end, phit_end, rhos_end, Ps_end,
+        zone_length, rc_end, r0_end, plastic_strain_end, hotspot_volume, T_bulk_end``
+        and, with a grain model, ``T_peak, xi_T_peak, liquid_fraction_max,
+        energy_error_max`` and the grain settings.
+        """
+        rc = float(self.rc[-1])
+        out: dict[str, Any] = {
+            "D": float(self.D), "up": float(self.up), "phi0": float(self.phi0),
+            "omega": float(self.omega), "muc": float(self.muc),
+            "supersonic": bool(self.supersonic),
+            "phi_end": float(self.phi[-1]), "phit_end": float(self.phit[-1]),
+            "rhos_end": float(self.rhos[-1]), "Ps_end": float(self.Ps[-1]),
+            "zone_length": float(self.zone_length), "rc_end": rc, "r0_end": float(self.r0[-1]),
+            "plastic_strain_end": float(self.plastic_strain[-1]),
+            "hotspot_volume": 4.0 / 3.0 * np.pi * rc ** 3,
+            "T_bulk_end": float(self.T_bulk[-1]),
+            "T_head": float(self.T_bulk[0]),
+            "S_compaction_max": float(np.max(self.S_compaction)),
+        }
+        if self.has_grain:
+            i = int(np.argmax(self.march_T_max))
+            out.update({
+                "T_peak": float(self.march_T_max[i]),
+                "xi_T_peak": float(self.march_xi[i]),
+                "liquid_fraction_max": float(np.max(self.march_liquid_fraction)),
+                "energy_error_max": float(np.max(self.march_energy_error)),
+                "T_grain_end_max": float(self.march_T_max[-1]),
+            })
+            for k in ("grain_model", "element", "nr", "melting", "splitting", "scheme",
+                      "steps"):
+                if k in self.info:
+                    out[k] = self.info[k]
+        return out
+
+    # --------------------------------------------------------------- save/load
+    def save(self, path: str | Path) -> None:
+        """Write a lossless ``.npz`` (atomically): every array and the metadata."""
+        arrays = {}
+        meta: dict[str, Any] = {"format": "femhotspot.WaveResult", "version": 1}
+        for f in dataclasses.fields(self):
+            v = getattr(self, f.name)
+            if isinstance(v, np.ndarray):
+                arrays[f.name] = v
+            elif f.name == "config":
+                meta["config"] = None if v is None else v.to_dict()
+            elif f.name == "info":
+                meta["info"] = v
+            elif v is None:
+                meta[f.name] = None
+            else:
+                meta[f.name] = v.item() if isinstance(v, np.generic) else v
+        buf = _io.BytesIO()
+        np.savez_compressed(buf, __meta__=np.array(json.dumps(meta, default=_jsonable)),
+                            **arrays)
+        atomic_write_bytes(Path(path), buf.getvalue())
+
+    @classmethod
+    def load(cls, path: str | Path) -> WaveResult:
+        """Read a result written by :meth:`save`."""
+        from .params import RunConfig
+
+        p = Path(path)
+        try:
+            with np.load(p, allow_pickle=False) as z:
+                meta = json.loads(str(z["__meta__"]))
+                arrays = {k: z[k] for k in z.files if k != "__meta__"}
+        except FileNotFoundError:
+            raise InputError(f"result file {str(p)!r} does not exist") from None
+        except (ValueError, KeyError, OSError) as exc:
+            raise InputError(f"{str(p)!r} is not a femhotspot result (.npz): {exc}") from None
+        if meta.get("format") != "femhotspot.WaveResult":
+            raise InputError(f"{str(p)!r} is not a femhotspot result file")
+        kwargs: dict[str, Any] = {}
+        for f in dataclasses.fields(cls):
+            if f.name in arrays:
+                kwargs[f.name] = arrays[f.name]
+            elif f.name == "config":
+                kwargs["config"] = (None if meta.get("config") is None
+                                    else RunConfig.from_dict(meta["config"]))
+            elif f.name in meta:
+                kwargs[f.name] = meta[f.name]
+        return cls(**kwargs)
+
+
+def _jsonable(obj):
+    if isinstance(obj, np.generic):
+        return obj.item()
+    if isinstance(obj, np.ndarray):
+        return obj.tolist()
+    raise TypeError(f"not JSON serialisable: {type(obj)}")

@@ -1,0 +1,166 @@
+"""The public entry points: :func:`solve_wave` (keywords) and :func:`solve` (a RunConfig).
+
+The data flow is one way: parameters -> end state -> bulk wave (SciPy) ->
+localization geometry and heat sources -> grain heating (operator-split march) ->
+:class:`WaveResult`.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+from typing import Any
+
+import numpy as np
+
+from . import eos
+from .bulk import BulkSolution, integrate_bulk
+from .endstate import end_state
+from .errors import InputError, NumericalError
+from .localization import geometry, volumetric_rates
+from .params import HMX, BulkNumerics, HotspotNumerics, Material, RunConfig, WaveSettings
+from .result import WaveResult
+
+__all__ = ["solve_wave", "solve", "config_from_kwargs"]
+
+
+def config_from_kwargs(up: float | None = None, D: float | None = None, phi0: float = 0.81,
+                       material: Material = HMX, omega: float = 1e4,
+                       muc: float | None = None, grain: str | None = None,
+                       element: str = "P1", nr: int = 100, melting: bool = True,
+                       splitting: str = "strang", bulk: BulkNumerics | None = None,
+                       hotspot: HotspotNumerics | None = None,
+                       **hotspot_options: Any) -> RunConfig:
+    """Build the :class:`RunConfig` that :func:`solve_wave` runs (same keywords)."""
+    if not isinstance(material, Material):
+        raise InputError(f"material must be a femhotspot.Material, got {type(material).__name__}")
+    if muc is not None:
+        material = material.replace(compaction__muc=muc)
+    if D is None and up is None:
+        raise InputError("give one of D (wave speed) [m/s] or up (piston speed) [m/s]")
+    wave = WaveSettings(phi0=phi0, D=D, up=up, omega=omega)
+    model = "none" if grain is None else grain
+    base = hotspot or HotspotNumerics()
+    try:
+        hs = dataclasses.replace(base, model=model, element=element, nr=nr, melting=melting,
+                                 splitting=splitting, **hotspot_options)
+    except TypeError as exc:
+        names = [f.name for f in dataclasses.fields(HotspotNumerics)]
+        raise InputError(f"solve_wave: {exc}; grain-model options are {', '.join(names)}"
+                         ) from None
+    return RunConfig(solid=material.solid, compaction=material.compaction,
+                     grain=material.grain, wave=wave, bulk=bulk or BulkNumerics(), hotspot=hs)
+
+
+def solve_wave(up: float | None = None, D: float | None = None, phi0: float = 0.81,
+               material: Material = HMX, omega: float = 1e4, muc: float | None = None,
+               grain: str | None = None, element: str = "P1", nr: int = 100,
+               melting: bool = True, splitting: str = "strang",
+               bulk: BulkNumerics | None = None, hotspot: HotspotNumerics | None = None,
+               progress: bool = False, **hotspot_options: Any) -> WaveResult:
+    """Solve one steady compaction wave and, optionally, its grain-scale hot spots.
+
+    Parameters
+    ----------
+    up : float, optional
+        Piston speed [m/s] (give this or D).
+    D : float, optional
+        Wave speed [m/s].
+    phi0 : float
+        Initial solid volume fraction [-].
+    material : Material
+        Material parameters (default the HMX preset); change any with
+        ``material.replace(section__key=value)``.
+    omega : float
+        Omega = muc / (rhos0 D^2 mut), the relaxation-rate ratio [-].
+    muc : float, optional
+        Compaction viscosity [kg/(m s)]; default the material's (100).
+    grain : {None, "fem", "fd"}
+        Grain model: None for the bulk only, ``"fem"`` for scikit-fem radial
+        elements, ``"fd"`` for the thesis' finite-difference method of lines.
+    element : {"P1", "P2"}
+        Lagrange element of the FE model.
+    nr : int
+        Radial cells of the localization sphere.
+    melting : bool
+        Isothermal melting at Tm with latent heat qm.
+    splitting : {"strang", "lie"}
+        Operator splitting of source and conduction per xi step.
+    bulk : BulkNumerics, optional
+        Bulk solver settings (method, rtol, atol, head perturbation, ...).
+    hotspot : HotspotNumerics, optional
+        Base grain-model settings; the keywords above override it.
+    progress : bool
+        Show a tqdm progress bar over the grain march.
+    **hotspot_options
+        Any further :class:`HotspotNumerics` field (``mesh``, ``scheme``, ``dT_step``, ...).
+
+    Returns
+    -------
+    WaveResult
+    """
+    cfg = config_from_kwargs(up=up, D=D, phi0=phi0, material=material, omega=omega, muc=muc,
+                             grain=grain, element=element, nr=nr, melting=melting,
+                             splitting=splitting, bulk=bulk, hotspot=hotspot,
+                             **hotspot_options)
+    return solve(cfg, progress=progress)
+
+
+def solve(config: RunConfig, progress: bool = False) -> WaveResult:
+    """Solve the wave that a resolved :class:`RunConfig` describes."""
+    t_start = time.perf_counter()
+    material = config.material
+    w = config.wave
+    es = end_state(D=w.D, up=w.up, phi0=w.phi0, material=material)
+    sol = integrate_bulk(phi0=w.phi0, material=material, omega=w.omega, numerics=config.bulk,
+                         end=es)
+    t_bulk = time.perf_counter() - t_start
+    fields = _bulk_arrays(sol)
+    grain_part: dict[str, Any] = {}
+    info: dict[str, Any] = {"bulk_nfev": sol.nfev, "bulk_points": int(sol.xi.size),
+                            "bulk_seconds": t_bulk}
+    if config.hotspot.model != "none":
+        from .coupling import march
+
+        g = march(sol, config.hotspot, progress=progress)
+        grain_part = g.arrays
+        info.update(g.info)
+    zone = sol.zone_length(config.bulk.zone_fraction)
+    info["seconds"] = time.perf_counter() - t_start
+    res = WaveResult(
+        **fields, **grain_part, D=float(es.D), up=float(es.up), phi0=float(w.phi0),
+        omega=float(w.omega), muc=float(material.compaction.muc),
+        supersonic=bool(sol.supersonic), Csonic=eos.ambient_sound_speed(material.solid),
+        D_min=float(es.D_min), zone_length=zone,
+        xi_yield=float(sol.xi_yield * sol.scales.length), config=config,
+        info=info)
+    _check_finite(res)
+    return res
+
+
+def _bulk_arrays(sol: BulkSolution) -> dict[str, np.ndarray]:
+    f = sol.fields()
+    geo = geometry(sol.scales.phi0, sol.scales.D, f["rhos"], f["u"], f["E_c"], sol.material)
+    return {
+        "xi": f["xi"], "phi": f["phi"], "phit": f["phit"], "rhos": f["rhos"], "Ps": f["Ps"],
+        "P": f["P"], "u": f["u"], "T_bulk": f["T_bulk"], "B": f["B"],
+        "n": geo["n"], "nc": geo["nc"], "R": geo["R"], "r0": geo["r0"], "rc": geo["rc"],
+        "plastic_strain": geo["plastic_strain"],
+        "S_compaction": volumetric_rates(f["phi"], f["rhos"], f["dEc_dt"]),
+        "S_compression": volumetric_rates(f["phi"], f["rhos"], f["dEp_dt"]),
+        "S_compression_work": volumetric_rates(f["phi"], f["rhos"], f["dWp_dt"]),
+        "E_compaction": f["E_c"], "E_compression": f["E_p"],
+        "E_compression_work": f["E_compression_work"], "t": f["t"],
+    }
+
+
+def _check_finite(res: WaveResult) -> None:
+    for f in dataclasses.fields(res):
+        v = getattr(res, f.name)
+        if isinstance(v, np.ndarray) and v.dtype.kind == "f" and not np.all(np.isfinite(v)):
+            bad = int(np.argmax(~np.isfinite(v.ravel())))
+            raise NumericalError(f"non-finite values in result field {f.name!r} "
+                                 f"(first at flat index {bad}); this is a bug, please report")
+    if not math.isfinite(res.zone_length):
+        raise NumericalError("the compaction zone length could not be located")
