@@ -218,6 +218,20 @@ class BulkSolution:
         return bulk_fields(xs / self.scales.length, self.state(xs), self.scales,
                            self.material, self.omega, self.head_x)
 
+    def thermal(self, xi: np.ndarray) -> dict[str, np.ndarray]:
+        """Cumulative heats, bulk temperature, time and density at ``xi`` [m] (dense output).
+
+        Returns ``E_c`` [J/kg], ``T_bulk`` [K], ``t`` [s], ``rhos`` [kg/m3], ``u`` [m/s],
+        ``Ps`` [Pa].
+        """
+        xs = np.atleast_1d(np.asarray(xi, float))
+        y = self.state(xs)
+        sc = self.scales
+        x, Ps, v, _, _, Ts = _thermo(y, sc, self.material, self.head_x)
+        return {"E_c": y[EC] * sc.energy, "T_bulk": sc.temperature(Ts),
+                "t": y[TIME] * sc.length / sc.D, "rhos": x * sc.rhos0, "u": sc.D * (1.0 + v),
+                "Ps": Ps * sc.pressure}
+
     def zone_length(self, fraction: float) -> float:
         """Distance behind the head at which phi completed ``fraction`` of its rise [m]."""
         phi0, phie = self.scales.phi0, self.end.phi
@@ -236,6 +250,21 @@ class BulkSolution:
         return float(-xs * self.scales.length)
 
 
+def _thermo(y: np.ndarray, sc: WaveScales, material: Material, head_x: float):
+    """(rhos*, Ps*, v*, B*, es*, T*) of nondimensional states y (vectorised)."""
+    c = material.compaction
+    phi, phit = y[PHI], y[PHIT]
+    pe = np.maximum(phi - phit, 0.0)
+    Bs = sc.sig * cmp.h_integral(pe, c.kap)
+    x = solve_density(phi, Bs, sc, x0=np.maximum(1.5, 1.2 * head_x))
+    cc = sc.phi0 / phi
+    Ps = cc - cc * cc / x
+    v = -cc / x
+    es = 0.5 - Bs - Ps / x - 0.5 * v * v
+    Ts = es + sc.a3 * (1 - 1 / x) - sc.a4 * (x ** (sc.N - 1) - (sc.N - 1) * (1 - 1 / x) - 1)
+    return x, Ps, v, Bs, es, Ts
+
+
 def bulk_fields(xi_star: np.ndarray, y: np.ndarray, sc: WaveScales, material: Material,
                 omega: float, head_x: float) -> dict[str, np.ndarray]:
     """Dimensional bulk fields from nondimensional states (vectorised).
@@ -249,14 +278,8 @@ def bulk_fields(xi_star: np.ndarray, y: np.ndarray, sc: WaveScales, material: Ma
     c = material.compaction
     phi, phit = y[PHI], y[PHIT]
     pe = np.maximum(phi - phit, 0.0)
-    Bs = sc.sig * cmp.h_integral(pe, c.kap)
-    x = solve_density(phi, Bs, sc, x0=np.maximum(1.5, 1.2 * head_x))
-    cc = sc.phi0 / phi
-    Ps = cc - cc * cc / x
-    v = -cc / x
+    x, Ps, v, Bs, es, Ts = _thermo(y, sc, material, head_x)
     beta = sc.sig * x * phi * cmp.h(pe, c.kap)
-    es = 0.5 - Bs - Ps / x - 0.5 * v * v
-    Ts = es + sc.a3 * (1 - 1 / x) - sc.a4 * (x ** (sc.N - 1) - (sc.N - 1) * (1 - 1 / x) - 1)
     # rates along xi* from the same right-hand side as the integration
     rhs = _rhs_factory(sc, material, omega, float(x[0]))
     dy = np.array([rhs(0.0, y[:, i]) for i in range(y.shape[1])]).T

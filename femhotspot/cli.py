@@ -110,6 +110,101 @@ def _cmd_hugoniot(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+# ------------------------------------------------------- shared run options
+def _add_run_options(p: argparse.ArgumentParser, out_default: str | None) -> None:
+    """The options every command that solves waves shares."""
+    g = p.add_mutually_exclusive_group()
+    g.add_argument("--D", type=_speed, metavar="SPEED", help="wave speed [m/s]")
+    g.add_argument("--up", type=_speed, metavar="SPEED", help="piston speed [m/s]")
+    p.add_argument("--phi0", type=float, help="initial solid volume fraction")
+    p.add_argument("--omega", type=float, help="relaxation-rate ratio Omega")
+    p.add_argument("--config", metavar="FILE.toml", help="configuration file (TOML)")
+    p.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE",
+                   dest="overrides", help="override one setting (repeatable)")
+    p.add_argument("--out", default=out_default, metavar="DIR",
+                   help=f"output folder (default: ./{out_default})" if out_default
+                   else "output folder")
+    p.add_argument("--force", action="store_true", help="replace an existing output folder")
+    p.add_argument("--json", action="store_true", help="print the summary as JSON")
+    p.add_argument("--quiet", action="store_true", help="no progress bar, no messages")
+
+
+def _config(args: argparse.Namespace):
+    """Defaults -> --config file -> --D/--up/--phi0/--omega -> --set overrides."""
+    from .params import load_config
+
+    extra = []
+    if args.D is not None:
+        extra.append(f"wave.D={args.D!r}")
+    if args.up is not None:
+        extra.append(f"wave.up={args.up!r}")
+    if args.phi0 is not None:
+        extra.append(f"wave.phi0={args.phi0!r}")
+    if args.omega is not None:
+        extra.append(f"wave.omega={args.omega!r}")
+    cfg = load_config(args.config, extra + list(args.overrides))
+    from .endstate import check_phi0, check_speed
+
+    check_phi0(cfg.wave.phi0, cfg.material)
+    for name in ("D", "up"):
+        value = getattr(cfg.wave, name)
+        if value is not None:
+            check_speed(f"wave.{name}", value)
+    return cfg
+
+
+def _nr_list(text: str) -> list[int]:
+    try:
+        vals = [int(t) for t in text.split(",") if t.strip()]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a comma list of integers") from None
+    if not vals or any(v < 2 for v in vals):
+        raise argparse.ArgumentTypeError(f"{text!r}: every nr must be an integer >= 2")
+    return vals
+
+
+def _cmd_compare(args: argparse.Namespace) -> int:
+    from . import compare as cmpmod
+    from .io import OutputFolder, atomic_write_text
+
+    cfg = _config(args)
+    out = OutputFolder(args.out, force=args.force)
+    out.check()
+    rows = cmpmod.compare(cfg, args.nr, progress=not args.quiet)
+    text = cmpmod.table(rows)
+    orders = cmpmod.observed_orders(rows)
+    from .plot import convergence_figure
+
+    with out as tmp:
+        atomic_write_text(tmp / "compare.csv", _rows_csv(rows))
+        atomic_write_text(tmp / "compare.txt", text + "\n")
+        from .params import save_config
+
+        save_config(cfg, tmp / "config.toml")
+        w = cfg.wave
+        name = f"D = {w.D} m/s" if w.D is not None else f"up = {w.up} m/s"
+        convergence_figure(rows, tmp / "convergence.png", f"grain models, {name}")
+    if args.json:
+        _print_json({"rows": [r.__dict__ for r in rows],
+                     "orders": {k: [list(t) for t in v] for k, v in orders.items()}})
+    elif not args.quiet:
+        print(text)
+        print(f"wrote {args.out}/compare.csv, compare.txt, convergence.png, config.toml")
+    return EXIT_OK
+
+
+def _rows_csv(rows) -> str:
+    keys = ["label", "nr", "ndofs", "T_peak", "xi_T_peak", "liquid_fraction_max",
+            "energy_error_max", "seconds", "steps"]
+    units = {"T_peak": "K", "xi_T_peak": "m", "seconds": "s"}
+    head = ",".join(f"{k} [{units[k]}]" if k in units else k for k in keys)
+    lines = [head]
+    for r in rows:
+        lines.append(",".join(str(getattr(r, k)) if isinstance(getattr(r, k), (str, int))
+                              else f"{getattr(r, k):.10g}" for k in keys))
+    return "\n".join(lines) + "\n"
+
+
 # -------------------------------------------------------------------- parser
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of the ``femhotspot`` command."""
@@ -140,6 +235,12 @@ def build_parser() -> argparse.ArgumentParser:
     h.add_argument("--force", action="store_true", help="replace an existing folder")
     h.add_argument("--quiet", action="store_true", help="print nothing on success")
     h.set_defaults(func=_cmd_hugoniot)
+
+    c = sub.add_parser("compare", help="FE P1, FE P2 and FD on refined radial grids")
+    _add_run_options(c, "femhotspot-compare")
+    c.add_argument("--nr", type=_nr_list, default=[25, 50, 100, 200, 400],
+                   metavar="N,N,...", help="radial cell counts (default 25,50,100,200,400)")
+    c.set_defaults(func=_cmd_compare)
     return p
 
 

@@ -326,6 +326,11 @@ class HotspotNumerics(_Validated):
         Number of xi stations at which the grain field is stored (plus the peak).
     ledger_warn : float
         Largest relative energy-ledger error before a warning [-].
+    variant : str
+        ``"corrected"`` (default) or ``"listing"``: the finite-difference model with the
+        Appendix 3 listing's own choices (centre node T'' instead of 3 T'', unscaled
+        nodal deposit, the whole compressive work as heat, supersonic sources divided by
+        the post-shock density ratio), to reproduce and explain the thesis' numbers.
     """
 
     _section = "hotspot"
@@ -340,12 +345,16 @@ class HotspotNumerics(_Validated):
     melting: bool = field(default=True, metadata={"doc": "isothermal melting", "unit": ""})
     splitting: str = _c("strang", ("strang", "lie"), "operator splitting")
     scheme: str = _c("trbdf2", ("trbdf2", "euler"), "time scheme")
-    dT_step: float = _p(2.0, "K", 0, 1e4, "", "source rise per step")
+    dT_step: float = _p(5.0, "K", 0, 1e4, "", "source rise per step")
     nonlinear_tol: float = _p(1e-12, "-", 0, 1e-3, "", "enthalpy solve tolerance")
     n_store: int = _p(400, "-", 2, 10**7, "", "stored xi stations", lo_open=False)
     ledger_warn: float = _p(1e-6, "-", 0, 1, "", "ledger warning threshold")
+    variant: str = _c("corrected", ("corrected", "listing"), "model variant")
 
     def __post_init__(self) -> None:
+        if self.variant == "listing" and self.model != "fd":
+            raise InputError("hotspot.variant = 'listing' reproduces the thesis' finite "
+                             "differences; use it with hotspot.model = 'fd'")
         for name in ("nr", "n_store"):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int):

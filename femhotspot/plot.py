@@ -9,9 +9,11 @@ from __future__ import annotations
 import io as _io
 from pathlib import Path
 
+import numpy as np
+
 from .io import atomic_write_bytes
 
-__all__ = ["save_figure", "hugoniot_figure"]
+__all__ = ["save_figure", "hugoniot_figure", "convergence_figure"]
 
 
 def _plt():
@@ -53,4 +55,40 @@ def hugoniot_figure(h, path: str | Path) -> None:
     b.legend()
     for ax in (a, b):
         ax.grid(alpha=0.3)
+    save_figure(fig, path)
+
+
+def convergence_figure(rows, path: str | Path, title: str = "") -> None:
+    """Grid convergence of the peak grain temperature: FE P1, FE P2 and FD."""
+    from .compare import observed_orders
+
+    plt = _plt()
+    orders = observed_orders(rows)
+    fig, (a, b) = plt.subplots(1, 2, figsize=(10, 4))
+    marks = {"FE P1": "o-", "FE P2": "s-", "FD": "^-"}
+    for label, lst in orders.items():
+        rs = sorted((r for r in rows if r.label == label), key=lambda r: r.nr)
+        a.plot([r.nr for r in rs], [r.T_peak for r in rs], marks.get(label, "o-"), label=label)
+        pts = [(n, e) for n, e, _ in lst if e > 0]
+        ps = [p for _, _, p in lst if np.isfinite(p)]
+        if pts:
+            txt = f"{label} (order {np.median(ps):.2f})" if ps else label
+            b.loglog(*zip(*pts), marks.get(label, "o-"), label=txt)
+    nrs = sorted({r.nr for r in rows})
+    for ax in (a, b):
+        ax.set_xscale("log")
+        ax.set_xticks(nrs)
+        ax.set_xticks([], minor=True)
+        ax.set_xticklabels([str(n) for n in nrs])
+    a.set_xlabel("radial cells nr")
+    a.set_ylabel("peak grain temperature [K]")
+    a.set_title("(a) peak temperature")
+    b.set_xlabel("radial cells nr")
+    b.set_ylabel("|T_peak - T_peak(finest)| [K]")
+    b.set_title("(b) error against the finest grid")
+    for ax in (a, b):
+        ax.grid(alpha=0.3, which="both")
+        ax.legend()
+    if title:
+        fig.suptitle(title)
     save_figure(fig, path)

@@ -104,11 +104,18 @@ def solve_wave(up: float | None = None, D: float | None = None, phi0: float = 0.
                              grain=grain, element=element, nr=nr, melting=melting,
                              splitting=splitting, bulk=bulk, hotspot=hotspot,
                              **hotspot_options)
-    return solve(cfg, progress=progress)
+    return solve(cfg, progress=progress, _stacklevel=3)
 
 
-def solve(config: RunConfig, progress: bool = False) -> WaveResult:
-    """Solve the wave that a resolved :class:`RunConfig` describes."""
+def solve(config: RunConfig, progress: bool = False, _stacklevel: int = 2) -> WaveResult:
+    """Solve the wave that a resolved :class:`RunConfig` describes.
+
+    Parameters
+    ----------
+    config : RunConfig
+    progress : bool
+        Show a tqdm progress bar over the grain march.
+    """
     t_start = time.perf_counter()
     material = config.material
     w = config.wave
@@ -123,7 +130,7 @@ def solve(config: RunConfig, progress: bool = False) -> WaveResult:
     if config.hotspot.model != "none":
         from .coupling import march
 
-        g = march(sol, config.hotspot, progress=progress)
+        g = march(sol, config.hotspot, progress=progress, stacklevel=_stacklevel + 1)
         grain_part = g.arrays
         info.update(g.info)
     zone = sol.zone_length(config.bulk.zone_fraction)

@@ -1,0 +1,55 @@
+"""Time the coupled waves (bulk + grain) at D = 748.2 and 3500 m/s, Nr = 100, melting on.
+
+Target (issue 4): under 0.3 s per wave on the 2-core development machine; a monolithic
+stiff solve of the same system with solve_ivp's BDF takes about 1.7 s there.
+
+Run:  python benchmarks/bench_wave.py [--repeat 5] [--profile]
+Prints the best wall time of each case and where the time goes (bulk vs grain).
+"""
+
+from __future__ import annotations
+
+import argparse
+import cProfile
+import pstats
+import time
+
+import femhotspot as fh
+
+CASES = [(748.2, "fem", "P1"), (748.2, "fd", "P1"), (3500.0, "fem", "P1"), (3500.0, "fd", "P1")]
+TARGET = 0.3
+
+
+def run(D: float, grain: str, element: str) -> fh.WaveResult:
+    return fh.solve_wave(D=D, grain=grain, element=element, nr=100, melting=True)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--repeat", type=int, default=5)
+    ap.add_argument("--profile", action="store_true", help="cProfile the first case")
+    args = ap.parse_args()
+    run(*CASES[0])  # import and first-call costs are not what we measure
+    print(f"{'case':28s} {'best [s]':>9s} {'bulk [s]':>9s} {'grain [s]':>9s} {'steps':>6s}  target")
+    worst = 0.0
+    for case in CASES:
+        best, res = float("inf"), None
+        for _ in range(args.repeat):
+            t = time.perf_counter()
+            r = run(*case)
+            dt = time.perf_counter() - t
+            if dt < best:
+                best, res = dt, r
+        worst = max(worst, best)
+        name = f"D={case[0]:g} {case[1]} {case[2]}"
+        print(f"{name:28s} {best:9.3f} {res.info['bulk_seconds']:9.3f} "
+              f"{res.info['grain_seconds']:9.3f} {res.info['steps']:6d}  "
+              f"{'ok' if best < TARGET else 'MISSED'} (< {TARGET} s)")
+    if args.profile:
+        cProfile.runctx("run(*CASES[0])", globals(), locals(), "/tmp/bench_wave.prof")
+        pstats.Stats("/tmp/bench_wave.prof").sort_stats("cumtime").print_stats(25)
+    print(f"slowest case: {worst:.3f} s")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,237 @@
+"""Operator-split march of the grain model along the wave, and the energy ledger.
+
+The bulk wave is one-way coupled to the grains (nothing reaches back upstream), so it
+is integrated first with SciPy and each xi step of the march *advances the bulk* by
+evaluating SciPy's continuous extension (dense output) at the step's end.  Over the
+step [xi_k, xi_k+1] the bulk deposits, per unit mass,
+
+    dE_c = E_c(xi_k+1) - E_c(xi_k)                         compaction dissipation
+    dE_p = Cv (T_bulk(xi_k+1) - T_bulk(xi_k)) - dE_c        thermal compression heating
+
+(dE_p is the isentropic compression heat: the bulk-wave tests check it against its own
+quadrature Cv T Gamma drhos/rhos to the ODE tolerance; taking it as the difference makes
+the grain receive exactly the bulk's thermal energy).  The compaction heat goes
+uniformly into s < s_h, s_h^3 = (rc/r0)^3 taken at the step midpoint in E_c (rc^3 is
+linear in E_c), with density 1 / s_h^3; the compression heat goes uniformly into the
+whole sphere.  Then the grain conducts over the material time of the step,
+dt = dxi / v, i.e. dtau = alpha dt / r0^2 with alpha = k / (rho_g Cv):
+
+* ``lie``:    source (whole step), then conduction over dtau;
+* ``strang``: half the source, conduction over dtau, the other half (second order).
+
+Step sizes adapt to the source: starting from the bulk solver's own steps, a step is
+split until the compaction heat it adds at the hot spot, dE_c / (Cv s_h^3), is below
+``dT_step`` kelvin, its diffusion time is below 0.1 s_h^2 (a tenth of the hot spot's
+own conduction time) and s_h^3 grows by less than 5 %.
+
+The energy ledger compares, after every step, the sphere-averaged grain enthalpy
+(3 / r0^3) integral r^2 H dr with the bulk thermal energy Cv (T_bulk - Ts0), both per
+unit mass; its largest relative error is kept and an
+:class:`~femhotspot.errors.EnergyLedgerWarning` is raised above
+``HotspotNumerics.ledger_warn``.
+
+Choices: the localization sphere keeps its head radius r0 and the solid density of the
+head (rho_g, the post-shock density of a supersonic wave), as in the thesis; the grains
+start at the bulk temperature of the head (post-shock for a supersonic wave).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+import warnings
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from .bulk import BulkSolution
+from .errors import EnergyLedgerWarning, InputError, NumericalError
+from .grain import Enthalpy, RadialModel, build
+from .localization import geometry
+from .params import HotspotNumerics
+
+__all__ = ["march", "GrainMarch", "march_grid"]
+
+DIFFUSION_FRACTION = 0.1
+GROWTH_LIMIT = 0.05
+MAX_STEPS = 400_000
+
+
+@dataclass
+class GrainMarch:
+    """What :func:`march` returns: result arrays (for WaveResult) and diagnostics."""
+
+    arrays: dict[str, np.ndarray]
+    info: dict[str, Any] = field(default_factory=dict)
+
+
+def _quantities(sol: BulkSolution, xi: np.ndarray) -> dict[str, np.ndarray]:
+    th = sol.thermal(xi)
+    geo = geometry(sol.scales.phi0, sol.scales.D, th["rhos"], th["u"], th["E_c"],
+                   sol.material)
+    th["strain"] = geo["plastic_strain"]
+    return th
+
+
+def march_grid(sol: BulkSolution, hs: HotspotNumerics, tau_scale: float
+               ) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+    """The xi stations of the march [m] and the bulk quantities there.
+
+    Starts from the bulk solver's output points and splits steps until every step meets
+    the three criteria of the module docstring.
+    """
+    Cv = sol.material.solid.Cv
+    xi = sol.xi.copy()
+    xi[0] = 0.0
+    for _ in range(6):
+        q = _quantities(sol, xi)
+        p = q["strain"]
+        pmid = 0.5 * (p[1:] + p[:-1])
+        dT_hot = np.diff(q["E_c"]) / (Cv * pmid)
+        dtau = np.diff(q["t"]) * tau_scale
+        growth = np.abs(np.diff(p)) / pmid
+        need = np.maximum.reduce([
+            dT_hot / hs.dT_step,
+            dtau / (DIFFUSION_FRACTION * pmid ** (2.0 / 3.0)),
+            growth / GROWTH_LIMIT,
+            np.ones_like(pmid)])
+        nsub = np.ceil(need - 1e-9).astype(int)
+        if np.all(nsub <= 1):
+            return xi, q
+        if nsub.sum() > MAX_STEPS:
+            raise InputError(f"the grain march would need {nsub.sum()} steps (> {MAX_STEPS});"
+                             " raise hotspot.dT_step")
+        pieces = [xi[:1]]
+        for a, b, m in zip(xi[:-1], xi[1:], nsub):
+            pieces.append(a + (b - a) * np.arange(1, m + 1) / m)
+        xi = np.concatenate(pieces)
+    return xi, _quantities(sol, xi)
+
+
+def march(sol: BulkSolution, hs: HotspotNumerics, progress: bool = False,
+          model: RadialModel | None = None, stacklevel: int = 2) -> GrainMarch:
+    """March the grain model along the bulk wave.
+
+    Parameters
+    ----------
+    sol : BulkSolution
+        The integrated bulk wave.
+    hs : HotspotNumerics
+        Grain-model settings (model, element, nr, mesh, melting, splitting, scheme, ...).
+    progress : bool
+        Show a tqdm progress bar.
+    model : RadialModel, optional
+        A prebuilt radial discretization (default: built from ``hs``).
+    stacklevel : int
+        Stack level of the ledger warning (to point at the caller's code).
+
+    Returns
+    -------
+    GrainMarch
+    """
+    t0 = time.perf_counter()
+    mat = sol.material
+    s, g = mat.solid, mat.grain
+    if model is None:
+        model = build(hs.model, hs.nr, hs.element, hs.mesh, hs.grading, hs.variant)
+    law = Enthalpy(Ts0=s.Ts0, Cv=s.Cv, Tm=g.Tm, qm=g.qm, melting=hs.melting)
+    th0 = sol.thermal(np.array([0.0]))
+    rho_g = float(th0["rhos"][0])
+    r0_g = float(geometry(sol.scales.phi0, sol.scales.D, th0["rhos"], th0["u"], th0["E_c"],
+                          mat)["r0"][0])
+    alpha = g.k / (rho_g * s.Cv)
+    tau_scale = alpha / r0_g ** 2
+    xi, q = march_grid(sol, hs, tau_scale)
+    nsteps = xi.size - 1
+    Cv = s.Cv
+    dEc = np.diff(q["E_c"]) / Cv                       # [K]
+    dEp = np.diff(q["T_bulk"]) - dEc                   # [K], the rest of the thermal energy
+    if hs.variant == "listing":
+        # The listing's sources: the whole compressive work Ps drhos/rhos^2 (trapezoidal
+        # in rhos) instead of its thermal part, and for a supersonic wave both sources
+        # divided by the post-shock density ratio (coeff2 = 1/rhos_init).
+        f = q["Ps"] / q["rhos"] ** 2
+        dEp = 0.5 * (f[1:] + f[:-1]) * np.diff(q["rhos"]) / Cv
+        ratio = s.rhos0 / rho_g
+        dEc, dEp = dEc * ratio, dEp * ratio
+    dtau = np.diff(q["t"]) * tau_scale
+    s_h = np.cbrt(0.5 * (q["strain"][1:] + q["strain"][:-1]))
+    E_bulk = q["T_bulk"] - s.Ts0                       # bulk thermal energy / Cv [K]
+
+    u = np.full(model.s.size, float(q["T_bulk"][0] - s.Ts0))
+    n_store = min(hs.n_store, nsteps + 1)
+    store_at = np.unique(np.linspace(0, nsteps, n_store).round().astype(int))
+    store_set = set(store_at.tolist())
+    stored: dict[int, np.ndarray] = {0: u.copy()}
+    T_max = np.empty(nsteps + 1)
+    lam_avg = np.empty(nsteps + 1)
+    err = np.empty(nsteps + 1)
+    T_max[0] = float(law.temperature(u).max())
+    lam_avg[0] = model.average(law.liquid_fraction(u))
+    err[0] = 0.0
+    best = (T_max[0], 0, u.copy())
+    iters = 0
+    last_sh, prof = -1.0, None
+    strang = hs.splitting == "strang"
+    steps = range(nsteps)
+    if progress:
+        from tqdm import tqdm
+
+        steps = tqdm(steps, desc=f"grain {model.name}", unit="step", leave=False)
+    for k in steps:
+        if s_h[k] != last_sh:
+            prof = model.deposit_profile(min(float(s_h[k]), 1.0))
+            last_sh = s_h[k]
+        src = dEc[k] * prof + dEp[k]
+        where = f" at xi = {xi[k + 1]:.6g} m (step {k + 1} of {nsteps})"
+        if strang:
+            u = u + 0.5 * src
+            u, it = model.step(u, dtau[k], law, hs.scheme, hs.nonlinear_tol, where)
+            u = u + 0.5 * src
+        else:
+            u = u + src
+            u, it = model.step(u, dtau[k], law, hs.scheme, hs.nonlinear_tol, where)
+        iters += it
+        T = law.temperature(u)
+        tm = float(T.max())
+        T_max[k + 1] = tm
+        lam_avg[k + 1] = model.average(law.liquid_fraction(u))
+        eb = E_bulk[k + 1]
+        err[k + 1] = abs(model.energy(u) - eb) / max(abs(eb), 1e-300)
+        if tm > best[0]:
+            best = (tm, k + 1, u.copy())
+        if k + 1 in store_set:
+            stored[k + 1] = u.copy()
+    if not np.all(np.isfinite(u)):
+        raise NumericalError("the grain temperature became non-finite during the march")
+    stored[best[1]] = best[2]
+    idx = np.array(sorted(stored))
+    U = np.array([stored[i] for i in idx])
+    errmax = float(err.max())
+    if errmax > hs.ledger_warn:
+        why = (" (expected for finite differences: their Laplacian conserves a different "
+               "weighting than the sphere integral, an O(h^2) drift; see grain/fd.py)"
+               if hs.model == "fd" and hs.variant == "corrected" else "")
+        warnings.warn(EnergyLedgerWarning(
+            f"{model.name}: the grain energy departs from the bulk thermal energy by up to "
+            f"{errmax:.3e} (relative) > hotspot.ledger_warn = {hs.ledger_warn:g}{why}"),
+            stacklevel=stacklevel)
+    arrays = {
+        "grain_xi": xi[idx], "grain_r": model.s * r0_g,
+        "T": law.temperature(U), "H": law.H(U), "liquid_fraction": law.liquid_fraction(U),
+        "grain_energy_error": err[idx],
+        "march_xi": xi, "march_T_max": T_max, "march_liquid_fraction": lam_avg,
+        "march_energy_error": err,
+    }
+    info = {"grain_model": hs.model, "element": hs.element if hs.model == "fem" else "FD",
+            "nr": int(model.s.size - 1) if hs.model == "fd" else int(
+                getattr(model, "vertices", model.s).size - 1),
+            "mesh": hs.mesh, "melting": hs.melting, "splitting": hs.splitting,
+            "scheme": hs.scheme, "steps": int(nsteps), "nonlinear_iterations": int(iters),
+            "r0_grain": r0_g, "rho_grain": rho_g, "alpha": alpha,
+            "tau_total": float(dtau.sum()), "grain_seconds": time.perf_counter() - t0,
+            "ndofs": int(model.s.size)}
+    if not math.isfinite(errmax):
+        raise NumericalError("the energy ledger is not finite")
+    return GrainMarch(arrays=arrays, info=info)

@@ -1,0 +1,184 @@
+"""The coupled bulk + grain march: ledger, melting, grid convergence, thesis numbers."""
+
+import warnings
+
+import numpy as np
+import pytest
+
+import femhotspot as fh
+from femhotspot import HMX
+from femhotspot.bulk import integrate_bulk
+from femhotspot.compare import compare
+from femhotspot.params import RunConfig, apply_overrides
+
+TM = HMX.grain.Tm
+
+
+@pytest.fixture(scope="module")
+def sub_fe():
+    return fh.solve_wave(D=748.2, grain="fem", element="P1", nr=100)
+
+
+def test_summary_has_grain_fields(sub_fe):
+    s = sub_fe.summary()
+    for k in ("T_peak", "xi_T_peak", "liquid_fraction_max", "energy_error_max"):
+        assert np.isfinite(s[k])
+    assert s["T_peak"] == sub_fe.T.max()          # the peak station is stored exactly
+    assert sub_fe.T.shape == (sub_fe.grain_xi.size, sub_fe.grain_r.size)
+    assert sub_fe.grain_r[0] == 0 and np.isclose(sub_fe.grain_r[-1], sub_fe.r0[0])
+    assert np.all(np.diff(sub_fe.grain_xi) < 0) and sub_fe.grain_xi[0] == 0.0
+
+
+@pytest.mark.parametrize("element", ["P1", "P2"])
+def test_fe_ledger_closes_to_1e8(element):
+    r = fh.solve_wave(D=748.2, grain="fem", element=element, nr=100)
+    # exact deposits + conservative stages: only round-off remains (~1e-14)
+    assert r.summary()["energy_error_max"] < 1e-8
+    avg = 3 * np.trapezoid(r.H * r.grain_r[None, :] ** 2, r.grain_r, axis=1) / r.grain_r[-1] ** 3
+    bulk = HMX.solid.Cv * (np.interp(-r.grain_xi, -r.xi, r.T_bulk) - HMX.solid.Ts0)
+    # an independent quadrature of the stored field agrees to its own O(h^2) accuracy
+    assert np.max(np.abs(avg - bulk) / bulk) < 2e-2
+
+
+def test_fd_ledger_error_is_second_order():
+    # The FD Laplacian conserves sum c_j u_j, c_j = j^2 h^3, not the r^2-integral of the
+    # field: the ledger error is O(h^2) and concentrated near the contact.
+    sol = integrate_bulk(D=748.2)
+    from femhotspot.coupling import march
+    from femhotspot.params import HotspotNumerics
+
+    errs = []
+    for nr in (50, 100, 200):
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", fh.EnergyLedgerWarning)
+            g = march(sol, HotspotNumerics(model="fd", nr=nr))
+        errs.append(g.arrays["march_energy_error"].max())
+    ratios = np.array(errs[:-1]) / np.array(errs[1:])
+    assert np.all(np.abs(ratios - 4.0) < 0.5), errs
+
+
+def test_fd_warns_about_ledger():
+    with pytest.warns(fh.EnergyLedgerWarning, match="FD"):
+        fh.solve_wave(D=748.2, grain="fd", nr=50)
+
+
+def test_melting_holds_tm_on_the_plateau(sub_fe):
+    lam, T = sub_fe.liquid_fraction, sub_fe.T
+    mushy = (lam > 0) & (lam < 1)
+    assert mushy.any()
+    assert np.all(T[mushy] == TM)
+    assert np.all(T[lam == 0] <= TM) and np.all(T[lam == 1] >= TM)
+    assert sub_fe.summary()["energy_error_max"] < 1e-12
+
+
+def test_melting_off():
+    r = fh.solve_wave(D=748.2, grain="fem", nr=100, melting=False)
+    assert np.all(r.liquid_fraction == 0) and r.summary()["liquid_fraction_max"] == 0
+    assert r.summary()["T_peak"] > TM
+
+
+def test_fe_and_fd_converge_to_the_same_peak():
+    cfg = apply_overrides(RunConfig(), ["wave.D=748.2"])
+    rows = compare(cfg, [50, 100, 200, 400])
+    spread = []
+    for nr in (50, 100, 200, 400):
+        t = [r.T_peak for r in rows if r.nr == nr]
+        spread.append(max(t) - min(t))
+    assert all(a > b for a, b in zip(spread, spread[1:])), spread
+    assert spread[-1] < 0.5
+    p1 = sorted((r.nr, r.T_peak) for r in rows if r.label == "FE P1")
+    e = [abs(t - p1[-1][1]) for _, t in p1[:-1]]
+    assert 1.6 < np.log2(e[0] / e[1]) < 2.4   # P1 converges at second order here
+
+
+def test_grain_starts_at_head_temperature():
+    r = fh.solve_wave(D=3500.0, grain="fem", nr=50)
+    assert np.allclose(r.T[0], r.T_bulk[0])     # post-shock temperature
+    assert r.T_bulk[0] > 330
+
+
+def test_result_round_trip(tmp_path, sub_fe):
+    p = tmp_path / "r.npz"
+    sub_fe.save(p)
+    back = fh.WaveResult.load(p)
+    for name in ("xi", "T", "H", "liquid_fraction", "march_T_max", "rc"):
+        assert np.array_equal(getattr(back, name), getattr(sub_fe, name))
+    assert back.summary() == sub_fe.summary()
+    assert back.config == sub_fe.config
+
+
+def test_lie_and_strang_agree_in_time():
+    a = fh.solve_wave(D=748.2, grain="fem", nr=50, splitting="strang").summary()["T_peak"]
+    b = fh.solve_wave(D=748.2, grain="fem", nr=50, splitting="lie").summary()["T_peak"]
+    c = fh.solve_wave(D=748.2, grain="fem", nr=50, splitting="lie", dT_step=1.0,
+                      scheme="euler").summary()["T_peak"]
+    assert abs(a - b) < 1.5 and abs(a - c) < 1.5
+
+
+@pytest.mark.parametrize("kw,match", [
+    ({"grain": "fvm"}, "hotspot.model"),
+    ({"grain": "fem", "element": "Q1"}, "hotspot.element"),
+    ({"grain": "fem", "nr": 1}, "hotspot.nr"),
+    ({"grain": "fem", "variant": "listing"}, "listing"),
+    ({"grain": "fem", "dT_step": -1.0}, "hotspot.dT_step"),
+    ({"grain": "fem", "bogus": 1}, "grain-model options"),
+])
+def test_bad_grain_options(kw, match):
+    with pytest.raises(ValueError, match=match):
+        fh.solve_wave(D=800.0, **kw)
+
+
+# ------------------------------------------------------------------- thesis
+# MODEL.md section 8: the thesis' 970.3 K is what its listing computes (970.2 K under
+# Octave, Nr = 100). Our corrected model differs in three known ways, each quantified in
+# docs/validation.md: the listing's centre node uses T'' instead of 3 T'' and deposits
+# unscaled nodal sources (our FD with variant="listing" at the listing's grid, 99
+# intervals, runs 3.4 K hotter than the corrected FD), and it freezes the sources over
+# steps that grow with the step count (the remaining ~4.5 K). The tolerances below are
+# those decompositions, not fits.
+@pytest.fixture(scope="module")
+def listing_runs():
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", fh.EnergyLedgerWarning)
+        return {D: fh.solve_wave(D=D, grain="fd", nr=99, variant="listing")
+                for D in (748.2, 3500.0)}
+
+
+def test_peak_106_against_thesis(sub_fe, listing_runs):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", fh.EnergyLedgerWarning)
+        corrected = fh.solve_wave(D=748.2, grain="fd", nr=99).summary()["T_peak"]
+    listing = listing_runs[748.2].summary()["T_peak"]
+    assert 2.0 < listing - corrected < 5.0        # centre node and deposit of the listing
+    assert 0.0 < 970.3 - listing < 6.0             # its step-frozen sources
+    assert abs(sub_fe.summary()["T_peak"] - 970.3) < 0.01 * 970.3
+
+
+def test_melting_lowers_peak_by_about_100K(sub_fe):
+    nomelt = fh.solve_wave(D=748.2, grain="fem", nr=100, melting=False).summary()["T_peak"]
+    drop = nomelt - sub_fe.summary()["T_peak"]
+    # thesis 100.4 K; ours 100.8 K at nr = 100 and 100.3 K at nr = 400 (grid error 0.5 K)
+    assert abs(drop - 100.4) < 1.0
+
+
+def test_liquid_fraction_106(sub_fe):
+    lam = sub_fe.summary()["liquid_fraction_max"]
+    # thesis ~0.0038; the nodal enthalpy front is first order: 0.00384 at nr = 100,
+    # 0.00400 at nr = 400, so a 5 % band is our own grid error at nr = 100
+    assert abs(lam - 0.0038) < 0.05 * 0.0038
+
+
+def test_omega_01_stays_below_melting():
+    r = fh.solve_wave(D=748.2, omega=0.1, grain="fem", nr=100)
+    assert r.summary()["T_peak"] < TM                # Section 4.4.4.3
+    assert r.summary()["liquid_fraction_max"] == 0.0
+
+
+def test_supersonic_hot_spot_and_the_listing_energy_loss(listing_runs):
+    ours = fh.solve_wave(D=3500.0, grain="fem", nr=100).summary()
+    lst = listing_runs[3500.0].summary()
+    # thesis: "around 2700 K", range up to 2885 K; the listing's sources lose energy
+    # (divided by the post-shock density ratio) and its ledger shows it
+    assert 2700 < lst["T_peak"] < 2885
+    assert lst["energy_error_max"] > 0.08 and ours["energy_error_max"] < 1e-12
+    assert ours["T_peak"] > lst["T_peak"]
