@@ -22,7 +22,8 @@ dt = dxi / v, i.e. dtau = alpha dt / r0^2 with alpha = k / (rho_g Cv):
 Step sizes adapt to the source: starting from the bulk solver's own steps, a step is
 split until the compaction heat it adds at the hot spot, dE_c / (Cv s_h^3), is below
 ``dT_step`` kelvin, its diffusion time is below 0.1 s_h^2 (a tenth of the hot spot's
-own conduction time) and s_h^3 grows by less than 5 %.
+own conduction time) and s_h^3 grows by less than 5 %; ``HotspotNumerics.refine``
+then splits every step uniformly (for time-convergence studies).
 
 The energy ledger compares, after every step, the sphere-averaged grain enthalpy
 (3 / r0^3) integral r^2 H dr with the bulk thermal energy Cv (T_bulk - Ts0), both per
@@ -98,7 +99,7 @@ def march_grid(sol: BulkSolution, hs: HotspotNumerics, tau_scale: float
             np.ones_like(pmid)])
         nsub = np.ceil(need - 1e-9).astype(int)
         if np.all(nsub <= 1):
-            return xi, q
+            break
         if nsub.sum() > MAX_STEPS:
             raise InputError(f"the grain march would need {nsub.sum()} steps (> {MAX_STEPS});"
                              " raise hotspot.dT_step")
@@ -106,7 +107,14 @@ def march_grid(sol: BulkSolution, hs: HotspotNumerics, tau_scale: float
         for a, b, m in zip(xi[:-1], xi[1:], nsub):
             pieces.append(a + (b - a) * np.arange(1, m + 1) / m)
         xi = np.concatenate(pieces)
-    return xi, _quantities(sol, xi)
+    else:
+        q = _quantities(sol, xi)
+    if hs.refine > 1:
+        m = hs.refine
+        xi = np.concatenate([xi[:1]] + [a + (b - a) * np.arange(1, m + 1) / m
+                                        for a, b in zip(xi[:-1], xi[1:])])
+        q = _quantities(sol, xi)
+    return xi, q
 
 
 def march(sol: BulkSolution, hs: HotspotNumerics, progress: bool = False,

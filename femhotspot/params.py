@@ -320,6 +320,9 @@ class HotspotNumerics(_Validated):
     dT_step : float
         Largest temperature rise the compaction source may add at the hot spot in
         one step [K].
+    refine : int
+        Split every step of the march into this many equal steps (time-convergence
+        studies) [-].
     nonlinear_tol : float
         Relative residual of the enthalpy solve at each stage [-].
     n_store : int
@@ -346,6 +349,7 @@ class HotspotNumerics(_Validated):
     splitting: str = _c("strang", ("strang", "lie"), "operator splitting")
     scheme: str = _c("trbdf2", ("trbdf2", "euler"), "time scheme")
     dT_step: float = _p(5.0, "K", 0, 1e4, "", "source rise per step")
+    refine: int = _p(1, "-", 1, 1000, "", "uniform step refinement", lo_open=False)
     nonlinear_tol: float = _p(1e-12, "-", 0, 1e-3, "", "enthalpy solve tolerance")
     n_store: int = _p(400, "-", 2, 10**7, "", "stored xi stations", lo_open=False)
     ledger_warn: float = _p(1e-6, "-", 0, 1, "", "ledger warning threshold")
@@ -355,7 +359,7 @@ class HotspotNumerics(_Validated):
         if self.variant == "listing" and self.model != "fd":
             raise InputError("hotspot.variant = 'listing' reproduces the thesis' finite "
                              "differences; use it with hotspot.model = 'fd'")
-        for name in ("nr", "n_store"):
+        for name in ("nr", "n_store", "refine"):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int):
                 raise InputError(f"hotspot.{name} must be an integer, got {value!r}")

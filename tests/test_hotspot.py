@@ -107,6 +107,26 @@ def test_result_round_trip(tmp_path, sub_fe):
     assert back.config == sub_fe.config
 
 
+def test_time_convergence_of_the_split_march():
+    # Halving every step: Lie splitting is first order; Strang + TR-BDF2 is second
+    # order on smooth problems, but the kinks of T(H) at the melting plateau bring its
+    # observed order here down to ~1.5, with an error 100 times smaller than Lie's.
+    sol = integrate_bulk(D=748.2)
+    from femhotspot.coupling import march
+    from femhotspot.params import HotspotNumerics
+
+    def peak(**kw):
+        return march(sol, HotspotNumerics(nr=50, **kw)).arrays["march_T_max"].max()
+
+    s = [peak(refine=m) for m in (1, 2, 4)]
+    lie = [peak(refine=m, splitting="lie") for m in (1, 2, 4, 8)]
+    d = np.abs(np.diff(lie))
+    assert np.all(np.abs(d[:-1] / d[1:] - 2.0) < 0.3)      # Lie: first order
+    assert abs(s[1] - s[0]) < 0.01 and abs(s[2] - s[1]) < abs(s[1] - s[0])
+    assert abs(s[1] - s[0]) < d[0] / 50
+    assert abs(lie[-1] - s[-1]) < 2 * d[-1]
+
+
 def test_lie_and_strang_agree_in_time():
     a = fh.solve_wave(D=748.2, grain="fem", nr=50, splitting="strang").summary()["T_peak"]
     b = fh.solve_wave(D=748.2, grain="fem", nr=50, splitting="lie").summary()["T_peak"]
