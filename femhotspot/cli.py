@@ -163,6 +163,69 @@ def _nr_list(text: str) -> list[int]:
     return vals
 
 
+def _companion(result):
+    """The same wave with melting switched the other way (for the Figure 4.13 pair)."""
+    import dataclasses
+
+    from .solve import solve
+
+    cfg = result.config
+    hs = dataclasses.replace(cfg.hotspot, melting=not cfg.hotspot.melting)
+    return solve(dataclasses.replace(cfg, hotspot=hs))
+
+
+def _finish(args, result, names: list[str]) -> None:
+    if args.json:
+        _print_json(result.summary())
+    elif not args.quiet:
+        s = result.summary()
+        print(f"femhotspot: D = {s['D']:.4f} m/s, up = {s['up']:.4f} m/s "
+              f"({'supersonic' if s['supersonic'] else 'subsonic'}), "
+              f"zone {s['zone_length'] * 1e3:.4f} mm, rc_end {s['rc_end'] * 1e6:.4f} um, "
+              f"T_bulk_end {s['T_bulk_end']:.2f} K")
+        if "T_peak" in s:
+            print(f"  hot spot: T_peak {s['T_peak']:.2f} K at xi = {s['xi_T_peak'] * 1e3:.4f} mm, "
+                  f"liquid fraction {s['liquid_fraction_max']:.5f}, "
+                  f"ledger error {s['energy_error_max']:.1e}")
+        print(f"  wrote {args.out}/: {', '.join(names)}")
+
+
+def _formats(args) -> tuple[str, ...]:
+    return ("png", "pdf") if args.pdf else ("png",)
+
+
+def _cmd_run(args: argparse.Namespace) -> int:
+    from .io import OutputFolder, export_result
+    from .solve import solve
+
+    cfg = _config(args)
+    out = OutputFolder(args.out, force=args.force)
+    out.check()
+    result = solve(cfg, progress=not args.quiet)
+    companion = _companion(result) if result.has_grain and not args.no_figures else None
+    with out as tmp:
+        names = export_result(result, tmp, _formats(args), companion,
+                              figures=not args.no_figures)
+    _finish(args, result, names)
+    return EXIT_OK
+
+
+def _cmd_export(args: argparse.Namespace) -> int:
+    from .io import OutputFolder, export_result
+    from .result import WaveResult
+
+    out = OutputFolder(args.out, force=args.force)
+    result = WaveResult.load(args.result)
+    out.check()
+    companion = (_companion(result) if result.has_grain and result.config is not None
+                 and not args.no_figures else None)
+    with out as tmp:
+        names = export_result(result, tmp, _formats(args), companion,
+                              figures=not args.no_figures)
+    _finish(args, result, names)
+    return EXIT_OK
+
+
 def _cmd_compare(args: argparse.Namespace) -> int:
     from . import compare as cmpmod
     from .io import OutputFolder, atomic_write_text
@@ -235,6 +298,23 @@ def build_parser() -> argparse.ArgumentParser:
     h.add_argument("--force", action="store_true", help="replace an existing folder")
     h.add_argument("--quiet", action="store_true", help="print nothing on success")
     h.set_defaults(func=_cmd_hugoniot)
+
+    r = sub.add_parser("run", help="solve a wave and its hot spots; write results, "
+                                   "ParaView files and figures (the main job)")
+    _add_run_options(r, "femhotspot-run")
+    r.add_argument("--pdf", action="store_true", help="figures as PDF too")
+    r.add_argument("--no-figures", action="store_true", help="skip the figures")
+    r.set_defaults(func=_cmd_run)
+
+    x = sub.add_parser("export", help="re-export a saved result.npz")
+    x.add_argument("result", metavar="RESULT.npz")
+    x.add_argument("--out", required=True, metavar="DIR", help="output folder")
+    x.add_argument("--force", action="store_true", help="replace an existing output folder")
+    x.add_argument("--pdf", action="store_true", help="figures as PDF too")
+    x.add_argument("--no-figures", action="store_true", help="skip the figures")
+    x.add_argument("--json", action="store_true", help="print the summary as JSON")
+    x.add_argument("--quiet", action="store_true", help="print nothing on success")
+    x.set_defaults(func=_cmd_export)
 
     c = sub.add_parser("compare", help="FE P1, FE P2 and FD on refined radial grids")
     _add_run_options(c, "femhotspot-compare")

@@ -90,7 +90,7 @@ def compare(config: RunConfig, nrs: list[int], models=MODELS,
     if progress:
         from tqdm import tqdm
 
-        it = tqdm(runs, desc="compare", unit="run")
+        it = tqdm(runs, desc="compare", unit="run", delay=1.0)
     rows = []
     for (label, model, element), nr in it:
         hs = dataclasses.replace(config.hotspot, model=model, element=element, nr=nr,

@@ -186,7 +186,8 @@ def march(sol: BulkSolution, hs: HotspotNumerics, progress: bool = False,
     if progress:
         from tqdm import tqdm
 
-        steps = tqdm(steps, desc=f"grain {model.name}", unit="step", leave=False)
+        # shown only if the march takes longer than a second
+        steps = tqdm(steps, desc=f"grain {model.name}", unit="step", leave=False, delay=1.0)
     for k in steps:
         if s_h[k] != last_sh:
             prof = model.deposit_profile(min(float(s_h[k]), 1.0))
@@ -217,13 +218,15 @@ def march(sol: BulkSolution, hs: HotspotNumerics, progress: bool = False,
     idx = np.array(sorted(stored))
     U = np.array([stored[i] for i in idx])
     errmax = float(err.max())
-    if errmax > hs.ledger_warn:
-        why = (" (expected for finite differences: their Laplacian conserves a different "
-               "weighting than the sphere integral, an O(h^2) drift; see grain/fd.py)"
+    limit, key = ((hs.ledger_warn_fd, "ledger_warn_fd") if hs.model == "fd"
+                  else (hs.ledger_warn, "ledger_warn"))
+    if errmax > limit:
+        why = (" (finite differences: their Laplacian conserves a different weighting than "
+               "the sphere integral, an O(h^2) drift; refine nr; see grain/fd.py)"
                if hs.model == "fd" and hs.variant == "corrected" else "")
         warnings.warn(EnergyLedgerWarning(
             f"{model.name}: the grain energy departs from the bulk thermal energy by up to "
-            f"{errmax:.3e} (relative) > hotspot.ledger_warn = {hs.ledger_warn:g}{why}"),
+            f"{errmax:.3e} (relative) > hotspot.{key} = {limit:g}{why}"),
             stacklevel=stacklevel)
     arrays = {
         "grain_xi": xi[idx], "grain_r": model.s * r0_g,

@@ -328,7 +328,10 @@ class HotspotNumerics(_Validated):
     n_store : int
         Number of xi stations at which the grain field is stored (plus the peak).
     ledger_warn : float
-        Largest relative energy-ledger error before a warning [-].
+        Largest relative energy-ledger error of the FE model before a warning [-].
+    ledger_warn_fd : float
+        The same for the FD model, whose ledger error is O(h^2) by construction
+        (8.7e-4 at nr = 100 for the 106 m/s wave) [-].
     variant : str
         ``"corrected"`` (default) or ``"listing"``: the finite-difference model with the
         Appendix 3 listing's own choices (centre node T'' instead of 3 T'', unscaled
@@ -352,7 +355,8 @@ class HotspotNumerics(_Validated):
     refine: int = _p(1, "-", 1, 1000, "", "uniform step refinement", lo_open=False)
     nonlinear_tol: float = _p(1e-12, "-", 0, 1e-3, "", "enthalpy solve tolerance")
     n_store: int = _p(400, "-", 2, 10**7, "", "stored xi stations", lo_open=False)
-    ledger_warn: float = _p(1e-6, "-", 0, 1, "", "ledger warning threshold")
+    ledger_warn: float = _p(1e-6, "-", 0, 1, "", "ledger warning threshold (FE)")
+    ledger_warn_fd: float = _p(1e-2, "-", 0, 1, "", "ledger warning threshold (FD)")
     variant: str = _c("corrected", ("corrected", "listing"), "model variant")
 
     def __post_init__(self) -> None:

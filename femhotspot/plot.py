@@ -13,7 +13,9 @@ import numpy as np
 
 from .io import atomic_write_bytes
 
-__all__ = ["save_figure", "hugoniot_figure", "convergence_figure"]
+__all__ = ["save_figure", "hugoniot_figure", "convergence_figure", "bulk_figure",
+           "heating_figure", "radii_figure", "grain_field_figure", "melting_figure",
+           "run_figures"]
 
 
 def _plt():
@@ -92,3 +94,129 @@ def convergence_figure(rows, path: str | Path, title: str = "") -> None:
     if title:
         fig.suptitle(title)
     save_figure(fig, path)
+
+
+def _xi_mm(r):
+    return r.xi * 1e3
+
+
+def _case(r) -> str:
+    return f"phi0 = {r.phi0:g}, D = {r.D:.1f} m/s, up = {r.up:.1f} m/s, Omega = {r.omega:g}"
+
+
+def bulk_figure(r, path: str | Path) -> None:
+    """Figures 4.7 / 4.10: (a) phi and phit, (b) Ps, (c) rhos, (d) u, (e) nc, (f) T_bulk."""
+    plt = _plt()
+    fig, ax = plt.subplots(3, 2, figsize=(10, 10), sharex=True)
+    x = _xi_mm(r)
+    a = ax.ravel()
+    a[0].plot(x, r.phi, "k-", label="phi")
+    a[0].plot(x, r.phit, "r--", label="phit (no-load)")
+    a[0].set_ylabel("volume fraction [-]")
+    a[0].legend()
+    a[1].plot(x, r.Ps * 1e-6, "k-")
+    a[1].set_ylabel("solid pressure Ps [MPa]")
+    a[2].plot(x, r.rhos, "k-")
+    a[2].set_ylabel("solid density [kg/m$^3$]")
+    a[3].plot(x, r.u, "k-")
+    a[3].set_ylabel("particle velocity u [m/s]")
+    a[4].plot(x, r.nc, "k-")
+    a[4].set_ylabel("localization centres nc [1/m$^3$]")
+    a[5].plot(x, r.T_bulk, "k-")
+    a[5].set_ylabel("bulk temperature [K]")
+    for k, axk in enumerate(a):
+        axk.set_title(f"({'abcdef'[k]})", loc="left")
+        axk.grid(alpha=0.3)
+    for axk in ax[-1]:
+        axk.set_xlabel("xi [mm]")
+    fig.suptitle(f"bulk wave structure: {_case(r)}")
+    save_figure(fig, path)
+
+
+def heating_figure(r, path: str | Path) -> None:
+    """Figures 4.8 / 4.12: compaction and compressive heating rates per unit volume."""
+    plt = _plt()
+    fig, a = plt.subplots(figsize=(7, 4.5))
+    x = _xi_mm(r)
+    floor = 1e-12 * max(r.S_compaction.max(), 1.0)
+    a.semilogy(x, np.maximum(r.S_compaction, floor), "k-", label="compaction dissipation")
+    a.semilogy(x, np.maximum(np.abs(r.S_compression), floor), "r--",
+               label="compression (thermal part)")
+    a.semilogy(x, np.maximum(np.abs(r.S_compression_work), floor), "b:",
+               label="compressive work (listing)")
+    a.set_xlabel("xi [mm]")
+    a.set_ylabel("heating rate [W/m$^3$]")
+    a.set_ylim(bottom=max(floor, 1e-6 * r.S_compaction.max()))
+    a.legend()
+    a.grid(alpha=0.3, which="both")
+    a.set_title(_case(r), fontsize=9)
+    save_figure(fig, path)
+
+
+def radii_figure(r, path: str | Path) -> None:
+    """Figures 4.9a / 4.11a: grain radius R, localization-sphere r0 and hot-spot rc."""
+    plt = _plt()
+    fig, a = plt.subplots(figsize=(7, 4.5))
+    x = _xi_mm(r)
+    a.plot(x, r.R * 1e6, "k-", label="grain radius R")
+    a.plot(x, r.r0 * 1e6, "b--", label="localization sphere r0")
+    a.plot(x, r.rc * 1e6, "r-", label="localization centre rc")
+    a.set_xlabel("xi [mm]")
+    a.set_ylabel("radius [um]")
+    a.legend()
+    a.grid(alpha=0.3)
+    a.set_title(_case(r), fontsize=9)
+    save_figure(fig, path)
+
+
+def grain_field_figure(r, path: str | Path, title: str = "") -> None:
+    """Figures 4.9b / 4.11b: grain temperature over xi and radius."""
+    plt = _plt()
+    fig, a = plt.subplots(figsize=(8, 4.5))
+    _grain_panel(a, r, fig)
+    a.set_title(title or _case(r), fontsize=9)
+    save_figure(fig, path)
+
+
+def _grain_panel(a, r, fig, vmax=None):
+    pc = a.pcolormesh(r.grain_xi * 1e3, r.grain_r * 1e6, r.T.T, shading="gouraud",
+                      cmap="inferno", vmin=min(r.T.min(), r.T_bulk[0]), vmax=vmax)
+    fig.colorbar(pc, ax=a, label="grain temperature [K]")
+    a.set_xlabel("xi [mm]")
+    a.set_ylabel("r (0 = contact) [um]")
+    i = int(np.argmax(r.march_T_max))
+    a.annotate(f"peak {r.march_T_max[i]:.1f} K", (r.march_xi[i] * 1e3, 0),
+               xytext=(0.02, 0.9), textcoords="axes fraction", color="w",
+               arrowprops={"arrowstyle": "->", "color": "w"})
+
+
+def melting_figure(without, with_, path: str | Path) -> None:
+    """Figure 4.13: grain temperature (a) without and (b) with melting."""
+    plt = _plt()
+    fig, (a, b) = plt.subplots(2, 1, figsize=(8, 8), sharex=True)
+    vmax = max(without.T.max(), with_.T.max())
+    _grain_panel(a, without, fig, vmax)
+    a.set_title("(a) without melting", loc="left")
+    _grain_panel(b, with_, fig, vmax)
+    b.set_title(f"(b) with melting (Tm = {with_.config.grain.Tm:g} K)"
+                if with_.config is not None else "(b) with melting", loc="left")
+    fig.suptitle(f"{_case(with_)}; peak drop "
+                 f"{without.march_T_max.max() - with_.march_T_max.max():.1f} K")
+    save_figure(fig, path)
+
+
+def run_figures(r, folder: Path, formats=("png",), companion=None) -> list[str]:
+    """All figures of one run; returns the file names written."""
+    written = []
+    for fmt in formats:
+        jobs = [(f"bulk.{fmt}", bulk_figure, (r,)), (f"heating.{fmt}", heating_figure, (r,)),
+                (f"radii.{fmt}", radii_figure, (r,))]
+        if r.has_grain:
+            jobs.append((f"grain_temperature.{fmt}", grain_field_figure, (r,)))
+            if companion is not None:
+                pair = (companion, r) if r.config.hotspot.melting else (r, companion)
+                jobs.append((f"melting.{fmt}", melting_figure, pair))
+        for name, fn, a in jobs:
+            fn(*a, folder / name)
+            written.append(name)
+    return written

@@ -57,9 +57,15 @@ def test_fd_ledger_error_is_second_order():
     assert np.all(np.abs(ratios - 4.0) < 0.5), errs
 
 
-def test_fd_warns_about_ledger():
+def test_ledger_warnings():
     with pytest.warns(fh.EnergyLedgerWarning, match="FD"):
-        fh.solve_wave(D=748.2, grain="fd", nr=50)
+        fh.solve_wave(D=748.2, grain="fd", nr=20)            # 2e-2 > ledger_warn_fd
+    with pytest.warns(fh.EnergyLedgerWarning, match="ledger_warn_fd = 1e-05"):
+        fh.solve_wave(D=748.2, grain="fd", nr=100, ledger_warn_fd=1e-5)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", fh.EnergyLedgerWarning)
+        fh.solve_wave(D=748.2, grain="fd", nr=100)           # 8.7e-4: expected, quiet
+        fh.solve_wave(D=748.2, grain="fem", nr=50, ledger_warn=1e-13)
 
 
 def test_melting_holds_tm_on_the_plateau(sub_fe):

@@ -245,13 +245,13 @@ class RadialModel:
         ``scheme`` is ``"euler"`` (backward Euler) or ``"trbdf2"`` (TR-BDF2 with
         gamma = 2 - sqrt(2): L-stable, second order, both stages with the same
         coefficient).  If the enthalpy solve of a stage fails, the step is retried as
-        two half steps (up to 8 halvings) before the failure is reported.
+        two half steps (up to 6 halvings) before the failure is reported.
         Returns (u, nonlinear iterations).
         """
         try:
             return self._step(u, dtau, law, scheme, tol, where)
         except NumericalError:
-            if depth >= 8:
+            if depth >= 6:
                 raise
             u1, n1 = self.step(u, 0.5 * dtau, law, scheme, tol, where, depth + 1)
             u2, n2 = self.step(u1, 0.5 * dtau, law, scheme, tol, where, depth + 1)

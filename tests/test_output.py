@@ -1,0 +1,214 @@
+"""What users touch: the run command, its files (meshio and ParaView), config, bad input."""
+
+import json
+import os
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import meshio
+import numpy as np
+import pytest
+
+import femhotspot as fh
+from femhotspot.cli import main
+from femhotspot.io import VTU_BULK_ARRAYS, VTU_GRAIN_ARRAYS
+
+PVPYTHON = shutil.which("pvpython")
+REQUIRE_PV = os.environ.get("FEMHOTSPOT_REQUIRE_PARAVIEW") == "1"
+PV_SCRIPT = Path(__file__).with_name("pv_check.py")
+
+
+@pytest.fixture(scope="module")
+def run_dir(tmp_path_factory):
+    """The main job exactly as README runs it (defaults: D = 748.2 m/s, FE P1, melting)."""
+    base = tmp_path_factory.mktemp("run")
+    out = base / "femhotspot-run"
+    r = subprocess.run([sys.executable, "-m", "femhotspot.cli", "run", "--quiet"], cwd=base,
+                       capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    assert r.stdout == "" and r.stderr == ""
+    return out
+
+
+def test_run_writes_every_file(run_dir):
+    for name in ("summary.json", "config.toml", "result.npz", "bulk.csv", "bulk.vtu",
+                 "grain.vtu", "grain_series.pvd", "bulk.png", "heating.png", "radii.png",
+                 "grain_temperature.png", "melting.png"):
+        assert (run_dir / name).stat().st_size > 0, name
+    assert not list(run_dir.parent.glob(".*partial"))      # no temporary leftovers
+    s = json.loads((run_dir / "summary.json").read_text())["summary"]
+    assert s["D"] == 748.2 and s["grain_model"] == "fem" and s["element"] == "P1"
+    assert 950 < s["T_peak"] < 980 and s["energy_error_max"] < 1e-8
+
+
+def test_bulk_csv(run_dir):
+    lines = (run_dir / "bulk.csv").read_text().splitlines()
+    head = lines[0].split(",")
+    assert head[0] == "xi [m]" and "T_bulk [K]" in head and "S_compaction [W/m3]" in head
+    data = np.loadtxt(run_dir / "bulk.csv", delimiter=",", skiprows=1)
+    res = fh.WaveResult.load(run_dir / "result.npz")
+    assert data.shape == (res.xi.size, len(head))
+    assert np.allclose(data[:, head.index("T_bulk [K]")], res.T_bulk, rtol=1e-9)
+
+
+def test_vtu_read_back_with_meshio(run_dir):
+    res = fh.WaveResult.load(run_dir / "result.npz")
+    b = meshio.read(run_dir / "bulk.vtu")
+    assert b.points.shape == (res.xi.size, 3)
+    assert np.array_equal(b.points[:, 0], res.xi)
+    assert set(VTU_BULK_ARRAYS) <= set(b.point_data)
+    for name in VTU_BULK_ARRAYS:
+        assert np.array_equal(b.point_data[name], getattr(res, name)), name
+    g = meshio.read(run_dir / "grain.vtu")
+    nx, nr = res.T.shape
+    assert g.points.shape == (nx * nr, 3) and g.cells_dict["quad"].shape == ((nx - 1) * (nr - 1), 4)
+    assert set(VTU_GRAIN_ARRAYS) <= set(g.point_data)
+    assert np.array_equal(g.point_data["T"].reshape(nx, nr), res.T)
+    assert g.points[:, 1].max() == res.grain_r[-1]        # metres
+    lam = g.point_data["liquid_fraction"]
+    assert 0.0 <= lam.min() <= lam.max() <= 1.0
+    prof = meshio.read(run_dir / "grain_series" / "profile_00000.vtu")
+    assert np.array_equal(prof.point_data["T"], res.T[0])
+
+
+def _pv(folder: Path, cwd: Path) -> dict:
+    r = subprocess.run([PVPYTHON, str(PV_SCRIPT), str(folder)], cwd=cwd,
+                       capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stdout + r.stderr
+    return json.loads(r.stdout.strip().splitlines()[-1])
+
+
+@pytest.mark.paraview
+def test_paraview_opens_every_file_from_another_folder(run_dir, tmp_path):
+    if PVPYTHON is None:
+        if REQUIRE_PV:
+            pytest.fail("pvpython is required (FEMHOTSPOT_REQUIRE_PARAVIEW=1): "
+                        "apt-get install python3-paraview")
+        pytest.skip("pvpython not installed (Debian: apt-get install python3-paraview)")
+    res = fh.WaveResult.load(run_dir / "result.npz")
+    # move the whole folder away and open it from yet another folder
+    moved = tmp_path / "moved" / "results"
+    shutil.copytree(run_dir, moved)
+    elsewhere = tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    out = _pv(moved, elsewhere)
+    b, g, s = out["bulk"], out["grain"], out["series"]
+    assert b["points"] == res.xi.size and b["cells"] == res.xi.size - 1
+    assert set(VTU_BULK_ARRAYS) <= set(b["arrays"])
+    assert np.isclose(b["arrays"]["T_bulk"][1], res.T_bulk.max())
+    assert np.isclose(b["arrays"]["phi"][1], res.phi[-1])
+    nx, nr = res.T.shape
+    assert g["points"] == nx * nr and g["cells"] == (nx - 1) * (nr - 1) and g["celltype"] == 9
+    assert np.isclose(g["arrays"]["T"][1], res.summary()["T_peak"])
+    assert g["arrays"]["liquid_fraction"] == [0.0, 1.0]
+    assert s["n"] == nx and s["points"] == nr
+    assert np.isclose(s["t1"], res.t[-1], rtol=1e-9) and s["t0"] == 0.0
+    assert np.isclose(s["arrays"]["T"][1], res.T[-1].max())
+
+
+def test_run_config_reproduces_summary(run_dir, tmp_path):
+    out = tmp_path / "again"
+    assert main(["run", "--config", str(run_dir / "config.toml"), "--out", str(out),
+                 "--quiet", "--no-figures"]) == 0
+    a = json.loads((run_dir / "summary.json").read_text())["summary"]
+    b = json.loads((out / "summary.json").read_text())["summary"]
+    assert a == b
+    assert (out / "config.toml").read_text() == (run_dir / "config.toml").read_text()
+
+
+def test_result_npz_round_trip(run_dir, tmp_path):
+    res = fh.WaveResult.load(run_dir / "result.npz")
+    res.save(tmp_path / "copy.npz")
+    back = fh.WaveResult.load(tmp_path / "copy.npz")
+    for f in ("xi", "phi", "T", "H", "liquid_fraction", "march_energy_error"):
+        assert np.array_equal(getattr(back, f), getattr(res, f))
+    assert back.summary() == res.summary() and back.config == res.config
+
+
+def test_export_re_exports(run_dir, tmp_path, capsys):
+    out = tmp_path / "exp"
+    assert main(["export", str(run_dir / "result.npz"), "--out", str(out), "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["T_peak"] > 900
+    assert (out / "bulk.csv").read_text() == (run_dir / "bulk.csv").read_text()
+    assert (out / "grain_series.pvd").read_text() == (run_dir / "grain_series.pvd").read_text()
+    assert (out / "melting.png").exists()
+
+
+def test_json_and_supersonic_run(tmp_path, capsys):
+    out = tmp_path / "ss"
+    assert main(["run", "--D", "3500", "--set", "hotspot.nr=30", "--out", str(out),
+                 "--json", "--no-figures"]) == 0
+    s = json.loads(capsys.readouterr().out)
+    assert s["supersonic"] and s["nr"] == 30 and s["T_peak"] > 2500
+
+
+def test_pdf_on_request(tmp_path):
+    out = tmp_path / "pdf"
+    assert main(["run", "--D", "3500", "--set", "hotspot.model='none'", "--out", str(out),
+                 "--quiet", "--pdf"]) == 0
+    assert (out / "bulk.pdf").read_bytes()[:4] == b"%PDF"
+    assert not (out / "grain.vtu").exists()
+
+
+# ----------------------------------------------------------------- bad input
+def _cli(args, cwd):
+    return subprocess.run([sys.executable, "-m", "femhotspot.cli", *args], cwd=cwd,
+                          capture_output=True, text=True)
+
+
+@pytest.mark.parametrize("args,match", [
+    (["--set", "hotspot.nrr=50"], "hotspot.nr"),
+    (["--set", "grain.Y=-1"], "grain.Y"),
+    (["--set", "hotspot.nr=1"], "hotspot.nr"),
+    (["--phi0", "0.5"], "phi0"),
+    (["--D", "-3"], "D"),
+    (["--up", "90"], "106.07"),
+    (["--set", "nonsense"], "section.key=value"),
+    (["--config", "missing.toml"], "does not exist"),
+])
+def test_bad_input_refused_before_anything_is_written(tmp_path, args, match):
+    r = _cli(["run", *args, "--out", "out"], tmp_path)
+    assert r.returncode == 2, r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1 and match in r.stderr
+    assert "Traceback" not in r.stderr
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_existing_folder_needs_force(tmp_path):
+    out = tmp_path / "keep"
+    out.mkdir()
+    (out / "mine.txt").write_text("earlier results")
+    r = _cli(["run", "--out", str(out), "--quiet"], tmp_path)
+    assert r.returncode == 2 and "--force" in r.stderr
+    assert (out / "mine.txt").read_text() == "earlier results"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["keep"]
+    r = _cli(["run", "--out", str(out), "--quiet", "--force", "--no-figures",
+              "--set", "hotspot.model='none'"], tmp_path)
+    assert r.returncode == 0 and not (out / "mine.txt").exists()
+    assert (out / "summary.json").exists()
+
+
+def test_unwritable_folder(tmp_path):
+    for target in ("/proc/femhotspot-out", str(tmp_path / "a_file" / "out")):
+        (tmp_path / "a_file").write_text("x")
+        r = _cli(["run", "--out", target, "--quiet"], tmp_path)
+        assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1
+        assert "Traceback" not in r.stderr
+
+
+def test_numerical_failure_exit_3(monkeypatch, tmp_path, capsys):
+    import importlib
+
+    solve_mod = importlib.import_module("femhotspot.solve")
+
+    def fail(*a, **k):
+        raise fh.IntegrationError("bulk integration failed near xi = -1e-3 m: test",
+                                  xi=-1e-3, message="test")
+
+    monkeypatch.setattr(solve_mod, "integrate_bulk", fail)
+    assert main(["run", "--out", str(tmp_path / "x"), "--quiet"]) == 3
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "xi = -1e-3 m" in err
+    assert not (tmp_path / "x").exists()
