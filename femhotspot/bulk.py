@@ -198,6 +198,11 @@ class BulkSolution:
     def state(self, xi: np.ndarray | float) -> np.ndarray:
         """Dense-output state (5, n) at positions ``xi`` [m] (SciPy's continuous extension)."""
         xs = np.atleast_1d(np.asarray(xi, float)) / self.scales.length
+        lo, hi = float(self.xi_star[-1]), 0.0
+        slack = 1e-9 * abs(lo)
+        if np.any(xs < lo - slack) or np.any(xs > hi + slack):
+            raise InputError(f"xi outside the integrated wave [{self.xi_end:.6g}, 0] m")
+        xs = np.clip(xs, lo, hi)   # metres -> L units may move the ends by an ulp
         out = np.empty((5, xs.size))
         done = np.zeros(xs.size, bool)
         for lo, hi, sol in self._segments:  # lo > hi: xi* decreases along the wave

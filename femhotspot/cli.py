@@ -226,6 +226,154 @@ def _cmd_export(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+SWEEP_AXES = ("up", "D", "phi0", "omega", "muc", "R0")
+
+
+def _cmd_sweep(args: argparse.Namespace) -> int:
+    from .io import atomic_write_text
+    from .params import load_config
+    from .sweep import make_cases, parse_axis, sweep
+
+    axes: dict = {}
+    for name in SWEEP_AXES:
+        text = getattr(args, f"ax_{name}")
+        if text is not None:
+            axes[name] = parse_axis(text)
+    for item in args.axis:
+        if "=" not in item:
+            raise InputError(f"--axis {item!r} must look like section.key=VALUES")
+        k, v = item.split("=", 1)
+        axes[k.strip()] = parse_axis(v)
+    if not axes:
+        raise InputError("sweep: give at least one axis (--up, --D, --phi0, --omega, --muc, "
+                         "--R0 or --axis section.key=VALUES)")
+    base = load_config(args.config, list(args.overrides))
+    cases = make_cases(axes, base, args.zip)      # validates every case before any work
+    executor, client = None, None
+    if args.scheduler:
+        try:
+            from dask.distributed import Client
+        except ImportError:
+            raise InputError("--scheduler needs Dask: pip install 'femhotspot[dask]'") from None
+        try:
+            client = Client(args.scheduler, timeout="20s")
+        except OSError as exc:
+            raise InputError(f"cannot reach the Dask scheduler {args.scheduler}: {exc}") from None
+        executor = client.get_executor()
+    elif args.workers and args.workers > 1:
+        executor = args.workers
+    root = Path(args.out)
+    manifest = {"axes": {k: [v.item() if hasattr(v, "item") else v for v in vals]
+                         for k, vals in axes.items()},
+                "zip": args.zip, "base": base.to_dict()}
+    mpath = root / "sweep.json"
+    if root.exists():
+        if not mpath.exists() and any(root.iterdir()) and not args.force:
+            raise InputError(f"{str(root)!r} exists and is not a sweep folder; choose another "
+                             "--out or pass --force")
+        if mpath.exists() and json.loads(mpath.read_text()) != manifest and not args.force:
+            raise InputError(f"{str(root)!r} holds a different sweep (other axes or base "
+                             "settings); choose another --out, or --force to add to it")
+    else:
+        from .io import OutputFolder
+
+        OutputFolder(root).check()
+        root.mkdir()
+    atomic_write_text(mpath, json.dumps(manifest, indent=2) + "\n")
+    try:
+        res = sweep(axes, base, executor=executor, zip=args.zip, folder=root,
+                    progress=not args.quiet)
+    finally:
+        if client is not None:
+            client.close()
+    res.to_csv(root / "summary.csv")
+    results = {}
+    if "omega" in axes:
+        from .result import WaveResult
+
+        for c in cases:
+            p = root / c.folder_name / "result.npz"
+            if p.exists():
+                results[c.folder_name] = WaveResult.load(p)
+    from .plot import sweep_figures
+
+    figs = sweep_figures(res.rows(), res.axis_columns(), root, results)
+    rows = res.rows()
+    if args.json:
+        _print_json({"rows": rows})
+    elif not args.quiet:
+        reused = sum(1 for r in res.records.values() if r.get("reused"))
+        print(f"sweep: {len(cases)} cases ({reused} reused), {len(res.failed)} failed; wrote "
+              f"{root}/summary.csv, {', '.join(figs)}")
+    if res.failed:
+        bad = [(c, res.records[c.key]) for c in res.failed]
+        numerical = any("InputError" not in r.get("error", "") for _, r in bad)
+        c, r = bad[0]
+        msg = (f"{len(bad)} of {len(cases)} sweep cases failed (see {root}/summary.csv); "
+               f"first: {c.folder_name}: {r.get('error', 'unknown')}")
+        if numerical:
+            raise NumericalError(msg)
+        raise InputError(msg)
+    return EXIT_OK
+
+
+def _cmd_fit_quasistatic(args: argparse.Namespace) -> int:
+    import dataclasses
+
+    import tomli_w
+
+    from . import quasistatic as qs
+    from .io import OutputFolder, atomic_write_text, write_csv
+
+    cols = qs.read_csv_columns(args.data)
+    out = OutputFolder(args.out, force=args.force)
+    if {"phi", "beta"} <= set(cols):
+        phi, beta = cols["phi"], cols["beta"]
+    elif {"applied_load", "transmitted_load", "height"} <= set(cols):
+        if args.mass is None or args.bore is None:
+            raise InputError("raw load data need --mass [kg] and --bore [m] (and --rhos)")
+        red = qs.reduce_loads(cols["applied_load"], cols["transmitted_load"],
+                              cols["height"], args.mass, args.bore, args.rhos)
+        phi, beta = red.phi, red.beta
+    else:
+        raise InputError(f"{args.data}: need columns phi,beta [Pa] or "
+                         "applied_load,transmitted_load,height [N, N, m]; found "
+                         f"{', '.join(cols)}")
+    out.check()
+    noload = None
+    fp, cf = args.fp, args.cf
+    if "phit" in cols:
+        nl = qs.fit_no_load(phi, cols["phit"])
+        noload = ((phi, cols["phit"]), nl)
+        fp = nl.fp if fp is None else fp
+        cf = nl.cf if cf is None else cf
+    from .params import HMX
+
+    fp = HMX.compaction.fp if fp is None else fp
+    cf = HMX.compaction.cf if cf is None else cf
+    fit = qs.fit_intergranular_stress(phi, beta, fp=fp, cf=cf)
+    from .plot import quasistatic_figure
+
+    with out as tmp:
+        atomic_write_text(tmp / "fit.json", json.dumps(dataclasses.asdict(fit), indent=2)
+                          + "\n")
+        comp = dataclasses.asdict(fit.compaction())
+        atomic_write_text(tmp / "compaction.toml",
+                          "# fitted by femhotspot fit-quasistatic; use with "
+                          "femhotspot run --config compaction.toml\n"
+                          + tomli_w.dumps({"compaction": comp}))
+        write_csv(tmp / "reduced.csv", {"phi": phi, "beta": beta}, {"beta": "Pa"})
+        quasistatic_figure(phi, beta, fit, tmp / "fit.png", noload)
+    if args.json:
+        _print_json(dataclasses.asdict(fit))
+    elif not args.quiet:
+        print(f"sigma0 = {fit.sigma0 * 1e-6:.4f} +- {fit.stderr_sigma0 * 1e-6:.4f} MPa, "
+              f"kappa = {fit.kappa:.5f} +- {fit.stderr_kappa:.5f}  (fp = {fit.fp:.4f}, "
+              f"cf = {fit.cf:.4f}, {fit.n} points, rms log residual {fit.rms_log:.3f})")
+        print(f"wrote {args.out}/fit.json, compaction.toml, reduced.csv, fit.png")
+    return EXIT_OK
+
+
 def _cmd_compare(args: argparse.Namespace) -> int:
     from . import compare as cmpmod
     from .io import OutputFolder, atomic_write_text
@@ -278,7 +426,15 @@ def build_parser() -> argparse.ArgumentParser:
                             "granular HMX.")
     p.add_argument("--version", action="version", version=f"femhotspot {__version__}")
     p.add_argument("--debug", action="store_true", help="show tracebacks on errors")
+    common = _Parser(add_help=False)
+    common.add_argument("--debug", action="store_true", help="show tracebacks on errors")
     sub = p.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+    _add = sub.add_parser
+
+    def add_parser(name, **kw):
+        return _add(name, parents=[common], **kw)
+
+    sub.add_parser = add_parser
 
     e = sub.add_parser("endstate", help="end state for a wave speed D or piston speed up")
     g = e.add_mutually_exclusive_group(required=True)
@@ -315,6 +471,42 @@ def build_parser() -> argparse.ArgumentParser:
     x.add_argument("--json", action="store_true", help="print the summary as JSON")
     x.add_argument("--quiet", action="store_true", help="print nothing on success")
     x.set_defaults(func=_cmd_export)
+
+    w = sub.add_parser("sweep", help="parametric sweep (Figures 4.14-4.17); resumable")
+    for name, unit in zip(SWEEP_AXES, ("m/s", "m/s", "-", "-", "kg/(m s)", "m")):
+        w.add_argument(f"--{name}", dest=f"ax_{name}", metavar="VALUES",
+                       help=f"{name} [{unit}]: a,b,c or START:STOP:COUNT")
+    w.add_argument("--axis", action="append", default=[], metavar="SECTION.KEY=VALUES",
+                   help="any other setting as an axis (repeatable)")
+    w.add_argument("--zip", action="store_true", help="take the axes side by side")
+    g = w.add_mutually_exclusive_group()
+    g.add_argument("--workers", type=int, default=1, help="local worker processes")
+    g.add_argument("--scheduler", metavar="tcp://HOST:PORT", help="a Dask scheduler")
+    w.add_argument("--config", metavar="FILE.toml", help="base configuration (TOML)")
+    w.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE",
+                   dest="overrides", help="override one base setting (repeatable)")
+    w.add_argument("--out", required=True, metavar="DIR", help="sweep folder (resumable)")
+    w.add_argument("--force", action="store_true",
+                   help="use a folder that holds something else")
+    w.add_argument("--json", action="store_true", help="print the rows as JSON")
+    w.add_argument("--quiet", action="store_true", help="no progress bar, no messages")
+    w.set_defaults(func=_cmd_sweep)
+
+    q = sub.add_parser("fit-quasistatic",
+                       help="fit sigma0, kappa (and fp, cf) to quasi-static compaction data")
+    q.add_argument("data", metavar="DATA.csv",
+                   help="columns phi,beta [Pa] (optional phit) or applied_load,"
+                        "transmitted_load,height [N, N, m]")
+    q.add_argument("--fp", type=float, help="free-pour fraction (default: fit or HMX)")
+    q.add_argument("--cf", type=float, help="slope of f(phi) (default: fit or HMX)")
+    q.add_argument("--mass", type=float, help="sample mass [kg] (raw loads)")
+    q.add_argument("--bore", type=float, help="bore diameter [m] (raw loads)")
+    q.add_argument("--rhos", type=float, default=1903.0, help="solid density [kg/m3]")
+    q.add_argument("--out", default="femhotspot-fit", metavar="DIR", help="output folder")
+    q.add_argument("--force", action="store_true", help="replace an existing output folder")
+    q.add_argument("--json", action="store_true", help="print the fit as JSON")
+    q.add_argument("--quiet", action="store_true", help="print nothing on success")
+    q.set_defaults(func=_cmd_fit_quasistatic)
 
     c = sub.add_parser("compare", help="FE P1, FE P2 and FD on refined radial grids")
     _add_run_options(c, "femhotspot-compare")

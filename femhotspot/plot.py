@@ -15,7 +15,7 @@ from .io import atomic_write_bytes
 
 __all__ = ["save_figure", "hugoniot_figure", "convergence_figure", "bulk_figure",
            "heating_figure", "radii_figure", "grain_field_figure", "melting_figure",
-           "run_figures"]
+           "run_figures", "sweep_figures", "quasistatic_figure"]
 
 
 def _plt():
@@ -220,3 +220,133 @@ def run_figures(r, folder: Path, formats=("png",), companion=None) -> list[str]:
             fn(*a, folder / name)
             written.append(name)
     return written
+
+
+def _groups(rows, axis, axes):
+    others = [a for a in axes if a != axis]
+    groups: dict = {}
+    for r in rows:
+        groups.setdefault(tuple(r.get(o) for o in others), []).append(r)
+    return others, groups
+
+
+def _label(others, key):
+    return ", ".join(f"{o} = {v:g}" if isinstance(v, float) else f"{o} = {v}"
+                     for o, v in zip(others, key)) or None
+
+
+def sweep_figures(rows, axes, folder: Path, results: dict | None = None) -> list[str]:
+    """Figures 4.14-4.17 from a sweep's tidy rows; returns the file names written.
+
+    For every numeric axis with several values: bulk end states and zone length
+    (4.14, 4.16 for phi0) and hot-spot measures (4.15) against it; for an ``omega``
+    axis with results at hand, the profiles along the wave (4.17).
+    """
+    plt = _plt()
+    written = []
+    ok = [r for r in rows if r["status"] == "ok"]
+    for axis in axes:
+        vals = [r[axis] for r in ok if isinstance(r.get(axis), (int, float))]
+        if len(set(vals)) < 2:
+            continue
+        others, groups = _groups(ok, axis, axes)
+        panels = [("D", "wave speed D [m/s]", 1.0, False),
+                  ("phi_end", "final phi [-]", 1.0, False),
+                  ("Ps_end", "final Ps [GPa]", 1e-9, False),
+                  ("rhos_end", "final rhos [kg/m$^3$]", 1.0, False),
+                  ("zone_length", "zone length [mm]", 1e3, True)]
+        fig, ax = plt.subplots(2, 3, figsize=(13, 7))
+        for k, (key, lab, scale, log) in enumerate(panels):
+            a = ax.ravel()[k]
+            for gkey, rs in groups.items():
+                rs = sorted(rs, key=lambda r: r[axis])
+                a.plot([r[axis] for r in rs], [r[key] * scale for r in rs], "o-",
+                       ms=3, label=_label(others, gkey))
+            a.set_xlabel(axis)
+            a.set_ylabel(lab)
+            if log:
+                a.set_yscale("log")
+            a.grid(alpha=0.3)
+        ax.ravel()[-1].axis("off")
+        if any(_label(others, g) for g in groups):
+            ax.ravel()[0].legend(fontsize=7)
+        fig.suptitle(f"bulk model against {axis} (Figures 4.14, 4.16)")
+        name = f"sweep_bulk_vs_{axis}.png"
+        save_figure(fig, folder / name)
+        written.append(name)
+        hot = [("S_compaction_max", "peak compaction heating [W/m$^3$]", True),
+               ("plastic_strain_end", "(rc/r0)$^3$ at the end [-]", False),
+               ("liquid_fraction_max", "liquid volume fraction [-]", False),
+               ("T_ratio", "T_peak / T_bulk_end [-]", False)]
+        fig, ax = plt.subplots(2, 2, figsize=(10, 7))
+        for a, (key, lab, log) in zip(ax.ravel(), hot):
+            for gkey, rs in groups.items():
+                rs = sorted(rs, key=lambda r: r[axis])
+                y = [(r["T_peak"] / r["T_bulk_end"]) if key == "T_ratio" else r[key]
+                     for r in rs]
+                a.plot([r[axis] for r in rs], y, "o-", ms=3, label=_label(others, gkey))
+            a.set_xlabel(axis)
+            a.set_ylabel(lab)
+            if log:
+                a.set_yscale("log")
+            a.grid(alpha=0.3)
+        if any(_label(others, g) for g in groups):
+            ax.ravel()[0].legend(fontsize=7)
+        fig.suptitle(f"localization against {axis} (Figure 4.15)")
+        name = f"sweep_hotspot_vs_{axis}.png"
+        save_figure(fig, folder / name)
+        written.append(name)
+    if results and "omega" in axes:
+        fig, ax = plt.subplots(2, 2, figsize=(11, 8))
+        for r in ok:
+            res = results.get(r["case"])
+            if res is None:
+                continue
+            lab = f"Omega = {r['omega']:g}"
+            x = res.xi * 1e3
+            ax[0, 0].plot(x, res.phi, label=lab)
+            ax[0, 1].semilogy(x, np.maximum(res.S_compaction, 1.0), label=lab)
+            ax[1, 0].plot(x, res.rc * 1e6, label=lab)
+            if res.has_grain:
+                ax[1, 1].plot(res.march_xi * 1e3, res.march_T_max, label=lab)
+        for a, lab in zip(ax.ravel(), ("phi [-]", "compaction heating [W/m$^3$]",
+                                        "rc [um]", "peak grain temperature [K]")):
+            a.set_xlabel("xi [mm]")
+            a.set_ylabel(lab)
+            a.grid(alpha=0.3)
+            a.legend(fontsize=7)
+        fig.suptitle("effect of Omega (Figure 4.17)")
+        save_figure(fig, folder / "sweep_omega_profiles.png")
+        written.append("sweep_omega_profiles.png")
+    return written
+
+
+def quasistatic_figure(phi, beta, fit, path: str | Path, noload=None) -> None:
+    """Figures 2.2/2.3-style: intergranular stress against %TMD with the fit (semilog),
+    and the no-load fraction against phi (Figure 2.4) when given."""
+    plt = _plt()
+    n = 2 if noload is not None else 1
+    fig, ax = plt.subplots(1, n, figsize=(6 * n, 4.5), squeeze=False)
+    a = ax[0, 0]
+    order = np.argsort(phi)
+    a.semilogy(100 * np.asarray(phi)[order], np.asarray(beta)[order] * 1e-6, "k.",
+               label="data")
+    xs = np.linspace(min(phi), max(phi), 200)
+    a.semilogy(100 * xs, fit.predict(xs) * 1e-6, "r-",
+               label=f"fit: sigma0 = {fit.sigma0 * 1e-6:.3f} MPa, kappa = {fit.kappa:.5f}")
+    a.set_xlabel("%TMD")
+    a.set_ylabel("intergranular stress [MPa]")
+    a.grid(alpha=0.3, which="both")
+    a.legend(fontsize=8)
+    if noload is not None:
+        (x, y), nl = noload
+        b = ax[0, 1]
+        b.plot(x, y, "k.", label="data")
+        xs = np.linspace(min(x), max(x), 50)
+        b.plot(xs, nl.fp + nl.cf * (xs - nl.fp), "r-",
+               label=f"fp = {nl.fp:.4f}, cf = {nl.cf:.4f}")
+        b.set_xlabel("solid volume fraction phi [-]")
+        b.set_ylabel("no-load volume fraction phit [-]")
+        b.grid(alpha=0.3)
+        b.legend(fontsize=8)
+    save_figure(fig, path)

@@ -194,8 +194,11 @@ class WaveResult:
         return out
 
     # --------------------------------------------------------------- save/load
-    def save(self, path: str | Path) -> None:
-        """Write a lossless ``.npz`` (atomically): every array and the metadata."""
+    def save(self, path: str | Path | _io.BytesIO) -> None:
+        """Write a lossless ``.npz`` (atomically): every array and the metadata.
+
+        ``path`` may also be a binary file object.
+        """
         arrays = {}
         meta: dict[str, Any] = {"format": "femhotspot.WaveResult", "version": 1}
         for f in dataclasses.fields(self):
@@ -213,14 +216,17 @@ class WaveResult:
         buf = _io.BytesIO()
         np.savez_compressed(buf, __meta__=np.array(json.dumps(meta, default=_jsonable)),
                             **arrays)
-        atomic_write_bytes(Path(path), buf.getvalue())
+        if hasattr(path, "write"):
+            path.write(buf.getvalue())
+        else:
+            atomic_write_bytes(Path(path), buf.getvalue())
 
     @classmethod
-    def load(cls, path: str | Path) -> WaveResult:
-        """Read a result written by :meth:`save`."""
+    def load(cls, path: str | Path | _io.BytesIO) -> WaveResult:
+        """Read a result written by :meth:`save` (a path or a binary file object)."""
         from .params import RunConfig
 
-        p = Path(path)
+        p = path if hasattr(path, "read") else Path(path)
         try:
             with np.load(p, allow_pickle=False) as z:
                 meta = json.loads(str(z["__meta__"]))

@@ -97,6 +97,12 @@ def test_fe_and_fd_converge_to_the_same_peak():
     assert 1.6 < np.log2(e[0] / e[1]) < 2.4   # P1 converges at second order here
 
 
+def test_march_reaches_the_very_end_of_the_wave():
+    # regression: metres -> L units moved the last station an ulp outside the wave
+    r = fh.solve_wave(up=300.0, omega=1.0, grain="fem", nr=20)
+    assert r.grain_xi[-1] == r.march_xi[-1] and np.isclose(r.march_xi[-1], r.xi[-1])
+
+
 def test_grain_starts_at_head_temperature():
     r = fh.solve_wave(D=3500.0, grain="fem", nr=50)
     assert np.allclose(r.T[0], r.T_bulk[0])     # post-shock temperature

@@ -1,0 +1,43 @@
+"""Time a sweep of 32 piston speeds from 106.08 to 1053 m/s (bulk + FE P1 hot spots):
+serially and on a pool of 2 worker processes.
+
+Target (issue 6): under 10 s with 2 workers on the 2-core development machine.
+
+Run:  python benchmarks/bench_sweep.py [--workers 2] [--n 32]
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+import numpy as np
+
+from femhotspot.sweep import sweep
+
+TARGET = 10.0
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--n", type=int, default=32)
+    ap.add_argument("--skip-serial", action="store_true")
+    args = ap.parse_args()
+    speeds = list(np.linspace(106.08, 1053.0, args.n))
+    if not args.skip_serial:
+        t = time.perf_counter()
+        s = sweep({"up": speeds})
+        ts = time.perf_counter() - t
+        print(f"serial:    {ts:6.2f} s  ({len(s.failed)} failed)")
+    t = time.perf_counter()
+    p = sweep({"up": speeds}, executor=args.workers)
+    tp = time.perf_counter() - t
+    print(f"{args.workers} workers: {tp:6.2f} s  ({len(p.failed)} failed)  "
+          f"{'ok' if tp < TARGET else 'MISSED'} (< {TARGET} s)")
+    if not args.skip_serial:
+        print(f"speed-up:  {ts / tp:.2f}")
+
+
+if __name__ == "__main__":
+    main()
