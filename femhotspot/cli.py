@@ -36,16 +36,6 @@ def _speed(text: str) -> float:
     return value
 
 
-def _json_default(obj):
-    import numpy as np
-
-    if isinstance(obj, np.generic):
-        return obj.item()
-    if isinstance(obj, np.ndarray):
-        return obj.tolist()
-    raise TypeError(type(obj))
-
-
 def _print_json(data: dict) -> None:
     def clean(v):
         if isinstance(v, float) and not math.isfinite(v):
@@ -56,7 +46,9 @@ def _print_json(data: dict) -> None:
             return [clean(x) for x in v]
         return v
 
-    print(json.dumps(clean(data), default=_json_default, indent=2))
+    from .io import json_default
+
+    print(json.dumps(clean(data), default=json_default, indent=2))
 
 
 # ------------------------------------------------------------------ commands

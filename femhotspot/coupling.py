@@ -236,8 +236,7 @@ def march(sol: BulkSolution, hs: HotspotNumerics, progress: bool = False,
         "march_energy_error": err,
     }
     info = {"grain_model": hs.model, "element": hs.element if hs.model == "fem" else "FD",
-            "nr": int(model.s.size - 1) if hs.model == "fd" else int(
-                getattr(model, "vertices", model.s).size - 1),
+            "nr": int(model.ncells),
             "mesh": hs.mesh, "melting": hs.melting, "splitting": hs.splitting,
             "scheme": hs.scheme, "steps": int(nsteps), "nonlinear_iterations": int(iters),
             "r0_grain": r0_g, "rho_grain": rho_g, "alpha": alpha,

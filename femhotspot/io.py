@@ -8,7 +8,7 @@ from pathlib import Path
 
 __all__ = ["atomic_write_bytes", "atomic_write_text", "OutputFolder", "write_csv",
            "write_bulk_vtu", "write_grain_vtu", "write_grain_series", "write_bulk_csv",
-           "VTU_BULK_ARRAYS", "VTU_GRAIN_ARRAYS", "export_result"]
+           "VTU_BULK_ARRAYS", "VTU_GRAIN_ARRAYS", "export_result", "json_default"]
 
 
 def atomic_write_bytes(path: Path, data: bytes) -> None:
@@ -227,7 +227,7 @@ def export_result(result, folder: Path, formats=("png",), companion=None,
     summary = {"summary": result.summary(), "info": result.info,
                "femhotspot": __version__}
     atomic_write_text(folder / "summary.json",
-                      json.dumps(summary, indent=2, default=_json_default) + "\n")
+                      json.dumps(summary, indent=2, default=json_default) + "\n")
     names.append("summary.json")
     if result.config is not None:
         save_config(result.config, folder / "config.toml")
@@ -247,7 +247,8 @@ def export_result(result, folder: Path, formats=("png",), companion=None,
     return names
 
 
-def _json_default(obj):
+def json_default(obj):
+    """``json.dumps(default=...)`` hook for numpy scalars and arrays."""
     import numpy as np
 
     if isinstance(obj, np.generic):

@@ -12,7 +12,7 @@ from typing import Any
 import numpy as np
 
 from .errors import InputError
-from .io import atomic_write_bytes
+from .io import atomic_write_bytes, json_default
 
 __all__ = ["WaveResult", "BULK_FIELDS", "GRAIN_FIELDS"]
 
@@ -214,7 +214,7 @@ class WaveResult:
             else:
                 meta[f.name] = v.item() if isinstance(v, np.generic) else v
         buf = _io.BytesIO()
-        np.savez_compressed(buf, __meta__=np.array(json.dumps(meta, default=_jsonable)),
+        np.savez_compressed(buf, __meta__=np.array(json.dumps(meta, default=json_default)),
                             **arrays)
         if hasattr(path, "write"):
             path.write(buf.getvalue())
@@ -248,10 +248,3 @@ class WaveResult:
                 kwargs[f.name] = meta[f.name]
         return cls(**kwargs)
 
-
-def _jsonable(obj):
-    if isinstance(obj, np.generic):
-        return obj.item()
-    if isinstance(obj, np.ndarray):
-        return obj.tolist()
-    raise TypeError(f"not JSON serialisable: {type(obj)}")

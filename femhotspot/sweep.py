@@ -391,10 +391,10 @@ def _finish_case(result: SweepResult, root: Path | None, case: Case, rec: dict,
 
 
 def _write_record(path: Path, case: Case, rec: dict) -> None:
-    from .io import atomic_write_text
+    from .io import atomic_write_text, json_default
 
     data = {"key": case.key, "params": case.params, **rec}
-    atomic_write_text(path, json.dumps(data, indent=2, default=_jsonable) + "\n")
+    atomic_write_text(path, json.dumps(data, indent=2, default=json_default) + "\n")
 
 
 def _default_write(case: Case, packed: bytes, tmp: Path) -> None:
@@ -420,13 +420,4 @@ def _load_case(root: Path, case: Case) -> dict | None:
     return {k: v for k, v in data.items() if k not in ("key", "params")}
 
 
-def _jsonable(obj):
-    if isinstance(obj, np.generic):
-        return obj.item()
-    raise TypeError(type(obj))
-
-
-def clear_case(root: Path, case: Case) -> None:
-    """Remove a case's folder (to recompute it)."""
-    shutil.rmtree(Path(root) / case.folder_name, ignore_errors=True)
 

@@ -110,6 +110,8 @@ class RadialModel:
         Energy weights: ``weights @ u`` approximates the integral of u s^2 ds [-].
     name : str
         Short label, e.g. ``"FE P1"``.
+    ncells : int
+        Radial cells (elements or finite-difference intervals).
     """
 
     s: np.ndarray
@@ -117,6 +119,7 @@ class RadialModel:
     K: Banded
     weights: np.ndarray
     name: str = "radial model"
+    ncells: int = 0
 
     # ----------------------------------------------------------------- sources
     def deposit_profile(self, s_h: float) -> np.ndarray:

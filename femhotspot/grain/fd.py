@@ -73,6 +73,7 @@ class FiniteDifference(RadialModel):
             raise InputError(f"hotspot.nr must be an integer >= 2, got {nr!r}")
         self.name = "FD (listing)" if listing else "FD"
         self.listing = listing
+        self.ncells = int(nr)
         n = nr + 1
         h = 1.0 / nr
         self.s = np.linspace(0.0, 1.0, n)

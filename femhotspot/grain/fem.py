@@ -134,6 +134,7 @@ class FiniteElement(RadialModel):
         self.p = 1 if element == "P1" else 2
         self.name = f"FE {element}"
         self.vertices = v
+        self.ncells = v.size - 1
         self.mesh = MeshLine(v)
         self.basis = Basis(self.mesh, ElementLineP1() if self.p == 1 else ElementLineP2(),
                            intorder=2 * self.p + 2)
