@@ -7,7 +7,7 @@ Prints the comparison table and writes the convergence plot; the same as
 """
 
 from femhotspot.compare import compare, table
-from femhotspot.params import RunConfig, apply_overrides
+from femhotspot.config import RunConfig, apply_overrides
 from femhotspot.plot import convergence_figure
 
 from _common import parse

@@ -19,7 +19,7 @@ def main() -> None:
     radii_figure(r, args.out / "figure_4_11a_radii.png")
     grain_field_figure(r, args.out / "figure_4_11b_grain_temperature.png")
     heating_figure(r, args.out / "figure_4_12_heating.png")
-    sh = fh.shock_jump(3500.0)
+    sh = fh.shock_jump(D=3500.0)
     s = r.summary()
     print(f"shock: rhos {sh.rhos:.1f} kg/m3, Ps {sh.Ps * 1e-9:.3f} GPa, T {sh.T:.1f} K; "
           f"zone {s['zone_length'] * 1e3:.3f} mm, T_peak {s['T_peak']:.0f} K")

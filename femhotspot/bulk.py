@@ -2,7 +2,7 @@
 
 In the wave frame (xi = x - D t, v = u - D < 0), with xi* = xi / L,
 L = muc / (rhos0 D), the state at each xi is (phi, phit) and the algebraic solid
-density rhos* from the energy line (:func:`femhotspot.endstate.density_scalar`,
+density rhos* from the energy line (:func:`femhotspot.rayleigh.density_scalar`,
 Newton from the right of the convex subsonic branch, bracketed).  The ODEs
 
     dphi/dxi*  = phi (1 - phi) (Ps* - beta*) / v*
@@ -42,7 +42,6 @@ Choices (and why):
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -50,10 +49,12 @@ from scipy.integrate import solve_ivp
 from scipy.optimize import brentq
 
 from . import compaction as cmp
-from . import eos
-from .endstate import EndState, check_phi0, check_speed, density_scalar, end_state, solve_density
+from .checks import check_omega, check_phi0, check_speed
+from .config import BulkNumerics
+from .endstate import EndState, end_state, single_wave_limit
 from .errors import InputError, IntegrationError
-from .params import HMX, BulkNumerics, Material
+from .params import HMX, Material
+from .rayleigh import density_rate, density_scalar, energy_line, solve_density
 from .scaling import WaveScales
 
 __all__ = ["BulkSolution", "integrate_bulk", "head_growth_rate", "bulk_fields"]
@@ -66,10 +67,10 @@ def _rhs_factory(sc: WaveScales, material: Material, omega: float, x0: float):
     """Right-hand side in xi* (scalar, pure-float arithmetic for speed)."""
     c = material.compaction
     kap, fp, cf, sig = c.kap, c.fp, c.cf, sc.sig
-    phi0, g0, a3, a4, ak, n = sc.phi0, sc.g0, sc.a3, sc.a4, sc.ak, sc.N
+    phi0 = sc.phi0
     last = [x0]
-    log = math.log
     pe_c = kap * (1.0 - 1e-6)
+    h_and_B = cmp.h_and_B_scalar
 
     def rhs(xi, y):
         phi, phit = y[0], y[1]
@@ -83,52 +84,26 @@ def _rhs_factory(sc: WaveScales, material: Material, omega: float, x0: float):
             # Trial states of the implicit solver beyond the elastic limit: continue
             # h and B by their Taylor expansion at kap (1 - 1e-6), far beyond any
             # physical state (beta there exceeds Ps by orders of magnitude).
-            pe = pe_c
-        u = kap - pe
-        lu = log(u)
-        h = -pe * lu / u
-        t = pe / kap
-        # B*/sig = integral of h, cancellation-free form (see compaction.h_integral)
-        if t < 0.05:  # series: 0.05^15 / 15 < 1e-20
-            acc = 0.0
-            for m in range(15, 1, -1):
-                acc = t * (acc - 1.0 / m)
-            R = acc * t
-        else:  # cancellation error <= 2 eps / t = 1e-14 relative
-            R = math.log1p(-t) + t
-        L = R - t
-        Bs = sig * (-t * pe + R * (kap * (log(kap) - 1.0) + pe) + 0.5 * kap * L * L)
-        if ext > 0.0:
-            dh = (-lu * u + pe - pe * lu) / (u * u)
-            Bs += sig * (h * ext + 0.5 * dh * ext * ext)
-            h += dh * ext
-            pe += ext
+            h, Bh, dh = h_and_B(pe_c, kap)
+            h, Bh = h + dh * ext, Bh + h * ext + 0.5 * dh * ext * ext
+        else:
+            h, Bh, _ = h_and_B(pe, kap)
+        Bs = sig * Bh
         x = density_scalar(phi, Bs, sc, last[0])
         if not (x == x):
             return np.full(5, np.nan)
         last[0] = x
         cc = phi0 / phi
-        b = cc * cc
         ix = 1.0 / x
-        Ps = cc - b * ix
+        Ps = cc - cc * cc * ix
         v = -cc * ix
         beta = sig * x * phi * h
         dphi = phi * (1.0 - phi) * (Ps - beta) / v
         drive = fp + cf * (phi - fp) - phit
         dphit = omega * drive / v if drive > 0.0 else 0.0
         dEc = ((Ps - beta) * dphi + beta * dphit) / (x * phi)
-        # drhos*/dxi* from the energy line F(x; phi, B) = 0 by implicit differentiation
-        xn1 = x ** (n - 1.0)
-        Ts = 0.5 - Bs - cc * ix + 0.5 * b * ix * ix + a3 * (1.0 - ix) - a4 * (
-            xn1 - (n - 1.0) * (1.0 - ix) - 1.0)
-        dFdx = g0 * ((cc + a3) * ix * ix - b * ix ** 3 - a4 * (n - 1.0) * (xn1 * ix - ix * ix)) \
-            + ak * xn1 - b * ix * ix
-        dFdc = -g0 * ix - 1.0
-        dFdb = 0.5 * g0 * ix * ix + ix
-        dFdphi = (-dFdc * cc - 2.0 * dFdb * b) / phi
-        dB = sig * h * (dphi - dphit)
-        dx = -(dFdphi * dphi - g0 * dB) / dFdx
-        dEp = (g0 * Ts + a3) * dx * ix * ix
+        dx, Ts = density_rate(x, phi, dphi, sig * h * (dphi - dphit), Bs, sc)
+        dEp = (sc.g0 * Ts + sc.a3) * dx * ix * ix
         return np.array([dphi, dphit, dEc, dEp, 1.0 / v])
 
     return rhs
@@ -266,7 +241,7 @@ def _thermo(y: np.ndarray, sc: WaveScales, material: Material, head_x: float):
     Ps = cc - cc * cc / x
     v = -cc / x
     es = 0.5 - Bs - Ps / x - 0.5 * v * v
-    Ts = es + sc.a3 * (1 - 1 / x) - sc.a4 * (x ** (sc.N - 1) - (sc.N - 1) * (1 - 1 / x) - 1)
+    _, _, Ts = energy_line(x, cc, cc * cc, Bs, sc)
     return x, Ps, v, Bs, es, Ts
 
 
@@ -311,19 +286,9 @@ def bulk_fields(xi_star: np.ndarray, y: np.ndarray, sc: WaveScales, material: Ma
 
 def _drho_dxi(y, dy, x, Bs, sc, material):
     """drhos*/dxi* by implicit differentiation of the energy line (vectorised)."""
-    from .endstate import _F
-
-    phi = y[PHI]
-    cc = sc.phi0 / phi
-    b = cc * cc
-    _, dFdx, _ = _F(x, cc, b, Bs, sc)
-    ix = 1.0 / x
-    dFdc = -sc.g0 * ix - 1.0
-    dFdb = 0.5 * sc.g0 * ix * ix + ix
-    dFdphi = (-dFdc * cc - 2.0 * dFdb * b) / phi
-    pe = np.maximum(phi - y[PHIT], 0.0)
+    pe = np.maximum(y[PHI] - y[PHIT], 0.0)
     dB = sc.sig * cmp.h(pe, material.compaction.kap) * (dy[PHI] - dy[PHIT])
-    return -(dFdphi * dy[PHI] - sc.g0 * dB) / dFdx
+    return density_rate(x, y[PHI], dy[PHI], dB, Bs, sc)[0]
 
 
 def _cumtrapz(f: np.ndarray, x: np.ndarray) -> np.ndarray:
@@ -365,10 +330,7 @@ def integrate_bulk(D: float | None = None, up: float | None = None, phi0: float 
     """
     numerics = numerics or BulkNumerics()
     phi0 = check_phi0(phi0, material)
-    if isinstance(omega, bool) or not isinstance(omega, (int, float)) or not (
-            math.isfinite(omega) and omega > 0):
-        raise InputError(f"omega must be a finite number > 0, got {omega!r} "
-                         "(the thesis uses 1e4, 1 and 0.1)")
+    omega = check_omega(omega)
     if end is None:
         end = end_state(D=D, up=up, phi0=phi0, material=material)
     D = check_speed("D", end.D)
@@ -377,11 +339,11 @@ def integrate_bulk(D: float | None = None, up: float | None = None, phi0: float 
             f"D = {D:.4f} m/s (up = {end.up:.4f} m/s) is in the two-wave regime for "
             f"phi0 = {phi0}: no single steady wave exists below D_min = {end.D_min:.4f} m/s; "
             f"use D > {end.D_min:.4f} m/s or up >= "
-            f"{_up_min(end, phi0, material):.4f} m/s")
+            f"{single_wave_limit(phi0, material):.4f} m/s")
     sc = WaveScales.of(D, phi0, material)
     c = material.compaction
     phiy = cmp.yield_fraction(phi0, c)
-    cs = eos.ambient_sound_speed(material.solid)
+    cs = material.solid.ambient_sound_speed()
     supersonic = D > cs
     if supersonic:
         phi_head = phi0
@@ -466,9 +428,3 @@ def integrate_bulk(D: float | None = None, up: float | None = None, phi0: float 
     return BulkSolution(scales=sc, material=material, omega=float(omega), end=end,
                         xi_star=xi_star, y=y, xi_yield=xi_yield, head_x=x_head,
                         supersonic=supersonic, nfev=nfev, _segments=tuple(segments))
-
-
-def _up_min(end: EndState, phi0: float, material: Material) -> float:
-    from .endstate import piston_speed
-
-    return piston_speed(end.D_min * (1 + 1e-12), phi0, material)

@@ -123,7 +123,7 @@ def _add_run_options(p: argparse.ArgumentParser, out_default: str | None) -> Non
 
 def _config(args: argparse.Namespace):
     """Defaults -> --config file -> --D/--up/--phi0/--omega -> --set overrides."""
-    from .params import load_config
+    from .config import load_config
 
     extra = []
     if args.D is not None:
@@ -135,7 +135,7 @@ def _config(args: argparse.Namespace):
     if args.omega is not None:
         extra.append(f"wave.omega={args.omega!r}")
     cfg = load_config(args.config, extra + list(args.overrides))
-    from .endstate import check_phi0, check_speed
+    from .checks import check_phi0, check_speed
 
     check_phi0(cfg.wave.phi0, cfg.material)
     for name in ("D", "up"):
@@ -222,8 +222,8 @@ SWEEP_AXES = ("up", "D", "phi0", "omega", "muc", "R0")
 
 
 def _cmd_sweep(args: argparse.Namespace) -> int:
+    from .config import load_config
     from .io import atomic_write_text
-    from .params import load_config
     from .sweep import make_cases, parse_axis, sweep
 
     axes: dict = {}
@@ -381,7 +381,7 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     with out as tmp:
         atomic_write_text(tmp / "compare.csv", _rows_csv(rows))
         atomic_write_text(tmp / "compare.txt", text + "\n")
-        from .params import save_config
+        from .config import save_config
 
         save_config(cfg, tmp / "config.toml")
         w = cfg.wave

@@ -15,13 +15,15 @@ that dB = beta / (rhos phi) dphie (eq. 3.8).
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numpy.typing import ArrayLike
 
 from .params import Compaction
 
 __all__ = ["h", "dh", "h_integral", "beta", "f", "yield_fraction", "B", "dB_dphie",
-           "max_fraction"]
+           "max_fraction", "h_and_B_scalar"]
 
 
 def h(phie: ArrayLike, kap: float) -> np.ndarray:
@@ -37,16 +39,31 @@ def dh(phie: ArrayLike, kap: float) -> np.ndarray:
     return (-np.log(u) * u + pe - pe * np.log(u)) / u ** 2
 
 
+#: Below this t = phie/kap, log(1 - t) + t is summed as its series (15 terms reach
+#: 0.05^16/16 < 1e-22); above it the direct form loses at most 2 eps / t = 1e-14.
+_SERIES_CUT = 0.05
+
+
+def _series(t):
+    """-sum_{m=2}^{15} t^m / m by Horner (floats or arrays)."""
+    acc = 0.0 * t
+    for m in range(15, 1, -1):
+        acc = t * (acc - 1.0 / m)
+    return acc * t
+
+
 def _log1p_minus_linear(t: np.ndarray) -> np.ndarray:
-    """log(1 - t) + t without cancellation for small t (series below 0.5)."""
+    """log(1 - t) + t without cancellation for small t (vectorised)."""
     t = np.asarray(t, dtype=float)
-    small = np.abs(t) < 0.5
-    ts = np.where(small, t, 0.0)
-    acc = np.zeros_like(ts)
-    for m in range(60, 1, -1):  # Horner: -sum_{m>=2} t^m / m
-        acc = ts * (acc - 1.0 / m)
-    acc = acc * ts
-    return np.where(small, acc, np.log1p(-np.where(small, 0.0, t)) + t)
+    small = np.abs(t) < _SERIES_CUT
+    direct = np.log1p(-np.where(small, 0.0, t)) + t
+    return np.where(small, _series(np.where(small, t, 0.0)), direct)
+
+
+def _closed_form(x, t, R, kap, log_kap):
+    """integral_0^x h from t = x / kap and R = log(1 - t) + t (floats or arrays)."""
+    L = R - t
+    return -t * x + R * (kap * (log_kap - 1.0) + x) + 0.5 * kap * L * L
 
 
 def h_integral(phie: ArrayLike, kap: float) -> np.ndarray:
@@ -54,13 +71,26 @@ def h_integral(phie: ArrayLike, kap: float) -> np.ndarray:
 
     Evaluated as -t x + R (kap (ln kap - 1) + x) + (kap/2) L^2 with t = x/kap,
     L = log(1 - t) and R = L + t, which is the closed form of the module docstring
-    with its O(x) cancellation removed (relative accuracy ~1e-15 down to x -> 0).
+    with its O(x) cancellation removed (relative accuracy ~1e-14 down to x -> 0).
     """
     x = np.asarray(phie, dtype=float)
     t = x / kap
-    R = _log1p_minus_linear(t)
-    L = R - t
-    return -t * x + R * (kap * (np.log(kap) - 1.0) + x) + 0.5 * kap * L * L
+    return _closed_form(x, t, _log1p_minus_linear(t), kap, np.log(kap))
+
+
+def h_and_B_scalar(pe: float, kap: float) -> tuple[float, float, float]:
+    """(h, integral_0^pe h, dh/dphie) at one float phie: the ODE right-hand sides' path.
+
+    The same formulas as :func:`h`, :func:`h_integral` and :func:`dh`, in plain float
+    arithmetic (a numpy call per right-hand side costs more than the whole evaluation).
+    """
+    u = kap - pe
+    lu = math.log(u)
+    h_ = -pe * lu / u
+    t = pe / kap
+    R = _series(t) if abs(t) < _SERIES_CUT else math.log1p(-t) + t
+    dh_ = (-lu * u + pe - pe * lu) / (u * u)
+    return h_, _closed_form(pe, t, R, kap, math.log(kap)), dh_
 
 
 def beta(rhos: ArrayLike, phi: ArrayLike, phie: ArrayLike, c: Compaction,

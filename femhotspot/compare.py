@@ -17,10 +17,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from .bulk import integrate_bulk
+from .config import RunConfig
 from .coupling import march
 from .endstate import end_state
 from .errors import InputError
-from .params import RunConfig
 
 __all__ = ["CompareRow", "compare", "observed_orders", "MODELS"]
 

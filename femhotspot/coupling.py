@@ -47,10 +47,10 @@ from typing import Any
 import numpy as np
 
 from .bulk import BulkSolution
+from .config import HotspotNumerics
 from .errors import EnergyLedgerWarning, InputError, NumericalError
 from .grain import Enthalpy, RadialModel, build
 from .localization import geometry
-from .params import HotspotNumerics
 
 __all__ = ["march", "GrainMarch", "march_grid"]
 

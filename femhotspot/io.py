@@ -220,7 +220,7 @@ def export_result(result, folder: Path, formats=("png",), companion=None,
     import json
 
     from . import __version__
-    from .params import save_config
+    from .config import save_config
 
     folder = Path(folder)
     names = []

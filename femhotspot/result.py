@@ -224,7 +224,7 @@ class WaveResult:
     @classmethod
     def load(cls, path: str | Path | _io.BytesIO) -> WaveResult:
         """Read a result written by :meth:`save` (a path or a binary file object)."""
-        from .params import RunConfig
+        from .config import RunConfig
 
         p = path if hasattr(path, "read") else Path(path)
         try:

@@ -3,14 +3,16 @@
 Velocity D, pressure rhos0 D^2, specific energy D^2, length L = muc / (rhos0 D),
 temperature T* = Cv (T - Ts0) / D^2, density rhos* = rhos / rhos0.  The library is
 SI everywhere; these scales are used only inside the integrators and converted at
-their edges.
+their edges.  The solid enters only through its nondimensional cold curve
+(:meth:`femhotspot.eos.SolidEOSBase.cold_nd`) and the constants g0 and a3, so every
+equation of state behind that interface runs through the same wave solvers.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from collections.abc import Callable
+from dataclasses import dataclass, field
 
-from . import eos
 from .params import Material
 
 __all__ = ["WaveScales"]
@@ -34,10 +36,14 @@ class WaveScales:
         rhos0 D^2 [Pa].
     energy : float
         D^2 [J/kg].
-    g0, a3, a4, ak, N : float
-        gov / rhos0, t3 / D^2, t4 / D^2, akto / (rhos0 D^2), Hayes N [-].
+    g0 : float
+        gov / rhos0, the ambient Grueneisen coefficient [-].
+    a3 : float
+        g0 Cv Ts0 / D^2 [-] (the Hayes t3 / D^2).
     sig, kap, fp, cf : float
         sigma0 / (rhos0 D^2) and the compaction constants [-].
+    cold : callable
+        x -> (Pc*, dPc*/dx, ec*), the solid's nondimensional ambient isotherm.
     """
 
     D: float
@@ -50,25 +56,23 @@ class WaveScales:
     energy: float
     g0: float
     a3: float
-    a4: float
-    ak: float
-    N: float
     sig: float
     kap: float
     fp: float
     cf: float
+    cold: Callable = field(repr=False, compare=False)
 
     @classmethod
     def of(cls, D: float, phi0: float, material: Material) -> WaveScales:
         """Scales for wave speed ``D`` [m/s] into a bed of fraction ``phi0``."""
         s, c = material.solid, material.compaction
         e = D * D
+        g0 = s.gov / s.rhos0
         return cls(
             D=float(D), phi0=float(phi0), rhos0=s.rhos0, Ts0=s.Ts0, Cv=s.Cv,
             length=c.muc / (s.rhos0 * D), pressure=s.rhos0 * e, energy=e,
-            g0=s.gov / s.rhos0, a3=eos.t3(s) / e, a4=eos.t4(s) / e,
-            ak=s.akto / (s.rhos0 * e), N=s.N, sig=c.sigma0 / (s.rhos0 * e),
-            kap=c.kap, fp=c.fp, cf=c.cf)
+            g0=g0, a3=g0 * s.Cv * s.Ts0 / e, sig=c.sigma0 / (s.rhos0 * e),
+            kap=c.kap, fp=c.fp, cf=c.cf, cold=s.cold_nd(D))
 
     def temperature(self, Tstar):
         """Dimensional temperature [K] from T* = Cv (T - Ts0) / D^2."""

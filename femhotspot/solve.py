@@ -14,27 +14,26 @@ from typing import Any
 
 import numpy as np
 
-from . import eos
 from .bulk import BulkSolution, integrate_bulk
+from .config import BulkNumerics, HotspotNumerics, RunConfig, WaveSettings
 from .endstate import end_state
 from .errors import InputError, NumericalError
 from .localization import geometry, volumetric_rates
-from .params import HMX, BulkNumerics, HotspotNumerics, Material, RunConfig, WaveSettings
+from .params import HMX, Material, resolve_material
 from .result import WaveResult
 
 __all__ = ["solve_wave", "solve", "config_from_kwargs"]
 
 
-def config_from_kwargs(up: float | None = None, D: float | None = None, phi0: float = 0.81,
-                       material: Material = HMX, omega: float = 1e4,
+def config_from_kwargs(*, up: float | None = None, D: float | None = None, phi0: float = 0.81,
+                       material: Material | str = HMX, omega: float = 1e4,
                        muc: float | None = None, grain: str | None = None,
                        element: str = "P1", nr: int = 100, melting: bool = True,
                        splitting: str = "strang", bulk: BulkNumerics | None = None,
                        hotspot: HotspotNumerics | None = None,
                        **hotspot_options: Any) -> RunConfig:
     """Build the :class:`RunConfig` that :func:`solve_wave` runs (same keywords)."""
-    if not isinstance(material, Material):
-        raise InputError(f"material must be a femhotspot.Material, got {type(material).__name__}")
+    material = resolve_material(material)
     if muc is not None:
         material = material.replace(compaction__muc=muc)
     if D is None and up is None:
@@ -53,13 +52,15 @@ def config_from_kwargs(up: float | None = None, D: float | None = None, phi0: fl
                      grain=material.grain, wave=wave, bulk=bulk or BulkNumerics(), hotspot=hs)
 
 
-def solve_wave(up: float | None = None, D: float | None = None, phi0: float = 0.81,
-               material: Material = HMX, omega: float = 1e4, muc: float | None = None,
+def solve_wave(*, up: float | None = None, D: float | None = None, phi0: float = 0.81,
+               material: Material | str = HMX, omega: float = 1e4, muc: float | None = None,
                grain: str | None = None, element: str = "P1", nr: int = 100,
                melting: bool = True, splitting: str = "strang",
                bulk: BulkNumerics | None = None, hotspot: HotspotNumerics | None = None,
                progress: bool = False, **hotspot_options: Any) -> WaveResult:
     """Solve one steady compaction wave and, optionally, its grain-scale hot spots.
+
+    Every argument is a keyword: ``solve_wave(up=106.08)`` or ``solve_wave(D=748.2)``.
 
     Parameters
     ----------
@@ -69,9 +70,9 @@ def solve_wave(up: float | None = None, D: float | None = None, phi0: float = 0.
         Wave speed [m/s].
     phi0 : float
         Initial solid volume fraction [-].
-    material : Material
-        Material parameters (default the HMX preset); change any with
-        ``material.replace(section__key=value)``.
+    material : Material or str
+        Material parameters (default the HMX preset) or a preset name (``"HMX"``);
+        change any with ``material.replace(section__key=value)``.
     omega : float
         Omega = muc / (rhos0 D^2 mut), the relaxation-rate ratio [-].
     muc : float, optional
@@ -138,7 +139,7 @@ def solve(config: RunConfig, progress: bool = False, _stacklevel: int = 2) -> Wa
     res = WaveResult(
         **fields, **grain_part, D=float(es.D), up=float(es.up), phi0=float(w.phi0),
         omega=float(w.omega), muc=float(material.compaction.muc),
-        supersonic=bool(sol.supersonic), Csonic=eos.ambient_sound_speed(material.solid),
+        supersonic=bool(sol.supersonic), Csonic=material.solid.ambient_sound_speed(),
         D_min=float(es.D_min), zone_length=zone,
         xi_yield=float(sol.xi_yield * sol.scales.length), config=config,
         info=info)

@@ -1,6 +1,6 @@
 """Parametric sweeps over any run parameter, on any ``concurrent.futures`` executor.
 
-A sweep is a base :class:`~femhotspot.params.RunConfig` and axes
+A sweep is a base :class:`~femhotspot.config.RunConfig` and axes
 ``{name: values}``; the cases are their cartesian product (or, with ``zip=True``, the
 lists taken side by side).  An axis name is a short alias (``up, D, phi0, omega, muc,
 R0, nr, element, model, melting``) or any ``section.key`` of the configuration.  Each
@@ -34,8 +34,8 @@ from typing import Any
 
 import numpy as np
 
+from .config import RunConfig, apply_overrides
 from .errors import FemhotspotError, InputError
-from .params import RunConfig, apply_overrides
 
 __all__ = ["ALIASES", "Case", "SweepResult", "sweep", "parse_axis", "make_cases",
            "SUMMARY_KEYS"]
@@ -59,7 +59,7 @@ SUMMARY_KEYS = ("D", "up", "phi0", "omega", "muc", "supersonic", "phi_end", "phi
 def parse_axis(text: str) -> list[Any]:
     """Values of an axis: ``a,b,c``, ``START:STOP:COUNT`` (COUNT values, both ends
     included), or a comma list mixing both, e.g. ``80,106.08,300:1053:4``."""
-    from .params import parse_value
+    from .config import parse_value
 
     vals: list[Any] = []
     for item in (t.strip() for t in text.split(",")):

@@ -11,8 +11,8 @@ import femhotspot as fh
 from femhotspot import HMX, eos
 from femhotspot import compaction as cmp
 from femhotspot.bulk import head_growth_rate, integrate_bulk
+from femhotspot.config import BulkNumerics
 from femhotspot.localization import flow_stress, hertz_radius
-from femhotspot.params import BulkNumerics
 
 S, C, G = HMX.solid, HMX.compaction, HMX.grain
 
@@ -96,7 +96,7 @@ def test_subsonic_structure_has_elastic_precursor():
 
 def test_supersonic_structure_starts_from_the_shock():
     w = fh.solve_wave(D=3500.0)
-    sh = fh.shock_jump(3500.0, 0.81)
+    sh = fh.shock_jump(D=3500.0, phi0=0.81)
     assert w.supersonic
     assert math.isclose(w.rhos[0], sh.rhos, rel_tol=1e-12)
     assert math.isclose(w.T_bulk[0], sh.T, rel_tol=1e-10)

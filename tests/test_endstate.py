@@ -73,7 +73,7 @@ def test_end_state_satisfies_dimensional_jump_conditions(D):
 
 @pytest.mark.parametrize("D", [2800.0, 3500.0, 5000.0, 8000.0])
 def test_shock_jump_residuals(D):
-    sh = fh.shock_jump(D, 0.81)
+    sh = fh.shock_jump(D=D, phi0=0.81)
     r0, r1 = S.rhos0, sh.rhos
     v0, v1 = -D, sh.v
     mass = (r0 * v0 - r1 * v1) / (r0 * D)
@@ -87,7 +87,7 @@ def test_shock_jump_residuals(D):
 
 def test_shock_tends_to_ambient_at_sound_speed():
     cs = eos.ambient_sound_speed(S)
-    jumps = [fh.shock_jump(cs * (1 + eps)) for eps in (1e-1, 1e-2, 1e-3, 1e-4)]
+    jumps = [fh.shock_jump(D=cs * (1 + eps)) for eps in (1e-1, 1e-2, 1e-3, 1e-4)]
     drho = [j.rhos - S.rhos0 for j in jumps]
     dT = [j.T - S.Ts0 for j in jumps]
     assert all(a > b > 0 for a, b in zip(drho, drho[1:]))
@@ -97,7 +97,7 @@ def test_shock_tends_to_ambient_at_sound_speed():
     ratios = np.array(drho[1:]) / np.array(drho[:-1])
     assert np.all(np.abs(ratios[1:] - 0.1) < 0.01)
     assert drho[-1] / S.rhos0 < 1e-4 and dT[-1] < 0.02
-    sub = fh.shock_jump(0.99 * cs)
+    sub = fh.shock_jump(D=0.99 * cs)
     assert sub.rhos == S.rhos0 and sub.Ps == 0.0
 
 

@@ -9,7 +9,7 @@ import femhotspot as fh
 from femhotspot import HMX
 from femhotspot.bulk import integrate_bulk
 from femhotspot.compare import compare
-from femhotspot.params import RunConfig, apply_overrides
+from femhotspot.config import RunConfig, apply_overrides
 
 TM = HMX.grain.Tm
 
@@ -44,8 +44,8 @@ def test_fd_ledger_error_is_second_order():
     # The FD Laplacian conserves sum c_j u_j, c_j = j^2 h^3, not the r^2-integral of the
     # field: the ledger error is O(h^2) and concentrated near the contact.
     sol = integrate_bulk(D=748.2)
+    from femhotspot.config import HotspotNumerics
     from femhotspot.coupling import march
-    from femhotspot.params import HotspotNumerics
 
     errs = []
     for nr in (50, 100, 200):
@@ -124,8 +124,8 @@ def test_time_convergence_of_the_split_march():
     # order on smooth problems, but the kinks of T(H) at the melting plateau bring its
     # observed order here down to ~1.5, with an error 100 times smaller than Lie's.
     sol = integrate_bulk(D=748.2)
+    from femhotspot.config import HotspotNumerics
     from femhotspot.coupling import march
-    from femhotspot.params import HotspotNumerics
 
     def peak(**kw):
         return march(sol, HotspotNumerics(nr=50, **kw)).arrays["march_T_max"].max()

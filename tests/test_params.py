@@ -6,7 +6,7 @@ import pytest
 
 import femhotspot as fh
 from femhotspot import HMX
-from femhotspot.params import RunConfig, apply_overrides, load_config, save_config
+from femhotspot.config import RunConfig, apply_overrides, load_config, save_config
 
 
 def test_hmx_preset_values_and_sources():

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from femhotspot.cli import main
-from femhotspot.params import RunConfig, apply_overrides
+from femhotspot.config import RunConfig, apply_overrides
 from femhotspot.sweep import make_cases, parse_axis, sweep
 
 # small grain grids keep these runs quick; the physics is tested elsewhere

@@ -1,0 +1,109 @@
+"""Field metadata and validation shared by every parameter dataclass.
+
+Each numeric field carries its unit, its allowed range and its source in the dataclass
+field metadata; :class:`Validated` checks every field after construction and turns
+numpy scalars into plain Python numbers (so that ``np.float32(0.8)`` is accepted and a
+configuration still writes as TOML).  This module sits below every physics module.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import numbers
+from dataclasses import field
+from typing import Any
+
+from .errors import InputError
+
+__all__ = ["param", "choice", "range_text", "Validated", "as_real", "as_int"]
+
+INF = math.inf
+
+
+def param(default: Any, unit: str, lo: float, hi: float, source: str, doc: str,
+          lo_open: bool = True, hi_open: bool = True) -> Any:
+    """A numeric field with unit, range (lo, hi) and source metadata."""
+    return field(default=default, metadata={
+        "unit": unit, "range": (lo, hi, lo_open, hi_open), "source": source, "doc": doc})
+
+
+def choice(default: Any, choices: tuple, doc: str, source: str = "") -> Any:
+    """A field that takes one of a fixed set of values."""
+    meta = {"choices": choices, "doc": doc, "unit": ""}
+    if source:
+        meta["source"] = source
+    return field(default=default, metadata=meta)
+
+
+def range_text(lo: float, hi: float, lo_open: bool, hi_open: bool) -> str:
+    """Interval notation, e.g. ``(0, inf)`` or ``[1, 10]``."""
+    left = "(" if lo_open else "["
+    right = ")" if hi_open else "]"
+    return f"{left}{lo:g}, {hi:g}{right}"
+
+
+def as_real(name: str, value: Any, unit: str = "") -> float:
+    """``value`` as a Python float: ints, floats and numpy real scalars; not bool, not str.
+
+    Raises
+    ------
+    InputError
+        Naming ``name`` and the unit, when ``value`` is not a real number.
+    """
+    if isinstance(value, bool) or not isinstance(value, numbers.Real) or \
+            type(value).__name__ == "bool_":
+        u = f" [{unit}]" if unit else ""
+        raise InputError(f"{name} must be a number{u}, got {value!r} "
+                         f"({type(value).__name__})")
+    return float(value)
+
+
+def as_int(name: str, value: Any) -> int:
+    """``value`` as a Python int (ints and numpy integers only)."""
+    if isinstance(value, bool) or not isinstance(value, numbers.Integral):
+        raise InputError(f"{name} must be an integer, got {value!r}")
+    return int(value)
+
+
+class Validated:
+    """Mixin: validate every field against its metadata after construction.
+
+    Subclasses set ``_section`` (the TOML section name used in messages).  Integer
+    fields are those whose default is an int; numeric fields are normalised to Python
+    ``float``/``int`` so that numpy scalars round-trip through TOML.
+    """
+
+    _section = ""
+
+    def __post_init__(self) -> None:
+        for f in dataclasses.fields(self):  # type: ignore[arg-type]
+            value = getattr(self, f.name)
+            name = f"{self._section}.{f.name}" if self._section else f.name
+            if "choices" in f.metadata:
+                if not isinstance(value, str) or (
+                        value not in f.metadata["choices"] and not f.metadata.get("path_ok")):
+                    raise InputError(
+                        f"{name} = {value!r} is not allowed; choose one of "
+                        f"{', '.join(repr(c) for c in f.metadata['choices'])}")
+                continue
+            rng = f.metadata.get("range")
+            if rng is None:
+                continue
+            if value is None and f.metadata.get("optional"):
+                continue
+            unit = f.metadata["unit"]
+            if isinstance(f.default, int) and not isinstance(f.default, bool):
+                value = as_int(name, value)
+            else:
+                value = as_real(name, value, unit)
+            object.__setattr__(self, f.name, value)
+            lo, hi, lo_open, hi_open = rng
+            ok = math.isfinite(value) and (value > lo if lo_open else value >= lo) and (
+                value < hi if hi_open else value <= hi)
+            if not ok:
+                u = f" [{unit}]" if unit else ""
+                raise InputError(
+                    f"{name} = {value!r}{u} is outside the allowed range "
+                    f"{range_text(*rng)}; set it inside that range "
+                    f"(default: {f.default!r})")

@@ -1,0 +1,60 @@
+"""Validation of the arguments that every entry point shares: the one copy of each.
+
+Each check accepts Python and numpy real scalars, refuses anything else with the
+package's own :class:`~femhotspot.errors.InputError` naming the parameter, and returns
+a plain float.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+from ._fields import as_real
+from .errors import InputError
+from .params import Material
+
+__all__ = ["check_phi0", "check_speed", "check_omega", "check_positive"]
+
+#: Speeds below this are refused: the wave scales (L = muc/(rhos0 D), D^2) overflow.
+MIN_SPEED = 1e-3
+
+
+def check_positive(name: str, value: Any, unit: str, hint: str = "") -> float:
+    """A finite number > 0 [unit]."""
+    v = as_real(name, value, unit)
+    if not (math.isfinite(v) and v > 0):
+        raise InputError(f"{name} must be a finite number > 0 [{unit}], got {value!r}"
+                         + (f"; {hint}" if hint else ""))
+    return v
+
+
+def check_speed(name: str, value: Any) -> float:
+    """A speed [m/s]: finite and at least :data:`MIN_SPEED`."""
+    v = as_real(name, value, "m/s")
+    if not (math.isfinite(v) and v >= MIN_SPEED):
+        raise InputError(f"{name} must be a finite speed >= {MIN_SPEED:g} m/s, "
+                         f"got {value!r}")
+    return v
+
+
+def check_omega(value: Any) -> float:
+    """Omega = muc / (rhos0 D^2 mut) [-]: finite and > 0."""
+    return check_positive("omega", value, "-", "the thesis uses 1e4, 1 and 0.1")
+
+
+def check_phi0(phi0: Any, material: Material) -> float:
+    """The initial solid volume fraction of a bed of ``material`` [-]."""
+    c = material.compaction
+    v = as_real("phi0", phi0, "-")
+    if not math.isfinite(v) or not (c.fp < v < 1.0):
+        raise InputError(
+            f"phi0 = {phi0!r} is outside ({c.fp:g}, 1): the initial solid volume fraction "
+            f"must exceed the free-pour fraction fp = {c.fp:g} and be below 1")
+    limit = min(c.fp + c.cf * c.kap / (1.0 - c.cf), c.fp + c.cf * (1.0 - c.fp))
+    if v >= limit:
+        raise InputError(
+            f"phi0 = {v} is too dense for this material: above {limit:.5f} the bed "
+            f"reaches the elastic limit phie = kap = {c.kap:g} before its yield point; "
+            "use a smaller phi0")
+    return v

@@ -1,0 +1,385 @@
+"""Run configuration: what to solve and how, layered TOML files and overrides.
+
+Configuration is layered (defaults -> TOML file -> ``section.key=value``
+overrides), and the fully resolved :class:`RunConfig` can be written back as
+TOML next to every output so that a run can be reproduced.  The physical parameters
+are in :mod:`femhotspot.params`; the ``[solid]`` section's ``eos`` key selects the
+equation of state (``"hayes"``, the default, or ``"mie-gruneisen"``).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import sys
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover - exercised on Python 3.10 only
+    import tomli as tomllib
+
+from ._fields import INF as _INF
+from ._fields import Validated as _Validated
+from ._fields import choice as _c
+from ._fields import param as _p
+from .eos import EOS_KINDS, HayesEOS, SolidEOSBase
+from .errors import InputError
+from .params import Compaction, GrainProperties, Material, check_keys, check_section
+
+__all__ = [
+    "WaveSettings",
+    "BulkNumerics",
+    "HotspotNumerics",
+    "RunConfig",
+    "load_material",
+    "save_material",
+    "load_config",
+    "save_config",
+    "apply_overrides",
+    "parse_value",
+]
+
+
+@dataclass(frozen=True)
+class WaveSettings(_Validated):
+    """Which wave to solve.
+
+    Attributes
+    ----------
+    phi0 : float
+        Initial solid volume fraction, fp < phi0 < 1 [-].
+    D : float or None
+        Wave speed [m/s]; give exactly one of D and up.
+    up : float or None
+        Piston (end-state particle) speed [m/s].
+    omega : float
+        Omega = muc / (rhos0 D^2 mut), ratio of relaxation rates of phi and phit [-].
+    """
+
+    _section = "wave"
+    phi0: float = _p(0.81, "-", 0, 1, "Section 4.4", "initial solid volume fraction")
+    D: float | None = field(default=748.2, metadata={
+        "unit": "m/s", "range": (0, _INF, True, True), "optional": True,
+        "source": "Section 4.4.1", "doc": "wave speed"})
+    up: float | None = field(default=None, metadata={
+        "unit": "m/s", "range": (0, _INF, True, True), "optional": True,
+        "source": "Section 4.4.1", "doc": "piston speed"})
+    omega: float = _p(1e4, "-", 0, _INF, "Section 4.4", "relaxation-rate ratio Omega")
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        if (self.D is None) == (self.up is None):
+            raise InputError("wave: give exactly one of wave.D [m/s] and wave.up [m/s] "
+                             "(set the other to none/omit it)")
+
+
+@dataclass(frozen=True)
+class BulkNumerics(_Validated):
+    """Numerical settings of the bulk integration (see :mod:`femhotspot.bulk`).
+
+    Attributes
+    ----------
+    method : str
+        Stiff solve_ivp method.
+    rtol, atol : float
+        Relative and absolute tolerances of solve_ivp on (phi, phit, E_c, E_p, t*).
+    head_perturbation : float
+        Subsonic waves only: phi at the head is phi0 + head_perturbation [-].
+    zone_fraction : float
+        Compaction-zone end: where phi has completed this fraction of its rise [-].
+    end_tolerance : float
+        Integration stops where phi is within end_tolerance (phi_end - phi0) of the
+        end state [-].
+    """
+
+    _section = "bulk"
+    method: str = _c("BDF", ("BDF", "Radau"), "stiff solve_ivp method")
+    rtol: float = _p(1e-10, "-", 0, 1e-2, "", "relative tolerance")
+    atol: float = _p(1e-13, "-", 0, 1e-2, "", "absolute tolerance")
+    head_perturbation: float = _p(1e-4, "-", 0, 1e-2, "App. 3 listing (phi0 + 1e-4)",
+                                  "head perturbation of phi (subsonic)")
+    zone_fraction: float = _p(0.999, "-", 0, 1, "", "fraction of the phi rise")
+    end_tolerance: float = _p(1e-7, "-", 0, 1e-2, "", "stop criterion")
+
+
+@dataclass(frozen=True)
+class HotspotNumerics(_Validated):
+    """Numerical settings of the grain (hot-spot) model (see :mod:`femhotspot.coupling`).
+
+    Attributes
+    ----------
+    model : str
+        ``"fem"`` (scikit-fem), ``"fd"`` (thesis finite differences) or ``"none"``.
+    element : str
+        ``"P1"`` or ``"P2"`` Lagrange elements (FE only).
+    nr : int
+        Number of radial cells (elements or finite-difference intervals).
+    mesh : str
+        ``"uniform"``, ``"graded"`` or the path of a meshio-readable mesh file.
+    grading : float
+        Grading exponent of the ``"graded"`` mesh, r_i = (i / nr)^grading [-].
+    melting : bool
+        Isothermal melting at Tm with latent heat qm; False ignores melting.
+    splitting : str
+        ``"strang"`` (second order) or ``"lie"`` (first order).
+    scheme : str
+        ``"trbdf2"`` (L-stable, second order) or ``"euler"`` (backward Euler).
+    dT_step : float
+        Largest temperature rise the compaction source may add at the hot spot in
+        one step [K].
+    refine : int
+        Split every step of the march into this many equal steps (time-convergence
+        studies) [-].
+    nonlinear_tol : float
+        Relative residual of the enthalpy solve at each stage [-].
+    n_store : int
+        Number of xi stations at which the grain field is stored (plus the peak).
+    ledger_warn : float
+        Largest relative energy-ledger error of the FE model before a warning [-].
+    ledger_warn_fd : float
+        The same for the FD model, whose ledger error is O(h^2) by construction
+        (8.7e-4 at nr = 100 for the 106 m/s wave) [-].
+    variant : str
+        ``"corrected"`` (default) or ``"listing"``: the finite-difference model with the
+        Appendix 3 listing's own choices (centre node T'' instead of 3 T'', unscaled
+        nodal deposit, the whole compressive work as heat, supersonic sources divided by
+        the post-shock density ratio), to reproduce and explain the thesis' numbers.
+    mapping : str
+        How the contact radius rc(xi) maps onto the grain model's sphere, which keeps
+        the head radius r0(0): ``"mass"`` heats the fraction s_h = rc / r0(xi) of it
+        (the hot spot's share of the sphere's *mass*, which the incompressible,
+        mass-conserving sphere must keep); ``"head"`` heats s_h = rc / r0(0), the
+        listing's choice (``rnotgran = rnot(i)``), which compares the current contact
+        radius with the undeformed sphere and so under-estimates the heated fraction
+        as the grains compress (a smaller, hotter hot spot).  ``"auto"`` (default) is
+        ``"head"`` for ``variant = "listing"`` and ``"mass"`` otherwise.
+    """
+
+    _section = "hotspot"
+    model: str = _c("fem", ("fem", "fd", "none"), "grain model")
+    element: str = _c("P1", ("P1", "P2"), "Lagrange element")
+    nr: int = _p(100, "-", 2, 100000, "Section 4.3.2.1 (Nr = 100)", "radial cells",
+                 lo_open=False)
+    mesh: str = field(default="uniform", metadata={
+        "choices": ("uniform", "graded"), "path_ok": True, "unit": "",
+        "doc": "mesh kind or meshio file"})
+    grading: float = _p(2.0, "-", 1, 10, "", "grading exponent", lo_open=False)
+    melting: bool = field(default=True, metadata={"doc": "isothermal melting", "unit": ""})
+    splitting: str = _c("strang", ("strang", "lie"), "operator splitting")
+    scheme: str = _c("trbdf2", ("trbdf2", "euler"), "time scheme")
+    dT_step: float = _p(5.0, "K", 0, 1e4, "", "source rise per step")
+    refine: int = _p(1, "-", 1, 1000, "", "uniform step refinement", lo_open=False)
+    nonlinear_tol: float = _p(1e-12, "-", 0, 1e-3, "", "enthalpy solve tolerance")
+    n_store: int = _p(400, "-", 2, 10**7, "", "stored xi stations", lo_open=False)
+    ledger_warn: float = _p(1e-6, "-", 0, 1, "", "ledger warning threshold (FE)")
+    ledger_warn_fd: float = _p(1e-2, "-", 0, 1, "", "ledger warning threshold (FD)")
+    variant: str = _c("corrected", ("corrected", "listing"), "model variant")
+    mapping: str = _c("auto", ("auto", "mass", "head"), "heated-fraction mapping")
+
+    def __post_init__(self) -> None:
+        if self.variant == "listing" and self.model != "fd":
+            raise InputError("hotspot.variant = 'listing' reproduces the thesis' finite "
+                             "differences; use it with hotspot.model = 'fd'")
+        if not isinstance(self.melting, (bool, np.bool_)):
+            raise InputError(f"hotspot.melting must be true or false, got {self.melting!r}")
+        object.__setattr__(self, "melting", bool(self.melting))
+        super().__post_init__()
+
+    @property
+    def heated_fraction(self) -> str:
+        """The resolved mapping, ``"mass"`` or ``"head"``."""
+        if self.mapping != "auto":
+            return self.mapping
+        return "head" if self.variant == "listing" else "mass"
+
+
+@dataclass(frozen=True)
+class RunConfig:
+    """Everything one run needs: material, wave, and numerical settings."""
+
+    solid: SolidEOSBase = field(default_factory=HayesEOS)
+    compaction: Compaction = field(default_factory=Compaction)
+    grain: GrainProperties = field(default_factory=GrainProperties)
+    wave: WaveSettings = field(default_factory=WaveSettings)
+    bulk: BulkNumerics = field(default_factory=BulkNumerics)
+    hotspot: HotspotNumerics = field(default_factory=HotspotNumerics)
+
+    def __post_init__(self) -> None:
+        kinds = {"solid": SolidEOSBase, "compaction": Compaction, "grain": GrainProperties,
+                 "wave": WaveSettings, "bulk": BulkNumerics, "hotspot": HotspotNumerics}
+        for name, cls in kinds.items():
+            value = getattr(self, name)
+            if not isinstance(value, cls):
+                raise InputError(f"RunConfig.{name} must be a {cls.__name__}, got "
+                                 f"{type(value).__name__}")
+
+    @property
+    def material(self) -> Material:
+        """The material part of the configuration."""
+        return Material(solid=self.solid, compaction=self.compaction, grain=self.grain)
+
+    def to_dict(self) -> dict[str, dict[str, Any]]:
+        """Plain nested dict (TOML-ready: ``None`` values are left out)."""
+        out: dict[str, dict[str, Any]] = {}
+        for f in dataclasses.fields(self):
+            sec = getattr(self, f.name)
+            out[f.name] = {k: v for k, v in dataclasses.asdict(sec).items() if v is not None}
+        return out
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> RunConfig:
+        """Build from a nested dict; unknown sections or keys raise InputError."""
+        return _from_dict(cls, data)
+
+
+_SECTION_TYPES = {f.name: f for f in dataclasses.fields(RunConfig)}
+
+
+def _solid_class(kv: dict[str, Any]) -> type:
+    """The EOS class a ``[solid]`` table asks for (key ``eos``, default ``"hayes"``)."""
+    import difflib
+
+    kind = kv.get("eos", "hayes")
+    if kind not in EOS_KINDS:
+        near = difflib.get_close_matches(str(kind), list(EOS_KINDS), n=1, cutoff=0.3)
+        hint = f"; did you mean {near[0]!r}?" if near else ""
+        raise InputError(f"solid.eos = {kind!r} is not an equation of state{hint} "
+                         f"Choose one of {', '.join(repr(k) for k in EOS_KINDS)}")
+    return EOS_KINDS[kind]
+
+
+def _section_class(sec: str, kv: dict[str, Any], default: type) -> type:
+    return _solid_class(kv) if sec == "solid" else default
+
+
+def _coerce(cls: type, kv: dict[str, Any]) -> dict[str, Any]:
+    """TOML has no None: the word ``none`` clears an optional field."""
+    out = dict(kv)
+    if cls is WaveSettings and "up" in out and "D" not in out:
+        out["D"] = None
+    for f in dataclasses.fields(cls):
+        if f.name in out and isinstance(out[f.name], str) and out[f.name].lower() == "none" \
+                and f.metadata.get("optional"):
+            out[f.name] = None
+    return out
+
+
+def _from_dict(cls: type, data: dict[str, Any]) -> Any:
+    if not isinstance(data, dict):
+        raise InputError("a configuration must be a table of [section] tables")
+    sections = {f.name: f for f in dataclasses.fields(cls)}
+    kwargs = {}
+    for sec, kv in data.items():
+        check_section(sec, sections)
+        if not isinstance(kv, dict):
+            raise InputError(f"[{sec}] must be a table of key = value pairs")
+        sec_cls = _section_class(sec, kv, sections[sec].default_factory)  # type: ignore[arg-type]
+        check_keys(sec, kv, sec_cls)
+        kwargs[sec] = sec_cls(**_coerce(sec_cls, kv))
+    return cls(**kwargs)
+
+
+def _read_toml(path: str | Path) -> dict[str, Any]:
+    p = Path(path)
+    try:
+        with p.open("rb") as fh:
+            return tomllib.load(fh)
+    except FileNotFoundError:
+        raise InputError(f"configuration file {str(p)!r} does not exist; "
+                         "give the path of a TOML file") from None
+    except IsADirectoryError:
+        raise InputError(f"configuration file {str(p)!r} is a folder; give the path of a "
+                         "TOML file") from None
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
+        raise InputError(f"{str(p)!r} is not valid TOML: {exc}") from None
+
+
+def load_material(path: str | Path) -> Material:
+    """Read a material (sections ``[solid]``, ``[compaction]``, ``[grain]``) from TOML."""
+    return _from_dict(Material, _read_toml(path))
+
+
+def _dump_toml(data: dict[str, Any], path: str | Path) -> None:
+    import tomli_w
+
+    from .io import atomic_write_bytes
+
+    atomic_write_bytes(Path(path), tomli_w.dumps(data).encode())
+
+
+def save_material(material: Material, path: str | Path) -> None:
+    """Write a material as TOML (atomically)."""
+    data = {f.name: dataclasses.asdict(getattr(material, f.name))
+            for f in dataclasses.fields(material)}
+    _dump_toml(data, path)
+
+
+def load_config(path: str | Path | None = None,
+                overrides: list[str] | tuple[str, ...] = ()) -> RunConfig:
+    """Resolve a run configuration: defaults, then a TOML file, then overrides.
+
+    Parameters
+    ----------
+    path : str or Path, optional
+        TOML file with any of the sections of :class:`RunConfig`.
+    overrides : sequence of str
+        ``"section.key=value"`` strings applied last (values parsed as TOML).
+
+    Returns
+    -------
+    RunConfig
+    """
+    data = _read_toml(path) if path is not None else {}
+    return apply_overrides(RunConfig.from_dict(data), overrides)
+
+
+def save_config(config: RunConfig, path: str | Path) -> None:
+    """Write the fully resolved configuration as TOML (atomically)."""
+    _dump_toml(config.to_dict(), path)
+
+
+def parse_value(text: str) -> Any:
+    """Parse one override value as TOML (numbers, booleans, strings).
+
+    A word that is not TOML stays a string: ``none`` is the string ``"none"``, which
+    clears an optional field (``wave.D=none``) and is a valid choice elsewhere
+    (``hotspot.model=none``).
+    """
+    t = text.strip()
+    try:
+        return tomllib.loads(f"v = {t}")["v"]
+    except tomllib.TOMLDecodeError:
+        return t
+
+
+def apply_overrides(config: RunConfig, overrides: list[str] | tuple[str, ...]) -> RunConfig:
+    """Apply ``section.key=value`` overrides to a configuration.
+
+    Setting ``wave.D`` clears ``wave.up`` and vice versa, so that a single override
+    switches between the two ways of naming a wave; setting ``solid.eos`` to another
+    equation of state starts that section from the new EOS's defaults.
+    """
+    data = {sec: dict(kv) for sec, kv in config.to_dict().items()}
+    for item in overrides:
+        if not isinstance(item, str) or "=" not in item or "." not in item.split("=", 1)[0]:
+            raise InputError(f"override {item!r} must look like section.key=value, "
+                             "for example wave.D=800")
+        lhs, rhs = item.split("=", 1)
+        sec, key = lhs.strip().split(".", 1)
+        check_section(sec, _SECTION_TYPES)
+        value = parse_value(rhs)
+        if sec == "solid" and key == "eos":
+            if value != data["solid"].get("eos", "hayes"):
+                _solid_class({"eos": value})
+                data["solid"] = {}
+        cls = _section_class(sec, data[sec], _SECTION_TYPES[sec].default_factory)  # type: ignore[arg-type]
+        check_keys(sec, {key: None}, cls)
+        if sec == "wave" and key in ("D", "up") and not (
+                isinstance(value, str) and value.lower() == "none"):
+            data["wave"]["up" if key == "D" else "D"] = None
+        data[sec][key] = value
+    return RunConfig.from_dict(data)

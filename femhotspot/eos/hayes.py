@@ -1,0 +1,99 @@
+"""Hayes equation of state of the pure solid (thesis Appendix 1), with Ps0 = 0.
+
+With x = rhos / rhos0, t3 = Cv Ts0 gov / rhos0 and t4 = akto / (rhos0 N (N - 1)):
+
+    Ps(rhos, T) = Cv gov (T - Ts0) + (akto / N) (x^N - 1)
+    es(rhos, T) = Cv (T - Ts0) - t3 (1 - 1/x) + t4 (x^(N-1) - (N-1)(1 - 1/x) - 1)
+
+so the cold curve is Pc = (akto/N)(x^N - 1), ec = -t3 (1 - 1/x) + t4 (...).  The pair
+is thermodynamically consistent, and the Grueneisen coefficient is gov / rhos.  LANL
+EOSlib's ``Hayes=HMX`` entry (DATA/HMX.data) has the same K0 = 13.5 GPa, N = 9.8,
+Cv = 1.5 kJ/(kg K) and Gamma0 = 1.1 up to rounding (2100/1900 = 1.105).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from .._fields import INF, Validated, choice, param
+from .base import SolidEOSBase
+
+__all__ = ["HayesEOS", "t3", "t4"]
+
+
+@dataclass(frozen=True)
+class HayesEOS(Validated, SolidEOSBase):
+    """Hayes equation of state of the pure solid (thesis Appendix 1), Ps0 = 0.
+
+    Attributes
+    ----------
+    rhos0 : float
+        Ambient solid density [kg/m3].
+    Ts0 : float
+        Ambient temperature [K].
+    Cv : float
+        Specific heat at constant volume, solid and liquid alike [J/(kg K)].
+    gov : float
+        rhos0 times the Grueneisen coefficient; Grueneisen = gov / rhos [kg/m3].
+    akto : float
+        First Hayes parameter (isothermal bulk modulus at ambient) [Pa].
+    N : float
+        Second Hayes parameter [-].
+    eos : str
+        ``"hayes"`` (the key that selects this EOS in a TOML ``[solid]`` section).
+    """
+
+    _section = "solid"
+    kind = "hayes"
+    rhos0: float = param(1900.0, "kg/m3", 0, INF, "Table 4.1", "ambient solid density")
+    Ts0: float = param(300.0, "K", 0, INF, "Table 4.1", "ambient temperature")
+    Cv: float = param(1500.0, "J/(kg K)", 0, INF, "Table 4.1; App. 1", "specific heat")
+    gov: float = param(2100.0, "kg/m3", 0, INF, "Table 4.1; App. 1",  # type: ignore[assignment]
+                       "rhos0 x Grueneisen coefficient")
+    akto: float = param(1.35e10, "Pa", 0, INF, "Table 4.1; App. 1", "Hayes parameter akto")
+    N: float = param(9.8, "-", 1, INF, "App. 1", "Hayes exponent N")
+    eos: str = choice("hayes", ("hayes",), "equation of state", "App. 1 (Hayes EOS)")
+
+    def cold_pressure(self, rhos: ArrayLike) -> np.ndarray:
+        x = np.asarray(rhos, dtype=float) / self.rhos0
+        return (self.akto / self.N) * (x ** self.N - 1.0)
+
+    def cold_stiffness(self, rhos: ArrayLike) -> np.ndarray:
+        x = np.asarray(rhos, dtype=float) / self.rhos0
+        return self.akto * x ** (self.N - 1.0) / self.rhos0
+
+    def cold_energy(self, rhos: ArrayLike) -> np.ndarray:
+        x = np.asarray(rhos, dtype=float) / self.rhos0
+        n = self.N
+        ix = 1.0 / x
+        return -t3(self) * (1.0 - ix) + t4(self) * (x ** (n - 1.0) - (n - 1.0) * (1.0 - ix) - 1.0)
+
+    def cold_nd(self, D: float) -> Callable:
+        """Closed-form nondimensional cold curve (plain arithmetic: floats stay floats)."""
+        e = D * D
+        n = self.N
+        ak = self.akto / (self.rhos0 * e)
+        a3 = t3(self) / e
+        a4 = t4(self) / e
+
+        def cold(x):
+            xn1 = x ** (n - 1.0)
+            ix = 1.0 / x
+            return ((ak / n) * (xn1 * x - 1.0), ak * xn1,
+                    -a3 * (1.0 - ix) + a4 * (xn1 - (n - 1.0) * (1.0 - ix) - 1.0))
+
+        return cold
+
+
+def t3(solid: HayesEOS) -> float:
+    """Hayes constant t3 = Cv Ts0 gov / rhos0 [J/kg]."""
+    return solid.Cv * solid.Ts0 * solid.gov / solid.rhos0
+
+
+def t4(solid: HayesEOS) -> float:
+    """Hayes constant t4 = akto / (rhos0 N (N - 1)) [J/kg]."""
+    return solid.akto / (solid.rhos0 * solid.N * (solid.N - 1.0))

@@ -1,0 +1,169 @@
+"""The energy-line solve: the one place that finds the solid density of a wave state.
+
+The three conservation laws integrate to algebraic constants across a steady wave
+(state ahead: phi = phit = phi0, rhos* = 1, v* = -1, Ps = 0, e = 0):
+
+    rhos* phi v* = -phi0
+    Ps* = phi0/phi - phi0^2 / (rhos* phi^2)                  (Rayleigh line)
+    es* + B* + Ps*/rhos* + v*^2/2 = 1/2                      (energy)
+
+For given (phi, B) these and the EOS, Ps* = Pc*(x) + g0 (es* - ec*(x)) with
+x = rhos*, leave one scalar equation
+
+    F(x) = g0 T*(x) + Pc*(x) - Ps*_Rayleigh(x) = 0,    T* = es* - ec* = Cv (T - Ts0) / D^2.
+
+F is U-shaped in x: its minimum is the sonic point (relative flow speed = solid sound
+speed), its larger root is the subsonic branch and its smaller root the supersonic
+one.  Every state in the wave (the ambient state of a subsonic wave, the post-shock
+state of a supersonic one and all states behind it) lies on the subsonic branch, so
+the solvers here return the larger root, by Newton from the right (F is convex there)
+with a bisection safeguard.  For phi = phi0, B = 0 and D > Csonic the larger root is
+exactly the shock jump (the smaller one, x = 1, is the state ahead).
+
+The derivative uses the consistency relation dec*/dx = (Pc* - a3) / x^2 of every EOS
+behind :class:`femhotspot.eos.SolidEOSBase`, so an EOS supplies only its cold curve.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from .scaling import WaveScales
+
+__all__ = ["energy_line", "solve_density", "density_scalar", "density_rate"]
+
+
+def energy_line(x, c, b, Bs, sc: WaveScales):
+    """Energy-line residual F(x), dF/dx and T* at x = rhos* (floats or arrays).
+
+    Parameters
+    ----------
+    x : float or array
+        Solid density ratio rhos / rhos0 [-].
+    c, b : float or array
+        phi0 / phi and its square [-].
+    Bs : float or array
+        B / D^2 [-].
+    sc : WaveScales
+
+    Returns
+    -------
+    F, dF, Ts
+        Residual [-], its derivative in x [-], and T* = Cv (T - Ts0) / D^2 [-].
+    """
+    pc, dpc, ec = sc.cold(x)
+    ix = 1.0 / x
+    Ts = 0.5 - Bs - c * ix + 0.5 * b * ix * ix - ec
+    F = sc.g0 * Ts + pc - c + b * ix
+    dTs = c * ix * ix - b * ix * ix * ix - (pc - sc.a3) * ix * ix
+    dF = sc.g0 * dTs + dpc - b * ix * ix
+    return F, dF, Ts
+
+
+def solve_density(phi: ArrayLike, Bstar: ArrayLike, sc: WaveScales,
+                  x0: ArrayLike | None = None, tol: float = 1e-14) -> np.ndarray:
+    """Solid density ratio rhos* on the subsonic branch of the energy line (vectorised).
+
+    Parameters
+    ----------
+    phi : array_like
+        Solid volume fraction [-].
+    Bstar : array_like
+        Compaction potential energy B / D^2 [-].
+    sc : WaveScales
+    x0 : array_like, optional
+        Starting guess(es) to the right of the root; default: found by growing 1.5.
+    tol : float
+        Relative step tolerance of the Newton iteration.
+
+    Returns
+    -------
+    numpy.ndarray
+        rhos* (NaN where no subsonic state exists: the flow would be choked).
+    """
+    phi, Bs = np.broadcast_arrays(np.asarray(phi, float), np.asarray(Bstar, float))
+    c = sc.phi0 / phi
+    b = c * c
+    x = np.full(phi.shape, 1.5) if x0 is None else np.broadcast_to(
+        np.asarray(x0, float), phi.shape).copy()
+    with np.errstate(invalid="ignore", over="ignore"):
+        F, dF, _ = energy_line(x, c, b, Bs, sc)
+        for _ in range(200):
+            bad = (F <= 0) | (dF <= 0)
+            if not bad.any():
+                break
+            x = np.where(bad, x * 1.25, x)
+            F, dF, _ = energy_line(x, c, b, Bs, sc)
+        hi = x.copy()
+        lo = np.zeros_like(x)
+        for _ in range(100):
+            step = F / dF
+            done = np.abs(step) <= tol * x
+            if done.all():
+                break
+            xn = x - step
+            # Newton from the right of a convex branch never leaves (lo, hi); if it
+            # would, bisect instead.
+            outside = (xn <= lo) | (xn > hi) | ~np.isfinite(xn)
+            xn = np.where(outside, 0.5 * (lo + hi), xn)
+            x = np.where(done, x, xn)
+            F, dF, _ = energy_line(x, c, b, Bs, sc)
+            hi = np.where(F > 0, np.minimum(hi, x), hi)
+            lo = np.where(F < 0, np.maximum(lo, x), lo)
+        ok = dF > 0
+        # Left of the sonic point the larger root does not exist (min F > 0).
+        pc, _, _ = sc.cold(x)
+        ok &= np.abs(F) <= 1e-10 * (1.0 + np.abs(pc) + sc.g0 * np.abs(sc.a3))
+    return np.where(ok, x, np.nan)
+
+
+def density_scalar(phi: float, Bs: float, sc: WaveScales, x: float) -> float:
+    """Scalar, warm-started :func:`solve_density` for ODE right-hand sides.
+
+    ``x`` is the previous root; returns NaN when the subsonic root is lost.
+    """
+    c = sc.phi0 / phi
+    b = c * c
+    hi = math.inf
+    lo = 0.0
+    F = math.nan
+    for _ in range(60):
+        F, dF, _ = energy_line(x, c, b, Bs, sc)
+        F, dF = float(F), float(dF)
+        if F > 0:
+            hi = min(hi, x)
+        elif F < 0:
+            lo = max(lo, x)
+        if not dF > 0:
+            if F < 0:  # left of the sonic point: move right
+                xn = 2.0 * x if hi == math.inf else 0.5 * (x + hi)
+            else:
+                return math.nan
+        else:
+            xn = x - F / dF
+            if abs(xn - x) <= 1e-15 * x:
+                return xn
+            if not (lo < xn <= hi):
+                xn = 0.5 * (lo + hi) if hi < math.inf else 2.0 * x
+        x = xn
+    return x if abs(F) < 1e-12 else math.nan
+
+
+def density_rate(x, phi, dphi, dB, Bs, sc: WaveScales):
+    """dx/dxi* along the wave by implicit differentiation of F(x; phi, B) = 0.
+
+    ``dphi`` and ``dB`` are dphi/dxi* and dB*/dxi*; floats or arrays.
+    Returns (dx/dxi*, T*).
+    """
+    c = sc.phi0 / phi
+    b = c * c
+    _, dFdx, Ts = energy_line(x, c, b, Bs, sc)
+    ix = 1.0 / x
+    g0 = sc.g0
+    dFdc = -g0 * ix - 1.0
+    dFdb = 0.5 * g0 * ix * ix + ix
+    dFdphi = (-dFdc * c - 2.0 * dFdb * b) / phi
+    return -(dFdphi * dphi - g0 * dB) / dFdx, Ts
