@@ -14,6 +14,8 @@ import sys
 from collections.abc import Sequence
 from pathlib import Path
 
+import numpy as np
+
 from .errors import InputError, NumericalError
 
 __all__ = ["main"]
@@ -155,13 +157,21 @@ def _nr_list(text: str) -> list[int]:
     return vals
 
 
-def _companion(result):
-    """The same wave with melting switched the other way (for the Figure 4.13 pair)."""
+def _companion(result, args=None):
+    """The same wave with melting switched the other way (for the Figure 4.13 pair).
+
+    This is a second solve; it is announced (unless --quiet or --json) so that nobody
+    wonders where the time went, and ``--no-figures`` skips it.
+    """
     import dataclasses
 
     from .solve import solve
 
     cfg = result.config
+    if args is not None and not (args.quiet or args.json):
+        other = "off" if cfg.hotspot.melting else "on"
+        print(f"femhotspot: solving the same wave with melting {other} for melting.png "
+              "(the Figure 4.13 pair; --no-figures skips it)", file=sys.stderr)
     hs = dataclasses.replace(cfg.hotspot, melting=not cfg.hotspot.melting)
     return solve(dataclasses.replace(cfg, hotspot=hs))
 
@@ -194,7 +204,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
     out = OutputFolder(args.out, force=args.force)
     out.check()
     result = solve(cfg, progress=not args.quiet)
-    companion = _companion(result) if result.has_grain and not args.no_figures else None
+    companion = (_companion(result, args) if result.has_grain and not args.no_figures
+                 else None)
     with out as tmp:
         names = export_result(result, tmp, _formats(args), companion,
                               figures=not args.no_figures)
@@ -209,7 +220,7 @@ def _cmd_export(args: argparse.Namespace) -> int:
     out = OutputFolder(args.out, force=args.force)
     result = WaveResult.load(args.result)
     out.check()
-    companion = (_companion(result) if result.has_grain and result.config is not None
+    companion = (_companion(result, args) if result.has_grain and result.config is not None
                  and not args.no_figures else None)
     with out as tmp:
         names = export_result(result, tmp, _formats(args), companion,
@@ -239,6 +250,9 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     if not axes:
         raise InputError("sweep: give at least one axis (--up, --D, --phi0, --omega, --muc, "
                          "--R0 or --axis section.key=VALUES)")
+    if args.workers is not None and args.workers < 1:
+        raise InputError(f"--workers {args.workers}: give a number of worker processes >= 1 "
+                         "(1 runs the cases one after another)")
     base = load_config(args.config, list(args.overrides))
     cases = make_cases(axes, base, args.zip)      # validates every case before any work
     executor, client = None, None
@@ -515,7 +529,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         args = build_parser().parse_args(argv)
         if getattr(args, "func", None) is None:
-            build_parser().print_help()
+            build_parser().print_help(sys.stderr)
+            print("femhotspot: error: no command given; choose one of the commands above "
+                  "(femhotspot run is the main job)", file=sys.stderr)
             return EXIT_INPUT
         return args.func(args)
     except InputError as exc:
@@ -523,21 +539,6 @@ def main(argv: Sequence[str] | None = None) -> int:
             raise
         print(f"femhotspot: error: {exc}", file=sys.stderr)
         return EXIT_INPUT
-    except NumericalError as exc:
-        if debug:
-            raise
-        print(f"femhotspot: numerical failure: {exc}", file=sys.stderr)
-        return EXIT_NUMERICAL
-    except ValueError as exc:
-        if debug:
-            raise
-        print(f"femhotspot: error: {exc}", file=sys.stderr)
-        return EXIT_INPUT
-    except ArithmeticError as exc:
-        if debug:
-            raise
-        print(f"femhotspot: numerical failure: {exc!r}", file=sys.stderr)
-        return EXIT_NUMERICAL
     except KeyboardInterrupt:
         print("femhotspot: interrupted", file=sys.stderr)
         return 130
@@ -546,6 +547,18 @@ def main(argv: Sequence[str] | None = None) -> int:
             raise
         print(f"femhotspot: error: {exc}", file=sys.stderr)
         return EXIT_INPUT
+    except (NumericalError, ArithmeticError, RuntimeError, ValueError,
+            np.linalg.LinAlgError) as exc:
+        # Bad input always arrives as InputError (argparse's errors included); any other
+        # ValueError or RuntimeError comes from a numerical method (a SciPy root finder
+        # without a bracket, a LAPACK failure): a numerical failure, exit 3.
+        if debug:
+            raise
+        text = str(exc) or type(exc).__name__
+        if not isinstance(exc, NumericalError):
+            text = f"{type(exc).__name__}: {text}"
+        print(f"femhotspot: numerical failure: {text}", file=sys.stderr)
+        return EXIT_NUMERICAL
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -11,8 +11,9 @@ step [xi_k, xi_k+1] the bulk deposits, per unit mass,
 (dE_p is the isentropic compression heat: the bulk-wave tests check it against its own
 quadrature Cv T Gamma drhos/rhos to the ODE tolerance; taking it as the difference makes
 the grain receive exactly the bulk's thermal energy).  The compaction heat goes
-uniformly into s < s_h, s_h^3 = (rc/r0)^3 taken at the step midpoint in E_c (rc^3 is
-linear in E_c), with density 1 / s_h^3; the compression heat goes uniformly into the
+uniformly into s < s_h, s_h^3 = (rc/r0(xi))^3 taken at the step midpoint in E_c (rc^3
+is linear in E_c; ``hotspot.mapping = "head"`` uses the listing's rc/r0(0) instead, see
+:func:`heated_fraction`), with density 1 / s_h^3; the compression heat goes uniformly into the
 whole sphere.  Then the grain conducts over the material time of the step,
 dt = dxi / v, i.e. dtau = alpha dt / r0^2 with alpha = k / (rho_g Cv):
 
@@ -48,15 +49,17 @@ import numpy as np
 
 from .bulk import BulkSolution
 from .config import HotspotNumerics
-from .errors import EnergyLedgerWarning, InputError, NumericalError
+from .errors import EnergyLedgerWarning, InputError, NumericalError, RefinementWarning
 from .grain import Enthalpy, RadialModel, build
 from .localization import geometry
 
-__all__ = ["march", "GrainMarch", "march_grid"]
+__all__ = ["march", "GrainMarch", "march_grid", "heated_fraction"]
 
 DIFFUSION_FRACTION = 0.1
 GROWTH_LIMIT = 0.05
 MAX_STEPS = 400_000
+REFINE_PASSES = 6
+CHUNK = 256
 
 
 @dataclass
@@ -67,27 +70,49 @@ class GrainMarch:
     info: dict[str, Any] = field(default_factory=dict)
 
 
-def _quantities(sol: BulkSolution, xi: np.ndarray) -> dict[str, np.ndarray]:
+def _quantities(sol: BulkSolution, xi: np.ndarray, rc0: float | None = None
+                ) -> dict[str, np.ndarray]:
     th = sol.thermal(xi)
     geo = geometry(sol.scales.phi0, sol.scales.D, th["rhos"], th["u"], th["E_c"],
-                   sol.material)
+                   sol.material, rc0=rc0)
     th["strain"] = geo["plastic_strain"]
+    th["r0"] = geo["r0"]
+    th["rc"] = geo["rc"]
     return th
 
 
-def march_grid(sol: BulkSolution, hs: HotspotNumerics, tau_scale: float
-               ) -> tuple[np.ndarray, dict[str, np.ndarray]]:
-    """The xi stations of the march [m] and the bulk quantities there.
+def heated_fraction(q: dict[str, np.ndarray], r0_head: float, mapping: str) -> np.ndarray:
+    """(s_h)^3 at the march stations: the heated share of the grain model's sphere.
+
+    ``"mass"``: (rc / r0(xi))^3, the hot spot's share of the sphere's mass (the model's
+    sphere keeps the head radius and density, so mass fractions are what it can
+    represent).  ``"head"``: (rc / r0(0))^3, the listing's ``rnotgran = rnot(i)``.
+    Both are capped at 1.
+    """
+    if mapping == "mass":
+        return q["strain"]
+    if mapping == "head":
+        return np.minimum((q["rc"] / r0_head) ** 3, 1.0)
+    raise InputError(f"hotspot.mapping = {mapping!r}; use 'mass' or 'head'")
+
+
+def march_grid(sol: BulkSolution, hs: HotspotNumerics, tau_scale: float,
+               r0_head: float, rc0: float) -> tuple[np.ndarray, dict[str, np.ndarray], bool]:
+    """The xi stations of the march [m], the bulk quantities there, and whether every
+    step met the criteria.
 
     Starts from the bulk solver's output points and splits steps until every step meets
-    the three criteria of the module docstring.
+    the three criteria of the module docstring (at most ``REFINE_PASSES`` passes).
     """
     Cv = sol.material.solid.Cv
+    mapping = hs.heated_fraction
     xi = sol.xi.copy()
     xi[0] = 0.0
-    for _ in range(6):
-        q = _quantities(sol, xi)
-        p = q["strain"]
+    met = False
+    for _ in range(REFINE_PASSES):
+        q = _quantities(sol, xi, rc0)
+        p = heated_fraction(q, r0_head, mapping)
+        q["s_h3"] = p
         pmid = 0.5 * (p[1:] + p[:-1])
         dT_hot = np.diff(q["E_c"]) / (Cv * pmid)
         dtau = np.diff(q["t"]) * tau_scale
@@ -99,6 +124,7 @@ def march_grid(sol: BulkSolution, hs: HotspotNumerics, tau_scale: float
             np.ones_like(pmid)])
         nsub = np.ceil(need - 1e-9).astype(int)
         if np.all(nsub <= 1):
+            met = True
             break
         if nsub.sum() > MAX_STEPS:
             raise InputError(f"the grain march would need {nsub.sum()} steps (> {MAX_STEPS});"
@@ -108,13 +134,15 @@ def march_grid(sol: BulkSolution, hs: HotspotNumerics, tau_scale: float
             pieces.append(a + (b - a) * np.arange(1, m + 1) / m)
         xi = np.concatenate(pieces)
     else:
-        q = _quantities(sol, xi)
+        q = _quantities(sol, xi, rc0)
+        q["s_h3"] = heated_fraction(q, r0_head, mapping)
     if hs.refine > 1:
         m = hs.refine
         xi = np.concatenate([xi[:1]] + [a + (b - a) * np.arange(1, m + 1) / m
                                         for a, b in zip(xi[:-1], xi[1:])])
-        q = _quantities(sol, xi)
-    return xi, q
+        q = _quantities(sol, xi, rc0)
+        q["s_h3"] = heated_fraction(q, r0_head, mapping)
+    return xi, q, met
 
 
 def march(sol: BulkSolution, hs: HotspotNumerics, progress: bool = False,
@@ -144,13 +172,19 @@ def march(sol: BulkSolution, hs: HotspotNumerics, progress: bool = False,
     if model is None:
         model = build(hs.model, hs.nr, hs.element, hs.mesh, hs.grading, hs.variant)
     law = Enthalpy(Ts0=s.Ts0, Cv=s.Cv, Tm=g.Tm, qm=g.qm, melting=hs.melting)
-    th0 = sol.thermal(np.array([0.0]))
-    rho_g = float(th0["rhos"][0])
-    r0_g = float(geometry(sol.scales.phi0, sol.scales.D, th0["rhos"], th0["u"], th0["E_c"],
-                          mat)["r0"][0])
+    head = _quantities(sol, np.array([0.0]))
+    rho_g = float(head["rhos"][0])
+    r0_g = float(head["r0"][0])
+    rc0 = float(head["rc"][0])
     alpha = g.k / (rho_g * s.Cv)
     tau_scale = alpha / r0_g ** 2
-    xi, q = march_grid(sol, hs, tau_scale)
+    xi, q, met = march_grid(sol, hs, tau_scale, r0_g, rc0)
+    if not met:
+        warnings.warn(RefinementWarning(
+            f"the grain march stopped refining after {REFINE_PASSES} passes with some "
+            f"steps above its criteria (hotspot.dT_step = {hs.dT_step:g} K, diffusion "
+            f"fraction {DIFFUSION_FRACTION}, growth {GROWTH_LIMIT}); lower dT_step or "
+            "raise hotspot.refine"), stacklevel=stacklevel)
     nsteps = xi.size - 1
     Cv = s.Cv
     dEc = np.diff(q["E_c"]) / Cv                       # [K]
@@ -164,7 +198,7 @@ def march(sol: BulkSolution, hs: HotspotNumerics, progress: bool = False,
         ratio = s.rhos0 / rho_g
         dEc, dEp = dEc * ratio, dEp * ratio
     dtau = np.diff(q["t"]) * tau_scale
-    s_h = np.cbrt(0.5 * (q["strain"][1:] + q["strain"][:-1]))
+    s_h = np.cbrt(0.5 * (q["s_h3"][1:] + q["s_h3"][:-1]))
     E_bulk = q["T_bulk"] - s.Ts0                       # bulk thermal energy / Cv [K]
 
     u = np.full(model.s.size, float(q["T_bulk"][0] - s.Ts0))
@@ -180,7 +214,9 @@ def march(sol: BulkSolution, hs: HotspotNumerics, progress: bool = False,
     err[0] = 0.0
     best = (T_max[0], 0, u.copy())
     iters = 0
-    last_sh, prof = -1.0, None
+    # deposit profiles in batched chunks (one vectorised call per CHUNK steps, bounded
+    # memory CHUNK x ndofs)
+    chunk, chunk_at = None, -CHUNK
     strang = hs.splitting == "strang"
     steps = range(nsteps)
     if progress:
@@ -189,10 +225,10 @@ def march(sol: BulkSolution, hs: HotspotNumerics, progress: bool = False,
         # shown only if the march takes longer than a second
         steps = tqdm(steps, desc=f"grain {model.name}", unit="step", leave=False, delay=1.0)
     for k in steps:
-        if s_h[k] != last_sh:
-            prof = model.deposit_profile(min(float(s_h[k]), 1.0))
-            last_sh = s_h[k]
-        src = dEc[k] * prof + dEp[k]
+        if k >= chunk_at + CHUNK:
+            chunk_at = k
+            chunk = model.deposit_profile(np.minimum(s_h[k:k + CHUNK], 1.0))
+        src = dEc[k] * chunk[k - chunk_at] + dEp[k]
         where = f" at xi = {xi[k + 1]:.6g} m (step {k + 1} of {nsteps})"
         if strang:
             u = u + 0.5 * src
@@ -241,7 +277,8 @@ def march(sol: BulkSolution, hs: HotspotNumerics, progress: bool = False,
             "scheme": hs.scheme, "steps": int(nsteps), "nonlinear_iterations": int(iters),
             "r0_grain": r0_g, "rho_grain": rho_g, "alpha": alpha,
             "tau_total": float(dtau.sum()), "grain_seconds": time.perf_counter() - t0,
-            "ndofs": int(model.s.size)}
+            "ndofs": int(model.s.size), "mapping": hs.heated_fraction,
+            "refinement_met": bool(met)}
     if not math.isfinite(errmax):
         raise NumericalError("the energy ledger is not finite")
     return GrainMarch(arrays=arrays, info=info)

@@ -12,6 +12,7 @@ __all__ = [
     "NumericalError",
     "IntegrationError",
     "EnergyLedgerWarning",
+    "RefinementWarning",
 ]
 
 
@@ -50,3 +51,7 @@ class IntegrationError(NumericalError):
 
 class EnergyLedgerWarning(UserWarning):
     """The grain energy drifted from the bulk thermal energy beyond the threshold."""
+
+
+class RefinementWarning(UserWarning):
+    """The grain march stopped refining its steps before every step met its criteria."""

@@ -49,7 +49,7 @@ def flow_stress(grain: GrainProperties) -> float:
 
 
 def geometry(phi0: float, D: float, rhos: ArrayLike, u: ArrayLike, E_c: ArrayLike,
-             material: Material) -> dict[str, np.ndarray]:
+             material: Material, rc0: float | None = None) -> dict[str, np.ndarray]:
     """Localization geometry along the wave.
 
     Parameters
@@ -65,6 +65,9 @@ def geometry(phi0: float, D: float, rhos: ArrayLike, u: ArrayLike, E_c: ArrayLik
     E_c : array_like
         Compaction dissipation per unit mass since the head [J/kg].
     material : Material
+    rc0 : float, optional
+        Initial contact radius [m]; default the Hertz radius of the grain at element 0
+        (pass it when element 0 is not the head).
 
     Returns
     -------
@@ -78,7 +81,8 @@ def geometry(phi0: float, D: float, rhos: ArrayLike, u: ArrayLike, E_c: ArrayLik
     n = n0 * D / (D - np.asarray(u, float))
     R = g.R0 * (s.rhos0 / rhos) ** (1.0 / 3.0)
     r0 = R * (0.5 * g.gamma) ** (-1.0 / 3.0)
-    rc0 = float(hertz_radius(R[0], g))
+    if rc0 is None:
+        rc0 = float(hertz_radius(R[0], g))
     rc3 = rc0 ** 3 + rhos * r0 ** 3 * np.asarray(E_c, float) / flow_stress(g)
     rcu = np.cbrt(rc3)
     rc = np.minimum(rcu, r0)

@@ -142,11 +142,22 @@ class NoLoadFit:
     rms: float
 
 
+def _check_fractions(name: str, x: np.ndarray) -> None:
+    """Volume fractions must be finite and in (0, 1)."""
+    bad = ~(np.isfinite(x) & (x > 0) & (x < 1))
+    if bad.any():
+        i = int(np.argmax(bad))
+        raise InputError(f"{name}[{i}] = {x[i]!r} is not a volume fraction in (0, 1); "
+                         f"check the {name} column ({int(bad.sum())} bad value(s))")
+
+
 def fit_no_load(phi: ArrayLike, phit: ArrayLike) -> NoLoadFit:
     """Fit fp and cf of f(phi) to (phi, no-load phit) pairs (straight line)."""
     x, y = np.asarray(phi, float), np.asarray(phit, float)
     if x.shape != y.shape or x.size < 2 or np.ptp(x) == 0:
         raise InputError("fit_no_load needs at least two distinct (phi, phit) pairs")
+    _check_fractions("phi", x)
+    _check_fractions("phit", y)
     slope, icpt = np.polyfit(x, y, 1)
     if not (0 < slope < 1):
         raise NumericalError(f"no-load fit gives cf = {slope:.4f}, outside (0, 1): the data "
@@ -225,6 +236,7 @@ def fit_intergranular_stress(phi: ArrayLike, beta: ArrayLike, fp: float = HMX.co
     x, b = np.asarray(phi, float), np.asarray(beta, float)
     if x.shape != b.shape or x.ndim != 1 or x.size < 3:
         raise InputError("fit_intergranular_stress needs at least three (phi, beta) points")
+    _check_fractions("phi", x)
     if not (0 < cf < 1) or not (0 < fp < 1):
         raise InputError(f"fp and cf must lie in (0, 1), got fp = {fp}, cf = {cf}")
     keep = (x > fp) & (b > 0) & np.isfinite(x) & np.isfinite(b)

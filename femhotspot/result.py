@@ -188,7 +188,7 @@ class WaveResult:
                 "T_grain_end_max": float(self.march_T_max[-1]),
             })
             for k in ("grain_model", "element", "nr", "melting", "splitting", "scheme",
-                      "steps"):
+                      "steps", "mapping", "refinement_met"):
                 if k in self.info:
                     out[k] = self.info[k]
         return out

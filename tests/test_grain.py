@@ -4,6 +4,7 @@ import math
 
 import numpy as np
 import pytest
+from scipy.integrate import trapezoid
 from scipy.optimize import brentq
 from scipy.special import erf
 
@@ -75,7 +76,7 @@ def test_deposit_is_exact_including_cut_element(model):
         assert abs(3 * model.weights @ du - 1.0) < 1e-13
     if isinstance(model, FiniteElement):
         du = model.deposit_profile(0.3)
-        assert np.all(np.abs(du[model.s > 0.3 + 2 / 25]) < 0.2)  # local, up to Gibbs
+        assert np.all(du[model.s > 0.3 + 2 / 25] == 0.0)           # local: no tail
 
 
 def test_fe_weights_are_the_sphere_volume():
@@ -172,7 +173,7 @@ def test_one_phase_stefan_against_neumann(element):
             u, _ = m.step(u, dt, LAW, "trbdf2")
         assert math.isclose(u[0], m.u_wall, rel_tol=1e-13)
         lamf = LAW.liquid_fraction(u)
-        front = float(np.trapezoid(lamf, m.s))   # liquid depth
+        front = float(trapezoid(lamf, m.s))   # liquid depth
         fronts.append(abs(front - 0.5))
         errs.append(m.l2_error(LAW.temperature(u), lambda x: T_exact(x, t1)))
     errs = np.array(errs)
@@ -207,3 +208,99 @@ def test_shipped_meshes_load(tmp_path):
 def test_bad_grain_input(kw, match):
     with pytest.raises(ValueError, match=match):
         build(**kw)
+
+
+# ------------------------------------------------- monotone deposit, batches, memory
+@pytest.mark.parametrize("model", models(40) + [FiniteDifference(40)], ids=lambda m: m.name)
+def test_deposit_is_monotone_and_exact_for_every_radius(model):
+    s_h = np.geomspace(1e-3, 1.0, 300)
+    du = model.deposit_profile(s_h)
+    assert du.shape == (s_h.size, model.s.size)
+    assert np.all(du >= 0.0)                                     # nothing is cooled
+    assert np.max(np.abs(3 * du @ model.weights - 1.0)) < 1e-13  # exact energy
+    if isinstance(model, FiniteElement) and model.p == 1:
+        # lumped P1: each increment is a local average of the density 1/s_h^3
+        assert np.max(du * s_h[:, None] ** 3) <= 1.0 + 1e-12
+    for k in (0, 150, 299):                                      # batch == singles
+        assert np.allclose(du[k], model.deposit_profile(float(s_h[k])), rtol=1e-14, atol=0)
+
+
+def test_consistent_projection_overshoots_and_cools():
+    # What the lumped deposit fixes (issue 9): the Galerkin projection M^-1 b of a small
+    # hot spot overshoots the density and delivers part of the energy as cooling.
+    m = FiniteElement(make_mesh("uniform", 100), "P1")
+    c = m.deposit_profile(0.05, "consistent")
+    assert abs(3 * m.weights @ c - 1.0) < 1e-13
+    assert c.max() * 0.05 ** 3 > 1.1
+    assert -3 * (np.minimum(c, 0.0) @ m.weights) > 0.05
+
+
+@pytest.mark.parametrize("model", [FiniteElement(make_mesh("graded", 30), "P1"),
+                                   FiniteElement(make_mesh("uniform", 30), "P2"),
+                                   FiniteDifference(30)], ids=lambda m: m.name)
+@pytest.mark.parametrize("scheme", ["trbdf2", "euler"])
+def test_a_batch_of_spheres_equals_single_runs(model, scheme):
+    rng = np.random.default_rng(7)
+    nb = 6
+    # hot spots of different sizes and strengths, straddling the melting plateau
+    s_h = np.linspace(0.05, 0.6, nb)
+    u = 150.0 + (120.0 + 60.0 * rng.random(nb))[:, None] * model.deposit_profile(s_h) * s_h[
+        :, None] ** 3
+    dtau = np.geomspace(1e-4, 3e-2, nb)
+    batch = u.copy()
+    singles = [u[i].copy() for i in range(nb)]
+    for _ in range(15):
+        batch, _ = model.step(batch, dtau, LAW, scheme)
+        singles = [model.step(singles[i], dtau[i], LAW, scheme)[0] for i in range(nb)]
+    assert np.any((LAW.liquid_fraction(batch) > 0) & (LAW.liquid_fraction(batch) < 1))
+    err = np.max(np.abs(batch - np.array(singles)))
+    assert err <= 1e-12 * np.max(np.abs(batch)), err
+    assert np.allclose(model.energy(batch), model.energy(u), rtol=1e-12) or isinstance(
+        model, FiniteDifference)
+
+
+def test_banded_end_to_end_memory_is_linear_in_nr():
+    import tracemalloc
+
+    tracemalloc.start()
+    m = FiniteElement(make_mesh("uniform", 20000), "P1")
+    u = np.full(m.s.size, 100.0) + m.deposit_profile(0.01) * 1e-4
+    u, _ = m.step(u, 1e-4, LAW)
+    fd = FiniteDifference(20000)
+    fd.step(np.full(fd.s.size, 100.0), 1e-4, LAW)
+    peak = tracemalloc.get_traced_memory()[1]
+    tracemalloc.stop()
+    # a dense 20001^2 matrix would be 3.2 GB (and was: Banded densified); banded
+    # storage and the sparse assembly need O(n): measured 13 MB here
+    assert peak < 60e6, peak / 1e6
+
+
+def test_shipped_meshes_are_installed_and_found_from_any_folder(tmp_path, monkeypatch):
+    from femhotspot.grain.fem import shipped_meshes
+
+    assert {"sphere_graded_100.msh", "sphere_uniform_100.msh"} <= set(shipped_meshes())
+    monkeypatch.chdir(tmp_path)   # no meshes/ folder here
+    for name in ("sphere_graded_100.msh", "sphere_graded_100", "meshes/sphere_graded_100.msh"):
+        v = make_mesh(name, 0)
+        assert v.size == 101 and v[0] == 0.0 and v[-1] == 1.0
+        assert np.allclose(v, make_mesh("graded", 100, 2.0), atol=1e-12)
+    with pytest.raises(ValueError, match="shipped one"):
+        make_mesh("nonexistent.msh", 0)
+
+
+def test_wheel_carries_the_meshes(tmp_path):
+    import subprocess
+    import sys
+    import zipfile
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1]
+    r = subprocess.run([sys.executable, "-m", "pip", "wheel", "--no-deps", "-q",
+                        "-w", str(tmp_path), str(root)], capture_output=True, text=True,
+                       timeout=300)
+    assert r.returncode == 0, r.stderr[-2000:]
+    wheel = next(tmp_path.glob("femhotspot-*.whl"))
+    names = zipfile.ZipFile(wheel).namelist()
+    assert "femhotspot/meshes/sphere_graded_100.msh" in names
+    assert "femhotspot/data/table_2_1.csv" in names
+    assert "femhotspot/eos/mie_gruneisen.py" in names

@@ -22,9 +22,19 @@ changes piece (so one linear solve without melting); a step that moves nodes bet
 pieces is backtracked until it lowers the residual, and if Newton stalls the
 Chernoff / Jaeger-Kacur relaxation takes over:
 (M + c K) theta_new = b - M u + M theta(u), u += theta_new - theta(u), convergent
-because T' <= 1.  If a stage still fails, :meth:`RadialModel.step` retries with two
+because T' <= 1.  If a stage still fails, :meth:`RadialModel.step` retries that sphere with two
 half steps.  Convergence: ||M u + c K T(u) - b|| below ``tol`` times
 || |M| |u| + c |K| |T(u)| + |b| || (default 1e-12), the bound of its round-off.
+
+Batches.  Every operation takes one sphere, u of shape (n,), or a batch of spheres,
+u of shape (nb, n), each with its own step dtau (and, in the caller, its own radius and
+sources).  A batch is solved as one banded system of size nb n: the per-sphere band
+matrices are laid side by side in LAPACK's band storage, where the entries that would
+couple the last node of one sphere to the first of the next are the (zero) out-of-range
+corners of each sphere's band, so the system is block diagonal by construction.  The
+Newton iteration runs on the spheres that have not converged yet; a sphere is never
+touched after it has converged, so a batch of N gives the N single-sphere results to
+round-off.  Matrices are kept banded end to end (memory O(n bw), never O(n^2)).
 """
 
 from __future__ import annotations
@@ -32,6 +42,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from scipy import sparse
 from scipy.linalg import lapack
 
 from ..errors import NumericalError
@@ -44,55 +55,68 @@ GAMMA = 2.0 - math.sqrt(2.0)  # TR-BDF2 stage fraction: both stages share c = GA
 
 
 class Banded:
-    """A square banded matrix stored as diagonals (offsets -b..b).
+    """A square banded matrix stored as diagonals (LAPACK band storage, offsets -b..b).
 
     Parameters
     ----------
-    dense_or_sparse : array or scipy sparse matrix
+    A : scipy sparse matrix or array
+        The matrix; only its diagonals within the band are read (a sparse matrix is
+        never densified).
     bw : int
         Bandwidth.
     """
 
     def __init__(self, A, bw: int):
-        A = A.toarray() if hasattr(A, "toarray") else np.asarray(A, float)
+        A = sparse.csr_matrix(A)
         n = A.shape[0]
         self.n, self.bw = n, bw
         self.ab = np.zeros((2 * bw + 1, n))
         for k in range(-bw, bw + 1):
-            d = np.diagonal(A, k)
+            d = A.diagonal(k)
             if k >= 0:
                 self.ab[bw - k, k:] = d
             else:
                 self.ab[bw - k, :n + k] = d
-        mask = np.ones_like(A, bool)
-        for k in range(-bw, bw + 1):
-            mask &= ~np.eye(n, k=k, dtype=bool)
-        if np.any(A[mask] != 0):
+        outside = sparse.triu(A, bw + 1).count_nonzero() + sparse.tril(A, -bw - 1).count_nonzero()
+        if outside:
             raise ValueError("matrix has entries outside the band")
+        self._absab = np.abs(self.ab)
+
+    @classmethod
+    def from_diagonals(cls, diagonals: dict[int, np.ndarray], n: int) -> Banded:
+        """Build from ``{offset: values}`` (values of length n - |offset|)."""
+        bw = max(abs(k) for k in diagonals)
+        return cls(sparse.diags(list(diagonals.values()), list(diagonals.keys()),
+                                shape=(n, n), format="csr"), bw)
 
     def matvec(self, x: np.ndarray, absolute: bool = False) -> np.ndarray:
-        """A @ x, or |A| @ x with ``absolute`` (for round-off bounds)."""
+        """A @ x (x of shape (n,) or (nb, n)), or |A| @ x with ``absolute``."""
         bw, n = self.bw, self.n
-        if absolute:
-            if getattr(self, "_absab", None) is None:
-                self._absab = np.abs(self.ab)
-            ab = self._absab
-        else:
-            ab = self.ab
+        ab = self._absab if absolute else self.ab
         y = ab[bw] * x
         for k in range(1, bw + 1):
-            y[:n - k] += ab[bw - k, k:] * x[k:]
-            y[k:] += ab[bw + k, :n - k] * x[:n - k]
+            y[..., :n - k] += ab[bw - k, k:] * x[..., k:]
+            y[..., k:] += ab[bw + k, :n - k] * x[..., :n - k]
         return y
 
-    def dense(self) -> np.ndarray:
-        """The matrix as a dense array."""
+    def tosparse(self) -> sparse.csr_matrix:
+        """The matrix as a scipy sparse matrix."""
         n, bw = self.n, self.bw
-        A = np.zeros((n, n))
+        diags, offs = [], []
         for k in range(-bw, bw + 1):
             idx = np.arange(max(0, -k), min(n, n - k))
-            A[idx, idx + k] = self.ab[bw - k, idx + k]
-        return A
+            diags.append(self.ab[bw - k, idx + k])
+            offs.append(k)
+        return sparse.diags(diags, offs, shape=(n, n), format="csr")
+
+    def dense(self) -> np.ndarray:
+        """The matrix as a dense array (for small test matrices only)."""
+        return self.tosparse().toarray()
+
+
+def _batch(x: np.ndarray, nb: int) -> np.ndarray:
+    """Per-sphere scalars as an (nb,) array."""
+    return np.broadcast_to(np.asarray(x, float), (nb,))
 
 
 class RadialModel:
@@ -100,7 +124,7 @@ class RadialModel:
 
     Subclasses set ``s`` (node positions in [0, 1], increasing), ``M``, ``K``
     (:class:`Banded`), ``weights`` (energy measure) and implement
-    :meth:`deposit_profile`.
+    :meth:`deposit_profile`.  Fields are (n,) for one sphere or (nb, n) for a batch.
 
     Attributes
     ----------
@@ -122,12 +146,12 @@ class RadialModel:
     ncells: int = 0
 
     # ----------------------------------------------------------------- sources
-    def deposit_profile(self, s_h: float) -> np.ndarray:
+    def deposit_profile(self, s_h: float | np.ndarray) -> np.ndarray:
         """Nodal increment of u per unit of sphere-averaged heat, deposited in s < s_h.
 
         The heat density is uniform in s < s_h and zero outside, with sphere average 1:
-        density 1 / s_h^3.  The returned vector ``du`` satisfies
-        ``3 * weights @ du == 1`` to round-off.
+        density 1 / s_h^3.  The returned ``du`` (shape (n,), or (nb, n) for an array
+        ``s_h``) satisfies ``3 * du @ weights == 1`` to round-off.
         """
         raise NotImplementedError
 
@@ -135,141 +159,219 @@ class RadialModel:
         """Nodal increment of u for a volumetric source density f(s) (for verification)."""
         raise NotImplementedError
 
-    def energy(self, u: np.ndarray) -> float:
-        """Sphere average 3 * integral of u s^2 ds of a nodal field [K]."""
-        return 3.0 * float(self.weights @ u)
+    def energy(self, u: np.ndarray) -> float | np.ndarray:
+        """Sphere average 3 * integral of u s^2 ds of a nodal field [K] (per sphere)."""
+        e = 3.0 * (u @ self.weights)
+        return float(e) if np.ndim(e) == 0 else e
 
-    def average(self, v: np.ndarray) -> float:
-        """Volume average of any nodal field over the sphere."""
-        return 3.0 * float(self.weights @ v)
+    def average(self, v: np.ndarray) -> float | np.ndarray:
+        """Volume average of any nodal field over the sphere (per sphere)."""
+        return self.energy(v)
 
     # ---------------------------------------------------------- implicit stage
-    def _banded_solve(self, c: float, d: np.ndarray | None, rhs: np.ndarray) -> np.ndarray:
-        """Solve (M + c K diag(d)) x = rhs (d = None: all ones) with LAPACK dgbsv."""
-        bw = self.M.bw
-        work = np.empty((3 * bw + 1, self.M.n))
+    def _banded_solve(self, c: np.ndarray, d: np.ndarray | None,
+                      rhs: np.ndarray) -> np.ndarray:
+        """Solve (M + c_i K diag(d_i)) x_i = rhs_i for all spheres i in one dgbsv call.
+
+        ``c`` (nb,), ``d`` (nb, n) or None (all ones), ``rhs`` (nb, n).
+        """
+        bw, n = self.M.bw, self.M.n
+        nb = rhs.shape[0]
+        Kab = self.K.ab[:, None, :] * np.asarray(c, float)[None, :, None]   # (2bw+1, nb, n)
+        if d is not None:
+            Kab = Kab * d[None, :, :]
+        work = np.empty((3 * bw + 1, nb * n))
         work[:bw] = 0.0
-        if d is None:
-            work[bw:] = self.M.ab + c * self.K.ab
-        else:
-            work[bw:] = self.M.ab + c * self.K.ab * d[None, :]
-        _, _, x, info = _dgbsv(bw, bw, work, rhs, overwrite_ab=1)
+        work[bw:] = (self.M.ab[:, None, :] + Kab).reshape(2 * bw + 1, nb * n)
+        _, _, x, info = _dgbsv(bw, bw, work, rhs.reshape(-1), overwrite_ab=1)
         if info != 0:
             raise NumericalError(f"singular stage matrix (LAPACK dgbsv info = {info})")
-        return x
+        return x.reshape(nb, n)
 
-    def solve_stage(self, c: float, b: np.ndarray, u0: np.ndarray, law: Enthalpy,
+    def solve_stage(self, c, b: np.ndarray, u0: np.ndarray, law: Enthalpy,
                     tol: float = 1e-12, where: str = "") -> tuple[np.ndarray, int]:
         """Solve M u + c K T(u) = b for u; return (u, iterations).
 
         Parameters
         ----------
-        c : float
-            Stage coefficient (time step times scheme weight) [-].
+        c : float or array
+            Stage coefficient (time step times scheme weight) [-], per sphere.
         b : numpy.ndarray
-            Right-hand side.
+            Right-hand side, (n,) or (nb, n).
         u0 : numpy.ndarray
-            Starting guess.
+            Starting guess, same shape.
         law : Enthalpy
         tol : float
             Relative residual tolerance.
         where : str
             Location text for the error message.
+
+        Raises
+        ------
+        NumericalError
+            If a sphere does not converge (``.failed`` holds the batch indices).
         """
+        single = b.ndim == 1
+        b2, u2 = np.atleast_2d(b), np.atleast_2d(u0)
+        c2 = _batch(c, b2.shape[0])
+        u, it, failed = self._solve_stage(c2, b2, u2, law, tol)
+        if failed.any():
+            err = NumericalError(f"enthalpy solve did not converge{where}")
+            err.failed = np.nonzero(failed)[0]
+            raise err
+        return (u[0] if single else u), it
+
+    def _solve_stage(self, c, b, u0, law, tol):
+        """Batched stage solve: (u, iterations, failed mask)."""
         K = self.K
+        nb = b.shape[0]
+        if not law.melting:
+            return self._banded_solve(c, None, b), 1, np.zeros(nb, bool)
         # T(u) - Ts0 = d u + off on each linear piece (solid, plateau, liquid): the
         # Newton step from a guess solves (M + c K diag(d)) u = b - c K off exactly, and
         # is the solution if no node changed piece.
-        if not law.melting:
-            return self._banded_solve(c, None, b), 1
-        piece = law.piece(u0)
-        u = u0
-        rn = math.inf
+        out = u0.copy()
+        u = u0.copy()
+        piece = law.piece(u)
+        rn = np.full(nb, np.inf)
+        active = np.arange(nb)
+        relax = np.zeros(nb, bool)
+        iters = 0
         for it in range(1, 41):
-            d, off = law.linearization(piece)
-            rhs = b - c * K.matvec(off) if off.any() else b
-            un = self._banded_solve(c, None if d.all() else d, rhs)
+            if active.size == 0:
+                break
+            iters = it
+            full = active.size == nb
+            ca, ba, ua, pa = ((c, b, u, piece) if full else
+                              (c[active], b[active], u[active], piece[active]))
+            d, off = law.linearization(pa)
+            rhs = ba - ca[:, None] * K.matvec(off) if off.any() else ba
+            un = self._banded_solve(ca, None if d.all() else d, rhs)
             new_piece = law.piece(un)
-            if np.array_equal(new_piece, piece):
-                return un, it
+            same = np.all(new_piece == pa, axis=1)
+            if same.all():
+                out[active] = un
+                active = active[:0]
+                break
             # Some node changed piece: backtrack along the step until the residual drops
             # (the first iteration from the guess is always taken).
-            rnn, scale = self._residual(c, b, un, law)
-            step = 1.0
-            while rnn >= rn and step > 1e-3:
-                step *= 0.5
-                trial = u + step * (un - u)
-                rnn, scale = self._residual(c, b, trial, law)
-                if rnn < rn:
-                    un = trial
-            if rnn <= tol * scale:
-                return un, it
-            if rnn >= rn:
-                break
-            u, piece, rn = un, law.piece(un), rnn
-        return self._relax(c, b, u, law, tol, where, it)
+            rnn, scale = self._residual(ca, ba, un, law)
+            step = np.ones(active.size)
+            back = ~same & (rnn >= rn[active])
+            while back.any() and step[back].min() > 1e-3:
+                step = np.where(back, 0.5 * step, step)
+                trial = ua + step[:, None] * (un - ua)
+                rt, st = self._residual(ca, ba, trial, law)
+                better = back & (rt < rn[active])
+                un = np.where(better[:, None], trial, un)
+                rnn = np.where(better, rt, rnn)
+                scale = np.where(better, st, scale)
+                back &= ~better
+            done = same | (rnn <= tol * scale)
+            stall = ~done & (rnn >= rn[active])
+            idx_done = active[done]
+            out[idx_done] = un[done]
+            relax[active[stall]] = True
+            out[active[stall]] = ua[stall]
+            go = ~done & ~stall
+            u[active[go]] = un[go]
+            piece[active[go]] = law.piece(un[go])
+            rn[active[go]] = rnn[go]
+            active = active[go]
+        relax[active] = True
+        out[active] = u[active]
+        failed = np.zeros(nb, bool)
+        if relax.any():
+            idx = np.nonzero(relax)[0]
+            ur, nrel, bad = self._relax(c[idx], b[idx], out[idx], law, tol)
+            out[idx] = ur
+            failed[idx] = bad
+            iters += nrel
+        return out, iters, failed
 
-    def _residual(self, c: float, b: np.ndarray, u: np.ndarray,
-                  law: Enthalpy) -> tuple[float, float]:
-        """(||M u + c K T(u) - b||, || |M| |u| + c |K| |T(u)| + |b| ||): residual, scale.
+    def _residual(self, c: np.ndarray, b: np.ndarray, u: np.ndarray,
+                  law: Enthalpy) -> tuple[np.ndarray, np.ndarray]:
+        """Per sphere (||M u + c K T(u) - b||, || |M| |u| + c |K| |T(u)| + |b| ||).
 
         The scale bounds the terms that cancel in the residual, entry by entry, so the
         relative residual has a round-off floor of a few machine epsilons whatever the
         step size and the grid.
         """
         T = law.temperature(u) - law.Ts0
+        cc = c[:, None]
         Mu = self.M.matvec(u)
-        KT = c * self.K.matvec(T)
-        bound = self.M.matvec(np.abs(u), True) + c * self.K.matvec(np.abs(T), True) + np.abs(b)
-        return float(np.linalg.norm(Mu + KT - b)), float(np.linalg.norm(bound)) + 1e-300
+        KT = cc * self.K.matvec(T)
+        bound = self.M.matvec(np.abs(u), True) + cc * self.K.matvec(np.abs(T), True) + np.abs(b)
+        return (np.linalg.norm(Mu + KT - b, axis=-1),
+                np.linalg.norm(bound, axis=-1) + 1e-300)
 
-    def _relax(self, c, b, u, law, tol, where, it0):
-        """Chernoff relaxation: globally convergent since 0 <= T' <= 1."""
+    def _relax(self, c, b, u, law, tol):
+        """Chernoff relaxation (globally convergent since 0 <= T' <= 1), batched."""
         M = self.M
         Ts0 = law.Ts0
-        rn, scale = math.inf, 1.0
-        for k in range(1, 301):
-            theta = law.temperature(u) - Ts0
-            rhs = b - M.matvec(u) + M.matvec(theta)
-            theta_new = self._banded_solve(c, None, rhs)
-            u = u + theta_new - theta
-            rn, scale = self._residual(c, b, u, law)
-            if rn <= tol * scale:
-                return u, it0 + k
-        raise NumericalError(f"enthalpy solve did not converge{where}: residual "
-                             f"{rn / scale:.3e} after {it0} Newton and 300 relaxation "
-                             f"iterations (tolerance {tol:g})")
+        nb = b.shape[0]
+        active = np.arange(nb)
+        u = u.copy()
+        k = 0
+        for k in range(1, 301):  # noqa: B007 (k is the count reported)
+            ua = u[active]
+            theta = law.temperature(ua) - Ts0
+            rhs = b[active] - M.matvec(ua) + M.matvec(theta)
+            theta_new = self._banded_solve(c[active], None, rhs)
+            ua = ua + theta_new - theta
+            u[active] = ua
+            rn, scale = self._residual(c[active], b[active], ua, law)
+            active = active[rn > tol * scale]
+            if active.size == 0:
+                break
+        failed = np.zeros(nb, bool)
+        failed[active] = True
+        return u, k, failed
 
     # ------------------------------------------------------------ time steps
-    def step(self, u: np.ndarray, dtau: float, law: Enthalpy, scheme: str = "trbdf2",
+    def step(self, u: np.ndarray, dtau, law: Enthalpy, scheme: str = "trbdf2",
              tol: float = 1e-12, where: str = "", depth: int = 0) -> tuple[np.ndarray, int]:
         """Advance pure conduction M du/dtau + K T(u) = 0 over ``dtau``.
 
-        ``scheme`` is ``"euler"`` (backward Euler) or ``"trbdf2"`` (TR-BDF2 with
-        gamma = 2 - sqrt(2): L-stable, second order, both stages with the same
-        coefficient).  If the enthalpy solve of a stage fails, the step is retried as
-        two half steps (up to 6 halvings) before the failure is reported.
+        ``u`` is (n,) or (nb, n) and ``dtau`` a float or (nb,) array.  ``scheme`` is
+        ``"euler"`` (backward Euler) or ``"trbdf2"`` (TR-BDF2 with gamma = 2 - sqrt(2):
+        L-stable, second order, both stages with the same coefficient).  A sphere whose
+        enthalpy solve fails is retried as two half steps (up to 6 halvings) before the
+        failure is reported; the other spheres of the batch keep their full step.
         Returns (u, nonlinear iterations).
         """
-        try:
-            return self._step(u, dtau, law, scheme, tol, where)
-        except NumericalError:
-            if depth >= 6:
-                raise
-            u1, n1 = self.step(u, 0.5 * dtau, law, scheme, tol, where, depth + 1)
-            u2, n2 = self.step(u1, 0.5 * dtau, law, scheme, tol, where, depth + 1)
-            return u2, n1 + n2
+        single = u.ndim == 1
+        u2 = np.atleast_2d(u)
+        dt = _batch(dtau, u2.shape[0]).copy()
+        out, it = self._step_batch(u2, dt, law, scheme, tol, where, depth)
+        return (out[0] if single else out), it
 
-    def _step(self, u, dtau, law, scheme, tol, where):
+    def _step_batch(self, u, dtau, law, scheme, tol, where, depth):
+        un, it, failed = self._step(u, dtau, law, scheme, tol)
+        if failed.any():
+            if depth >= 6:
+                raise NumericalError(
+                    f"enthalpy solve did not converge{where} (sphere(s) "
+                    f"{np.nonzero(failed)[0].tolist()[:5]} of the batch, after 6 step "
+                    f"halvings; tolerance {tol:g})")
+            idx = np.nonzero(failed)[0]
+            half = 0.5 * dtau[idx]
+            u1, n1 = self._step_batch(u[idx], half, law, scheme, tol, where, depth + 1)
+            u2, n2 = self._step_batch(u1, half, law, scheme, tol, where, depth + 1)
+            un[idx] = u2
+            it += n1 + n2
+        return un, it
+
+    def _step(self, u, dtau, law, scheme, tol):
         M, K = self.M, self.K
         Ts0 = law.Ts0
         if scheme == "euler":
-            return self.solve_stage(dtau, M.matvec(u), u, law, tol, where)
+            return self._solve_stage(dtau, M.matvec(u), u, law, tol)
         c = 0.5 * GAMMA * dtau
         Mu = M.matvec(u)
-        b1 = Mu - c * K.matvec(law.temperature(u) - Ts0)
-        ug, n1 = self.solve_stage(c, b1, u, law, tol, where)
+        b1 = Mu - c[:, None] * K.matvec(law.temperature(u) - Ts0)
+        ug, n1, f1 = self._solve_stage(c, b1, u, law, tol)
         g2 = GAMMA * (2.0 - GAMMA)
         b2 = (M.matvec(ug) - (1.0 - GAMMA) ** 2 * Mu) / g2
-        un, n2 = self.solve_stage(c, b2, ug, law, tol, where)
-        return un, n1 + n2
+        un, n2, f2 = self._solve_stage(c, b2, ug, law, tol)
+        return un, n1 + n2, f1 | f2

@@ -78,29 +78,31 @@ class FiniteDifference(RadialModel):
         h = 1.0 / nr
         self.s = np.linspace(0.0, 1.0, n)
         j = np.arange(1, nr, dtype=float)
-        L = np.zeros((n, n))
-        L[0, 0], L[0, 1] = (-2.0, 2.0) if listing else (-6.0, 6.0)
-        L[j.astype(int), j.astype(int) + 1] = 1.0 + 1.0 / j
-        L[j.astype(int), j.astype(int)] = -2.0
-        L[j.astype(int), j.astype(int) - 1] = 1.0 - 1.0 / j
-        L[nr, nr - 1], L[nr, nr] = 2.0, -2.0
-        self.M = Banded(np.eye(n), 1)
-        self.K = Banded(-L / h ** 2, 1)
+        centre = 2.0 if listing else 6.0
+        main = np.concatenate([[-centre], np.full(nr - 1, -2.0), [-2.0]])
+        upper = np.concatenate([[centre], 1.0 + 1.0 / j])
+        lower = np.concatenate([1.0 - 1.0 / j, [2.0]])
+        self.M = Banded.from_diagonals({-1: np.zeros(n - 1), 0: np.ones(n),
+                                        1: np.zeros(n - 1)}, n)
+        self.K = Banded.from_diagonals({-1: -lower / h ** 2, 0: -main / h ** 2,
+                                        1: -upper / h ** 2}, n)
         self.weights = _p1_weights(self.s)
         self.h = h
 
-    def deposit_profile(self, s_h: float) -> np.ndarray:
-        if s_h >= 1.0:
-            return np.ones(self.s.size)
-        if not (s_h > 0.0):
+    def deposit_profile(self, s_h: float | np.ndarray) -> np.ndarray:
+        sh = np.atleast_1d(np.asarray(s_h, float))
+        if not np.all(sh > 0.0):
             raise InputError(f"heated radius fraction must be > 0, got {s_h}")
-        du = np.zeros(self.s.size)
+        sh = np.minimum(sh, 1.0)
+        s = self.s[None, :]
         if self.listing:
-            du[self.s <= s_h] = 1.0 / s_h ** 3
-            return du
-        heated = self.s <= max(s_h, self.s[1] * (1 + 1e-12))
-        du[heated] = 1.0 / (3.0 * self.weights[heated].sum())
-        return du
+            du = np.where(s <= sh[:, None], 1.0 / sh[:, None] ** 3, 0.0)
+        else:
+            heated = s <= np.maximum(sh, self.s[1] * (1 + 1e-12))[:, None]
+            du = np.where(heated, 1.0, 0.0)
+            du /= 3.0 * (du @ self.weights)[:, None]
+        du[sh >= 1.0] = 1.0
+        return du if np.ndim(s_h) else du[0]
 
     def project(self, f) -> np.ndarray:
         return np.asarray(f(self.s), float)

@@ -9,12 +9,21 @@ s^2 enters through ``w.x[0] ** 2``; the quadrature order 2p + 2 integrates the m
 stiffness forms exactly.  Both matrices are assembled once, sorted by radius into
 banded form, and the mass matrix is Cholesky-factored once.
 
-Heat deposition is exact: the density 1 / s_h^3 on s < s_h is integrated against each
-basis function element by element, the element that s_h cuts included (Gauss-Legendre
-on the covered part, exact for these polynomial integrands), and the load is turned into
-nodal increments by the Galerkin projection M^-1 b.  Since the basis functions sum to
-one, the deposited energy is exactly the one asked for.  (The projection of a step is
-not monotone: it overshoots slightly at s_h; conduction damps it within a step.)
+Heat deposition is exact in energy and monotone: the density 1 / s_h^3 on s < s_h is
+integrated against each basis function element by element, the element that s_h cuts
+included (Gauss-Legendre on the covered part, exact for these polynomial integrands),
+and the load b is turned into nodal increments with the lumped (row-sum) mass,
+du_i = b_i / w_i, w = M 1.  Since the basis functions sum to one, sum b_i is the
+deposited energy and weights @ du = sum b_i exactly; since 0 <= b_i <= w_i / s_h^3,
+0 <= du_i <= 1 / s_h^3: no node is cooled and none overshoots the heat density.  The
+consistent projection M^-1 b, which the first version used, overshoots by ~20 % at
+the centre node and delivers 5-10 % of a small hot spot's energy as negative (cooling)
+increments (``deposit="consistent"`` keeps it, for the comparison in the tests).
+P2 vertex functions change sign, so their loads over a cut element can be negative:
+P2 deposits the P1-lumped increments of the piecewise-linear mesh through its own
+nodes (nonnegative) and rescales them so that 3 weights @ du = 1 holds exactly; since
+the centre node's P2 weight is negative, a hot spot smaller than the first element is
+spread over that element (as the finite differences spread it over two nodes).
 """
 
 from __future__ import annotations
@@ -31,7 +40,8 @@ from .base import Banded, RadialModel
 
 _dpbtrs = lapack.dpbtrs
 
-__all__ = ["FiniteElement", "make_mesh", "load_mesh", "spherical_mass", "spherical_laplace"]
+__all__ = ["FiniteElement", "make_mesh", "load_mesh", "shipped_meshes", "spherical_mass",
+           "spherical_laplace"]
 
 
 @BilinearForm
@@ -81,9 +91,31 @@ def make_mesh(kind: str, nr: int, grading: float = 2.0) -> np.ndarray:
     return load_mesh(kind)
 
 
+def shipped_meshes() -> list[str]:
+    """Names of the radial meshes installed with femhotspot (``femhotspot.meshes``)."""
+    from importlib.resources import files
+
+    return sorted(f.name for f in files("femhotspot.meshes").iterdir()
+                  if f.name.endswith(".msh"))
+
+
+def _shipped_mesh(p: Path) -> Path | None:
+    """The installed mesh of that file name (``x.msh``, ``x`` or ``meshes/x.msh``)."""
+    from importlib.resources import as_file, files
+
+    for name in (p.name, p.name + ".msh"):
+        if name in shipped_meshes():
+            with as_file(files("femhotspot.meshes") / name) as real:
+                return Path(real)
+    return None
+
+
 def load_mesh(path: str | Path) -> np.ndarray:
     """Read a 1-D radial mesh with meshio; return its vertices scaled to [0, 1].
 
+    A path that does not exist is looked up by its file name among the shipped meshes
+    (:func:`shipped_meshes`), so ``"sphere_graded_100.msh"`` and
+    ``"meshes/sphere_graded_100.msh"`` work from any folder and in a wheel install.
     The file must hold ``line`` cells along the first coordinate, starting at 0 (the
     contact); it is scaled by its largest coordinate, so a mesh of [0, 1] (as shipped in
     ``meshes/``) or of [0, r0] in metres both work.
@@ -92,8 +124,11 @@ def load_mesh(path: str | Path) -> np.ndarray:
 
     p = Path(path)
     if not p.exists():
+        p = _shipped_mesh(p)
+    if p is None:
         raise InputError(f"hotspot.mesh = {str(path)!r}: no such file; use 'uniform', "
-                         "'graded' or the path of a meshio-readable mesh (see meshes/)")
+                         "'graded', the path of a meshio-readable mesh or the name of a "
+                         f"shipped one ({', '.join(shipped_meshes())})")
     try:
         m = meshio.read(p)
     except Exception as exc:  # meshio raises many types for unreadable files
@@ -145,7 +180,8 @@ class FiniteElement(RadialModel):
         Kfull = asm(laplace_form, self.basis).tocsr()[perm][:, perm]
         self.M = Banded(Mfull, self.p)
         self.K = Banded(Kfull, self.p)
-        self.weights = np.asarray(Mfull.sum(axis=1)).ravel()
+        del Mfull
+        self.weights = self.M.matvec(np.ones(self.s.size))
         # Cholesky factor of M in upper banded form (factor once).
         upper = self.M.ab[: self.p + 1]
         self._chol = cholesky_banded(upper, lower=False)
@@ -154,7 +190,7 @@ class FiniteElement(RadialModel):
         gx, gw = np.polynomial.legendre.leggauss(self.p + 3)
         self._gx, self._gw = 0.5 * (gx + 1.0), 0.5 * gw
         self._full = self._element_loads(v[:-1], v[1:], v[:-1], v[1:])
-        self._q = None
+        self._sub = None
 
     def _shape(self, t: np.ndarray) -> np.ndarray:
         """Local Lagrange functions at reference points t in [0, 1] (rows: local dofs)."""
@@ -177,40 +213,49 @@ class FiniteElement(RadialModel):
             raise RuntimeError(f"LAPACK dpbtrs failed (info = {info})")
         return x
 
-    def _prefix(self) -> tuple[np.ndarray, np.ndarray | None]:
-        """Cached M^-1 (loads of the first e whole elements), and M^-1 if it is small."""
-        if getattr(self, "_q", None) is None:
-            n, ne = self.s.size, self.vertices.size - 1
-            P = np.zeros((ne + 1, n))
-            for e in range(ne):
-                P[e + 1] = P[e]
-                P[e + 1, self._edofs[e]] += self._full[e]
-            self._q = self._solve_mass(P.T).T
-            self._minv = self._solve_mass(np.eye(n)) if n <= 1500 else None
-        return self._q, self._minv
-
-    def deposit_profile(self, s_h: float) -> np.ndarray:
+    def deposit_loads(self, s_h: float | np.ndarray) -> np.ndarray:
+        """Loads b_i = integral over s < s_h of phi_i s^2 ds (exact), (n,) or (nb, n)."""
         if self._wpow != 2:
             raise InputError("deposit_profile is defined for the sphere geometry only")
-        if s_h >= 1.0:
-            return np.ones(self.s.size)
-        if not (s_h > 0.0):
+        sh = np.atleast_1d(np.asarray(s_h, float))
+        if not np.all(sh > 0.0):
             raise InputError(f"heated radius fraction must be > 0, got {s_h}")
+        sh = np.minimum(sh, 1.0)
         v = self.vertices
-        ec = int(np.searchsorted(v, s_h, side="right") - 1)
-        a, b = v[ec], v[ec + 1]
-        sq = a + (s_h - a) * self._gx
-        wq = (s_h - a) * self._gw * sq ** self._wpow
-        part = self._shape((sq - a) / (b - a)) @ wq   # loads of the covered part
-        q, minv = self._prefix()
-        dofs = self._edofs[ec]
-        if minv is not None:
-            du = q[ec] + minv[:, dofs] @ part
+        ne = v.size - 1
+        ec = np.clip(np.searchsorted(v, sh, side="right") - 1, 0, ne - 1)
+        # Whole elements below the cut element ec: nodes left of its first dof get their
+        # whole weight; its first dof gets the right-hand load of element ec - 1. Then
+        # the covered part of ec.  O(nb n) memory.
+        first = ec * self.p
+        idx = np.arange(self.s.size)[None, :]
+        b = np.where(idx < first[:, None], self.weights[None, :], 0.0)
+        right = np.where(ec > 0, self._full[np.maximum(ec - 1, 0), self.p], 0.0)
+        rows = np.arange(sh.size)
+        b[rows, first] += right
+        part = self._element_loads(v[ec], v[ec + 1], v[ec], sh)          # (nb, nloc)
+        b[rows[:, None], self._edofs[ec]] += part   # distinct dofs within each row
+        return b if np.ndim(s_h) else b[0]
+
+    def deposit_profile(self, s_h: float | np.ndarray,
+                        deposit: str = "lumped") -> np.ndarray:
+        sh3 = np.minimum(np.asarray(s_h, float), 1.0) ** 3
+        if deposit == "lumped" and self.p == 2:
+            if getattr(self, "_sub", None) is None:
+                self._sub = FiniteElement(self.s, "P1")
+            # The centre node's P2 weight integral(phi_0 s^2) is negative: a hot spot
+            # smaller than the first element is spread over that element.
+            du = self._sub.deposit_profile(np.maximum(s_h, self.vertices[1]))
+            return du / (3.0 * (du @ self.weights))[..., None] if np.ndim(s_h) else \
+                du / (3.0 * float(du @ self.weights))
+        b = self.deposit_loads(s_h)
+        if deposit == "lumped":
+            du = b / self.weights
+        elif deposit == "consistent":
+            du = self._solve_mass(np.atleast_2d(b).T).T.reshape(b.shape)
         else:
-            bvec = np.zeros(self.s.size)
-            bvec[dofs] = part
-            du = q[ec] + self._solve_mass(bvec)
-        return du / s_h ** 3
+            raise InputError(f"deposit = {deposit!r}; use 'lumped' or 'consistent'")
+        return du / (sh3[..., None] if np.ndim(s_h) else sh3)
 
     def project(self, f) -> np.ndarray:
         wpow = self._wpow
