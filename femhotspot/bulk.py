@@ -63,8 +63,21 @@ __all__ = ["BulkSolution", "integrate_bulk", "head_growth_rate", "bulk_fields"]
 PHI, PHIT, EC, EP, TIME = range(5)
 
 
-def _rhs_factory(sc: WaveScales, material: Material, omega: float, x0: float):
-    """Right-hand side in xi* (scalar, pure-float arithmetic for speed)."""
+class _OutOfBudget(Exception):
+    """Raised inside the right-hand side when bulk.max_nfev is exhausted."""
+
+
+def _rhs_factory(sc: WaveScales, material: Material, omega: float, x0: float,
+                 phi_floor: float = 0.0):
+    """Right-hand side in xi* (scalar, pure-float arithmetic for speed).
+
+    ``phi_floor`` is phi at the head.  The wave only compacts (phi grows from the head),
+    but the stiff solver's finite-difference Jacobian probes states with phi a little
+    *below* the head's; just above Csonic the post-shock state is nearly sonic and such
+    a probe has no subsonic density at all (the energy line loses its larger root).
+    Below the floor the density is therefore taken at phi_floor (continuous there), so
+    the probes stay finite; no state of the integrated trajectory is affected.
+    """
     c = material.compaction
     kap, fp, cf, sig = c.kap, c.fp, c.cf, sc.sig
     phi0 = sc.phi0
@@ -90,6 +103,8 @@ def _rhs_factory(sc: WaveScales, material: Material, omega: float, x0: float):
             h, Bh, _ = h_and_B(pe, kap)
         Bs = sig * Bh
         x = density_scalar(phi, Bs, sc, last[0])
+        if not (x == x) and phi < phi_floor:
+            x = density_scalar(phi_floor, Bs, sc, last[0])
         if not (x == x):
             return np.full(5, np.nan)
         last[0] = x
@@ -334,7 +349,7 @@ def integrate_bulk(D: float | None = None, up: float | None = None, phi0: float 
     if end is None:
         end = end_state(D=D, up=up, phi0=phi0, material=material)
     D = check_speed("D", end.D)
-    if end.regime != "single":
+    if end.regime == "two-wave":
         raise InputError(
             f"D = {D:.4f} m/s (up = {end.up:.4f} m/s) is in the two-wave regime for "
             f"phi0 = {phi0}: no single steady wave exists below D_min = {end.D_min:.4f} m/s; "
@@ -363,7 +378,10 @@ def integrate_bulk(D: float | None = None, up: float | None = None, phi0: float 
     tol = numerics.end_tolerance
 
     def at_end(xi, y):
-        return max(abs(end.phi - y[PHI]) / dphi_tot, abs(end.phit - y[PHIT]) / dphit_tot) - tol
+        d = abs(end.phi - y[PHI]) / dphi_tot
+        if dphit_tot > 0.0:     # an elastic wave ends with phit = phi0
+            d = max(d, abs(end.phit - y[PHIT]) / dphit_tot)
+        return d - tol
 
     at_end.terminal = True
 
@@ -381,13 +399,22 @@ def integrate_bulk(D: float | None = None, up: float | None = None, phi0: float 
     nfev = 0
     xi_yield = float("nan")
     start = 0.0
-    for phase in ("elastic", "plastic"):
+    elastic_only = end.regime == "elastic"
+    if elastic_only and phi_head >= end.phi:
+        raise InputError(f"bulk.head_perturbation = {numerics.head_perturbation} is not "
+                         f"below the elastic wave's whole rise {end.phi - phi0:.3g}; use a "
+                         "smaller one")
+    budget = [numerics.max_nfev]
+    for phase in (("elastic",) if elastic_only else ("elastic", "plastic")):
         om = 0.0 if phase == "elastic" else omega
-        rhs = _rhs_factory(sc, material, om, x_head)
-        events = [at_yield] if phase == "elastic" else [at_end]
+        rhs = _rhs_factory(sc, material, om, x_head, phi_head)
+        events = [at_end] if (phase == "plastic" or elastic_only) else [at_yield]
         reached_ok = [start]
 
         def tracked(xi, y, rhs=rhs, reached_ok=reached_ok):
+            budget[0] -= 1
+            if budget[0] < 0:
+                raise _OutOfBudget
             out = rhs(xi, y)
             if np.isfinite(out).all() and xi < reached_ok[0]:
                 reached_ok[0] = xi
@@ -398,6 +425,13 @@ def integrate_bulk(D: float | None = None, up: float | None = None, phi0: float 
                 sol = solve_ivp(tracked, (start, -xi_max), y0, method=numerics.method,
                                 rtol=numerics.rtol, atol=numerics.atol, dense_output=True,
                                 events=events)
+        except _OutOfBudget:
+            where = reached_ok[0] * sc.length
+            raise IntegrationError(
+                f"bulk integration stopped after bulk.max_nfev = {numerics.max_nfev} "
+                f"right-hand-side evaluations in the {phase} region near xi = {where:.6g} m "
+                "without reaching the end state; raise bulk.max_nfev if the wave is "
+                "really that long", xi=where, message="evaluation budget exhausted") from None
         except (ValueError, ArithmeticError, np.linalg.LinAlgError) as exc:
             where = reached_ok[0] * sc.length
             raise IntegrationError(

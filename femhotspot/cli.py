@@ -522,10 +522,42 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
+class _Terminated(BaseException):
+    """SIGTERM, turned into an exception so that temporary folders are removed."""
+
+
+def _install_sigterm():
+    """Make SIGTERM unwind like Ctrl-C (cleanup runs), in the main thread only.
+
+    Returns the previous handler (restored when :func:`main` returns), or None.
+    """
+    import signal
+    import threading
+
+    if threading.current_thread() is not threading.main_thread():
+        return None
+
+    def handler(signum, frame):
+        raise _Terminated
+
+    return signal.signal(signal.SIGTERM, handler)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the command line; return the exit status."""
     argv = list(sys.argv[1:] if argv is None else argv)
     debug = "--debug" in argv
+    previous = _install_sigterm()
+    try:
+        return _main(argv, debug)
+    finally:
+        if previous is not None:
+            import signal
+
+            signal.signal(signal.SIGTERM, previous)
+
+
+def _main(argv: list[str], debug: bool) -> int:
     try:
         args = build_parser().parse_args(argv)
         if getattr(args, "func", None) is None:
@@ -540,8 +572,13 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"femhotspot: error: {exc}", file=sys.stderr)
         return EXIT_INPUT
     except KeyboardInterrupt:
-        print("femhotspot: interrupted", file=sys.stderr)
+        print("femhotspot: interrupted; nothing was written (an existing output folder "
+              "is as it was)", file=sys.stderr)
         return 130
+    except _Terminated:
+        print("femhotspot: terminated (SIGTERM); nothing was written (an existing output "
+              "folder is as it was)", file=sys.stderr)
+        return 143
     except OSError as exc:
         if debug:
             raise

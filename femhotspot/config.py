@@ -94,6 +94,9 @@ class BulkNumerics(_Validated):
     end_tolerance : float
         Integration stops where phi is within end_tolerance (phi_end - phi0) of the
         end state [-].
+    max_nfev : int
+        Bound on right-hand-side evaluations of the whole integration (a typical wave
+        needs 3-4 thousand); past it the solve stops with an error that says where [-].
     """
 
     _section = "bulk"
@@ -104,6 +107,7 @@ class BulkNumerics(_Validated):
                                   "head perturbation of phi (subsonic)")
     zone_fraction: float = _p(0.999, "-", 0, 1, "", "fraction of the phi rise")
     end_tolerance: float = _p(1e-7, "-", 0, 1e-2, "", "stop criterion")
+    max_nfev: int = _p(2_000_000, "-", 100, 10**9, "", "evaluation budget", lo_open=False)
 
 
 @dataclass(frozen=True)

@@ -20,6 +20,7 @@ elastic root (a viscoelastic precursor followed by a slower viscoplastic wave,
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -81,9 +82,12 @@ class RootState:
 class EndState:
     """The end state of a steady compaction wave (SI units, temperatures in K).
 
-    The headline attributes are those of the fully compacted (largest-phi, plastic)
-    root.  In the ``"two-wave"`` regime a single steady wave does not exist: the
-    structure from the head stalls at the elastic root ``roots[0]``.
+    The headline attributes are those of the fully compacted (largest-phi) root.
+    Regimes: ``"single"``, one steady viscoplastic wave; ``"elastic"``, one steady
+    viscoelastic wave that never reaches the yield point (the piston is slower than
+    the yield state's particle speed, ~14.4 m/s for HMX at phi0 = 0.81; phit stays
+    phi0); ``"two-wave"``, no single steady wave: the structure from the head stalls
+    at the elastic root ``roots[0]`` (a precursor followed by a slower plastic wave).
 
     Attributes
     ----------
@@ -104,7 +108,7 @@ class EndState:
     T_bulk : float
         End-state bulk temperature [K].
     regime : str
-        ``"single"`` or ``"two-wave"``.
+        ``"single"``, ``"elastic"`` or ``"two-wave"``.
     roots : tuple of RootState
         Every end-state root, by increasing phi.
     D_min : float
@@ -265,6 +269,10 @@ def wave_speed(*, up: float, phi0: float = 0.81, material: Material | str = HMX)
     up = check_speed("up", up)
     phi0 = check_phi0(phi0, material)
     dmin = minimum_wave_speed(phi0, material)
+    roots_y = end_state_roots(D=dmin * (1 - 1e-12), phi0=phi0, material=material)
+    up_yield = roots_y[0].up if roots_y else 0.0
+    if up < up_yield:
+        return _elastic_wave_speed(up, phi0, material, dmin)
     upmin = _final_root(dmin * (1 + 1e-12), phi0, material).up
     if up < upmin:
         raise InputError(
@@ -281,6 +289,23 @@ def wave_speed(*, up: float, phi0: float = 0.81, material: Material | str = HMX)
         return _final_root(D, phi0, material).up - up
 
     return float(brentq(res, dmin * (1 + 1e-12), hi, xtol=1e-11, rtol=1e-14))
+
+
+def _elastic_wave_speed(up: float, phi0: float, material: Material, dmin: float) -> float:
+    """D of the single viscoelastic wave of piston speed up < up_yield [m/s]."""
+    def up_elastic(D):
+        roots = end_state_roots(D=D, phi0=phi0, material=material)
+        return roots[0].up if roots and roots[0].branch == "elastic" else 0.0
+
+    hi = dmin * (1 - 1e-12)
+    lo = hi
+    for _ in range(200):
+        lo *= 0.9
+        if up_elastic(lo) < up:
+            break
+    else:  # pragma: no cover - the elastic branch always reaches up -> 0
+        raise NumericalError(f"no elastic wave speed bracket for up = {up} m/s")
+    return float(brentq(lambda D: up_elastic(D) - up, lo, hi, xtol=1e-11, rtol=1e-14))
 
 
 def end_state(*, D: float | None = None, up: float | None = None, phi0: float = 0.81,
@@ -311,10 +336,21 @@ def end_state(*, D: float | None = None, up: float | None = None, phi0: float = 
     D = check_speed("D", D)
     roots = end_state_roots(D=D, phi0=phi0, material=material)
     if not roots:
-        raise NumericalError(f"no end state found for D = {D} m/s, phi0 = {phi0}")
+        raise InputError(
+            f"no steady compaction wave has speed D = {D:g} m/s in a bed of phi0 = {phi0}: "
+            "the Rayleigh line meets no end state (the wave would be slower than the "
+            "bed's slowest elastic wave); use a larger D or give up (piston speed)")
     dmin = minimum_wave_speed(phi0, material)
     final = roots[-1]
-    regime = "single" if len(roots) == 1 else "two-wave"
+    if up is not None and roots[0].branch == "elastic" and math.isclose(
+            roots[0].up, up, rel_tol=1e-6):
+        # a piston slower than the yield state's particle speed: the single steady
+        # viscoelastic wave, which ends at the first (elastic) root
+        final, regime = roots[0], "elastic"
+    elif len(roots) > 1:
+        regime = "two-wave"
+    else:
+        regime = "elastic" if final.branch == "elastic" else "single"
     cs = material.solid.ambient_sound_speed()
     return EndState(D=D, up=final.up, phi0=phi0, phi=final.phi, phit=final.phit,
                     rhos=final.rhos, Ps=final.Ps, P=final.P, T_bulk=final.T_bulk,

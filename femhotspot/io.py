@@ -64,6 +64,12 @@ class OutputFolder:
         from .errors import InputError
 
         p = self.path
+        here = Path.cwd().resolve()
+        target = p.resolve()
+        if target == here or target in here.parents or p.name in ("", ".", ".."):
+            raise InputError(f"output folder {str(p)!r} is the current folder or one of its "
+                             "parents; replacing it would delete what you are working in. "
+                             "Choose a new folder name for --out")
         if p.exists() and not p.is_dir():
             raise InputError(f"output path {str(p)!r} exists and is not a folder; "
                              "choose another --out")
@@ -81,11 +87,29 @@ class OutputFolder:
             raise InputError(f"cannot write into {str(parent)!r} ({exc.strerror}); "
                              "choose a writable --out") from None
 
+    def _stale(self) -> list[Path]:
+        """Temporary siblings of this folder left by a killed run (their pid is gone)."""
+        parent = self.path.absolute().parent
+        out = []
+        for q in parent.glob(f".{self.path.name}.*"):
+            parts = q.name[len(self.path.name) + 2:].split(".")
+            kind = q.name.rsplit(".", 1)[-1]
+            if not (q.is_dir() and (kind == "partial" or "old-" in q.name)):
+                continue
+            pid = parts[0].replace("old-", "")
+            if pid.isdigit() and not _alive(int(pid)):
+                out.append(q)
+        return out
+
     def __enter__(self) -> Path:
+        import shutil
+
         self.check()
         parent = self.path.absolute().parent
-        self.tmp = Path(tempfile.mkdtemp(prefix=f".{self.path.name}.", suffix=".partial",
-                                         dir=parent))
+        for q in self._stale():      # the next run cleans what a killed one left
+            shutil.rmtree(q, ignore_errors=True)
+        self.tmp = Path(tempfile.mkdtemp(prefix=f".{self.path.name}.{os.getpid()}.",
+                                         suffix=".partial", dir=parent))
         return self.tmp
 
     def __exit__(self, exc_type, exc, tb) -> None:
@@ -98,11 +122,24 @@ class OutputFolder:
         os.chmod(self.tmp, 0o777 & ~_umask())
         old = None
         if self.path.exists():
-            old = self.path.with_name(f".{self.path.name}.old-{os.getpid()}")
+            old = self.path.with_name(f".{self.path.name}.old-{os.getpid()}.partial")
             os.replace(self.path, old)
         os.replace(self.tmp, self.path)
         if old is not None:
             shutil.rmtree(old, ignore_errors=True)
+
+
+def _alive(pid: int) -> bool:
+    """Whether a process of that id exists (on this machine)."""
+    if pid == os.getpid():
+        return True
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
 
 
 def write_csv(path: Path, columns: dict, header_units: dict | None = None) -> None:

@@ -147,7 +147,7 @@ def _check_fractions(name: str, x: np.ndarray) -> None:
     bad = ~(np.isfinite(x) & (x > 0) & (x < 1))
     if bad.any():
         i = int(np.argmax(bad))
-        raise InputError(f"{name}[{i}] = {x[i]!r} is not a volume fraction in (0, 1); "
+        raise InputError(f"{name}[{i}] = {float(x[i])!r} is not a volume fraction in (0, 1); "
                          f"check the {name} column ({int(bad.sum())} bad value(s))")
 
 
