@@ -1,7 +1,9 @@
 """The ``femhotspot`` command.
 
-Exit status: 0 success, 2 bad input, 3 numerical failure; each failure prints one
-line on stderr and no traceback (``--debug`` shows it).  This is the only module
+Exit status: 0 success, 2 bad input, 3 numerical failure (of the model), 4 sweep cases
+lost to an infrastructure failure (a killed worker, a lost Dask scheduler: rerun to
+retry them), 130 interrupted, 143 terminated; each failure prints one line on stderr
+and no traceback (``--debug`` shows it).  This is the only module
 that turns exceptions into exit codes.
 """
 
@@ -20,7 +22,7 @@ from .errors import InputError, NumericalError
 
 __all__ = ["main"]
 
-EXIT_OK, EXIT_INPUT, EXIT_NUMERICAL = 0, 2, 3
+EXIT_OK, EXIT_INPUT, EXIT_NUMERICAL, EXIT_LOST = 0, 2, 3, 4
 
 
 class _Parser(argparse.ArgumentParser):
@@ -234,7 +236,6 @@ SWEEP_AXES = ("up", "D", "phi0", "omega", "muc", "R0")
 
 def _cmd_sweep(args: argparse.Namespace) -> int:
     from .config import load_config
-    from .io import atomic_write_text
     from .sweep import make_cases, parse_axis, sweep
 
     axes: dict = {}
@@ -253,6 +254,8 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     if args.workers is not None and args.workers < 1:
         raise InputError(f"--workers {args.workers}: give a number of worker processes >= 1 "
                          "(1 runs the cases one after another)")
+    if not (args.stall_timeout > 0):
+        raise InputError(f"--stall-timeout {args.stall_timeout}: give seconds > 0")
     base = load_config(args.config, list(args.overrides))
     cases = make_cases(axes, base, args.zip)      # validates every case before any work
     executor, client = None, None
@@ -269,26 +272,10 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     elif args.workers and args.workers > 1:
         executor = args.workers
     root = Path(args.out)
-    manifest = {"axes": {k: [v.item() if hasattr(v, "item") else v for v in vals]
-                         for k, vals in axes.items()},
-                "zip": args.zip, "base": base.to_dict()}
-    mpath = root / "sweep.json"
-    if root.exists():
-        if not mpath.exists() and any(root.iterdir()) and not args.force:
-            raise InputError(f"{str(root)!r} exists and is not a sweep folder; choose another "
-                             "--out or pass --force")
-        if mpath.exists() and json.loads(mpath.read_text()) != manifest and not args.force:
-            raise InputError(f"{str(root)!r} holds a different sweep (other axes or base "
-                             "settings); choose another --out, or --force to add to it")
-    else:
-        from .io import OutputFolder
-
-        OutputFolder(root).check()
-        root.mkdir()
-    atomic_write_text(mpath, json.dumps(manifest, indent=2) + "\n")
     try:
         res = sweep(axes, base, executor=executor, zip=args.zip, folder=root,
-                    progress=not args.quiet)
+                    progress=not args.quiet, stall_timeout=args.stall_timeout,
+                    force=args.force)
     finally:
         if client is not None:
             client.close()
@@ -311,8 +298,15 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
         reused = sum(1 for r in res.records.values() if r.get("reused"))
         print(f"sweep: {len(cases)} cases ({reused} reused), {len(res.failed)} failed; wrote "
               f"{root}/summary.csv, {', '.join(figs)}")
-    if res.failed:
-        bad = [(c, res.records[c.key]) for c in res.failed]
+    if res.lost:
+        c = res.lost[0]
+        print(f"femhotspot: {len(res.lost)} of {len(cases)} sweep cases were lost to an "
+              f"infrastructure failure (not the model's): first {c.folder_name}: "
+              f"{res.records[c.key].get('error', '')}. Rerun the same command to retry "
+              "them; finished cases are kept", file=sys.stderr)
+        return EXIT_LOST
+    if res.model_failures:
+        bad = [(c, res.records[c.key]) for c in res.model_failures]
         numerical = any("InputError" not in r.get("error", "") for _, r in bad)
         c, r = bad[0]
         msg = (f"{len(bad)} of {len(cases)} sweep cases failed (see {root}/summary.csv); "
@@ -496,6 +490,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="use a folder that holds something else")
     w.add_argument("--json", action="store_true", help="print the rows as JSON")
     w.add_argument("--quiet", action="store_true", help="no progress bar, no messages")
+    w.add_argument("--stall-timeout", type=float, default=3600.0, metavar="SECONDS",
+                   help="with --workers/--scheduler: give up on the pending cases if none "
+                        "finishes for this long (default 3600; they are retried on rerun)")
     w.set_defaults(func=_cmd_sweep)
 
     q = sub.add_parser("fit-quasistatic",

@@ -224,19 +224,34 @@ class WaveResult:
     @classmethod
     def load(cls, path: str | Path | _io.BytesIO) -> WaveResult:
         """Read a result written by :meth:`save` (a path or a binary file object)."""
+        import zipfile
+
         from .config import RunConfig
 
         p = path if hasattr(path, "read") else Path(path)
+        name = "the result data" if hasattr(path, "read") else repr(str(p))
         try:
             with np.load(p, allow_pickle=False) as z:
                 meta = json.loads(str(z["__meta__"]))
                 arrays = {k: z[k] for k in z.files if k != "__meta__"}
         except FileNotFoundError:
-            raise InputError(f"result file {str(p)!r} does not exist") from None
-        except (ValueError, KeyError, OSError) as exc:
-            raise InputError(f"{str(p)!r} is not a femhotspot result (.npz): {exc}") from None
-        if meta.get("format") != "femhotspot.WaveResult":
-            raise InputError(f"{str(p)!r} is not a femhotspot result file")
+            raise InputError(f"result file {name} does not exist") from None
+        except IsADirectoryError:
+            raise InputError(f"result file {name} is a folder; give its result.npz") from None
+        except (ValueError, KeyError, OSError, EOFError, zipfile.BadZipFile) as exc:
+            raise InputError(f"{name} is not a readable femhotspot result (.npz): it is "
+                             f"damaged or of another kind ({type(exc).__name__}: {exc}); "
+                             "re-run the case to recreate it") from None
+        if not isinstance(meta, dict) or meta.get("format") != "femhotspot.WaveResult":
+            raise InputError(f"{name} is not a femhotspot result file")
+        required = [f.name for f in dataclasses.fields(cls)
+                    if f.default is dataclasses.MISSING
+                    and f.default_factory is dataclasses.MISSING  # type: ignore[misc]
+                    and f.name not in arrays and f.name not in meta and f.name != "config"]
+        if required:
+            raise InputError(f"{name} is damaged: it lacks {', '.join(required[:6])}"
+                             f"{' ...' if len(required) > 6 else ''}; re-run the case to "
+                             "recreate it")
         kwargs: dict[str, Any] = {}
         for f in dataclasses.fields(cls):
             if f.name in arrays:

@@ -14,9 +14,22 @@ configuration's TOML, so a case is recognised whatever the axis order.
     with Client("tcp://scheduler:8786") as client:
         sweep({"up": speeds}, executor=client.get_executor())
 
-A failing case does not stop the others: it is recorded with its error.  With
-``folder=`` every finished case (success or failure) is written into its own
-subfolder, whole or not at all, and a rerun skips it (resume after an interruption).
+A failing case does not stop the others.  Two kinds of failure are told apart:
+
+* a **model failure** (``status = "failed"``): the case itself cannot be solved (bad
+  input, a numerical failure of the model, any exception from the solver).  It is
+  deterministic, so it is final: recorded with its message and not retried;
+* an **infrastructure failure** (``status = "lost"``): the worker process died (the OOM
+  killer, SIGKILL), the Dask scheduler or every worker went away, or no case finished
+  within ``stall_timeout``.  Nothing is known about the case, so nothing is written
+  for it and a rerun retries it.
+
+With ``folder=`` every finished case (success or model failure) is written into its own
+subfolder, whole or not at all, with the SHA-256 of each file in its ``case.json``; a
+rerun reuses a case only if its record and files are intact (a damaged one is
+recomputed).  The folder holds ``sweep.json`` (the axes and base settings: a different
+sweep is refused) and is locked while a sweep runs in it, so two sweeps into one
+folder cannot interfere (the second is refused with the first's pid).
 """
 
 from __future__ import annotations
@@ -26,7 +39,9 @@ import hashlib
 import itertools
 import json
 import math
+import os
 import shutil
+import time
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -167,7 +182,6 @@ def _run_case(config_dict: dict, pack: bool = False) -> dict:
 
     With ``pack`` the record carries the whole result as ``.npz`` bytes.
     """
-    import time
     import warnings
 
     from .solve import solve
@@ -187,6 +201,32 @@ def _run_case(config_dict: dict, pack: bool = False) -> dict:
     except FemhotspotError as exc:
         return {"status": "failed", "error": f"{type(exc).__name__}: {exc}",
                 "seconds": time.perf_counter() - t0}
+    except (ArithmeticError, ValueError, RuntimeError, np.linalg.LinAlgError) as exc:
+        # a numerical method failing outside our own checks: still the case's own failure
+        return {"status": "failed",
+                "error": f"NumericalError: {type(exc).__name__}: {exc or 'no message'}",
+                "seconds": time.perf_counter() - t0}
+
+
+def _watch_parent(parent: int) -> None:
+    """Pool worker initializer: exit when the sweep process ``parent`` is gone.
+
+    A SIGKILLed parent cannot shut its pool down; without this its workers would run on,
+    orphaned, holding the caller's pipes open.  The parent's pid is passed in (not read
+    here) because a worker may be orphaned before its initializer even runs.
+    """
+    import threading
+
+    if os.getppid() != parent:
+        os._exit(1)
+
+    def watch():
+        while True:
+            time.sleep(0.5)
+            if os.getppid() != parent:
+                os._exit(1)
+
+    threading.Thread(target=watch, daemon=True, name="femhotspot-parent-watch").start()
 
 
 def _pack(res) -> bytes:
@@ -205,8 +245,9 @@ class SweepResult:
     ----------
     cases : list of Case
     records : dict
-        Per case key: ``status`` (``"ok"`` or ``"failed"``), ``summary`` or ``error``,
-        ``seconds``, and ``reused`` (True when a previous run had finished it).
+        Per case key: ``status`` (``"ok"``, ``"failed"``: a model failure, final, or
+        ``"lost"``: an infrastructure failure, retried on rerun), ``summary`` or
+        ``error``, ``seconds``, and ``reused`` (True when a previous run had finished it).
     results : dict
         Per case key, the :class:`~femhotspot.WaveResult` (with ``keep_results=True``).
     """
@@ -217,8 +258,19 @@ class SweepResult:
 
     @property
     def failed(self) -> list[Case]:
-        """Cases that failed."""
+        """Cases that did not succeed (model failures and lost cases)."""
         return [c for c in self.cases if self.records.get(c.key, {}).get("status") != "ok"]
+
+    @property
+    def model_failures(self) -> list[Case]:
+        """Cases whose model failed (final)."""
+        return [c for c in self.cases
+                if self.records.get(c.key, {}).get("status") == "failed"]
+
+    @property
+    def lost(self) -> list[Case]:
+        """Cases lost to an infrastructure failure (retried by a rerun)."""
+        return [c for c in self.cases if self.records.get(c.key, {}).get("status") == "lost"]
 
     def axis_columns(self) -> list[str]:
         """Column names of the swept axes in :meth:`rows`."""
@@ -279,7 +331,9 @@ def _executor(executor):
         import multiprocessing
 
         ctx = multiprocessing.get_context("spawn")   # safe with threads (BLAS, tqdm)
-        return cf.ProcessPoolExecutor(max_workers=executor, mp_context=ctx), True
+        return cf.ProcessPoolExecutor(max_workers=executor, mp_context=ctx,
+                                      initializer=_watch_parent,
+                                      initargs=(os.getpid(),)), True
     if isinstance(executor, cf.Executor):
         return executor, False
     raise InputError(f"executor must be None, an int or a concurrent.futures.Executor, "
@@ -289,7 +343,8 @@ def _executor(executor):
 def sweep(axes: Mapping[str, Iterable[Any]], base: RunConfig | None = None,
           executor: None | int | cf.Executor = None, zip: bool = False,
           folder: str | Path | None = None, progress: bool = False,
-          write_case: Any = None, keep_results: bool = False) -> SweepResult:
+          write_case: Any = None, keep_results: bool = False,
+          stall_timeout: float | None = 3600.0, force: bool = False) -> SweepResult:
     """Run a parametric sweep.
 
     Parameters
@@ -304,7 +359,9 @@ def sweep(axes: Mapping[str, Iterable[Any]], base: RunConfig | None = None,
     zip : bool
         Take the axes side by side instead of their cartesian product.
     folder : str or Path, optional
-        Write each finished case into ``folder/<case>/`` and skip cases already there.
+        Write each finished case into ``folder/<case>/`` and skip cases already there
+        (resume); the folder is locked while the sweep runs and records its axes and
+        base settings in ``sweep.json``.
     progress : bool
         A tqdm bar counting cases.
     write_case : callable, optional
@@ -313,34 +370,52 @@ def sweep(axes: Mapping[str, Iterable[Any]], base: RunConfig | None = None,
         ``femhotspot run`` without figures).
     keep_results : bool
         Keep every case's :class:`~femhotspot.WaveResult` in ``SweepResult.results``.
+    stall_timeout : float or None
+        Executors only: if no case finishes for this long [s], the cases still
+        pending are recorded as ``"lost"`` (a lost scheduler, workers that all died) and
+        the sweep returns; None waits for ever.
+    force : bool
+        Use a ``folder`` that holds another sweep or other files.
 
     Returns
     -------
     SweepResult
     """
     cases = make_cases({k: list(v) for k, v in axes.items()}, base, zip)
+    if stall_timeout is not None and not (stall_timeout > 0):
+        raise InputError(f"stall_timeout = {stall_timeout!r}: give seconds > 0 or None")
     result = SweepResult(cases=cases)
     root = Path(folder) if folder is not None else None
+    lock = None
     if root is not None:
-        root.mkdir(parents=True, exist_ok=True)
-        for stale in root.glob(".*.partial"):   # left by an interrupted run
-            shutil.rmtree(stale, ignore_errors=True)
-    todo = []
-    for c in cases:
-        rec = _load_case(root, c) if root is not None else None
-        if rec is not None:
-            rec["reused"] = True
-            result.records[c.key] = rec
-        else:
-            todo.append(c)
+        lock = _lock_folder(root, axes, base or RunConfig(), zip, force)
+    try:
+        todo = []
+        for c in cases:
+            rec = _load_case(root, c) if root is not None else None
+            if rec is not None:
+                rec["reused"] = True
+                result.records[c.key] = rec
+            else:
+                todo.append(c)
+        _run_all(result, todo, root, executor, write_case, keep_results, progress,
+                 stall_timeout, len(cases))
+    finally:
+        if lock is not None:
+            lock.close()
+    return result
+
+
+def _run_all(result, todo, root, executor, write_case, keep_results, progress,
+             stall_timeout, ncases) -> None:
     ex, owned = _executor(executor)
     pack = keep_results or root is not None
     bar = None
     if progress:
         from tqdm import tqdm
 
-        bar = tqdm(total=len(cases), initial=len(cases) - len(todo), desc="sweep",
-                   unit="case")
+        bar = tqdm(total=ncases, initial=ncases - len(todo), desc="sweep", unit="case")
+    clean = False
     try:
         if ex is None:
             for c in todo:
@@ -350,21 +425,141 @@ def sweep(axes: Mapping[str, Iterable[Any]], base: RunConfig | None = None,
                     bar.update()
         else:
             futures = {ex.submit(_run_case, c.config.to_dict(), pack): c for c in todo}
-            for fut in cf.as_completed(futures):
-                c = futures[fut]
-                try:
-                    rec = fut.result()
-                except Exception as exc:  # a worker that died: record, keep going
-                    rec = {"status": "failed", "error": f"{type(exc).__name__}: {exc}"}
-                _finish_case(result, root, c, rec, write_case, keep_results)
-                if bar:
-                    bar.update()
+            pending = set(futures)
+            while pending:
+                done, pending = cf.wait(pending, timeout=stall_timeout,
+                                        return_when=cf.FIRST_COMPLETED)
+                if not done:     # nothing finished for stall_timeout seconds
+                    for fut in pending:
+                        fut.cancel()
+                        result.records[futures[fut].key] = _lost(
+                            f"no case finished for {stall_timeout:g} s (lost scheduler or "
+                            "workers?); rerun to retry")
+                    break
+                for fut in done:
+                    c = futures[fut]
+                    try:
+                        rec = fut.result()
+                    except BaseException as exc:  # noqa: BLE001 - the worker, not the case
+                        if isinstance(exc, (KeyboardInterrupt, SystemExit)):
+                            raise
+                        rec = _lost(_describe(exc))
+                    if rec.get("status") == "lost":
+                        result.records[c.key] = {**rec, "reused": False}
+                    else:
+                        _finish_case(result, root, c, rec, write_case, keep_results)
+                    if bar:
+                        bar.update()
+        clean = True
     finally:
         if bar:
             bar.close()
         if owned:
-            ex.shutdown(wait=True, cancel_futures=True)
-    return result
+            _shutdown(ex, kill=not clean)
+
+
+def _lost(text: str) -> dict:
+    return {"status": "lost", "error": f"infrastructure: {text}", "seconds": math.nan}
+
+
+def _describe(exc: BaseException) -> str:
+    """A worker-side failure in words (BrokenProcessPool, CancelledError, KilledWorker...)."""
+    name = type(exc).__name__
+    text = str(exc)
+    hints = {"BrokenProcessPool": "a worker process died (killed, or out of memory)",
+             "CancelledError": "the task was cancelled (the Dask scheduler went away?)",
+             "KilledWorker": "Dask workers died while running the case",
+             "CommClosedError": "the connection to the Dask scheduler was lost",
+             "TimeoutError": "the executor timed out"}
+    base = hints.get(name, "the executor failed")
+    return f"{name}: {base}" + (f" ({text})" if text else "") + "; rerun to retry"
+
+
+def _shutdown(ex, kill: bool) -> None:
+    """Shut an owned process pool down; after an interruption, kill its workers too."""
+    if not kill:
+        ex.shutdown(wait=True, cancel_futures=True)
+        return
+    procs = list(getattr(ex, "_processes", {}).values())
+    ex.shutdown(wait=False, cancel_futures=True)
+    for proc in procs:
+        try:
+            proc.kill()
+        except (OSError, AttributeError):
+            pass
+
+
+class _FolderLock:
+    """An exclusive ``flock`` on ``folder/.sweep.lock`` (released on close or death)."""
+
+    def __init__(self, path: Path):
+        import fcntl
+
+        self.path = path
+        self.fh = open(path, "a+")  # noqa: SIM115 - held for the sweep's lifetime
+        try:
+            fcntl.flock(self.fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            self.fh.seek(0)
+            holder = self.fh.read().strip() or "unknown"
+            self.fh.close()
+            raise InputError(f"sweep folder {str(path.parent)!r} is in use by another "
+                             f"sweep (pid {holder}); wait for it to finish, or choose "
+                             "another folder") from None
+        self.fh.seek(0)
+        self.fh.truncate()
+        self.fh.write(f"{os.getpid()}\n")
+        self.fh.flush()
+
+    def close(self) -> None:
+        import fcntl
+
+        if not self.fh.closed:
+            fcntl.flock(self.fh, fcntl.LOCK_UN)
+            self.fh.close()
+
+
+def _manifest(axes, base: RunConfig, zip_axes: bool) -> dict:
+    return {"axes": {k: [v.item() if hasattr(v, "item") else v for v in vals]
+                     for k, vals in axes.items()},
+            "zip": bool(zip_axes), "base": base.to_dict()}
+
+
+def _lock_folder(root: Path, axes, base: RunConfig, zip_axes: bool, force: bool):
+    """Create/lock the sweep folder, check it holds this sweep, clean dead runs' files."""
+    from .io import OutputFolder, _alive, atomic_write_text
+
+    if root.exists() and not root.is_dir():
+        raise InputError(f"sweep folder {str(root)!r} exists and is not a folder")
+    if not root.exists():
+        OutputFolder(root).check()
+        root.mkdir(parents=True)
+    lock = _FolderLock(root / ".sweep.lock")
+    try:
+        manifest = _manifest({k: list(v) for k, v in axes.items()}, base, zip_axes)
+        mpath = root / "sweep.json"
+        others = [p for p in root.iterdir() if p.name not in (".sweep.lock",)]
+        if not mpath.exists() and others and not force:
+            raise InputError(f"{str(root)!r} exists and is not a sweep folder; choose "
+                             "another folder or pass --force")
+        if mpath.exists() and not force:
+            try:
+                old = json.loads(mpath.read_text())
+            except ValueError:
+                old = None
+            if old != json.loads(json.dumps(manifest, default=str)):
+                raise InputError(f"{str(root)!r} holds a different sweep (other axes or "
+                                 "base settings); choose another folder, or --force to "
+                                 "add to it")
+        atomic_write_text(mpath, json.dumps(manifest, indent=2, default=str) + "\n")
+        for stale in root.glob(".*.partial"):   # left by a killed run: its pid is gone
+            pid = stale.name.split(".")[2] if stale.name.count(".") >= 3 else ""
+            if not (pid.isdigit() and _alive(int(pid))):
+                shutil.rmtree(stale, ignore_errors=True)
+    except BaseException:
+        lock.close()
+        raise
+    return lock
 
 
 def _finish_case(result: SweepResult, root: Path | None, case: Case, rec: dict,
@@ -387,7 +582,17 @@ def _finish_case(result: SweepResult, root: Path | None, case: Case, rec: dict,
     with OutputFolder(target, force=True) as tmp:
         if rec["status"] == "ok" and packed is not None:
             (write_case or _default_write)(case, packed, tmp)
-        _write_record(tmp / "case.json", case, rec)
+        rec_files = {**rec, "files": _hashes(tmp)}
+        _write_record(tmp / "case.json", case, rec_files)
+
+
+def _hashes(folder: Path) -> dict[str, str]:
+    """SHA-256 of every file below ``folder`` (relative names), for the resume check."""
+    out = {}
+    for p in sorted(folder.rglob("*")):
+        if p.is_file() and p.name != "case.json":
+            out[p.relative_to(folder).as_posix()] = hashlib.sha256(p.read_bytes()).hexdigest()
+    return out
 
 
 def _write_record(path: Path, case: Case, rec: dict) -> None:
@@ -408,16 +613,31 @@ def _default_write(case: Case, packed: bytes, tmp: Path) -> None:
 
 
 def _load_case(root: Path, case: Case) -> dict | None:
-    p = root / case.folder_name / "case.json"
+    """The finished record of a case, if its record and all its files are intact.
+
+    Only final outcomes are reused (``ok`` and model failures); a record whose files
+    are missing or changed, or that cannot be read, means the case is recomputed.
+    """
+    folder = root / case.folder_name
+    p = folder / "case.json"
     if not p.exists():
         return None
     try:
         data = json.loads(p.read_text())
     except (OSError, ValueError):
         return None
-    if data.get("key") != case.key:
+    if not isinstance(data, dict) or data.get("key") != case.key or data.get(
+            "status") not in ("ok", "failed"):
         return None
-    return {k: v for k, v in data.items() if k not in ("key", "params")}
+    files = data.get("files")
+    if not isinstance(files, dict) or (data["status"] == "ok" and "result.npz" not in files):
+        return None
+    try:
+        if _hashes(folder) != files:
+            return None
+    except OSError:
+        return None
+    return {k: v for k, v in data.items() if k not in ("key", "params", "files")}
 
 
 

@@ -1,0 +1,202 @@
+"""Fault injection for sweeps (issue 10): killed workers, lost schedulers, two sweeps in
+one folder, damaged files.  Everything runs on loopback and is bounded in time."""
+
+import concurrent.futures as cf
+import json
+import os
+import signal
+import socket
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+import femhotspot as fh
+from femhotspot.config import RunConfig, apply_overrides
+from femhotspot.sweep import sweep
+
+FAST = apply_overrides(RunConfig(), ["hotspot.nr=20"])
+SLOW = ["--set", "hotspot.nr=1500"]          # ~0.7 s a case
+
+
+def start_sweep(folder, *extra, cwd):
+    return subprocess.Popen([sys.executable, "-m", "femhotspot.cli", "sweep", "--quiet",
+                             "--out", str(folder), *extra], cwd=cwd,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+
+
+def children(pid):
+    """Pids of the direct children of ``pid`` that are multiprocessing workers."""
+    out = []
+    for d in Path("/proc").iterdir():
+        if not d.name.isdigit():
+            continue
+        try:
+            stat = (d / "stat").read_text()
+            ppid = int(stat.rsplit(")", 1)[1].split()[1])
+            cmd = (d / "cmdline").read_bytes()
+        except (OSError, ValueError, IndexError):
+            continue
+        if ppid == pid and b"spawn_main" in cmd:
+            out.append(int(d.name))
+    return out
+
+
+def wait_for(pred, timeout, step=0.05):
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        value = pred()
+        if value:
+            return value
+        time.sleep(step)
+    return None
+
+
+def alive(pid):
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    return Path(f"/proc/{pid}/stat").exists() and " Z " not in Path(
+        f"/proc/{pid}/stat").read_text()
+
+
+pytestmark = pytest.mark.skipif(not Path("/proc").is_dir(), reason="needs /proc (Linux)")
+
+
+# --------------------------------------------------------- killed pool worker
+def test_killed_worker_is_an_infrastructure_failure_retried_on_rerun(tmp_path):
+    folder = tmp_path / "sw"
+    args = ["--up", "150:600:10", "--workers", "2", *SLOW]
+    p = start_sweep(folder, *args, cwd=tmp_path)
+    workers = wait_for(lambda: children(p.pid) if len(children(p.pid)) == 2 else None, 60)
+    assert workers, "no pool workers appeared"
+    # let a case or two finish, then play the OOM killer
+    wait_for(lambda: list(folder.glob("*/case.json")), 60)
+    os.kill(workers[0], signal.SIGKILL)
+    _, err = p.communicate(timeout=120)
+    assert p.returncode == 4, err
+    assert "infrastructure failure" in err and "rerun" in err.lower()
+    done = {d.name for d in folder.iterdir() if (d / "case.json").exists()}
+    for d in done:      # only finished cases were written, each one whole
+        assert json.loads((folder / d / "case.json").read_text())["status"] == "ok"
+    assert len(done) < 10
+    r = subprocess.run([sys.executable, "-m", "femhotspot.cli", "sweep", "--quiet",
+                        "--out", str(folder), *args], cwd=tmp_path, capture_output=True,
+                       text=True, timeout=180)
+    assert r.returncode == 0, r.stderr
+    rows = (folder / "summary.csv").read_text().splitlines()
+    assert len(rows) == 11 and all(",ok," in row for row in rows[1:])
+
+
+def test_sigkilled_sweep_leaves_no_orphaned_workers(tmp_path):
+    p = start_sweep(tmp_path / "sw", "--up", "150:600:12", "--workers", "2", *SLOW,
+                    cwd=tmp_path)
+    workers = wait_for(lambda: children(p.pid) if len(children(p.pid)) == 2 else None, 60)
+    assert workers
+    p.kill()
+    p.communicate(timeout=30)
+    gone = wait_for(lambda: not any(alive(w) for w in workers), 20)
+    assert gone, "pool workers outlived their SIGKILLed sweep"
+
+
+# ----------------------------------------------------------- stalls and Dask
+class NeverExecutor(cf.Executor):
+    """Futures that never complete: what a sweep sees when every Dask worker is gone."""
+
+    def submit(self, fn, *args, **kwargs):
+        return cf.Future()
+
+
+def test_stalled_executor_is_reported_not_waited_on_for_ever():
+    t0 = time.monotonic()
+    res = sweep({"up": [200.0, 300.0]}, FAST, executor=NeverExecutor(), stall_timeout=1.0)
+    assert time.monotonic() - t0 < 10
+    assert len(res.lost) == 2 and not res.model_failures
+    assert all("no case finished for 1 s" in res.records[c.key]["error"] for c in res.lost)
+
+
+def _free_port():
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def test_lost_dask_scheduler_is_an_infrastructure_failure(tmp_path):
+    pytest.importorskip("distributed")
+    port = _free_port()
+    addr = f"tcp://127.0.0.1:{port}"
+    env = {**os.environ, "DASK_DISTRIBUTED__WORKER__DAEMON": "False"}
+    sched = subprocess.Popen([sys.executable, "-m", "distributed.cli.dask_scheduler",
+                              "--host", "127.0.0.1", "--port", str(port),
+                              "--no-dashboard"], cwd=tmp_path, env=env,
+                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    worker = subprocess.Popen([sys.executable, "-m", "distributed.cli.dask_worker", addr,
+                               "--nworkers", "1", "--nthreads", "1", "--no-dashboard",
+                               "--host", "127.0.0.1"], cwd=tmp_path, env=env,
+                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        folder = tmp_path / "sw"
+        p = start_sweep(folder, "--up", "150:600:10", "--scheduler", addr,
+                        "--stall-timeout", "15", *SLOW, cwd=tmp_path)
+        assert wait_for(lambda: list(folder.glob("*/case.json")), 90), p.communicate()[1]
+        sched.kill()
+        _, err = p.communicate(timeout=120)
+        assert p.returncode == 4, err
+        assert "infrastructure" in err
+    finally:
+        for proc in (worker, sched):
+            proc.kill()
+            proc.wait(timeout=30)
+
+
+# ------------------------------------------------------- one folder, two sweeps
+def test_second_sweep_into_a_busy_folder_is_refused_and_the_first_finishes(tmp_path):
+    folder = tmp_path / "sw"
+    args = ["--up", "150:600:4", *SLOW]
+    first = start_sweep(folder, *args, cwd=tmp_path)
+    assert wait_for(lambda: (folder / ".sweep.lock").exists()
+                    and (folder / ".sweep.lock").read_text().strip(), 60)
+    second = subprocess.run([sys.executable, "-m", "femhotspot.cli", "sweep", "--quiet",
+                             "--out", str(folder), *args], cwd=tmp_path, capture_output=True,
+                            text=True, timeout=60)
+    assert second.returncode == 2
+    assert f"in use by another sweep (pid {first.pid})" in second.stderr
+    _, err = first.communicate(timeout=120)
+    assert first.returncode == 0, err
+    rows = (folder / "summary.csv").read_text().splitlines()
+    assert len(rows) == 5 and all(",ok," in row for row in rows[1:])
+
+
+# -------------------------------------------------------------- damaged files
+def test_damaged_case_files_are_recomputed_and_reported(tmp_path):
+    folder = tmp_path / "sw"
+    first = sweep({"up": [200.0, 300.0]}, FAST, folder=folder)
+    assert not first.failed
+    case = first.cases[0]
+    npz = folder / case.folder_name / "result.npz"
+    npz.write_bytes(npz.read_bytes()[:100])                 # truncated
+    r = subprocess.run([sys.executable, "-m", "femhotspot.cli", "export", str(npz),
+                        "--out", str(tmp_path / "ex")], capture_output=True, text=True,
+                       timeout=60)
+    assert r.returncode == 2 and "damaged" in r.stderr and "Traceback" not in r.stderr
+    (folder / first.cases[1].folder_name / "case.json").write_text("{not json")
+    again = sweep({"up": [200.0, 300.0]}, FAST, folder=folder)
+    assert not any(again.records[c.key]["reused"] for c in again.cases)
+    fh.WaveResult.load(npz)                                  # whole again
+
+
+def test_model_failures_are_final_and_the_same_serial_or_pooled(tmp_path):
+    bad = apply_overrides(FAST, ["bulk.max_nfev=200"])      # a deterministic failure
+    serial = sweep({"up": [200.0, 300.0]}, bad)
+    pooled = sweep({"up": [200.0, 300.0]}, bad, executor=2)
+    for res in (serial, pooled):
+        assert len(res.model_failures) == 2 and not res.lost
+    assert [serial.records[c.key]["error"] for c in serial.cases] == \
+        [pooled.records[c.key]["error"] for c in pooled.cases]
+    folder = tmp_path / "sw"
+    sweep({"up": [200.0]}, bad, folder=folder)
+    again = sweep({"up": [200.0]}, bad, folder=folder)
+    assert again.records[again.cases[0].key]["reused"]     # not retried: it is final
