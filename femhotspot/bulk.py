@@ -26,7 +26,7 @@ Choices (and why):
 * **Subsonic head.**  The ambient state is an equilibrium; as in the listing the
   integration starts at phi = phi0 + ``head_perturbation`` (1e-4), with rhos from the
   energy line (the listing keeps rhos* = 1 there).  Near the head phi - phi0 grows like
-  exp(lambda |xi*|), so a perturbation delta shifts the whole structure by
+  exp(lambda abs(xi*)), so a perturbation delta shifts the whole structure by
   ln(delta'/delta) / lambda in xi*, and changes nothing else; see
   :func:`head_growth_rate` and docs/validation.md.
 * **Supersonic head.**  For D > Csonic the wave starts from the shock jump (frozen phi,
@@ -42,6 +42,7 @@ Choices (and why):
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass
 
 import numpy as np
@@ -128,7 +129,7 @@ def head_growth_rate(D: float, phi0: float = 0.81, material: Material = HMX,
                      delta: float = 1e-7) -> float:
     """Spatial growth rate lambda of phi - phi0 at a subsonic head [1/L].
 
-    phi - phi0 ~ delta exp(lambda |xi*|) near the head: a change of the head
+    phi - phi0 ~ delta exp(lambda abs(xi*)) near the head: a change of the head
     perturbation from delta to delta' shifts the structure by ln(delta/delta') / lambda
     (in units of L = muc / (rhos0 D)).
     """
@@ -405,6 +406,7 @@ def integrate_bulk(D: float | None = None, up: float | None = None, phi0: float 
                          f"below the elastic wave's whole rise {end.phi - phi0:.3g}; use a "
                          "smaller one")
     budget = [numerics.max_nfev]
+    deadline = time.monotonic() + numerics.max_seconds
     for phase in (("elastic",) if elastic_only else ("elastic", "plastic")):
         om = 0.0 if phase == "elastic" else omega
         rhs = _rhs_factory(sc, material, om, x_head, phi_head)
@@ -413,7 +415,7 @@ def integrate_bulk(D: float | None = None, up: float | None = None, phi0: float 
 
         def tracked(xi, y, rhs=rhs, reached_ok=reached_ok):
             budget[0] -= 1
-            if budget[0] < 0:
+            if budget[0] < 0 or (budget[0] % 1024 == 0 and time.monotonic() > deadline):
                 raise _OutOfBudget
             out = rhs(xi, y)
             if np.isfinite(out).all() and xi < reached_ok[0]:
@@ -428,10 +430,11 @@ def integrate_bulk(D: float | None = None, up: float | None = None, phi0: float 
         except _OutOfBudget:
             where = reached_ok[0] * sc.length
             raise IntegrationError(
-                f"bulk integration stopped after bulk.max_nfev = {numerics.max_nfev} "
-                f"right-hand-side evaluations in the {phase} region near xi = {where:.6g} m "
-                "without reaching the end state; raise bulk.max_nfev if the wave is "
-                "really that long", xi=where, message="evaluation budget exhausted") from None
+                f"bulk integration stopped at its budget (bulk.max_nfev = "
+                f"{numerics.max_nfev} right-hand-side evaluations, bulk.max_seconds = "
+                f"{numerics.max_seconds:g} s) in the {phase} region near xi = {where:.6g} m "
+                "without reaching the end state; raise them if the wave is really that "
+                "long", xi=where, message="budget exhausted") from None
         except (ValueError, ArithmeticError, np.linalg.LinAlgError) as exc:
             where = reached_ok[0] * sc.length
             raise IntegrationError(

@@ -381,9 +381,10 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     cfg = _config(args)
     out = OutputFolder(args.out, force=args.force)
     out.check()
-    rows = cmpmod.compare(cfg, args.nr, progress=not args.quiet)
+    rows = cmpmod.compare(cfg, args.nr, progress=not args.quiet,
+                          time_refinement=args.time)
     text = cmpmod.table(rows)
-    orders = cmpmod.observed_orders(rows)
+    conv = cmpmod.convergence(rows)
     from .plot import convergence_figure
 
     with out as tmp:
@@ -397,7 +398,7 @@ def _cmd_compare(args: argparse.Namespace) -> int:
         convergence_figure(rows, tmp / "convergence.png", f"grain models, {name}")
     if args.json:
         _print_json({"rows": [r.__dict__ for r in rows],
-                     "orders": {k: [list(t) for t in v] for k, v in orders.items()}})
+                     "convergence": {k: c.__dict__ for k, c in conv.items()}})
     elif not args.quiet:
         print(text)
         print(f"wrote {args.out}/compare.csv, compare.txt, convergence.png, config.toml")
@@ -406,7 +407,7 @@ def _cmd_compare(args: argparse.Namespace) -> int:
 
 def _rows_csv(rows) -> str:
     keys = ["label", "nr", "ndofs", "T_peak", "xi_T_peak", "liquid_fraction_max",
-            "energy_error_max", "seconds", "steps"]
+            "energy_error_max", "seconds", "steps", "refine"]
     units = {"T_peak": "K", "xi_T_peak": "m", "seconds": "s"}
     head = ",".join(f"{k} [{units[k]}]" if k in units else k for k in keys)
     lines = [head]
@@ -515,6 +516,8 @@ def build_parser() -> argparse.ArgumentParser:
     _add_run_options(c, "femhotspot-compare")
     c.add_argument("--nr", type=_nr_list, default=[25, 50, 100, 200, 400],
                    metavar="N,N,...", help="radial cell counts (default 25,50,100,200,400)")
+    c.add_argument("--time", choices=("with-space", "fixed"), default="with-space",
+                   help="refine the march steps with the grid (default) or keep them fixed")
     c.set_defaults(func=_cmd_compare)
     return p
 

@@ -97,6 +97,8 @@ class BulkNumerics(_Validated):
     max_nfev : int
         Bound on right-hand-side evaluations of the whole integration (a typical wave
         needs 3-4 thousand); past it the solve stops with an error that says where [-].
+    max_seconds : float
+        Wall-time bound of the integration [s] (checked every 1024 evaluations).
     """
 
     _section = "bulk"
@@ -108,6 +110,7 @@ class BulkNumerics(_Validated):
     zone_fraction: float = _p(0.999, "-", 0, 1, "", "fraction of the phi rise")
     end_tolerance: float = _p(1e-7, "-", 0, 1e-2, "", "stop criterion")
     max_nfev: int = _p(2_000_000, "-", 100, 10**9, "", "evaluation budget", lo_open=False)
+    max_seconds: float = _p(600.0, "s", 0, 1e7, "", "wall-time budget")
 
 
 @dataclass(frozen=True)
@@ -147,6 +150,9 @@ class HotspotNumerics(_Validated):
     ledger_warn_fd : float
         The same for the FD model, whose ledger error is O(h^2) by construction
         (8.7e-4 at nr = 100 for the 106 m/s wave) [-].
+    max_seconds : float
+        Wall-time bound of the grain march [s]; past it the march stops with an error
+        that says where.
     variant : str
         ``"corrected"`` (default) or ``"listing"``: the finite-difference model with the
         Appendix 3 listing's own choices (centre node T'' instead of 3 T'', unscaled
@@ -181,6 +187,7 @@ class HotspotNumerics(_Validated):
     n_store: int = _p(400, "-", 2, 10**7, "", "stored xi stations", lo_open=False)
     ledger_warn: float = _p(1e-6, "-", 0, 1, "", "ledger warning threshold (FE)")
     ledger_warn_fd: float = _p(1e-2, "-", 0, 1, "", "ledger warning threshold (FD)")
+    max_seconds: float = _p(3600.0, "s", 0, 1e7, "", "wall-time budget")
     variant: str = _c("corrected", ("corrected", "listing"), "model variant")
     mapping: str = _c("auto", ("auto", "mass", "head"), "heated-fraction mapping")
 

@@ -224,7 +224,13 @@ def march(sol: BulkSolution, hs: HotspotNumerics, progress: bool = False,
 
         # shown only if the march takes longer than a second
         steps = tqdm(steps, desc=f"grain {model.name}", unit="step", leave=False, delay=1.0)
+    deadline = time.monotonic() + hs.max_seconds
     for k in steps:
+        if k % 64 == 0 and time.monotonic() > deadline:
+            raise NumericalError(
+                f"the grain march stopped at its wall-time budget (hotspot.max_seconds = "
+                f"{hs.max_seconds:g} s) at xi = {xi[k]:.6g} m, step {k} of {nsteps}; raise "
+                "it, or use a coarser hotspot.nr")
         if k >= chunk_at + CHUNK:
             chunk_at = k
             chunk = model.deposit_profile(np.minimum(s_h[k:k + CHUNK], 1.0))

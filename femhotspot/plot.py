@@ -61,20 +61,24 @@ def hugoniot_figure(h, path: str | Path) -> None:
 
 
 def convergence_figure(rows, path: str | Path, title: str = "") -> None:
-    """Grid convergence of the peak grain temperature: FE P1, FE P2 and FD."""
-    from .compare import observed_orders
+    """Grid convergence of the peak grain temperature: FE P1, FE P2 and FD.
+
+    (a) the peak against nr; (b) the successive differences |T(2n) - T(n)| against nr,
+    labelled with the three-grid order where the sequence is asymptotic (see
+    :func:`femhotspot.compare.convergence`).
+    """
+    from .compare import convergence
 
     plt = _plt()
-    orders = observed_orders(rows)
+    conv = convergence(rows)
     fig, (a, b) = plt.subplots(1, 2, figsize=(10, 4))
     marks = {"FE P1": "o-", "FE P2": "s-", "FD": "^-"}
-    for label, lst in orders.items():
-        rs = sorted((r for r in rows if r.label == label), key=lambda r: r.nr)
-        a.plot([r.nr for r in rs], [r.T_peak for r in rs], marks.get(label, "o-"), label=label)
-        pts = [(n, e) for n, e, _ in lst if e > 0]
-        ps = [p for _, _, p in lst if np.isfinite(p)]
+    for label, c in conv.items():
+        a.plot(c.nr, c.T_peak, marks.get(label, "o-"), label=label)
+        pts = [(n, abs(d)) for n, d in zip(c.nr[1:], c.differences) if d != 0]
         if pts:
-            txt = f"{label} (order {np.median(ps):.2f})" if ps else label
+            txt = (f"{label} (order {c.orders[-1]:.2f})" if c.asymptotic
+                   else f"{label} (not asymptotic)")
             b.loglog(*zip(*pts), marks.get(label, "o-"), label=txt)
     nrs = sorted({r.nr for r in rows})
     for ax in (a, b):
@@ -82,12 +86,12 @@ def convergence_figure(rows, path: str | Path, title: str = "") -> None:
         ax.set_xticks(nrs)
         ax.set_xticks([], minor=True)
         ax.set_xticklabels([str(n) for n in nrs])
-    a.set_xlabel("radial cells nr")
+    a.set_xlabel("radial cells nr [-]")
     a.set_ylabel("peak grain temperature [K]")
     a.set_title("(a) peak temperature")
-    b.set_xlabel("radial cells nr")
-    b.set_ylabel("|T_peak - T_peak(finest)| [K]")
-    b.set_title("(b) error against the finest grid")
+    b.set_xlabel("radial cells nr [-] (finer grid of each pair)")
+    b.set_ylabel("|T_peak(nr) - T_peak(nr / 2)| [K]")
+    b.set_title("(b) successive differences")
     for ax in (a, b):
         ax.grid(alpha=0.3, which="both")
         ax.legend()

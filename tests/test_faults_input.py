@@ -167,3 +167,11 @@ def test_kill_mid_commit_keeps_old_or_new(tmp_path):
     assert (out / "v").read_text() == "old"
     assert [p.name for p in tmp_path.iterdir()] == ["out"]
     assert Path(out).is_dir()
+
+
+def test_every_solve_has_a_wall_time_budget():
+    with pytest.raises(fh.IntegrationError, match="bulk.max_seconds"):
+        fh.solve_wave(D=748.2, bulk=fh.BulkNumerics(max_seconds=1e-9))
+    with pytest.raises(fh.NumericalError, match="hotspot.max_seconds"):
+        fh.solve_wave(D=748.2, grain="fem", nr=30,
+                      hotspot=fh.HotspotNumerics(max_seconds=1e-9))

@@ -9,7 +9,7 @@ from scipy.integrate import trapezoid
 import femhotspot as fh
 from femhotspot import HMX
 from femhotspot.bulk import integrate_bulk
-from femhotspot.compare import compare
+from femhotspot.compare import compare, table
 from femhotspot.config import RunConfig, apply_overrides
 
 TM = HMX.grain.Tm
@@ -85,20 +85,29 @@ def test_melting_off():
 
 
 def test_fe_and_fd_converge_to_the_same_peak():
+    from femhotspot.compare import convergence
+
     cfg = apply_overrides(RunConfig(), ["wave.D=748.2"])
-    rows = compare(cfg, [50, 100, 200, 400])
-    spread = []
-    for nr in (50, 100, 200, 400):
-        t = [r.T_peak for r in rows if r.nr == nr]
-        spread.append(max(t) - min(t))
-    # The FD peak wobbles by a few tenths of a kelvin (its nodal deposit is a staircase
-    # in s_h), so the spread is not monotone; at nr = 400 all three agree within 0.5 K.
-    assert spread[-1] < 0.5 and spread[-1] < 0.2 * spread[0], spread
-    p1 = sorted((r.nr, r.T_peak) for r in rows if r.label == "FE P1")
-    e = [abs(t - p1[-1][1]) for _, t in p1[:-1]]
-    # At least second order (observed ~3 with the lumped deposit; nr = 400 is the
-    # reference, so only the first two ratios are clean).
-    assert np.log2(e[0] / e[1]) > 1.8 and np.log2(e[1] / e[2]) > 1.8, e
+    rows = compare(cfg, [25, 50, 100, 200])           # march steps refined with the grid
+    assert [r.refine for r in rows if r.label == "FE P1"] == [1, 2, 4, 8]
+    conv = convergence(rows)
+    p1, p2, fd = conv["FE P1"], conv["FE P2"], conv["FD"]
+    # P1: monotone, shrinking differences; the three-grid orders 1.7 and 3.1 scatter
+    # around 2 (pre-asymptotic, limited by the source edge and the melting kink), so
+    # we claim only "at least first-and-a-half order" from the least-squares slope.
+    assert all(d > 0 for d in p1.differences)
+    assert p1.fitted_order > 1.5, p1
+    # P2 is at most second order here (not its MMS 3): the source and the melting
+    # plateau limit it; its differences shrink by ~4 per doubling.
+    assert abs(p2.differences[-1]) < abs(p2.differences[0]) / 10
+    assert 1.5 < p2.fitted_order < 3.0, p2
+    # all three agree at nr = 200 within 0.25 K (FD wobbles by a few tenths)
+    fine = [c.T_peak[-1] for c in (p1, p2, fd)]
+    assert max(fine) - min(fine) < 0.25, fine
+    # the old behaviour stays available, and says so
+    fixed = compare(cfg, [25, 50], models=(("FE P1", "fem", "P1"),), time_refinement="fixed")
+    assert {r.refine for r in fixed} == {1}
+    assert "same march steps" in table(fixed)
 
 
 def test_march_reaches_the_very_end_of_the_wave():

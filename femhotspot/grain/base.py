@@ -23,8 +23,8 @@ pieces is backtracked until it lowers the residual, and if Newton stalls the
 Chernoff / Jaeger-Kacur relaxation takes over:
 (M + c K) theta_new = b - M u + M theta(u), u += theta_new - theta(u), convergent
 because T' <= 1.  If a stage still fails, :meth:`RadialModel.step` retries that sphere with two
-half steps.  Convergence: ||M u + c K T(u) - b|| below ``tol`` times
-|| |M| |u| + c |K| |T(u)| + |b| || (default 1e-12), the bound of its round-off.
+half steps.  Convergence: ``||M u + c K T(u) - b||`` below ``tol`` times
+``|| |M| |u| + c |K| |T(u)| + |b| ||`` (default 1e-12), the bound of its round-off.
 
 Batches.  Every operation takes one sphere, u of shape (n,), or a batch of spheres,
 u of shape (nb, n), each with its own step dtau (and, in the caller, its own radius and
@@ -84,13 +84,13 @@ class Banded:
 
     @classmethod
     def from_diagonals(cls, diagonals: dict[int, np.ndarray], n: int) -> Banded:
-        """Build from ``{offset: values}`` (values of length n - |offset|)."""
+        """Build from ``{offset: values}`` (values of length ``n - abs(offset)``)."""
         bw = max(abs(k) for k in diagonals)
         return cls(sparse.diags(list(diagonals.values()), list(diagonals.keys()),
                                 shape=(n, n), format="csr"), bw)
 
     def matvec(self, x: np.ndarray, absolute: bool = False) -> np.ndarray:
-        """A @ x (x of shape (n,) or (nb, n)), or |A| @ x with ``absolute``."""
+        """A @ x (x of shape (n,) or (nb, n)), or ``|A| @ x`` with ``absolute``."""
         bw, n = self.bw, self.n
         ab = self._absab if absolute else self.ab
         y = ab[bw] * x
@@ -291,7 +291,7 @@ class RadialModel:
 
     def _residual(self, c: np.ndarray, b: np.ndarray, u: np.ndarray,
                   law: Enthalpy) -> tuple[np.ndarray, np.ndarray]:
-        """Per sphere (||M u + c K T(u) - b||, || |M| |u| + c |K| |T(u)| + |b| ||).
+        """Per sphere ``(||M u + c K T(u) - b||, || |M| |u| + c |K| |T(u)| + |b| ||)``.
 
         The scale bounds the terms that cancel in the residual, entry by entry, so the
         relative residual has a round-off floor of a few machine epsilons whatever the

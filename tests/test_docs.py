@@ -1,0 +1,23 @@
+"""The API reference builds with Sphinx, warnings as errors (numpydoc docstrings)."""
+
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def test_sphinx_builds_without_warnings(tmp_path):
+    pytest.importorskip("sphinx")
+    pytest.importorskip("numpydoc")
+    pytest.importorskip("myst_parser")
+    r = subprocess.run([sys.executable, "-m", "sphinx", "-W", "--keep-going", "-q", "-b",
+                        "html", str(ROOT / "docs"), str(tmp_path / "html")],
+                       capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stderr[-4000:]
+    api = (tmp_path / "html" / "api.html").read_text()
+    for name in ("solve_wave", "MieGruneisenEOS", "energy_line", "RadialModel"):
+        assert name in api
+    assert "T_peak" in (tmp_path / "html" / "units.html").read_text()
