@@ -6,7 +6,7 @@ Prints the comparison table and writes the convergence plot; the same as
     python examples/fe_versus_fd.py [--out DIR] [--small]
 """
 
-from femhotspot.compare import compare, table
+from femhotspot.compare import compare, convergence, table
 from femhotspot.config import RunConfig, apply_overrides
 from femhotspot.plot import convergence_figure
 
@@ -18,7 +18,8 @@ def main() -> None:
     nrs = [10, 20, 40] if args.small else [25, 50, 100, 200, 400]
     rows = compare(apply_overrides(RunConfig(), ["wave.D=748.2"]), nrs)
     print(table(rows))
-    convergence_figure(rows, args.out / "fe_versus_fd_convergence.png", "D = 748.2 m/s")
+    convergence_figure(convergence(rows), args.out / "fe_versus_fd_convergence.png",
+                       "D = 748.2 m/s")
 
 
 if __name__ == "__main__":

@@ -4,6 +4,7 @@ Steady compaction waves in a granular energetic solid and the hot spots that for
 at its grain contacts (after V. Jogi, MSc thesis, LSU 2003).
 """
 
+from ._version import __version__
 from .config import (
     BulkNumerics,
     HotspotNumerics,
@@ -30,13 +31,12 @@ from .errors import (
     InputError,
     IntegrationError,
     NumericalError,
+    RefinementWarning,
 )
 from .hugoniot import hugoniot, shock_jump
 from .params import HMX, MATERIALS, Compaction, GrainProperties, Material, SolidEOS
-from .result import WaveResult
+from .result import Diagnostics, WaveResult
 from .solve import solve, solve_wave
-
-__version__ = "0.1.0"
 
 __all__ = [
     "HMX", "MATERIALS", "Material", "SolidEOS", "HayesEOS", "MieGruneisenEOS",
@@ -45,5 +45,6 @@ __all__ = [
     "load_config", "save_config", "EndState", "end_state", "end_state_roots",
     "minimum_wave_speed", "piston_speed", "wave_speed", "single_wave_limit", "shock_jump",
     "hugoniot", "FemhotspotError", "InputError", "NumericalError", "IntegrationError",
-    "EnergyLedgerWarning", "WaveResult", "solve_wave", "solve", "__version__",
+    "EnergyLedgerWarning", "RefinementWarning", "WaveResult", "Diagnostics", "solve_wave",
+    "solve", "__version__",
 ]

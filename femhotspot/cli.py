@@ -395,7 +395,7 @@ def _cmd_compare(args: argparse.Namespace) -> int:
         save_config(cfg, tmp / "config.toml")
         w = cfg.wave
         name = f"D = {w.D} m/s" if w.D is not None else f"up = {w.up} m/s"
-        convergence_figure(rows, tmp / "convergence.png", f"grain models, {name}")
+        convergence_figure(conv, tmp / "convergence.png", f"grain models, {name}")
     if args.json:
         _print_json({"rows": [r.__dict__ for r in rows],
                      "convergence": {k: c.__dict__ for k, c in conv.items()}})
@@ -420,7 +420,7 @@ def _rows_csv(rows) -> str:
 # -------------------------------------------------------------------- parser
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of the ``femhotspot`` command."""
-    from . import __version__
+    from ._version import __version__
 
     p = _Parser(prog="femhotspot",
                 description="Steady compaction waves and grain-contact hot spots in "

@@ -153,6 +153,16 @@ class HotspotNumerics(_Validated):
     max_seconds : float
         Wall-time bound of the grain march [s]; past it the march stops with an error
         that says where.
+    diffusion_fraction : float
+        Step criterion: a step's diffusion time is below this fraction of the hot
+        spot's own conduction time s_h^2 [-].
+    growth_limit : float
+        Step criterion: s_h^3 grows by less than this fraction per step [-].
+    refine_passes : int
+        Passes of step splitting before the march gives up refining (with a
+        :class:`~femhotspot.errors.RefinementWarning` and ``refinement_met = False``) [-].
+    max_steps : int
+        Largest number of march steps the refinement may create [-].
     variant : str
         ``"corrected"`` (default) or ``"listing"``: the finite-difference model with the
         Appendix 3 listing's own choices (centre node T'' instead of 3 T'', unscaled
@@ -188,6 +198,11 @@ class HotspotNumerics(_Validated):
     ledger_warn: float = _p(1e-6, "-", 0, 1, "", "ledger warning threshold (FE)")
     ledger_warn_fd: float = _p(1e-2, "-", 0, 1, "", "ledger warning threshold (FD)")
     max_seconds: float = _p(3600.0, "s", 0, 1e7, "", "wall-time budget")
+    diffusion_fraction: float = _p(0.1, "-", 0, 10, "", "diffusion step criterion")
+    growth_limit: float = _p(0.05, "-", 0, 10, "", "hot-spot growth step criterion")
+    refine_passes: int = _p(6, "-", 1, 50, "", "refinement passes", lo_open=False)
+    max_steps: int = _p(400_000, "-", 10, 10**8, "", "largest march step count",
+                        lo_open=False)
     variant: str = _c("corrected", ("corrected", "listing"), "model variant")
     mapping: str = _c("auto", ("auto", "mass", "head"), "heated-fraction mapping")
 
@@ -317,7 +332,7 @@ def load_material(path: str | Path) -> Material:
 def _dump_toml(data: dict[str, Any], path: str | Path) -> None:
     import tomli_w
 
-    from .io import atomic_write_bytes
+    from .files import atomic_write_bytes
 
     atomic_write_bytes(Path(path), tomli_w.dumps(data).encode())
 

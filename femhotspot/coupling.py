@@ -55,10 +55,6 @@ from .localization import geometry
 
 __all__ = ["march", "GrainMarch", "march_grid", "heated_fraction"]
 
-DIFFUSION_FRACTION = 0.1
-GROWTH_LIMIT = 0.05
-MAX_STEPS = 400_000
-REFINE_PASSES = 6
 CHUNK = 256
 
 
@@ -102,14 +98,14 @@ def march_grid(sol: BulkSolution, hs: HotspotNumerics, tau_scale: float,
     step met the criteria.
 
     Starts from the bulk solver's output points and splits steps until every step meets
-    the three criteria of the module docstring (at most ``REFINE_PASSES`` passes).
+    the three criteria of the module docstring (at most ``hs.refine_passes`` passes).
     """
     Cv = sol.material.solid.Cv
     mapping = hs.heated_fraction
     xi = sol.xi.copy()
     xi[0] = 0.0
     met = False
-    for _ in range(REFINE_PASSES):
+    for _ in range(hs.refine_passes):
         q = _quantities(sol, xi, rc0)
         p = heated_fraction(q, r0_head, mapping)
         q["s_h3"] = p
@@ -119,15 +115,16 @@ def march_grid(sol: BulkSolution, hs: HotspotNumerics, tau_scale: float,
         growth = np.abs(np.diff(p)) / pmid
         need = np.maximum.reduce([
             dT_hot / hs.dT_step,
-            dtau / (DIFFUSION_FRACTION * pmid ** (2.0 / 3.0)),
-            growth / GROWTH_LIMIT,
+            dtau / (hs.diffusion_fraction * pmid ** (2.0 / 3.0)),
+            growth / hs.growth_limit,
             np.ones_like(pmid)])
         nsub = np.ceil(need - 1e-9).astype(int)
         if np.all(nsub <= 1):
             met = True
             break
-        if nsub.sum() > MAX_STEPS:
-            raise InputError(f"the grain march would need {nsub.sum()} steps (> {MAX_STEPS});"
+        if nsub.sum() > hs.max_steps:
+            raise InputError(f"the grain march would need {nsub.sum()} steps (> "
+                             f"hotspot.max_steps = {hs.max_steps});"
                              " raise hotspot.dT_step")
         pieces = [xi[:1]]
         for a, b, m in zip(xi[:-1], xi[1:], nsub):
@@ -179,12 +176,13 @@ def march(sol: BulkSolution, hs: HotspotNumerics, progress: bool = False,
     alpha = g.k / (rho_g * s.Cv)
     tau_scale = alpha / r0_g ** 2
     xi, q, met = march_grid(sol, hs, tau_scale, r0_g, rc0)
+    retries0 = model.retries
     if not met:
         warnings.warn(RefinementWarning(
-            f"the grain march stopped refining after {REFINE_PASSES} passes with some "
+            f"the grain march stopped refining after {hs.refine_passes} passes with some "
             f"steps above its criteria (hotspot.dT_step = {hs.dT_step:g} K, diffusion "
-            f"fraction {DIFFUSION_FRACTION}, growth {GROWTH_LIMIT}); lower dT_step or "
-            "raise hotspot.refine"), stacklevel=stacklevel)
+            f"fraction {hs.diffusion_fraction}, growth {hs.growth_limit}); lower dT_step or "
+            "raise hotspot.refine_passes"), stacklevel=stacklevel)
     nsteps = xi.size - 1
     Cv = s.Cv
     dEc = np.diff(q["E_c"]) / Cv                       # [K]
@@ -284,7 +282,8 @@ def march(sol: BulkSolution, hs: HotspotNumerics, progress: bool = False,
             "r0_grain": r0_g, "rho_grain": rho_g, "alpha": alpha,
             "tau_total": float(dtau.sum()), "grain_seconds": time.perf_counter() - t0,
             "ndofs": int(model.s.size), "mapping": hs.heated_fraction,
-            "refinement_met": bool(met)}
+            "refinement_met": bool(met), "step_retries": int(model.retries - retries0),
+            "ledger_error_max": errmax}
     if not math.isfinite(errmax):
         raise NumericalError("the energy ledger is not finite")
     return GrainMarch(arrays=arrays, info=info)

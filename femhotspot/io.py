@@ -1,145 +1,17 @@
-"""File output: atomic writes, CSV, and meshio/VTK export for ParaView."""
+"""Exporters: CSV and meshio/VTK files for ParaView, and the files of a run.
+
+The atomic-write helpers they use live in :mod:`femhotspot.files` (re-exported here).
+"""
 
 from __future__ import annotations
 
-import os
-import tempfile
 from pathlib import Path
+
+from .files import OutputFolder, _alive, atomic_write_bytes, atomic_write_text, json_default
 
 __all__ = ["atomic_write_bytes", "atomic_write_text", "OutputFolder", "write_csv",
            "write_bulk_vtu", "write_grain_vtu", "write_grain_series", "write_bulk_csv",
-           "VTU_BULK_ARRAYS", "VTU_GRAIN_ARRAYS", "export_result", "json_default"]
-
-
-def atomic_write_bytes(path: Path, data: bytes) -> None:
-    """Write ``data`` to ``path`` whole or not at all (temporary file, then rename)."""
-    path = Path(path)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        os.chmod(tmp, 0o666 & ~_umask())   # mkstemp's 0600 is not what users expect
-        with os.fdopen(fd, "wb") as fh:
-            fh.write(data)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-
-
-def _umask() -> int:
-    mask = os.umask(0)
-    os.umask(mask)
-    return mask
-
-
-def atomic_write_text(path: Path, text: str) -> None:
-    """Text version of :func:`atomic_write_bytes` (UTF-8)."""
-    atomic_write_bytes(path, text.encode("utf-8"))
-
-
-class OutputFolder:
-    """An output folder written whole or not at all.
-
-    Files are written into a hidden temporary sibling folder; :meth:`commit` renames
-    it into place.  An existing folder is refused unless ``force`` is true, in which
-    case it is replaced only once the new one is complete.  :meth:`check` validates
-    the target before any work is done, so bad targets fail fast.
-
-    Parameters
-    ----------
-    path : str or Path
-        The folder to create.
-    force : bool
-        Replace an existing folder.
-    """
-
-    def __init__(self, path: str | Path, force: bool = False):
-        self.path = Path(path)
-        self.force = force
-        self.tmp: Path | None = None
-
-    def check(self) -> None:
-        """Raise InputError if the folder cannot be written."""
-        from .errors import InputError
-
-        p = self.path
-        here = Path.cwd().resolve()
-        target = p.resolve()
-        if target == here or target in here.parents or p.name in ("", ".", ".."):
-            raise InputError(f"output folder {str(p)!r} is the current folder or one of its "
-                             "parents; replacing it would delete what you are working in. "
-                             "Choose a new folder name for --out")
-        if p.exists() and not p.is_dir():
-            raise InputError(f"output path {str(p)!r} exists and is not a folder; "
-                             "choose another --out")
-        if p.exists() and not self.force:
-            raise InputError(f"output folder {str(p)!r} already exists; choose another --out "
-                             "or pass --force to replace it")
-        parent = p.absolute().parent
-        if not parent.is_dir():
-            raise InputError(f"cannot create {str(p)!r}: its parent folder {str(parent)!r} "
-                             "does not exist")
-        try:  # a real probe: permission bits do not tell root or read-only mounts
-            probe = tempfile.mkdtemp(prefix=f".{p.name}.", suffix=".probe", dir=parent)
-            os.rmdir(probe)
-        except OSError as exc:
-            raise InputError(f"cannot write into {str(parent)!r} ({exc.strerror}); "
-                             "choose a writable --out") from None
-
-    def _stale(self) -> list[Path]:
-        """Temporary siblings of this folder left by a killed run (their pid is gone)."""
-        parent = self.path.absolute().parent
-        out = []
-        for q in parent.glob(f".{self.path.name}.*"):
-            parts = q.name[len(self.path.name) + 2:].split(".")
-            kind = q.name.rsplit(".", 1)[-1]
-            if not (q.is_dir() and (kind == "partial" or "old-" in q.name)):
-                continue
-            pid = parts[0].replace("old-", "")
-            if pid.isdigit() and not _alive(int(pid)):
-                out.append(q)
-        return out
-
-    def __enter__(self) -> Path:
-        import shutil
-
-        self.check()
-        parent = self.path.absolute().parent
-        for q in self._stale():      # the next run cleans what a killed one left
-            shutil.rmtree(q, ignore_errors=True)
-        self.tmp = Path(tempfile.mkdtemp(prefix=f".{self.path.name}.{os.getpid()}.",
-                                         suffix=".partial", dir=parent))
-        return self.tmp
-
-    def __exit__(self, exc_type, exc, tb) -> None:
-        import shutil
-
-        assert self.tmp is not None
-        if exc_type is not None:
-            shutil.rmtree(self.tmp, ignore_errors=True)
-            return
-        os.chmod(self.tmp, 0o777 & ~_umask())
-        old = None
-        if self.path.exists():
-            old = self.path.with_name(f".{self.path.name}.old-{os.getpid()}.partial")
-            os.replace(self.path, old)
-        os.replace(self.tmp, self.path)
-        if old is not None:
-            shutil.rmtree(old, ignore_errors=True)
-
-
-def _alive(pid: int) -> bool:
-    """Whether a process of that id exists (on this machine)."""
-    if pid == os.getpid():
-        return True
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    except PermissionError:
-        return True
-    return True
+           "VTU_BULK_ARRAYS", "VTU_GRAIN_ARRAYS", "export_result", "json_default", "_alive"]
 
 
 def write_csv(path: Path, columns: dict, header_units: dict | None = None) -> None:
@@ -256,7 +128,7 @@ def export_result(result, folder: Path, formats=("png",), companion=None,
     """
     import json
 
-    from . import __version__
+    from ._version import __version__
     from .config import save_config
 
     folder = Path(folder)
@@ -282,14 +154,3 @@ def export_result(result, folder: Path, formats=("png",), companion=None,
 
         names += run_figures(result, folder, formats, companion)
     return names
-
-
-def json_default(obj):
-    """``json.dumps(default=...)`` hook for numpy scalars and arrays."""
-    import numpy as np
-
-    if isinstance(obj, np.generic):
-        return obj.item()
-    if isinstance(obj, np.ndarray):
-        return obj.tolist()
-    raise TypeError(f"not JSON serialisable: {type(obj)}")

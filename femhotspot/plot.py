@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .io import atomic_write_bytes
+from .files import atomic_write_bytes
 
 __all__ = ["save_figure", "hugoniot_figure", "convergence_figure", "bulk_figure",
            "heating_figure", "radii_figure", "grain_field_figure", "melting_figure",
@@ -60,17 +60,14 @@ def hugoniot_figure(h, path: str | Path) -> None:
     save_figure(fig, path)
 
 
-def convergence_figure(rows, path: str | Path, title: str = "") -> None:
+def convergence_figure(conv, path: str | Path, title: str = "") -> None:
     """Grid convergence of the peak grain temperature: FE P1, FE P2 and FD.
 
+    ``conv`` is :func:`femhotspot.compare.convergence` of the comparison rows.
     (a) the peak against nr; (b) the successive differences |T(2n) - T(n)| against nr,
-    labelled with the three-grid order where the sequence is asymptotic (see
-    :func:`femhotspot.compare.convergence`).
+    labelled with the three-grid order where the sequence is asymptotic.
     """
-    from .compare import convergence
-
     plt = _plt()
-    conv = convergence(rows)
     fig, (a, b) = plt.subplots(1, 2, figsize=(10, 4))
     marks = {"FE P1": "o-", "FE P2": "s-", "FD": "^-"}
     for label, c in conv.items():
@@ -80,7 +77,7 @@ def convergence_figure(rows, path: str | Path, title: str = "") -> None:
             txt = (f"{label} (order {c.orders[-1]:.2f})" if c.asymptotic
                    else f"{label} (not asymptotic)")
             b.loglog(*zip(*pts), marks.get(label, "o-"), label=txt)
-    nrs = sorted({r.nr for r in rows})
+    nrs = sorted({n for c in conv.values() for n in c.nr})
     for ax in (a, b):
         ax.set_xscale("log")
         ax.set_xticks(nrs)

@@ -5,6 +5,7 @@ from __future__ import annotations
 import dataclasses
 import io as _io
 import json
+import math
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -12,9 +13,9 @@ from typing import Any
 import numpy as np
 
 from .errors import InputError
-from .io import atomic_write_bytes, json_default
+from .files import atomic_write_bytes, json_default
 
-__all__ = ["WaveResult", "BULK_FIELDS", "GRAIN_FIELDS"]
+__all__ = ["WaveResult", "Diagnostics", "BULK_FIELDS", "GRAIN_FIELDS"]
 
 #: Bulk arrays along xi (name -> unit).
 BULK_FIELDS = {
@@ -31,6 +32,79 @@ GRAIN_FIELDS = {
     "grain_energy_error": "-", "march_xi": "m", "march_T_max": "K",
     "march_liquid_fraction": "-", "march_energy_error": "-",
 }
+
+
+@dataclass(frozen=True)
+class Diagnostics:
+    """What the solvers did for one wave (typed view of ``WaveResult.info``).
+
+    Attributes
+    ----------
+    status : str
+        ``"ok"``, or ``"warning"`` when the march stopped refining before every step met
+        its criteria or the energy ledger exceeded its threshold.
+    message : str
+        Why the status is not ``"ok"`` (empty otherwise).
+    bulk_nfev : int
+        Right-hand-side evaluations of the bulk integration [-].
+    bulk_points : int
+        Output points of the bulk integration [-].
+    bulk_seconds, seconds : float
+        Wall time of the bulk solve and of the whole solve [s].
+    grain_steps : int
+        Steps of the grain march (0 without a grain model) [-].
+    nonlinear_iterations : int
+        Enthalpy Newton/relaxation iterations of the march [-].
+    step_retries : int
+        Grain steps split after a failed enthalpy solve [-].
+    refinement_met : bool
+        Every march step met the refinement criteria.
+    ledger_error_max : float
+        Largest relative ledger error (closes by construction: a solver check) [-].
+    grain_seconds : float
+        Wall time of the grain march [s].
+    """
+
+    status: str
+    message: str
+    bulk_nfev: int
+    bulk_points: int
+    bulk_seconds: float
+    seconds: float
+    grain_steps: int = 0
+    nonlinear_iterations: int = 0
+    step_retries: int = 0
+    refinement_met: bool = True
+    ledger_error_max: float = 0.0
+    grain_seconds: float = 0.0
+
+    @classmethod
+    def from_info(cls, info: dict, result: Any = None) -> Diagnostics:
+        """Build from a result's ``info`` dict (older files lack some keys)."""
+        met = bool(info.get("refinement_met", True))
+        ledger = float(info.get("ledger_error_max", 0.0))
+        limit = math.inf
+        cfg = getattr(result, "config", None)
+        if cfg is not None and info.get("grain_model"):
+            hs = cfg.hotspot
+            limit = hs.ledger_warn_fd if info.get("grain_model") == "fd" else hs.ledger_warn
+        msgs = []
+        if not met:
+            msgs.append("the grain march stopped refining before every step met its "
+                        "criteria")
+        if ledger > limit:
+            msgs.append(f"the energy ledger error {ledger:.2e} exceeds its threshold "
+                        f"{limit:g}")
+        return cls(status="warning" if msgs else "ok", message="; ".join(msgs),
+                   bulk_nfev=int(info.get("bulk_nfev", 0)),
+                   bulk_points=int(info.get("bulk_points", 0)),
+                   bulk_seconds=float(info.get("bulk_seconds", math.nan)),
+                   seconds=float(info.get("seconds", math.nan)),
+                   grain_steps=int(info.get("steps", 0)),
+                   nonlinear_iterations=int(info.get("nonlinear_iterations", 0)),
+                   step_retries=int(info.get("step_retries", 0)), refinement_met=met,
+                   ledger_error_max=ledger,
+                   grain_seconds=float(info.get("grain_seconds", 0.0)))
 
 
 @dataclass(frozen=True)
@@ -141,6 +215,11 @@ class WaveResult:
     march_energy_error: np.ndarray | None = field(repr=False, default=None)
 
     # ------------------------------------------------------------------ derived
+    @property
+    def diagnostics(self) -> Diagnostics:
+        """The solver diagnostics as a typed record (:class:`Diagnostics`)."""
+        return Diagnostics.from_info(self.info, self)
+
     @property
     def has_grain(self) -> bool:
         """True when the grain (hot-spot) model was solved."""

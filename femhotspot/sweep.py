@@ -303,7 +303,7 @@ class SweepResult:
         import csv
         import io as _io
 
-        from .io import atomic_write_text
+        from .files import atomic_write_text
 
         rows = self.rows()
         keys = list(dict.fromkeys(k for r in rows for k in r))
@@ -527,7 +527,7 @@ def _manifest(axes, base: RunConfig, zip_axes: bool) -> dict:
 
 def _lock_folder(root: Path, axes, base: RunConfig, zip_axes: bool, force: bool):
     """Create/lock the sweep folder, check it holds this sweep, clean dead runs' files."""
-    from .io import OutputFolder, _alive, atomic_write_text
+    from .files import OutputFolder, _alive, atomic_write_text
 
     if root.exists() and not root.is_dir():
         raise InputError(f"sweep folder {str(root)!r} exists and is not a folder")
@@ -576,7 +576,7 @@ def _finish_case(result: SweepResult, root: Path | None, case: Case, rec: dict,
         result.results[case.key] = WaveResult.load(io.BytesIO(packed))
     if root is None:
         return
-    from .io import OutputFolder
+    from .files import OutputFolder
 
     target = root / case.folder_name
     with OutputFolder(target, force=True) as tmp:
@@ -596,7 +596,7 @@ def _hashes(folder: Path) -> dict[str, str]:
 
 
 def _write_record(path: Path, case: Case, rec: dict) -> None:
-    from .io import atomic_write_text, json_default
+    from .files import atomic_write_text, json_default
 
     data = {"key": case.key, "params": case.params, **rec}
     atomic_write_text(path, json.dumps(data, indent=2, default=json_default) + "\n")

@@ -240,3 +240,15 @@ def test_supersonic_hot_spot_and_the_listing_energy_loss(listing_runs):
     assert 2700 < lst["T_peak"] < 2885
     assert lst["energy_error_max"] > 0.08 and ours["energy_error_max"] < 1e-12
     assert ours["T_peak"] > lst["T_peak"]
+
+
+def test_typed_diagnostics_and_refinement_warning(sub_fe):
+    d = sub_fe.diagnostics
+    assert isinstance(d, fh.Diagnostics) and d.status == "ok" and d.message == ""
+    assert d.grain_steps == sub_fe.info["steps"] > 0 and d.bulk_nfev > 0
+    assert d.refinement_met and d.step_retries == 0 and d.ledger_error_max < 1e-12
+    with pytest.warns(fh.RefinementWarning, match="stopped refining after 1 passes"):
+        r = fh.solve_wave(D=748.2, grain="fem", nr=30, refine_passes=1, dT_step=0.5)
+    assert r.diagnostics.status == "warning" and not r.diagnostics.refinement_met
+    assert "stopped refining" in r.diagnostics.message
+    assert r.summary()["refinement_met"] is False

@@ -144,6 +144,8 @@ class RadialModel:
     weights: np.ndarray
     name: str = "radial model"
     ncells: int = 0
+    #: Spheres whose step had to be split after a failed enthalpy solve (a counter).
+    retries: int = 0
 
     # ----------------------------------------------------------------- sources
     def deposit_profile(self, s_h: float | np.ndarray) -> np.ndarray:
@@ -355,6 +357,7 @@ class RadialModel:
                     f"{np.nonzero(failed)[0].tolist()[:5]} of the batch, after 6 step "
                     f"halvings; tolerance {tol:g})")
             idx = np.nonzero(failed)[0]
+            self.retries += idx.size
             half = 0.5 * dtau[idx]
             u1, n1 = self._step_batch(u[idx], half, law, scheme, tol, where, depth + 1)
             u2, n2 = self._step_batch(u1, half, law, scheme, tol, where, depth + 1)
