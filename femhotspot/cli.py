@@ -290,7 +290,8 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
                 results[c.folder_name] = WaveResult.load(p)
     from .plot import sweep_figures
 
-    figs = sweep_figures(res.rows(), res.axis_columns(), root, results)
+    figs = sweep_figures(res.rows(), res.axis_columns(), root, results,
+                         units=res.axis_units())
     rows = res.rows()
     if args.json:
         _print_json({"rows": rows})

@@ -133,8 +133,11 @@ def export_result(result, folder: Path, formats=("png",), companion=None,
 
     folder = Path(folder)
     names = []
-    summary = {"summary": result.summary(), "info": result.info,
-               "femhotspot": __version__}
+    from .result import SUMMARY_UNITS
+
+    head = result.summary()
+    summary = {"summary": head, "units": {k: SUMMARY_UNITS.get(k, "") for k in head},
+               "info": result.info, "femhotspot": __version__}
     atomic_write_text(folder / "summary.json",
                       json.dumps(summary, indent=2, default=json_default) + "\n")
     names.append("summary.json")

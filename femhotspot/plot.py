@@ -236,7 +236,13 @@ def _label(others, key):
                      for o, v in zip(others, key)) or None
 
 
-def sweep_figures(rows, axes, folder: Path, results: dict | None = None) -> list[str]:
+def _axis_label(axis: str, units: dict) -> str:
+    """``axis [unit]``; a dimensionless or unknown axis gets ``[-]``."""
+    return f"{axis} [{units.get(axis) or '-'}]"
+
+
+def sweep_figures(rows, axes, folder: Path, results: dict | None = None,
+                  units: dict | None = None) -> list[str]:
     """Figures 4.14-4.17 from a sweep's tidy rows; returns the file names written.
 
     For every numeric axis with several values: bulk end states and zone length
@@ -245,6 +251,7 @@ def sweep_figures(rows, axes, folder: Path, results: dict | None = None) -> list
     """
     plt = _plt()
     written = []
+    units = units or {}
     ok = [r for r in rows if r["status"] == "ok"]
     for axis in axes:
         vals = [r[axis] for r in ok if isinstance(r.get(axis), (int, float))]
@@ -263,7 +270,7 @@ def sweep_figures(rows, axes, folder: Path, results: dict | None = None) -> list
                 rs = sorted(rs, key=lambda r: r[axis])
                 a.plot([r[axis] for r in rs], [r[key] * scale for r in rs], "o-",
                        ms=3, label=_label(others, gkey))
-            a.set_xlabel(axis)
+            a.set_xlabel(_axis_label(axis, units))
             a.set_ylabel(lab)
             if log:
                 a.set_yscale("log")
@@ -286,7 +293,7 @@ def sweep_figures(rows, axes, folder: Path, results: dict | None = None) -> list
                 y = [(r["T_peak"] / r["T_bulk_end"]) if key == "T_ratio" else r[key]
                      for r in rs]
                 a.plot([r[axis] for r in rs], y, "o-", ms=3, label=_label(others, gkey))
-            a.set_xlabel(axis)
+            a.set_xlabel(_axis_label(axis, units))
             a.set_ylabel(lab)
             if log:
                 a.set_yscale("log")
@@ -335,7 +342,7 @@ def quasistatic_figure(phi, beta, fit, path: str | Path, noload=None) -> None:
     xs = np.linspace(min(phi), max(phi), 200)
     a.semilogy(100 * xs, fit.predict(xs) * 1e-6, "r-",
                label=f"fit: sigma0 = {fit.sigma0 * 1e-6:.3f} MPa, kappa = {fit.kappa:.5f}")
-    a.set_xlabel("%TMD")
+    a.set_xlabel("%TMD [%]")
     a.set_ylabel("intergranular stress [MPa]")
     a.grid(alpha=0.3, which="both")
     a.legend(fontsize=8)

@@ -15,7 +15,20 @@ import numpy as np
 from .errors import InputError
 from .files import atomic_write_bytes, json_default
 
-__all__ = ["WaveResult", "Diagnostics", "BULK_FIELDS", "GRAIN_FIELDS"]
+__all__ = ["WaveResult", "Diagnostics", "BULK_FIELDS", "GRAIN_FIELDS", "SUMMARY_UNITS"]
+
+#: Unit of every key of :meth:`WaveResult.summary` ("-" for dimensionless, "" for
+#: words and flags); written into summary.json and used for CSV headers and axes.
+SUMMARY_UNITS = {
+    "D": "m/s", "up": "m/s", "phi0": "-", "omega": "-", "muc": "kg/(m s)",
+    "supersonic": "", "phi_end": "-", "phit_end": "-", "rhos_end": "kg/m3",
+    "Ps_end": "Pa", "zone_length": "m", "rc_end": "m", "r0_end": "m",
+    "plastic_strain_end": "-", "hotspot_volume": "m3", "T_bulk_end": "K", "T_head": "K",
+    "S_compaction_max": "W/m3", "T_peak": "K", "xi_T_peak": "m",
+    "liquid_fraction_max": "-", "energy_error_max": "-", "T_grain_end_max": "K",
+    "grain_model": "", "element": "", "nr": "-", "melting": "", "splitting": "",
+    "scheme": "", "steps": "-", "mapping": "", "refinement_met": "",
+}
 
 #: Bulk arrays along xi (name -> unit).
 BULK_FIELDS = {

@@ -278,6 +278,12 @@ class SweepResult:
             return []
         return [_column(k) for k in self.cases[0].params]
 
+    def axis_units(self) -> dict[str, str]:
+        """Unit of each axis column of :meth:`rows`."""
+        if not self.cases:
+            return {}
+        return {_column(k): axis_unit(k) for k in self.cases[0].params}
+
     def rows(self) -> list[dict[str, Any]]:
         """Tidy rows: the case's parameters, ``status``, summary fields, ``error``."""
         out = []
@@ -299,20 +305,49 @@ class SweepResult:
                          for r in self.rows()])
 
     def to_csv(self, path: Path) -> None:
-        """Write the tidy table (atomically)."""
+        """Write the tidy table (atomically); headers carry units in brackets."""
         import csv
         import io as _io
 
         from .files import atomic_write_text
+        from .result import SUMMARY_UNITS
 
         rows = self.rows()
         keys = list(dict.fromkeys(k for r in rows for k in r))
+        units = {**SUMMARY_UNITS, **self.axis_units()}
         buf = _io.StringIO()
-        w = csv.DictWriter(buf, fieldnames=keys, lineterminator="\n")
-        w.writeheader()
+        w = csv.writer(buf, lineterminator="\n")
+        w.writerow([_header(k, units) for k in keys])
         for r in rows:
-            w.writerow({k: (f"{v:.10g}" if isinstance(v, float) else v) for k, v in r.items()})
+            w.writerow([f"{r[k]:.10g}" if isinstance(r.get(k), float) else r.get(k, "")
+                        for k in keys])
         atomic_write_text(Path(path), buf.getvalue())
+
+
+def axis_unit(name: str) -> str:
+    """The unit of a sweep axis (alias or ``section.key``) from the field metadata."""
+    import dataclasses
+
+    from .eos import EOS_KINDS
+
+    key = ALIASES.get(name, name)
+    if "." not in key:
+        return ""
+    sec, field_name = key.split(".", 1)
+    classes = {"wave": [type(RunConfig().wave)], "bulk": [type(RunConfig().bulk)],
+               "hotspot": [type(RunConfig().hotspot)],
+               "compaction": [type(RunConfig().compaction)],
+               "grain": [type(RunConfig().grain)], "solid": list(EOS_KINDS.values())}
+    for cls in classes.get(sec, []):
+        for f in dataclasses.fields(cls):
+            if f.name == field_name:
+                return f.metadata.get("unit", "")
+    return ""
+
+
+def _header(column: str, units: dict[str, str]) -> str:
+    unit = units.get(column, "")
+    return f"{column} [{unit}]" if unit else column
 
 
 def _column(name: str) -> str:

@@ -91,7 +91,10 @@ def test_subsonic_structure_has_elastic_precursor():
     assert np.all(w.phit[~pre][1:] > w.phi0)      # viscoplastic behind the yield point
     assert abs(w.phi[0] - (w.phi0 + 1e-4)) < 1e-15   # documented head perturbation
     assert w.rhos[0] > S.rhos0 and w.rhos[0] - S.rhos0 < 1.0
-    assert 10e-3 < w.zone_length < 20e-3
+    # the thesis' 15.3 mm lies between our zones for head perturbations 1e-4 and 1e-5
+    # (14.50 and 15.82 mm: the near-stalled plateau, see docs/validation.md)
+    w5 = fh.solve_wave(D=748.2, bulk=BulkNumerics(head_perturbation=1e-5))
+    assert w.zone_length < 15.3e-3 < w5.zone_length
 
 
 def test_supersonic_structure_starts_from_the_shock():
@@ -113,6 +116,17 @@ def test_insensitive_to_solver_tolerance(D):
     assert abs(a["rc_end"] - b["rc_end"]) < 1e-4 * a["rc_end"]
     assert abs(a["zone_length"] - b["zone_length"]) < 1e-4 * a["zone_length"]
     assert es.D == D
+
+
+@pytest.mark.parametrize("D", [748.2, 3500.0])
+def test_two_stiff_methods_agree(D):
+    # BDF (default) and Radau are independent integrators: zone length, rc and the end
+    # temperature agree far below 1 %, so a 1 % integration error would fail this.
+    a = fh.solve_wave(D=D).summary()
+    b = fh.solve_wave(D=D, bulk=BulkNumerics(method="Radau")).summary()
+    for key in ("zone_length", "rc_end", "plastic_strain_end"):
+        assert abs(a[key] - b[key]) < 1e-4 * abs(a[key]), key
+    assert abs(a["T_bulk_end"] - b["T_bulk_end"]) < 1e-6 * a["T_bulk_end"]
 
 
 def test_head_perturbation_shifts_structure_by_growth_rate():

@@ -1,10 +1,52 @@
-"""Every example script runs (at small size) and writes its figures."""
+"""Every example script runs (at small size), writes its figures and prints numbers that
+the library, called independently here, confirms to the printed digits."""
 
+import re
 import subprocess
 import sys
 from pathlib import Path
 
 import pytest
+
+import femhotspot as fh
+
+
+def _zone(D):
+    return fh.solve_wave(D=D).zone_length * 1e3
+
+
+def _drop25():
+    wet = fh.solve_wave(D=748.2, grain="fem", nr=25).summary()["T_peak"]
+    dry = fh.solve_wave(D=748.2, grain="fem", nr=25, melting=False).summary()["T_peak"]
+    return dry - wet
+
+
+#: per example: (regex with one number, the value computed here, half a printed unit)
+CHECKS = {
+    "hugoniot_loci": [(r"D_min = (\S+) m/s", lambda: fh.minimum_wave_speed(0.81), 5e-4)],
+    "subsonic_wave_106ms": [(r"zone (\S+) mm", lambda: _zone(748.2), 5e-3),
+                            (r"rc_end (\S+) um",
+                             lambda: fh.solve_wave(D=748.2).rc[-1] * 1e6, 5e-4)],
+    "supersonic_wave_1053ms": [(r"rhos (\S+) kg/m3", lambda: fh.shock_jump(D=3500.0).rhos,
+                                0.05),
+                               (r"zone (\S+) mm", lambda: _zone(3500.0), 5e-4)],
+    "melting_effect": [(r"by (\S+) K", _drop25, 0.05)],
+    "mesoscale_comparison": [(r"up = 200 m/s: D = (\S+) m/s",
+                              lambda: fh.end_state(up=200.0).D, 0.05),
+                             (r"up = 200 m/s: .*?\(rc/r0\)\^3 = (\S+) ",
+                              lambda: fh.solve_wave(up=200.0).plastic_strain[-1], 5e-5)],
+    "fe_versus_fd": [(r"FE P1\s+40\s+41\s+(\S+)",
+                      lambda: _fe40(), 5e-4)],
+}
+
+
+def _fe40():
+    from femhotspot.compare import compare
+    from femhotspot.config import RunConfig, apply_overrides
+
+    rows = compare(apply_overrides(RunConfig(), ["wave.D=748.2"]), [10, 20, 40],
+                   models=(("FE P1", "fem", "P1"),))
+    return rows[-1].T_peak
 
 EXAMPLES = sorted(p for p in (Path(__file__).resolve().parents[1] / "examples").glob("*.py")
                   if not p.name.startswith("_"))
@@ -23,3 +65,9 @@ def test_example_runs_small(script, tmp_path):
     assert r.returncode == 0, r.stderr
     figs = list(tmp_path.glob("*.png"))
     assert figs and all(f.stat().st_size > 5000 for f in figs)
+    checks = CHECKS.get(script.stem)
+    assert checks, f"{script.stem}: add a check of a printed number to CHECKS"
+    for pattern, compute, tol in checks:
+        m = re.search(pattern, r.stdout)
+        assert m, (pattern, r.stdout)
+        assert abs(float(m.group(1)) - compute()) <= tol * (1 + 1e-9), (pattern, r.stdout)

@@ -212,3 +212,20 @@ def test_numerical_failure_exit_3(monkeypatch, tmp_path, capsys):
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "xi = -1e-3 m" in err
     assert not (tmp_path / "x").exists()
+
+
+def test_every_summary_key_has_a_unit(run_dir):
+    from femhotspot.result import SUMMARY_UNITS
+
+    data = json.loads((run_dir / "summary.json").read_text())
+    assert set(data["units"]) == set(data["summary"])
+    assert set(data["summary"]) <= set(SUMMARY_UNITS)
+    assert data["units"]["T_peak"] == "K" and data["units"]["zone_length"] == "m"
+
+
+def test_sweep_axes_and_csv_headers_carry_units():
+    from femhotspot.sweep import axis_unit
+
+    assert axis_unit("up") == "m/s" and axis_unit("R0") == "m"
+    assert axis_unit("compaction.muc") == "kg/(m s)" and axis_unit("solid.c0") == "m/s"
+    assert axis_unit("omega") == "-"

@@ -93,7 +93,8 @@ def test_cli_sweep_writes_table_and_figures(tmp_path, capsys):
     assert code == 2                             # a case failed (bad input), others ran
     lines = (out / "summary.csv").read_text().splitlines()
     head = lines[0].split(",")
-    assert {"up", "omega", "status", "T_peak", "zone_length", "error"} <= set(head)
+    assert {"up [m/s]", "omega [-]", "status", "T_peak [K]", "zone_length [m]",
+            "error"} <= set(head)
     assert len(lines) == 7
     assert sum(",failed," in ln for ln in lines) == 2
     for name in ("sweep_bulk_vs_up.png", "sweep_hotspot_vs_up.png",
@@ -105,9 +106,11 @@ def test_cli_sweep_writes_table_and_figures(tmp_path, capsys):
 
 
 def test_killed_sweep_resumes(tmp_path):
+    # No race with the clock: the third case (nr = 6000) takes seconds, the first two a
+    # fraction of one, so the kill lands while the third is running.
     out = tmp_path / "killed"
-    args = [sys.executable, "-m", "femhotspot.cli", "sweep", "--up", "150:1000:8",
-            "--set", "hotspot.nr=20", "--out", str(out), "--quiet"]
+    args = [sys.executable, "-m", "femhotspot.cli", "sweep", "--up", "150,300,450,600",
+            "--axis", "hotspot.nr=20,20,6000,20", "--zip", "--out", str(out), "--quiet"]
     proc = subprocess.Popen(args)
     deadline = time.time() + 300
     while time.time() < deadline:
@@ -118,12 +121,12 @@ def test_killed_sweep_resumes(tmp_path):
     proc.send_signal(signal.SIGKILL)
     proc.wait()
     finished = {p.parent.name for p in out.glob("up=*/case.json")}
-    assert 2 <= len(finished) < 8, "the sweep finished before it could be killed"
+    assert len(finished) == 2, finished
     for d in out.glob("up=*"):                   # every case folder is complete
         assert (d / "case.json").exists()
     r = subprocess.run(args[:-1] + ["--json"], capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
     rows = json.loads(r.stdout)["rows"]
-    assert len(rows) == 8 and all(row["status"] == "ok" for row in rows)
+    assert len(rows) == 4 and all(row["status"] == "ok" for row in rows)
     assert {p.parent.name for p in out.glob("up=*/case.json")} >= finished
     assert not list(out.glob(".*.partial"))
