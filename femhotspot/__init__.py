@@ -22,7 +22,9 @@ from .endstate import (
     minimum_wave_speed,
     piston_speed,
     single_wave_limit,
+    two_wave_state,
     wave_speed,
+    yield_state,
 )
 from .eos import HayesEOS, MieGruneisenEOS, SolidEOSBase
 from .errors import (
@@ -43,7 +45,8 @@ __all__ = [
     "SolidEOSBase", "Compaction", "GrainProperties", "WaveSettings",
     "BulkNumerics", "HotspotNumerics", "RunConfig", "load_material", "save_material",
     "load_config", "save_config", "EndState", "end_state", "end_state_roots",
-    "minimum_wave_speed", "piston_speed", "wave_speed", "single_wave_limit", "shock_jump",
+    "minimum_wave_speed", "piston_speed", "wave_speed", "single_wave_limit", "two_wave_state",
+    "yield_state", "shock_jump",
     "hugoniot", "FemhotspotError", "InputError", "NumericalError", "IntegrationError",
     "EnergyLedgerWarning", "RefinementWarning", "WaveResult", "Diagnostics", "solve_wave",
     "solve", "__version__",

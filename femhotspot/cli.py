@@ -73,7 +73,13 @@ def _cmd_endstate(args: argparse.Namespace) -> int:
     print(f"  rhos     = {es.rhos:12.4f} kg/m3")
     print(f"  Ps       = {es.Ps * 1e-6:12.4f} MPa   P = {es.P * 1e-6:.4f} MPa")
     print(f"  T_bulk   = {es.T_bulk:12.4f} K")
-    if len(es.roots) > 1:
+    if es.precursor is not None:
+        pr, pl = es.precursor, es.plastic
+        print(f"  two waves: precursor D = {pr.D:.3f} m/s to the yield state (phi = "
+              f"{pr.phi:.6f}, u = {pr.u:.3f} m/s, Ps = {pr.Ps * 1e-6:.3f} MPa),")
+        print(f"             plastic wave D = {pl.D:.3f} m/s to phi = {pl.phi:.6f}, "
+              f"u = {pl.u:.3f} m/s")
+    elif len(es.roots) > 1:
         print("  all roots (phi, branch, up):")
         for r in es.roots:
             print(f"    {r.phi:.9f}  {r.branch:8s}  {r.up:.4f} m/s")

@@ -30,7 +30,7 @@ from . import compaction as cmp
 from .checks import check_phi0, check_speed
 from .errors import InputError, NumericalError
 from .params import HMX, Material, resolve_material
-from .rayleigh import energy_line, solve_density
+from .rayleigh import energy_line, jump_density, solve_density
 from .scaling import WaveScales
 
 __all__ = [
@@ -42,6 +42,10 @@ __all__ = [
     "piston_speed",
     "wave_speed",
     "single_wave_limit",
+    "WaveState",
+    "yield_state",
+    "plastic_wave",
+    "two_wave_state",
 ]
 
 
@@ -117,6 +121,12 @@ class EndState:
         Ambient solid sound speed [m/s].
     supersonic : bool
         D > Csonic: a shock heads the wave.
+    precursor, plastic : WaveState or None
+        Given a piston speed ``up`` in the two-wave regime (between the yield state's
+        particle speed and the single-wave limit): the viscoelastic precursor (speed
+        D_min, state behind it: the yield state) and the slower viscoplastic wave (its
+        speed and the final state).  The headline ``D`` is then the plastic wave's
+        speed and the headline state the final one.
     """
 
     D: float
@@ -133,14 +143,54 @@ class EndState:
     D_min: float
     Csonic: float
     supersonic: bool
+    precursor: WaveState | None = field(default=None, repr=False)
+    plastic: WaveState | None = field(default=None, repr=False)
 
     def as_dict(self) -> dict:
-        """JSON-ready dict of the headline numbers and the roots."""
+        """JSON-ready dict of the headline numbers, the roots and, for a piston in the
+        two-wave regime, both waves."""
         out = {k: getattr(self, k) for k in (
             "D", "up", "phi0", "phi", "phit", "rhos", "Ps", "P", "T_bulk", "regime",
             "D_min", "Csonic", "supersonic")}
         out["roots"] = [r.__dict__.copy() for r in self.roots]
+        for name in ("precursor", "plastic"):
+            w = getattr(self, name)
+            if w is not None:
+                out[name] = w.__dict__.copy()
         return out
+
+
+@dataclass(frozen=True)
+class WaveState:
+    """One steady wave of a two-wave structure and the state behind it (SI).
+
+    Attributes
+    ----------
+    D : float
+        Wave speed in the lab frame [m/s].
+    phi, phit : float
+        Solid and no-load volume fractions behind it [-].
+    rhos : float
+        Solid density [kg/m3].
+    Ps, P : float
+        Solid and granular pressure [Pa].
+    u : float
+        Particle speed in the lab frame [m/s].
+    T_bulk : float
+        Temperature [K].
+    e : float
+        Specific energy of the bed, es + B [J/kg].
+    """
+
+    D: float
+    phi: float
+    phit: float
+    rhos: float
+    Ps: float
+    P: float
+    u: float
+    T_bulk: float
+    e: float
 
 
 def _endstate_g(phi: np.ndarray, sc: WaveScales, material: Material):
@@ -277,10 +327,10 @@ def wave_speed(*, up: float, phi0: float = 0.81, material: Material | str = HMX)
     if up < upmin:
         raise InputError(
             f"up = {up:g} m/s is below the single-wave limit up_min = {upmin:.3f} m/s "
-            f"(D_min = {dmin:.3f} m/s) for phi0 = {phi0}: such a piston drives an unsteady "
-            "two-wave structure (an elastic precursor and a slower plastic wave), which "
-            f"this steady-wave model does not describe; use up >= {upmin:.3f} m/s, or a "
-            "different phi0")
+            f"(D_min = {dmin:.3f} m/s) for phi0 = {phi0}: such a piston drives a "
+            "two-wave structure (an elastic precursor and a slower plastic wave), not a "
+            "single steady wave; end_state(up=...) gives both waves, and the steady "
+            f"solver needs up >= {upmin:.3f} m/s or a different phi0")
     hi = max(2.0 * dmin, 4.0 * up)
     while _final_root(hi, phi0, material).up < up:
         hi *= 2.0
@@ -289,6 +339,107 @@ def wave_speed(*, up: float, phi0: float = 0.81, material: Material | str = HMX)
         return _final_root(D, phi0, material).up - up
 
     return float(brentq(res, dmin * (1 + 1e-12), hi, xtol=1e-11, rtol=1e-14))
+
+
+def yield_state(phi0: float = 0.81, material: Material | str = HMX) -> WaveState:
+    """The viscoelastic precursor of a two-wave structure and the yield state behind it.
+
+    The precursor is the steady elastic wave whose end state is exactly the yield point
+    phi_y = fp + (phi0 - fp)/cf (phit = phi0): its speed is D_min [m/s] (748.17 m/s and
+    u = 14.40 m/s for HMX at phi0 = 0.81).
+    """
+    material = resolve_material(material)
+    phi0 = check_phi0(phi0, material)
+    dmin = minimum_wave_speed(phi0, material)
+    phiy = cmp.yield_fraction(phi0, material.compaction)
+    r = _root_state(phiy, WaveScales.of(dmin, phi0, material), material)
+    e = float(material.solid.energy(r.rhos, r.T_bulk)) + float(
+        cmp.B(phiy - phi0, material.compaction, material.solid.rhos0))
+    return WaveState(D=dmin, phi=phiy, phit=r.phit, rhos=r.rhos, Ps=r.Ps, P=r.P, u=r.up,
+                     T_bulk=r.T_bulk, e=e)
+
+
+def plastic_wave(D2: float, upstream: WaveState, material: Material) -> WaveState | None:
+    """The fully compacted end state of a steady wave of speed D2 [m/s] running into
+    ``upstream`` (the yield state), or None if there is none.
+
+    Jump conditions in the frame of the wave (mass, momentum, energy) through
+    :func:`femhotspot.rayleigh.jump_density`, closed by Ps = beta and phit = f(phi);
+    of the roots in phi the largest is taken, as for single waves (the trivial one,
+    phi = phi_y, is the upstream state itself).
+    """
+    c, s = material.compaction, material.solid
+    rho1 = upstream.phi * upstream.rhos
+    v1 = upstream.u - D2
+    m = rho1 * v1
+    mom = upstream.P + m * v1
+    H = upstream.e + upstream.P / rho1 + 0.5 * v1 * v1
+
+    def state(phi2):
+        pe = phi2 - float(cmp.f(phi2, c))
+        B = float(cmp.B(pe, c, s.rhos0))
+        r = jump_density(phi2, B, m, mom, H, s)
+        rho2 = phi2 * r
+        v2 = m / rho2
+        Ps = (mom - m * v2) / phi2
+        return Ps - float(cmp.beta(r, phi2, pe, c, s.rhos0)), r, v2, B
+
+    phimax = cmp.max_fraction(c) * (1 - 1e-12)
+    grid = upstream.phi + (phimax - upstream.phi) * np.geomspace(1e-10, 1.0, 60)
+    g = np.array([state(p)[0] for p in grid])
+    fin = np.isfinite(g)
+    sg = np.sign(np.where(fin, g, 0.0))
+    idx = np.nonzero((sg[:-1] * sg[1:] < 0) & fin[:-1] & fin[1:])[0]
+    if idx.size == 0:
+        return None
+    i = int(idx[-1])
+    phi2 = float(brentq(lambda p: state(p)[0], grid[i], grid[i + 1], xtol=1e-15,
+                        rtol=1e-15, maxiter=200))
+    _, r, v2, B = state(phi2)
+    phit2 = float(cmp.f(phi2, c))
+    rho2 = phi2 * r
+    P2 = mom - m * v2
+    es = H - B - P2 / rho2 - 0.5 * v2 * v2
+    return WaveState(D=D2, phi=phi2, phit=phit2, rhos=r, Ps=P2 / phi2, P=P2, u=D2 + v2,
+                     T_bulk=float(s.temperature(r, es)), e=es + B)
+
+
+def two_wave_state(*, up: float, phi0: float = 0.81, material: Material | str = HMX
+                   ) -> tuple[WaveState, WaveState]:
+    """Precursor and plastic wave driven by a piston of speed up [m/s] in the two-wave
+    regime (u_yield < up < up_min; 14.40 < up < 106.07 m/s for HMX at phi0 = 0.81).
+
+    Returns (precursor, plastic): the precursor at D_min brings the bed to the yield
+    state; the plastic wave, slower, brings it from there to the fully compacted state
+    whose particle speed is up.  At up -> up_min the two waves merge into the single
+    wave at D_min (a test checks the continuity).
+    """
+    material = resolve_material(material)
+    up = check_speed("up", up)
+    phi0 = check_phi0(phi0, material)
+    pre = yield_state(phi0, material)
+    hi = pre.D * (1.0 - 1e-9)
+    top = plastic_wave(hi, pre, material)
+    if top is None or not (pre.u < up <= top.u * (1 + 1e-9)):
+        upmin = top.u if top is not None else float("nan")
+        raise InputError(f"up = {up:g} m/s is outside the two-wave regime ({pre.u:.3f}, "
+                         f"{upmin:.3f}) m/s for phi0 = {phi0}")
+    if up >= top.u:
+        return pre, top
+
+    def res(D2):
+        w = plastic_wave(D2, pre, material)
+        return (w.u if w is not None else pre.u) - up
+
+    lo = hi
+    for _ in range(200):
+        lo *= 0.95
+        if res(lo) < 0.0:
+            break
+    else:  # pragma: no cover
+        raise NumericalError(f"no plastic-wave speed bracket for up = {up} m/s")
+    D2 = float(brentq(res, lo, hi, xtol=1e-10, rtol=1e-14))
+    return pre, plastic_wave(D2, pre, material)
 
 
 def _elastic_wave_speed(up: float, phi0: float, material: Material, dmin: float) -> float:
@@ -306,6 +457,15 @@ def _elastic_wave_speed(up: float, phi0: float, material: Material, dmin: float)
     else:  # pragma: no cover - the elastic branch always reaches up -> 0
         raise NumericalError(f"no elastic wave speed bracket for up = {up} m/s")
     return float(brentq(lambda D: up_elastic(D) - up, lo, hi, xtol=1e-11, rtol=1e-14))
+
+
+def _two_wave_end_state(up: float, phi0: float, material: Material) -> EndState:
+    pre, pla = two_wave_state(up=up, phi0=phi0, material=material)
+    roots = end_state_roots(D=pla.D, phi0=phi0, material=material)
+    return EndState(D=pla.D, up=pla.u, phi0=phi0, phi=pla.phi, phit=pla.phit, rhos=pla.rhos,
+                    Ps=pla.Ps, P=pla.P, T_bulk=pla.T_bulk, regime="two-wave", roots=roots,
+                    D_min=pre.D, Csonic=material.solid.ambient_sound_speed(),
+                    supersonic=False, precursor=pre, plastic=pla)
 
 
 def end_state(*, D: float | None = None, up: float | None = None, phi0: float = 0.81,
@@ -332,6 +492,11 @@ def end_state(*, D: float | None = None, up: float | None = None, phi0: float = 
     material = resolve_material(material)
     phi0 = check_phi0(phi0, material)
     if up is not None:
+        up = check_speed("up", up)
+        pre = yield_state(phi0, material)
+        upmin = single_wave_limit(phi0, material)
+        if pre.u <= up < upmin:
+            return _two_wave_end_state(up, phi0, material)
         D = wave_speed(up=up, phi0=phi0, material=material)
     D = check_speed("D", D)
     roots = end_state_roots(D=D, phi0=phi0, material=material)

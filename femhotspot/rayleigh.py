@@ -167,3 +167,46 @@ def density_rate(x, phi, dphi, dB, Bs, sc: WaveScales):
     dFdb = 0.5 * g0 * ix * ix + ix
     dFdphi = (-dFdc * c - 2.0 * dFdb * b) / phi
     return -(dFdphi * dphi - g0 * dB) / dFdx, Ts
+
+
+# ------------------------------------------------- a general upstream state (SI)
+def jump_density(phi: float, B: float, m: float, momentum: float, enthalpy: float,
+                 solid) -> float:
+    """Solid density [kg/m3] behind a steady wave from a general upstream state.
+
+    The same energy line as :func:`energy_line`, in SI and with the constants of any
+    upstream state: mass flux ``m`` = rho v [kg/(m2 s)] (v < 0 in the wave frame),
+    momentum flux ``momentum`` = P + m v [Pa] and total enthalpy ``enthalpy`` =
+    e + P/rho + v^2/2 [J/kg].  For (phi, B) the state behind has rho = phi rhos,
+    P = phi Ps, v = m / rho and
+
+        F(rhos) = Ps_EOS(rhos, es) - (momentum - m^2/rho) / phi,
+        es = enthalpy - B - (momentum - m^2/rho)/rho - v^2/2,
+
+    whose larger root (the subsonic branch, as in the module docstring) is returned;
+    NaN if there is none.  From the ambient state it reproduces :func:`solve_density`
+    (a test checks it); the two-wave end states use it from the yield state.
+    """
+    from scipy.optimize import brentq, minimize_scalar
+
+    def F(rhos):
+        rho = phi * rhos
+        v = m / rho
+        P = momentum - m * v
+        es = enthalpy - B - P / rho - 0.5 * v * v
+        return float(solid.pressure_from_energy(rhos, es)) - P / phi
+
+    r0 = solid.rhos0
+    hi = 1.5 * r0
+    rmax = min(solid.max_density(), 20.0 * r0) * (1.0 - 1e-12)
+    while F(hi) <= 0.0 and hi < rmax:
+        hi = min(1.25 * hi, rmax)
+    if not F(hi) > 0.0:
+        return math.nan
+    lo_bound = 0.2 * r0
+    res = minimize_scalar(F, bounds=(lo_bound, hi), method="bounded",
+                          options={"xatol": 1e-12 * r0})
+    lo = float(res.x)
+    if not F(lo) < 0.0:
+        return math.nan
+    return float(brentq(F, lo, hi, xtol=1e-14 * r0, rtol=1e-15, maxiter=200))

@@ -29,7 +29,7 @@ def test_endstate_up_inverse(capsys):
 
 @pytest.mark.parametrize("args", [
     ["endstate", "--D", "-1"],
-    ["endstate", "--up", "50"],
+    ["endstate", "--D", "500", "--phi0", "0.95"],
     ["endstate", "--D", "800", "--phi0", "0.6"],
     ["endstate", "--D", "nan"],
     ["endstate"],
@@ -44,9 +44,12 @@ def test_bad_input_exit_2_one_line(args):
     assert r.stdout == ""
 
 
-def test_up_below_limit_message_names_limit():
+def test_up_below_limit_shows_both_waves():
     r = run("endstate", "--up", "50")
-    assert "106.07" in r.stderr and "m/s" in r.stderr
+    assert r.returncode == 0, r.stderr
+    assert "two-wave" in r.stdout and "precursor D = 748.173 m/s" in r.stdout
+    r = run("run", "--up", "50", "--out", "x", "--quiet")
+    assert r.returncode == 2 and "106.07" in r.stderr
 
 
 def test_hugoniot_writes_csv_png(tmp_path, capsys):

@@ -124,6 +124,8 @@ def test_bad_speeds(kw):
 
 
 def test_up_below_single_wave_limit_names_the_limit():
+    # the single-wave inverse refuses and names the limit; end_state gives both waves
     with pytest.raises(ValueError, match=r"106\.07\d m/s") as ei:
-        fh.end_state(up=80.0)
+        fh.wave_speed(up=80.0)
     assert "two-wave" in str(ei.value)
+    assert fh.end_state(up=80.0).regime == "two-wave"

@@ -36,8 +36,9 @@ def test_slow_piston_drives_the_elastic_wave_below_the_yield_speed():
     es = fh.end_state(up=5.0)
     assert es.regime == "elastic" and math.isclose(es.up, 5.0, rel_tol=1e-9)
     assert es.phit == 0.81 and es.D < fh.minimum_wave_speed(0.81)
+    assert fh.end_state(up=50.0).regime == "two-wave"
     with pytest.raises(fh.InputError, match="two-wave"):
-        fh.end_state(up=50.0)
+        fh.solve_wave(up=50.0)
 
 
 def test_no_steady_wave_at_all_is_refused_with_its_reason():
