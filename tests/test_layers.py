@@ -15,7 +15,7 @@ LAYERS = [
     ["rayleigh", "localization", "grain"],
     ["endstate"],
     ["hugoniot", "bulk"],
-    ["coupling"],
+    ["coupling", "transient"],
     ["result"],
     ["solve", "compare", "quasistatic"],
     ["io", "plot"],

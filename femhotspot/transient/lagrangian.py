@@ -1,0 +1,439 @@
+"""The piston-driven transient compaction solver (bulk), in the Lagrangian coordinate.
+
+TRANSIENT.md restated: per cell (mass dm) the bed's specific volume v = 1/rho, specific
+internal energy e = es + B, phi and phit; per node position x and velocity u.
+
+Scheme (one step of size dt):
+
+1. **Hydro, compatible predictor-corrector.**  The pressure P + q is predicted at the
+   half step (x moved by dt/2 u^n, e by -(P + q) dv); the corrector uses that one
+   half-step pressure both in the node forces, u^{n+1} = u^n + dt F / m, and in the work
+   on each cell, de = -(P + q)^{n+1/2} (v^{n+1} - v^n), with v^{n+1} - v^n = dt (u_bar_R
+   - u_bar_L) / dm and u_bar = (u^n + u^{n+1}) / 2.  The sum of internal and kinetic
+   energy then changes by exactly the piston's work (to round-off): the telescoping sum
+   of the module's derivation in tests/test_transient.py.  q is a von Neumann-Richtmyer
+   artificial viscosity, quadratic plus a small linear term, on compressing cells only.
+2. **Relaxations, implicit at fixed (v, e)** (no work is done, so e is unchanged and the
+   energy ledger is untouched): phi by backward Euler, solved by a vectorised Newton
+   iteration per cell, with phit eliminated by its exact solution over the step while
+   the cell yields (f(phi) > phit): phit^{n+1} = f - (f - phit^n) exp(-dt / mut).  Neither
+   relaxation limits dt (mut ~ 1e-11 s at Omega = 1e4).
+3. **Time step** from the CFL condition on the solid sound speed (plus q).
+
+Omega needs a speed (TRANSIENT.md): the material constant of a transient run is the
+relaxation time ``mut`` [s]; ``omega`` is converted with mut = muc / (rhos0 D^2 omega)
+and the steady wave speed D of the (constant) piston, or an explicit ``omega_speed``.
+
+Unloading: phit never decreases (compaction is irreversible) and phi relaxes back
+elastically, but not below phit: ``phi >= phit`` is kept as a bound of the implicit
+relaxation (the model has no grain separation; an unloaded bed keeps its no-load
+fraction and the solid carries any tension).
+
+Boundaries: the piston on the left (prescribed velocity history); on the right a rigid
+wall (``"wall"``) or a free surface (``"free"``); ``"open"`` (default) is a wall far
+enough away that nothing reaches it, which the result checks (``reached_right``).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from .. import compaction as cmp
+from .._fields import as_int
+from ..checks import check_omega, check_phi0, check_positive
+from ..endstate import end_state
+from ..errors import InputError, NumericalError
+from ..params import HMX, Material, resolve_material
+from .piston import piston_history
+
+__all__ = ["PistonResult", "solve_piston", "relaxation_time"]
+
+
+def relaxation_time(omega: float, D: float, material: Material) -> float:
+    """mut = muc / (rhos0 D^2 Omega) [s]: the no-load relaxation time of Omega at D."""
+    c = material.compaction
+    return c.muc / (material.solid.rhos0 * D * D * omega)
+
+
+@dataclass(frozen=True)
+class PistonResult:
+    """A transient piston run: snapshots of the bed (SI).
+
+    Attributes
+    ----------
+    t : numpy.ndarray
+        Snapshot times [s], shape (nt,).
+    m : numpy.ndarray
+        Lagrangian coordinate of the cell centres [kg/m2], shape (nc,).
+    x, u : numpy.ndarray
+        Cell-centre position [m] and velocity [m/s], shape (nt, nc).
+    phi, phit, rhos, Ps, P, T_bulk : numpy.ndarray
+        Fractions [-], solid density [kg/m3], solid and bed pressure [Pa], temperature
+        [K], shape (nt, nc).
+    energy_error, mass_error : float
+        Largest relative departure, over all steps, of the bed's energy (internal +
+        kinetic) from its initial value plus the piston's work, and of the mass [-].
+    steps : int
+    seconds : float
+    mut : float
+        No-load relaxation time used [s].
+    reached_right : bool
+        Whether the disturbance reached the right end of the bed.
+    phi0 : float
+    """
+
+    t: np.ndarray
+    m: np.ndarray
+    x: np.ndarray
+    u: np.ndarray
+    phi: np.ndarray
+    phit: np.ndarray
+    rhos: np.ndarray
+    Ps: np.ndarray
+    P: np.ndarray
+    T_bulk: np.ndarray
+    energy_error: float
+    mass_error: float
+    steps: int
+    seconds: float
+    mut: float
+    reached_right: bool
+    phi0: float
+    info: dict = field(default_factory=dict, repr=False)
+
+    def front(self, k: int, level: float = 0.5) -> float:
+        """Eulerian position [m] of the last compaction front in snapshot k: where phi
+        crosses phi0 + level (phi_plateau - phi0), from the piston side."""
+        phi = self.phi[k]
+        plateau = self._plateau(k)
+        target = self.phi0 + level * (plateau - self.phi0)
+        above = np.nonzero(phi >= target)[0]
+        if above.size == 0:
+            return math.nan
+        i = int(above[-1])
+        if i + 1 >= phi.size:
+            return float(self.x[k, i])
+        x0, x1, p0, p1 = self.x[k, i], self.x[k, i + 1], phi[i], phi[i + 1]
+        return float(x0 + (target - p0) * (x1 - x0) / (p1 - p0))
+
+    def _plateau_cells(self, k: int) -> np.ndarray:
+        """The plateau behind the last front: compacted cells (phi above 90 % of its
+        rise), without the first third of them next to the piston, where the start
+        leaves its entropy mark (the Lagrangian "wall heating")."""
+        phi = self.phi[k]
+        idx = np.nonzero(phi > self.phi0 + 0.9 * (phi.max() - self.phi0))[0]
+        if idx.size >= 3:
+            idx = idx[idx.size // 3:]
+        return idx
+
+    def _plateau(self, k: int) -> float:
+        """phi of the plateau behind the front (median over :meth:`_plateau_cells`)."""
+        idx = self._plateau_cells(k)
+        return float(np.median(self.phi[k][idx])) if idx.size else float(self.phi[k].max())
+
+    def summary(self) -> dict[str, Any]:
+        """``wave_speed`` [m/s] (least-squares slope of the front over the last half of
+        the run), ``phi_plateau`` [-], ``Ps_plateau`` [Pa], ``energy_error``,
+        ``mass_error`` [-], ``ncells``, ``steps`` [-], ``seconds`` [s]."""
+        nt = self.t.size
+        ks = range(nt // 2, nt)
+        xs = np.array([self.front(k) for k in ks])
+        ts = self.t[nt // 2:]
+        ok = np.isfinite(xs)
+        speed = float(np.polyfit(ts[ok], xs[ok], 1)[0]) if ok.sum() >= 2 else math.nan
+        k = nt - 1
+        idx = self._plateau_cells(k)
+        return {"wave_speed": speed, "precursor_speed": None,
+                "phi_plateau": self._plateau(k),
+                "Ps_plateau": float(np.median(self.Ps[k][idx])) if idx.size else math.nan,
+                "energy_error": self.energy_error, "mass_error": self.mass_error,
+                "ncells": int(self.m.size), "steps": self.steps, "seconds": self.seconds,
+                "reached_right": self.reached_right}
+
+
+class _Bed:
+    """State arrays and the constitutive evaluations of the bed."""
+
+    def __init__(self, material: Material, phi0: float, ncells: int, length: float,
+                 mut: float, q_quad: float, q_lin: float):
+        s, c = material.solid, material.compaction
+        self.s, self.c = s, c
+        self.rho0 = phi0 * s.rhos0
+        self.dm = np.full(ncells, self.rho0 * length / ncells)
+        self.mnode = np.empty(ncells + 1)
+        self.mnode[1:-1] = 0.5 * (self.dm[1:] + self.dm[:-1])
+        self.mnode[0], self.mnode[-1] = 0.5 * self.dm[0], 0.5 * self.dm[-1]
+        self.x = np.linspace(0.0, length, ncells + 1)
+        self.u = np.zeros(ncells + 1)
+        self.v = np.full(ncells, 1.0 / self.rho0)
+        self.e = np.zeros(ncells)
+        self.phi = np.full(ncells, phi0)
+        self.phit = np.full(ncells, phi0)
+        self.mut = mut
+        self.q_quad, self.q_lin = q_quad, q_lin
+        self.kap_cap = c.kap * (1.0 - 1e-6)
+
+    def thermo(self, v, e, phi, phit):
+        """(rhos, es, Ps, T, P) of cell states (vectorised)."""
+        s, c = self.s, self.c
+        rhos = 1.0 / (v * phi)
+        pe = np.maximum(phi - phit, 0.0)
+        es = e - cmp.B(pe, c, s.rhos0)
+        Ps = s.pressure_from_energy(rhos, es)
+        return rhos, es, Ps, s.temperature(rhos, es), phi * Ps
+
+    def viscosity(self, v, du, rhos, T):
+        """von Neumann-Richtmyer q [Pa] on compressing cells (du < 0)."""
+        rho = 1.0 / v
+        cs = self.s.sound_speed(rhos, np.maximum(T, 1.0))
+        comp = np.minimum(du, 0.0)
+        return rho * (self.q_quad * comp * comp - self.q_lin * cs * comp)
+
+    def relax(self, dt: float, v, e, phi_n, phit_n):
+        """phi, phit at the end of a step of dt at fixed (v, e): implicit, see module."""
+        s, c = self.s, self.c
+        E = math.exp(-dt / self.mut) if self.mut > 0 else 0.0
+        cap_lo = 1e-6
+        phi = phi_n.copy()
+        k_over = c.sigma0 / s.rhos0
+        for _ in range(60):
+            f = c.fp + c.cf * (phi - c.fp)
+            yld = f > phit_n
+            phit = np.where(yld, f - (f - phit_n) * E, phit_n)
+            dphit = np.where(yld, c.cf * (1.0 - E), 0.0)
+            pe_raw = phi - phit
+            pe = np.clip(pe_raw, 0.0, self.kap_cap)
+            dpe = np.where((pe_raw > 0.0) & (pe_raw < self.kap_cap), 1.0 - dphit, 0.0)
+            h = cmp.h(pe, c.kap)
+            dh = cmp.dh(pe, c.kap)
+            rhos = 1.0 / (v * phi)
+            es = e - k_over * cmp.h_integral(pe, c.kap)
+            Ps = s.pressure_from_energy(rhos, es)
+            dPr, dPe = s.pressure_derivatives(rhos, es)
+            beta = c.sigma0 * h / (s.rhos0 * v)
+            dPs = dPr * (-rhos / phi) + dPe * (-k_over * h * dpe)
+            dbeta = c.sigma0 * dh * dpe / (s.rhos0 * v)
+            g = phi * (1.0 - phi) * (Ps - beta) / c.muc
+            dg = ((1.0 - 2.0 * phi) * (Ps - beta) + phi * (1.0 - phi) * (dPs - dbeta)) / c.muc
+            R = phi - phi_n - dt * g
+            J = 1.0 - dt * dg
+            step = R / J
+            new = phi - step
+            hi = phit + self.kap_cap       # beyond the elastic limit h is singular
+            new = np.where(new >= hi, 0.5 * (phi + hi), new)
+            new = np.clip(new, cap_lo, 1.0 - 1e-12)
+            # no negative elastic fraction: a bed unloaded below its no-load fraction
+            # would need its grains to separate, which the model does not have; the
+            # bound is where the relaxation stops (the solid then carries the tension)
+            new = np.maximum(new, phit_n)
+            done = np.max(np.abs(new - phi)) <= 1e-15
+            phi = new
+            if done:
+                break
+        else:
+            raise NumericalError("the compaction relaxation did not converge in 60 Newton "
+                                 "iterations (a time step far above the relaxation time "
+                                 "of a cell near the elastic limit?)")
+        f = c.fp + c.cf * (phi - c.fp)
+        phit = np.where(f > phit_n, f - (f - phit_n) * E, phit_n)
+        return phi, phit
+
+
+def solve_piston(up: Any, t_end: float, phi0: float = 0.81, material: Material | str = HMX,
+                 omega: float = 1e4, omega_speed: float | None = None,
+                 mut: float | None = None, length: float | None = None,
+                 ncells: int | None = None, right: str = "open", snapshots: int = 200,
+                 cfl: float = 0.4, q_quad: float = 1.0, q_lin: float = 0.05,
+                 progress: bool = False) -> PistonResult:
+    """Drive a granular bed with a piston and follow the compaction in time (bulk only).
+
+    Parameters
+    ----------
+    up : float, callable or (n, 2) array
+        Piston speed [m/s]: constant, ``up(t)``, or (t [s], up [m/s]) pairs.
+    t_end : float
+        End time [s].
+    phi0 : float
+        Initial solid volume fraction [-].
+    material : Material or str
+    omega : float
+        Omega of the steady model [-], converted to mut with ``omega_speed``.
+    omega_speed : float, optional
+        The wave speed D [m/s] that ``omega`` refers to; default the steady wave speed
+        of the piston's final speed (single-wave regime only).
+    mut : float, optional
+        No-load relaxation time [s]; overrides ``omega``.
+    length : float, optional
+        Bed length [m]; default: twice the distance a wave at 1.2 x the steady speed
+        runs in t_end.
+    ncells : int, optional
+        Cells; default: 10 per compaction length L = muc / (rhos0 D).
+    right : {"open", "wall", "free"}
+    snapshots : int
+        Stored snapshots (evenly spaced in time, both ends included).
+    cfl : float
+        CFL number on the solid sound speed [-].
+    q_quad, q_lin : float
+        Quadratic and linear artificial-viscosity coefficients [-].
+    progress : bool
+        A tqdm bar over time.
+
+    Returns
+    -------
+    PistonResult
+    """
+    t0_wall = time.perf_counter()
+    material = resolve_material(material)
+    phi0 = check_phi0(phi0, material)
+    t_end = check_positive("t_end", t_end, "s", "give the end time of the run")
+    history = piston_history(up)
+    if right not in ("open", "wall", "free"):
+        raise InputError(f"right = {right!r}; use 'open', 'wall' or 'free'")
+    snapshots = as_int("snapshots", snapshots)
+    if snapshots < 2:
+        raise InputError("snapshots must be >= 2")
+    u_end = history(t_end)
+    u_max = max(history(t) for t in np.linspace(0.0, t_end, 201))
+    if u_max <= 0.0:
+        raise InputError("the piston never moves (up = 0 throughout)")
+    D_ref = None
+    if mut is None:
+        omega = check_omega(omega)
+        if omega_speed is None:
+            try:
+                es = end_state(up=max(u_end, 1e-3), phi0=phi0, material=material)
+                D_ref = es.D if es.regime == "single" else None
+            except InputError:
+                D_ref = None
+            if D_ref is None:
+                raise InputError("omega needs a wave speed to become a relaxation time "
+                                 "(mut = muc / (rhos0 D^2 omega)), and this piston drives "
+                                 "no single steady wave to take it from; give omega_speed "
+                                 "[m/s] or mut [s]")
+        else:
+            D_ref = check_positive("omega_speed", omega_speed, "m/s")
+        mut = relaxation_time(omega, D_ref, material)
+    else:
+        mut = check_positive("mut", mut, "s")
+    D_est = D_ref or end_state(up=max(u_max, 1e-3), phi0=phi0, material=material).D
+    L = material.compaction.muc / (material.solid.rhos0 * D_est)
+    if length is None:
+        length = 2.0 * 1.2 * D_est * t_end
+    length = check_positive("length", length, "m")
+    if ncells is None:
+        ncells = int(math.ceil(10.0 * length / L))
+    ncells = as_int("ncells", ncells)
+    if ncells < 10:
+        raise InputError(f"ncells = {ncells}: give at least 10 cells")
+    if length / ncells > 0.5 * L:
+        raise InputError(f"ncells = {ncells} gives cells of {length / ncells:.3g} m, more "
+                         f"than half the compaction length L = muc/(rhos0 D) = {L:.3g} m: "
+                         f"the wave would not be resolved; use ncells >= "
+                         f"{math.ceil(2.0 * length / L)}")
+    if ncells > 2_000_000:
+        raise InputError(f"ncells = {ncells} is too many; shorten the bed or t_end")
+    bed = _Bed(material, phi0, ncells, length, mut, q_quad, q_lin)
+    out_t = np.linspace(0.0, t_end, snapshots)
+    store: dict[str, list] = {k: [] for k in ("x", "u", "phi", "phit", "rhos", "Ps", "P",
+                                              "T_bulk")}
+    mass0 = float(bed.dm.sum())
+    work = 0.0
+    E0 = 0.0
+    err = 0.0
+    t = 0.0
+    steps = 0
+    k_out = 0
+    bar = None
+    if progress:
+        from tqdm import tqdm
+
+        bar = tqdm(total=t_end, desc="piston", unit="s", leave=False, delay=1.0)
+
+    def snapshot():
+        rhos, _, Ps, T, P = bed.thermo(bed.v, bed.e, bed.phi, bed.phit)
+        store["x"].append(0.5 * (bed.x[1:] + bed.x[:-1]))
+        store["u"].append(0.5 * (bed.u[1:] + bed.u[:-1]))
+        store["phi"].append(bed.phi.copy())
+        store["phit"].append(bed.phit.copy())
+        store["rhos"].append(rhos)
+        store["Ps"].append(Ps)
+        store["P"].append(P)
+        store["T_bulk"].append(T)
+
+    bed.u[0] = history(0.0)
+    E0 = float(0.5 * bed.mnode[0] * bed.u[0] ** 2)   # an impulsive start moves node 0
+    snapshot()
+    k_out = 1
+    max_steps = 50_000_000 // max(1, ncells // 100)
+    while k_out < snapshots:
+        rhos, es, Ps, T, P = bed.thermo(bed.v, bed.e, bed.phi, bed.phit)
+        du = np.diff(bed.u)
+        q = bed.viscosity(bed.v, du, rhos, T)
+        cs = bed.s.sound_speed(rhos, np.maximum(T, 1.0))
+        dx = np.diff(bed.x)
+        dt = cfl * float(np.min(dx / (cs + 4.0 * q_quad * np.abs(np.minimum(du, 0.0))
+                                      + 1e-30)))
+        dt = min(dt, out_t[k_out] - t)
+        if not (dt > 0.0 and math.isfinite(dt)):
+            raise NumericalError(f"the time step collapsed at t = {t:.6g} s (step {steps})")
+        # predictor: the half-step pressure
+        xh = bed.x + 0.5 * dt * bed.u
+        vh = np.diff(xh) / bed.dm
+        eh = bed.e - (P + q) * (vh - bed.v)
+        rh, _, _, Th, Ph = bed.thermo(vh, eh, bed.phi, bed.phit)
+        qh = bed.viscosity(vh, du, rh, Th)
+        Pi = Ph + qh
+        # corrector: forces and work with the same Pi
+        u_new = bed.u.copy()
+        F = np.zeros_like(bed.u)
+        F[1:-1] = Pi[:-1] - Pi[1:]
+        if right == "free":
+            F[-1] = Pi[-1]
+        u_new[1:] = bed.u[1:] + dt * F[1:] / bed.mnode[1:]
+        if right in ("open", "wall"):
+            u_new[-1] = 0.0
+        u_new[0] = history(t + dt)
+        ubar = 0.5 * (bed.u + u_new)
+        x_new = bed.x + dt * ubar
+        v_new = np.diff(x_new) / bed.dm
+        e_new = bed.e - dt * Pi * np.diff(ubar) / bed.dm
+        if np.any(v_new <= 0.0):
+            raise NumericalError(f"a cell inverted at t = {t:.6g} s (step {steps}): lower "
+                                 "cfl or refine")
+        work += dt * Pi[0] * ubar[0] + 0.5 * bed.mnode[0] * (u_new[0] ** 2 - bed.u[0] ** 2)
+        if right == "free":
+            pass  # the free surface does no work (P = 0 outside)
+        bed.x, bed.u, bed.v, bed.e = x_new, u_new, v_new, e_new
+        bed.phi, bed.phit = bed.relax(dt, bed.v, bed.e, bed.phi, bed.phit)
+        t += dt
+        steps += 1
+        if bar is not None:
+            bar.update(dt)
+        E = float(bed.dm @ bed.e + 0.5 * bed.mnode @ (bed.u ** 2))
+        scale = abs(work) + abs(E0)
+        if scale > 0.0:
+            err = max(err, abs(E - E0 - work) / scale)
+        if t >= out_t[k_out] * (1 - 1e-14):
+            snapshot()
+            k_out += 1
+        if steps > max_steps:
+            raise NumericalError(f"the run needs more than {max_steps} steps; shorten "
+                                 "t_end or coarsen")
+    if bar is not None:
+        bar.close()
+    far = slice(int(0.95 * ncells), ncells)
+    reached = bool(np.any(np.abs(bed.u[far]) > 1e-6 * u_max) or np.any(
+        np.abs(bed.phi[far] - phi0) > 1e-9))
+    mass_err = abs(float(bed.dm.sum()) - mass0) / mass0
+    arrays = {k: np.array(v) for k, v in store.items()}
+    m = np.cumsum(bed.dm) - 0.5 * bed.dm
+    return PistonResult(t=out_t, m=m, energy_error=err, mass_error=mass_err, steps=steps,
+                        seconds=time.perf_counter() - t0_wall, mut=mut,
+                        reached_right=reached, phi0=phi0,
+                        info={"work": work, "length": length, "L": L, "D_ref": D_ref},
+                        **arrays)

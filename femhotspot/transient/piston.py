@@ -1,0 +1,66 @@
+"""Piston velocity histories for the transient solver: a speed, a table, or a callable.
+
+Every history is turned into one callable ``up(t) -> float`` [m/s] that is validated
+at the boundary: finite, non-negative (the piston pushes; a stop is up = 0), and, for
+a user callable, a number at every time it is asked for.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+
+from .._fields import as_real
+from ..errors import InputError
+
+__all__ = ["piston_history", "ramp", "stop_at"]
+
+
+def piston_history(up: Any) -> Callable[[float], float]:
+    """A validated piston history from a speed [m/s], an (n, 2) table of (t [s], up
+    [m/s]) pairs (linear in between, constant outside), or a callable ``up(t)``."""
+    if callable(up):
+        def checked(t: float, f=up) -> float:
+            try:
+                value = f(float(t))
+            except Exception as exc:  # noqa: BLE001 - the user's function, reported as such
+                raise InputError(f"the piston history up(t) raised at t = {t:.6g} s: "
+                                 f"{type(exc).__name__}: {exc}") from None
+            v = as_real(f"up(t = {t:.6g} s)", value, "m/s")
+            if not (math.isfinite(v) and v >= 0.0):
+                raise InputError(f"the piston history returned up = {value!r} at t = "
+                                 f"{t:.6g} s; it must be a finite speed >= 0 [m/s]")
+            return v
+
+        checked(0.0)
+        return checked
+    arr = np.asarray(up, dtype=float) if not isinstance(up, (int, float, np.number)) else None
+    if arr is None:
+        v = as_real("up", up, "m/s")
+        if not (math.isfinite(v) and v > 0.0):
+            raise InputError(f"up = {up!r}: a constant piston speed must be finite and "
+                             "> 0 [m/s]")
+        return lambda t, v=v: v
+    if arr.ndim != 2 or arr.shape[1] != 2 or arr.shape[0] < 2:
+        raise InputError("up as a table must be an array of at least two (t [s], up [m/s]) "
+                         f"pairs, got shape {arr.shape}")
+    t, u = arr[:, 0], arr[:, 1]
+    if not (np.all(np.isfinite(arr)) and np.all(np.diff(t) > 0) and np.all(u >= 0)):
+        raise InputError("up table: times must increase and speeds be finite and >= 0")
+    return lambda s, t=t, u=u: float(np.interp(s, t, u))
+
+
+def ramp(up: float, t_rise: float) -> Callable[[float], float]:
+    """A piston that accelerates linearly to ``up`` [m/s] over ``t_rise`` [s]."""
+    return piston_history(np.array([[0.0, 0.0], [float(t_rise), float(up)],
+                                    [float(t_rise) * 2.0, float(up)]]))
+
+
+def stop_at(up: float, t_stop: float) -> Callable[[float], float]:
+    """A piston at ``up`` [m/s] that stops at ``t_stop`` [s] (a 1 % ramp down)."""
+    d = 0.01 * float(t_stop)
+    return piston_history(np.array([[0.0, float(up)], [float(t_stop), float(up)],
+                                    [float(t_stop) + d, 0.0], [float(t_stop) + 2 * d, 0.0]]))

@@ -1,0 +1,86 @@
+"""The transient piston solver (issue 11, bulk part): conservation, the steady limit,
+unloading, bad input."""
+
+import math
+
+import numpy as np
+import pytest
+
+import femhotspot as fh
+from femhotspot.transient import solve_piston, stop_at
+
+
+def test_mass_exact_and_energy_equals_piston_work():
+    r = solve_piston(500.0, t_end=0.3e-6, length=1.2e-3, snapshots=5)
+    # the compatible scheme: internal + kinetic energy change by the piston's work
+    # to round-off at every step (largest relative departure over the run)
+    assert r.mass_error == 0.0
+    assert r.energy_error < 1e-12, r.energy_error
+    assert r.info["work"] > 0
+
+
+@pytest.fixture(scope="module")
+def steady500():
+    return solve_piston(500.0, t_end=1.2e-6, length=3.2e-3, snapshots=40)
+
+
+def test_constant_piston_grows_into_the_steady_wave(steady500):
+    es = fh.end_state(up=500.0)
+    s = steady500.summary()
+    # wave speed from the front over the last half of the run; plateau behind it
+    assert abs(s["wave_speed"] - es.D) < 0.005 * es.D, (s["wave_speed"], es.D)
+    assert abs(s["phi_plateau"] - es.phi) < 1e-3 * es.phi
+    assert abs(s["Ps_plateau"] - es.Ps) < 1e-3 * es.Ps
+    assert s["energy_error"] < 1e-12
+
+
+def test_profile_in_the_wave_frame_overlays_the_steady_solver(steady500):
+    # phi against the distance behind the front (phi = halfway), transient vs steady:
+    # L-infinity difference over the zone, relative to the rise of phi
+    w = fh.solve_wave(up=500.0)
+    k = steady500.t.size - 1
+    x_front = steady500.front(k)
+    xi_t = steady500.x[k] - x_front
+    phi_t = steady500.phi[k]
+    half = w.phi[0] + 0.5 * (w.phi[-1] - w.phi[0])
+    i = int(np.argmax(w.phi >= half))
+    xi_s = w.xi - w.xi[i]
+    window = (xi_t > -0.6e-3) & (xi_t < 0.1e-3)
+    steady_at = np.interp(xi_t[window], xi_s[::-1], w.phi[::-1])
+    err = np.max(np.abs(phi_t[window] - steady_at)) / (w.phi[-1] - w.phi[0])
+    # measured 0.4 % of the rise with cells of L/10; 2 % leaves room for the front
+    # position's interpolation, and fails on any real change of the structure
+    assert err < 0.02, err
+
+
+def test_stopped_piston_leaves_compaction_irreversible():
+    r = solve_piston(stop_at(300.0, 0.15e-6), t_end=0.5e-6, length=1.5e-3,
+                     omega_speed=fh.end_state(up=300.0).D, snapshots=30)
+    dphit = np.diff(r.phit, axis=0)
+    assert np.all(dphit >= -1e-15)                      # phit never goes back
+    assert np.min(r.phi - r.phit) > -1e-12             # no negative elastic fraction
+    assert r.phit.max() > 0.81 + 0.01                   # it did compact
+    assert r.energy_error < 1e-12
+
+
+@pytest.mark.parametrize("kw, match", [
+    (dict(up=-5.0), "up"), (dict(up=float("nan")), "up"),
+    (dict(up=lambda t: "fast"), "must be a number"),
+    (dict(up=500.0, t_end=0.0), "t_end"),
+    (dict(up=500.0, ncells=20), "not be resolved"),
+    (dict(up=60.0), "omega needs a wave speed"),
+])
+def test_bad_input_is_refused_clearly(kw, match):
+    kw = {"t_end": 1e-7, "length": 1e-3, **kw}
+    with pytest.raises(fh.InputError, match=match):
+        solve_piston(**kw)
+
+
+def test_omega_and_mut_name_the_same_relaxation():
+    from femhotspot.transient import relaxation_time
+
+    D = fh.end_state(up=500.0).D
+    mut = relaxation_time(1e4, D, fh.HMX)
+    assert math.isclose(mut, 100.0 / (1900.0 * D * D * 1e4), rel_tol=1e-14)
+    a = solve_piston(500.0, t_end=0.1e-6, length=0.5e-3, snapshots=3)
+    assert math.isclose(a.mut, mut, rel_tol=1e-12)
