@@ -84,3 +84,23 @@ def test_omega_and_mut_name_the_same_relaxation():
     assert math.isclose(mut, 100.0 / (1900.0 * D * D * 1e4), rel_tol=1e-14)
     a = solve_piston(500.0, t_end=0.1e-6, length=0.5e-3, snapshots=3)
     assert math.isclose(a.mut, mut, rel_tol=1e-12)
+
+
+def test_supersonic_head_is_captured_without_oscillations():
+    r = solve_piston(1052.7, t_end=0.5e-6, length=2.0e-3, snapshots=10)
+    es = fh.end_state(up=1052.7)
+    s = r.summary()
+    assert abs(s["wave_speed"] - es.D) < 0.005 * es.D
+    assert abs(s["phi_plateau"] - es.phi) < 1e-3 * es.phi
+    assert abs(s["Ps_plateau"] - es.Ps) < 1e-3 * es.Ps
+    k = r.t.size - 1
+    Ps, phi = r.Ps[k], r.phi[k]
+    head = int(np.argmax(Ps < 0.5 * fh.shock_jump(D=es.D).Ps))
+    n = phi.size
+    # from well behind the piston's start mark to the head, Ps and phi fall
+    # monotonically toward the head: no post-shock ringing (with q_lin = 0.05 the
+    # ringing was +-0.3 GPa; the plateau itself still drifts by ~1 kPa per cell, 1e-6)
+    window = slice(n // 10, head + 5)
+    assert np.all(np.diff(Ps[window]) <= 1e-5 * Ps.max())
+    assert np.all(np.diff(phi[window]) <= 1e-8)
+    assert s["energy_error"] < 1e-12

@@ -195,45 +195,48 @@ class _Bed:
         return rho * (self.q_quad * comp * comp - self.q_lin * cs * comp)
 
     def relax(self, dt: float, v, e, phi_n, phit_n):
-        """phi, phit at the end of a step of dt at fixed (v, e): implicit, see module."""
+        """phi, phit at the end of a step of dt at fixed (v, e): implicit, see module.
+
+        Newton runs only on the cells that have not converged (most of a bed at rest
+        converges at the first iterate).
+        """
         s, c = self.s, self.c
         E = math.exp(-dt / self.mut) if self.mut > 0 else 0.0
-        cap_lo = 1e-6
-        phi = phi_n.copy()
         k_over = c.sigma0 / s.rhos0
+        phi = phi_n.copy()
+        idx = np.arange(phi.size)
         for _ in range(60):
-            f = c.fp + c.cf * (phi - c.fp)
-            yld = f > phit_n
-            phit = np.where(yld, f - (f - phit_n) * E, phit_n)
+            p, pn, pt, vv, ee = phi[idx], phi_n[idx], phit_n[idx], v[idx], e[idx]
+            f = c.fp + c.cf * (p - c.fp)
+            yld = f > pt
+            phit = np.where(yld, f - (f - pt) * E, pt)
             dphit = np.where(yld, c.cf * (1.0 - E), 0.0)
-            pe_raw = phi - phit
+            pe_raw = p - phit
             pe = np.clip(pe_raw, 0.0, self.kap_cap)
             dpe = np.where((pe_raw > 0.0) & (pe_raw < self.kap_cap), 1.0 - dphit, 0.0)
             h = cmp.h(pe, c.kap)
             dh = cmp.dh(pe, c.kap)
-            rhos = 1.0 / (v * phi)
-            es = e - k_over * cmp.h_integral(pe, c.kap)
+            rhos = 1.0 / (vv * p)
+            es = ee - k_over * cmp.h_integral(pe, c.kap)
             Ps = s.pressure_from_energy(rhos, es)
             dPr, dPe = s.pressure_derivatives(rhos, es)
-            beta = c.sigma0 * h / (s.rhos0 * v)
-            dPs = dPr * (-rhos / phi) + dPe * (-k_over * h * dpe)
-            dbeta = c.sigma0 * dh * dpe / (s.rhos0 * v)
-            g = phi * (1.0 - phi) * (Ps - beta) / c.muc
-            dg = ((1.0 - 2.0 * phi) * (Ps - beta) + phi * (1.0 - phi) * (dPs - dbeta)) / c.muc
-            R = phi - phi_n - dt * g
-            J = 1.0 - dt * dg
-            step = R / J
-            new = phi - step
+            beta = c.sigma0 * h / (s.rhos0 * vv)
+            dPs = dPr * (-rhos / p) + dPe * (-k_over * h * dpe)
+            dbeta = c.sigma0 * dh * dpe / (s.rhos0 * vv)
+            g = p * (1.0 - p) * (Ps - beta) / c.muc
+            dg = ((1.0 - 2.0 * p) * (Ps - beta) + p * (1.0 - p) * (dPs - dbeta)) / c.muc
+            new = p - (p - pn - dt * g) / (1.0 - dt * dg)
             hi = phit + self.kap_cap       # beyond the elastic limit h is singular
-            new = np.where(new >= hi, 0.5 * (phi + hi), new)
-            new = np.clip(new, cap_lo, 1.0 - 1e-12)
+            new = np.where(new >= hi, 0.5 * (p + hi), new)
+            new = np.clip(new, 1e-6, 1.0 - 1e-12)
             # no negative elastic fraction: a bed unloaded below its no-load fraction
             # would need its grains to separate, which the model does not have; the
             # bound is where the relaxation stops (the solid then carries the tension)
-            new = np.maximum(new, phit_n)
-            done = np.max(np.abs(new - phi)) <= 1e-15
-            phi = new
-            if done:
+            new = np.maximum(new, pt)
+            moved = np.abs(new - p) > 1e-15
+            phi[idx] = new
+            idx = idx[moved]
+            if idx.size == 0:
                 break
         else:
             raise NumericalError("the compaction relaxation did not converge in 60 Newton "
@@ -248,7 +251,7 @@ def solve_piston(up: Any, t_end: float, phi0: float = 0.81, material: Material |
                  omega: float = 1e4, omega_speed: float | None = None,
                  mut: float | None = None, length: float | None = None,
                  ncells: int | None = None, right: str = "open", snapshots: int = 200,
-                 cfl: float = 0.4, q_quad: float = 1.0, q_lin: float = 0.05,
+                 cfl: float = 0.4, q_quad: float = 1.0, q_lin: float = 0.3,
                  progress: bool = False) -> PistonResult:
     """Drive a granular bed with a piston and follow the compaction in time (bulk only).
 
@@ -279,7 +282,10 @@ def solve_piston(up: Any, t_end: float, phi0: float = 0.81, material: Material |
     cfl : float
         CFL number on the solid sound speed [-].
     q_quad, q_lin : float
-        Quadratic and linear artificial-viscosity coefficients [-].
+        Quadratic and linear artificial-viscosity coefficients [-].  With q_lin = 0.3
+        the solid shock at the head of a supersonic wave rises monotonically over ~4
+        cells (0.05 left +-20 % post-shock oscillations in Ps that would feed the hot
+        spots); the subsonic 500 m/s structure is unchanged by it (tests).
     progress : bool
         A tqdm bar over time.
 
