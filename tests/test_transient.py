@@ -21,7 +21,8 @@ def test_mass_exact_and_energy_equals_piston_work():
 
 @pytest.fixture(scope="module")
 def steady500():
-    return solve_piston(500.0, t_end=1.2e-6, length=3.2e-3, snapshots=40)
+    return solve_piston(500.0, t_end=1.2e-6, length=3.2e-3, snapshots=40, grain="fem",
+                        nr=20)
 
 
 def test_constant_piston_grows_into_the_steady_wave(steady500):
@@ -104,3 +105,19 @@ def test_supersonic_head_is_captured_without_oscillations():
     assert np.all(np.diff(Ps[window]) <= 1e-5 * Ps.max())
     assert np.all(np.diff(phi[window]) <= 1e-8)
     assert s["energy_error"] < 1e-12
+
+
+def test_parcels_heat_like_the_steady_hot_spot(steady500):
+    # parcels that entered after the wave detached from the piston (initial positions
+    # 0.8-1.6 mm) and have crossed the whole zone: their peak grain temperature against
+    # solve_wave's on the same radial grid (FE P1, 20 cells); measured 0.1 %
+    w = fh.solve_wave(up=500.0, grain="fem", nr=20)
+    x0 = steady500.m / (0.81 * fh.HMX.solid.rhos0)
+    parcels = (x0 > 0.8e-3) & (x0 < 1.6e-3)
+    peaks = steady500.T_peak_history[-1][parcels]
+    T_steady = w.summary()["T_peak"]
+    assert np.all(np.abs(peaks - T_steady) < 0.03 * T_steady), (peaks.min(), peaks.max())
+    # every cell's sphere holds exactly its bulk thermal energy (FE)
+    assert steady500.info["grain_ledger_error"] < 1e-12
+    # and the running maxima never decrease
+    assert np.all(np.diff(steady500.T_peak_history, axis=0) >= 0.0)

@@ -85,6 +85,9 @@ class PistonResult:
     reached_right : bool
         Whether the disturbance reached the right end of the bed.
     phi0 : float
+    T_grain_max, T_peak_history : numpy.ndarray or None
+        With a grain model: the hottest node of each cell's sphere, and each parcel's
+        running maximum of it [K], shape (nt, nc).
     """
 
     t: np.ndarray
@@ -104,6 +107,8 @@ class PistonResult:
     mut: float
     reached_right: bool
     phi0: float
+    T_grain_max: np.ndarray | None = None
+    T_peak_history: np.ndarray | None = None
     info: dict = field(default_factory=dict, repr=False)
 
     def front(self, k: int, level: float = 0.5) -> float:
@@ -153,7 +158,9 @@ class PistonResult:
                 "Ps_plateau": float(np.median(self.Ps[k][idx])) if idx.size else math.nan,
                 "energy_error": self.energy_error, "mass_error": self.mass_error,
                 "ncells": int(self.m.size), "steps": self.steps, "seconds": self.seconds,
-                "reached_right": self.reached_right}
+                "reached_right": self.reached_right,
+                "T_peak": (float(np.max(self.T_peak_history))
+                           if self.T_peak_history is not None else None)}
 
 
 class _Bed:
@@ -177,6 +184,12 @@ class _Bed:
         self.mut = mut
         self.q_quad, self.q_lin = q_quad, q_lin
         self.kap_cap = c.kap * (1.0 - 1e-6)
+
+    def beta(self, v, phi, phit):
+        """Intergranular stress sigma0 h(phie) / (rhos0 v) [Pa] (rhos phi = 1/v)."""
+        c = self.c
+        pe = np.clip(phi - phit, 0.0, self.kap_cap)
+        return c.sigma0 * cmp.h(pe, c.kap) / (self.s.rhos0 * v)
 
     def thermo(self, v, e, phi, phit):
         """(rhos, es, Ps, T, P) of cell states (vectorised)."""
@@ -252,6 +265,8 @@ def solve_piston(up: Any, t_end: float, phi0: float = 0.81, material: Material |
                  mut: float | None = None, length: float | None = None,
                  ncells: int | None = None, right: str = "open", snapshots: int = 200,
                  cfl: float = 0.4, q_quad: float = 1.0, q_lin: float = 0.3,
+                 grain: str | None = None, element: str = "P1", nr: int = 50,
+                 melting: bool = True, grain_dT: float = 5.0,
                  progress: bool = False) -> PistonResult:
     """Drive a granular bed with a piston and follow the compaction in time (bulk only).
 
@@ -286,6 +301,12 @@ def solve_piston(up: Any, t_end: float, phi0: float = 0.81, material: Material |
         the solid shock at the head of a supersonic wave rises monotonically over ~4
         cells (0.05 left +-20 % post-shock oscillations in Ps that would feed the hot
         spots); the subsonic 500 m/s structure is unchanged by it (tests).
+    grain : {None, "fem", "fd"}
+        A localization sphere in every cell (:mod:`.hotspots`), batched.
+    element, nr, melting :
+        Grain-model settings, as in :func:`femhotspot.solve_wave`.
+    grain_dT : float
+        Largest hot-spot temperature rise per (sub-cycled) grain step [K].
     progress : bool
         A tqdm bar over time.
 
@@ -344,9 +365,17 @@ def solve_piston(up: Any, t_end: float, phi0: float = 0.81, material: Material |
     if ncells > 2_000_000:
         raise InputError(f"ncells = {ncells} is too many; shorten the bed or t_end")
     bed = _Bed(material, phi0, ncells, length, mut, q_quad, q_lin)
+    hs = None
+    if grain is not None:
+        from .hotspots import CellHotspots
+
+        if grain not in ("fem", "fd"):
+            raise InputError(f"grain = {grain!r}; use None, 'fem' or 'fd'")
+        hs = CellHotspots(ncells, material, grain, element, as_int("nr", nr), bool(melting),
+                          check_positive("grain_dT", grain_dT, "K"))
     out_t = np.linspace(0.0, t_end, snapshots)
     store: dict[str, list] = {k: [] for k in ("x", "u", "phi", "phit", "rhos", "Ps", "P",
-                                              "T_bulk")}
+                                              "T_bulk", "T_grain_max", "T_peak_history")}
     mass0 = float(bed.dm.sum())
     work = 0.0
     E0 = 0.0
@@ -370,8 +399,12 @@ def solve_piston(up: Any, t_end: float, phi0: float = 0.81, material: Material |
         store["Ps"].append(Ps)
         store["P"].append(P)
         store["T_bulk"].append(T)
+        if hs is not None:
+            store["T_grain_max"].append(hs.T_max.copy())
+            store["T_peak_history"].append(hs.T_peak.copy())
 
     bed.u[0] = history(0.0)
+    T_prev = np.full(ncells, material.solid.Ts0)
     E0 = float(0.5 * bed.mnode[0] * bed.u[0] ** 2)   # an impulsive start moves node 0
     snapshot()
     k_out = 1
@@ -415,9 +448,20 @@ def solve_piston(up: Any, t_end: float, phi0: float = 0.81, material: Material |
         if right == "free":
             pass  # the free surface does no work (P = 0 outside)
         bed.x, bed.u, bed.v, bed.e = x_new, u_new, v_new, e_new
+        phi_a, phit_a = bed.phi, bed.phit
         bed.phi, bed.phit = bed.relax(dt, bed.v, bed.e, bed.phi, bed.phit)
         t += dt
         steps += 1
+        if hs is not None:
+            ra, _, Pa, _, _ = bed.thermo(bed.v, bed.e, phi_a, phit_a)
+            rb, _, Pb, Tb, _ = bed.thermo(bed.v, bed.e, bed.phi, bed.phit)
+            ba, bb = bed.beta(bed.v, phi_a, phit_a), bed.beta(bed.v, bed.phi, bed.phit)
+            Psm, bm = 0.5 * (Pa + Pb), 0.5 * (ba + bb)
+            rm, pm = 0.5 * (ra + rb), 0.5 * (phi_a + bed.phi)
+            dEc = ((Psm - bm) * (bed.phi - phi_a) + bm * (bed.phit - phit_a)) / (rm * pm)
+            due = t >= out_t[k_out] * (1 - 1e-14)
+            hs.add(dt, dEc, Tb - T_prev, rb, force=due)
+            T_prev = Tb
         if bar is not None:
             bar.update(dt)
         E = float(bed.dm @ bed.e + 0.5 * bed.mnode @ (bed.u ** 2))
@@ -436,10 +480,16 @@ def solve_piston(up: Any, t_end: float, phi0: float = 0.81, material: Material |
     reached = bool(np.any(np.abs(bed.u[far]) > 1e-6 * u_max) or np.any(
         np.abs(bed.phi[far] - phi0) > 1e-9))
     mass_err = abs(float(bed.dm.sum()) - mass0) / mass0
-    arrays = {k: np.array(v) for k, v in store.items()}
+    arrays = {k: (np.array(v) if v else None) for k, v in store.items()}
+    info_extra = {}
+    if hs is not None:
+        _, _, _, Tfin, _ = bed.thermo(bed.v, bed.e, bed.phi, bed.phit)
+        info_extra = {"grain_steps": hs.steps, "grain_ledger_error": hs.ledger_error(Tfin),
+                      "grain_model": hs.model.name, "nr": hs.model.ncells}
     m = np.cumsum(bed.dm) - 0.5 * bed.dm
     return PistonResult(t=out_t, m=m, energy_error=err, mass_error=mass_err, steps=steps,
                         seconds=time.perf_counter() - t0_wall, mut=mut,
                         reached_right=reached, phi0=phi0,
-                        info={"work": work, "length": length, "L": L, "D_ref": D_ref},
+                        info={"work": work, "length": length, "L": L, "D_ref": D_ref,
+                              **info_extra},
                         **arrays)

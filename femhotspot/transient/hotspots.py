@@ -1,0 +1,130 @@
+"""Hot spots in every parcel of the transient solver: one localization sphere per cell.
+
+Each Lagrangian cell carries a localization sphere of the batched radial grain model
+(:class:`femhotspot.grain.base.RadialModel`: all cells advance in one banded solve),
+heated exactly as the steady coupling heats it (:mod:`femhotspot.coupling`):
+
+* the compaction dissipation of the cell's relaxation, dE_c = ((Ps - beta) dphi +
+  beta dphit) / (rhos phi) (trapezoidal over the step), into s < s_h;
+* the rest of the cell's thermal energy change, dE_p = Cv dT_bulk - dE_c (the thermal
+  part of compression, the heating by q in a captured shock, the cooling of an
+  unloading), uniformly into the sphere;
+
+with s_h^3 = (rc / r0)^3, rc^3 = rc0^3 + rhos r0^3 E_c / PY (MODEL.md section 6; the
+"mass" mapping), rc0 the Hertz radius of the ambient grain.  The sphere keeps the ambient
+radius r0 and density rhos0 (the head of a subsonic wave; for a supersonic wave the
+steady coupling uses the post-shock radius instead).  Grain steps sub-cycle the hydro,
+cell by cell: a cell's sources are accumulated until its hot spot would rise by
+``dT_step`` K or its accumulated time reaches a tenth of its hot spot's conduction time;
+then one Strang-split grain step (half source, conduction, half source) advances all the
+cells that are due together, each with its own step, in one batched banded solve.
+By construction the sphere-averaged grain energy of every cell equals its bulk thermal
+energy (the per-cell ledger).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..grain import Enthalpy, build
+from ..localization import flow_stress, hertz_radius
+from ..params import Material
+
+__all__ = ["CellHotspots"]
+
+
+class CellHotspots:
+    """The grain spheres of all cells and their sub-cycled march.
+
+    Parameters
+    ----------
+    ncells : int
+    material : Material
+    model, element, nr, melting : grain-model settings (as in ``solve_wave``)
+    dT_step : float
+        Largest hot-spot rise per grain step [K].
+    """
+
+    def __init__(self, ncells: int, material: Material, model: str = "fem",
+                 element: str = "P1", nr: int = 50, melting: bool = True,
+                 dT_step: float = 5.0, scheme: str = "trbdf2"):
+        s, g = material.solid, material.grain
+        self.s, self.g = s, g
+        self.model = build(model, nr, element)
+        self.law = Enthalpy(Ts0=s.Ts0, Cv=s.Cv, Tm=g.Tm, qm=g.qm, melting=melting)
+        self.scheme = scheme
+        self.r0 = g.R0 * (0.5 * g.gamma) ** (-1.0 / 3.0)          # ambient sphere
+        self.rc0 = float(hertz_radius(g.R0, g))
+        self.PY = flow_stress(g)
+        self.tau_scale = g.k / (s.rhos0 * s.Cv) / self.r0 ** 2
+        self.u = np.zeros((ncells, self.model.s.size))
+        self.E_c = np.zeros(ncells)
+        self.acc_c = np.zeros(ncells)
+        self.acc_p = np.zeros(ncells)
+        self.acc_t = np.zeros(ncells)
+        self.dT_step = dT_step
+        self.T_max = np.full(ncells, s.Ts0)
+        self.T_peak = np.full(ncells, s.Ts0)
+        self.steps = 0
+        self.ledger = 0.0
+
+    def heated_fraction(self, rhos: np.ndarray, E_c: np.ndarray) -> np.ndarray:
+        """s_h^3 = (rc / r0(rhos))^3, capped at 1 (the 'mass' mapping)."""
+        r0 = self.g.R0 * (self.s.rhos0 / rhos) ** (1.0 / 3.0) * (0.5 * self.g.gamma) ** (
+            -1.0 / 3.0)
+        return np.minimum((self.rc0 ** 3 + rhos * r0 ** 3 * E_c / self.PY) / r0 ** 3, 1.0)
+
+    def add(self, dt: float, dEc: np.ndarray, dTb: np.ndarray, rhos: np.ndarray,
+            force: bool = False) -> None:
+        """Accumulate one hydro step's sources [J/kg, K]; step the cells that are due.
+
+        Each cell sub-cycles on its own: it is stepped when its hot spot would rise by
+        more than ``dT_step``, when its accumulated time reaches a tenth of its hot
+        spot's conduction time, or when ``force`` (a snapshot).  A cell that has never
+        been compacted holds a uniform field, which conduction leaves alone: its
+        uniform source is added exactly, without a solve.
+        """
+        Cv = self.s.Cv
+        self.acc_c += dEc / Cv
+        self.acc_p += dTb - dEc / Cv
+        self.acc_t += dt
+        sh3 = self.heated_fraction(rhos, self.E_c + 0.5 * (self.acc_c * Cv))
+        uniform = (self.E_c == 0.0) & (self.acc_c == 0.0)
+        if uniform.any():
+            self.u[uniform] += self.acc_p[uniform, None]
+            self.acc_p[uniform] = 0.0
+            self.acc_t[uniform] = 0.0
+        rise = self.acc_c / sh3
+        tau = self.acc_t * self.tau_scale
+        due = ~uniform & (force | (rise > self.dT_step) | (tau > 0.1 * sh3 ** (2.0 / 3.0)))
+        if due.any():
+            self._step(np.nonzero(due)[0], sh3)
+        if force:
+            T = self.law.temperature(self.u)
+            self.T_max = T.max(axis=1)
+            self.T_peak = np.maximum(self.T_peak, self.T_max)
+
+    def _step(self, idx: np.ndarray, sh3: np.ndarray) -> None:
+        Cv = self.s.Cv
+        prof = self.model.deposit_profile(np.cbrt(sh3[idx]))
+        src = self.acc_c[idx, None] * prof + self.acc_p[idx, None]
+        u = self.u[idx] + 0.5 * src
+        u, _ = self.model.step(u, self.acc_t[idx] * self.tau_scale, self.law, self.scheme)
+        u += 0.5 * src
+        self.u[idx] = u
+        self.E_c[idx] += self.acc_c[idx] * Cv
+        self.acc_c[idx] = 0.0
+        self.acc_p[idx] = 0.0
+        self.acc_t[idx] = 0.0
+        self.steps += 1
+        Tmax = self.law.temperature(u).max(axis=1)
+        self.T_max[idx] = Tmax
+        self.T_peak[idx] = np.maximum(self.T_peak[idx], Tmax)
+
+    def ledger_error(self, T_bulk: np.ndarray) -> float:
+        """Largest relative difference, over the cells, between the sphere-averaged grain
+        enthalpy and the bulk thermal energy (both in kelvin units) [-]."""
+        eb = T_bulk - self.s.Ts0
+        eg = self.model.energy(self.u) + self.acc_c + self.acc_p
+        scale = max(float(np.max(np.abs(eb))), 1e-300)
+        return float(np.max(np.abs(eg - eb)) / scale)
