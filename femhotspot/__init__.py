@@ -39,6 +39,7 @@ from .hugoniot import hugoniot, shock_jump
 from .params import HMX, MATERIALS, Compaction, GrainProperties, Material, SolidEOS
 from .result import Diagnostics, WaveResult
 from .solve import solve, solve_wave
+from .transient import PistonResult, solve_piston
 
 __all__ = [
     "HMX", "MATERIALS", "Material", "SolidEOS", "HayesEOS", "MieGruneisenEOS",
@@ -49,5 +50,5 @@ __all__ = [
     "yield_state", "shock_jump",
     "hugoniot", "FemhotspotError", "InputError", "NumericalError", "IntegrationError",
     "EnergyLedgerWarning", "RefinementWarning", "WaveResult", "Diagnostics", "solve_wave",
-    "solve", "__version__",
+    "solve", "solve_piston", "PistonResult", "__version__",
 ]

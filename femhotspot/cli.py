@@ -237,6 +237,64 @@ def _cmd_export(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _cmd_piston(args: argparse.Namespace) -> int:
+    from ._version import __version__
+    from .files import OutputFolder, atomic_write_text, json_default
+    from .io import write_piston_series
+    from .plot import piston_figures
+    from .transient import solve_piston
+
+    if (args.up is None) == (args.up_table is None):
+        raise InputError("piston: give exactly one of --up SPEED [m/s] and --up-table "
+                         "FILE.csv (columns t [s], up [m/s])")
+    up = args.up
+    if args.up_table is not None:
+        from .quasistatic import read_csv_columns
+
+        cols = read_csv_columns(args.up_table)
+        names = list(cols)
+        if len(names) < 2:
+            raise InputError(f"{args.up_table!r}: needs two columns, t [s] and up [m/s]")
+        import numpy as np
+
+        up = np.column_stack([cols[names[0]], cols[names[1]]])
+    out = OutputFolder(args.out, force=args.force)
+    out.check()
+    r = solve_piston(up, args.t_end, phi0=args.phi0, omega=args.omega,
+                     omega_speed=args.omega_speed, mut=args.mut, length=args.length,
+                     ncells=args.ncells, right=args.right, snapshots=args.snapshots,
+                     grain=None if args.grain == "none" else args.grain,
+                     element=args.element, nr=args.nr, melting=not args.no_melting,
+                     progress=not args.quiet)
+    s = r.summary()
+    units = {"wave_speed": "m/s", "precursor_speed": "m/s", "phi_plateau": "-",
+             "Ps_plateau": "Pa", "energy_error": "-", "mass_error": "-", "ncells": "-",
+             "steps": "-", "seconds": "s", "reached_right": "", "T_peak": "K"}
+    settings = {k: v for k, v in vars(args).items() if k not in ("func",)}
+    with out as tmp:
+        atomic_write_text(tmp / "summary.json", json.dumps(
+            {"summary": s, "units": units, "info": r.info, "femhotspot": __version__},
+            indent=2, default=json_default) + "\n")
+        atomic_write_text(tmp / "piston.json", json.dumps(settings, indent=2,
+                                                          default=str) + "\n")
+        r.save(tmp / "result.npz")
+        write_piston_series(r, tmp)
+        figs = piston_figures(r, tmp)
+    if args.json:
+        _print_json(s)
+    elif not args.quiet:
+        tp = f", T_peak {s['T_peak']:.1f} K" if s["T_peak"] is not None else ""
+        print(f"femhotspot piston: wave speed {s['wave_speed']:.2f} m/s, plateau phi "
+              f"{s['phi_plateau']:.5f}, Ps {s['Ps_plateau'] * 1e-6:.2f} MPa{tp}; energy "
+              f"error {s['energy_error']:.1e}; {s['ncells']} cells, {s['steps']} steps")
+        if s["reached_right"]:
+            print("  note: the disturbance reached the right end of the bed (use a longer "
+                  "--length for an open bed)")
+        print(f"  wrote {args.out}/: summary.json, piston.json, result.npz, "
+              f"piston_series.pvd, {', '.join(figs)}")
+    return EXIT_OK
+
+
 SWEEP_AXES = ("up", "D", "phi0", "omega", "muc", "R0")
 
 
@@ -479,6 +537,33 @@ def build_parser() -> argparse.ArgumentParser:
     x.add_argument("--json", action="store_true", help="print the summary as JSON")
     x.add_argument("--quiet", action="store_true", help="print nothing on success")
     x.set_defaults(func=_cmd_export)
+
+    pp = sub.add_parser("piston", help="transient: a piston history driven into the bed "
+                                       "(any speed, incl. below the steady limit)")
+    pp.add_argument("--up", type=_speed, metavar="SPEED", help="constant piston speed [m/s]")
+    pp.add_argument("--up-table", metavar="FILE.csv",
+                    help="piston history: CSV with columns t [s], up [m/s]")
+    pp.add_argument("--t-end", type=float, required=True, metavar="SECONDS",
+                    help="end time [s]")
+    pp.add_argument("--phi0", type=float, default=0.81, help="initial solid volume fraction")
+    pp.add_argument("--omega", type=float, default=1e4, help="Omega [-] (with --omega-speed)")
+    pp.add_argument("--omega-speed", type=float, metavar="D",
+                    help="the wave speed [m/s] Omega refers to (default: the steady wave's)")
+    pp.add_argument("--mut", type=float, help="no-load relaxation time [s] (instead of Omega)")
+    pp.add_argument("--length", type=float, help="bed length [m]")
+    pp.add_argument("--ncells", type=int, help="cells (default 10 per compaction length)")
+    pp.add_argument("--right", choices=("open", "wall", "free"), default="open")
+    pp.add_argument("--snapshots", type=int, default=100, help="stored snapshots")
+    pp.add_argument("--grain", choices=("none", "fem", "fd"), default="none",
+                    help="a hot spot in every cell")
+    pp.add_argument("--nr", type=int, default=50, help="radial cells of each sphere")
+    pp.add_argument("--element", choices=("P1", "P2"), default="P1")
+    pp.add_argument("--no-melting", action="store_true", help="no melting in the grains")
+    pp.add_argument("--out", default="femhotspot-piston", metavar="DIR", help="output folder")
+    pp.add_argument("--force", action="store_true", help="replace an existing output folder")
+    pp.add_argument("--json", action="store_true", help="print the summary as JSON")
+    pp.add_argument("--quiet", action="store_true", help="no progress bar, no messages")
+    pp.set_defaults(func=_cmd_piston)
 
     w = sub.add_parser("sweep", help="parametric sweep (Figures 4.14-4.17); resumable")
     for name, unit in zip(SWEEP_AXES, ("m/s", "m/s", "-", "-", "kg/(m s)", "m")):

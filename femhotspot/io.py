@@ -11,7 +11,8 @@ from .files import OutputFolder, _alive, atomic_write_bytes, atomic_write_text, 
 
 __all__ = ["atomic_write_bytes", "atomic_write_text", "OutputFolder", "write_csv",
            "write_bulk_vtu", "write_grain_vtu", "write_grain_series", "write_bulk_csv",
-           "VTU_BULK_ARRAYS", "VTU_GRAIN_ARRAYS", "export_result", "json_default", "_alive"]
+           "VTU_BULK_ARRAYS", "VTU_GRAIN_ARRAYS", "export_result", "json_default", "_alive",
+           "write_piston_series"]
 
 
 def write_csv(path: Path, columns: dict, header_units: dict | None = None) -> None:
@@ -157,3 +158,39 @@ def export_result(result, folder: Path, formats=("png",), companion=None,
 
         names += run_figures(result, folder, formats, companion)
     return names
+
+
+def write_piston_series(result, folder: Path, name: str = "piston_series") -> Path:
+    """The bed at every snapshot as VTU polylines along x [m] and a ParaView ``.pvd``
+    whose timesteps are the physical times [s] (relative paths: opens from anywhere)."""
+    from xml.sax.saxutils import quoteattr
+
+    import numpy as np
+
+    meshio = _meshio()
+    sub = folder / name
+    sub.mkdir()
+    nc = result.m.size
+    cells = [("line", np.column_stack([np.arange(nc - 1), np.arange(1, nc)]))]
+    keys = ["phi", "phit", "rhos", "Ps", "P", "u", "T_bulk"]
+    if result.T_peak_history is not None:
+        keys += ["T_grain_max", "T_peak_history"]
+    entries = []
+    for k, t in enumerate(result.t):
+        pts = np.zeros((nc, 3))
+        pts[:, 0] = result.x[k]
+        data = {key: np.ascontiguousarray(getattr(result, key)[k], dtype=float)
+                for key in keys}
+        data["m"] = np.ascontiguousarray(result.m, dtype=float)
+        fname = f"{name}/bed_{k:05d}.vtu"
+        meshio.write(folder / fname, meshio.Mesh(pts, cells, point_data=data,
+                                                 field_data={"t": np.array([t])}),
+                     file_format="vtu")
+        entries.append(f'    <DataSet timestep="{t:.12e}" group="" part="0" '
+                       f'file={quoteattr(fname)}/>')
+    pvd = folder / f"{name}.pvd"
+    atomic_write_text(pvd, '<?xml version="1.0"?>\n'
+                      '<VTKFile type="Collection" version="0.1" byte_order="LittleEndian">\n'
+                      '  <Collection>\n' + "\n".join(entries) +
+                      '\n  </Collection>\n</VTKFile>\n')
+    return pvd

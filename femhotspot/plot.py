@@ -358,3 +358,47 @@ def quasistatic_figure(phi, beta, fit, path: str | Path, noload=None) -> None:
         b.grid(alpha=0.3)
         b.legend(fontsize=8)
     save_figure(fig, path)
+
+
+def piston_figures(r, folder: Path, times: int = 4) -> list[str]:
+    """x-t diagrams (Eulerian x [mm] against t [us]) of phi, Ps, T_bulk and, with hot
+    spots, each parcel's peak grain temperature; profiles at ``times`` snapshot times."""
+    plt = _plt()
+    written = []
+    t_us = r.t * 1e6
+    fields = [("phi", r.phi, "solid volume fraction phi [-]", 1.0),
+              ("Ps", r.Ps, "solid pressure Ps [GPa]", 1e-9),
+              ("T_bulk", r.T_bulk, "bulk temperature [K]", 1.0)]
+    if r.T_peak_history is not None:
+        fields.append(("T_grain", r.T_grain_max, "hottest grain node [K]", 1.0))
+    for name, data, label, scale in fields:
+        fig, ax = plt.subplots(figsize=(7, 4.5))
+        X = r.x * 1e3
+        Tt = np.repeat(t_us[:, None], X.shape[1], axis=1)
+        pc = ax.pcolormesh(X, Tt, data * scale, shading="auto", cmap="viridis")
+        fig.colorbar(pc, ax=ax, label=label)
+        ax.set_xlabel("x [mm]")
+        ax.set_ylabel("t [us]")
+        ax.set_title(f"x-t diagram: {label.split(' [')[0]}")
+        fname = f"xt_{name}.png"
+        save_figure(fig, folder / fname)
+        written.append(fname)
+    ks = np.unique(np.linspace(0, r.t.size - 1, times + 1).round().astype(int))[1:]
+    n = 4 if r.T_peak_history is not None else 3
+    fig, ax = plt.subplots(n, 1, figsize=(8, 2.6 * n), sharex=True)
+    for k in ks:
+        lab = f"t = {r.t[k] * 1e6:.3g} us"
+        ax[0].plot(r.x[k] * 1e3, r.phi[k], label=lab)
+        ax[1].plot(r.x[k] * 1e3, r.Ps[k] * 1e-9, label=lab)
+        ax[2].plot(r.x[k] * 1e3, r.T_bulk[k], label=lab)
+        if n == 4:
+            ax[3].plot(r.x[k] * 1e3, r.T_peak_history[k], label=lab)
+    labels = ["phi [-]", "Ps [GPa]", "T_bulk [K]", "parcel peak grain T [K]"]
+    for a, lab in zip(ax, labels):
+        a.set_ylabel(lab)
+        a.grid(alpha=0.3)
+    ax[0].legend(fontsize=7)
+    ax[-1].set_xlabel("x [mm]")
+    save_figure(fig, folder / "profiles.png")
+    written.append("profiles.png")
+    return written

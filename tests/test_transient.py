@@ -121,3 +121,64 @@ def test_parcels_heat_like_the_steady_hot_spot(steady500):
     assert steady500.info["grain_ledger_error"] < 1e-12
     # and the running maxima never decrease
     assert np.all(np.diff(steady500.T_peak_history, axis=0) >= 0.0)
+
+
+# ------------------------------------------------------------------ command line
+def _cli(*args, cwd):
+    import subprocess
+    import sys
+
+    return subprocess.run([sys.executable, "-m", "femhotspot.cli", "piston", *args],
+                          cwd=cwd, capture_output=True, text=True, timeout=300)
+
+
+def test_piston_command_writes_what_paraview_and_numpy_read(tmp_path):
+    import json
+    import os
+    import shutil
+    import subprocess
+    from pathlib import Path
+
+    import meshio
+
+    r = _cli("--up", "500", "--t-end", "0.3e-6", "--length", "1.0e-3", "--grain", "fem",
+             "--nr", "10", "--snapshots", "12", "--quiet", cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    out = tmp_path / "femhotspot-piston"
+    for name in ("summary.json", "piston.json", "result.npz", "piston_series.pvd",
+                 "xt_phi.png", "xt_Ps.png", "xt_T_bulk.png", "xt_T_grain.png",
+                 "profiles.png"):
+        assert (out / name).exists(), name
+    s = json.loads((out / "summary.json").read_text())
+    res = fh.PistonResult.load(out / "result.npz")
+    assert s["summary"]["steps"] == res.steps and s["units"]["wave_speed"] == "m/s"
+    mesh = meshio.read(out / "piston_series" / "bed_00011.vtu")
+    assert np.allclose(mesh.point_data["phi"], res.phi[-1])
+    assert np.allclose(mesh.points[:, 0], res.x[-1])
+    pv = shutil.which("pvpython")
+    if pv is None:
+        if os.environ.get("FEMHOTSPOT_REQUIRE_PARAVIEW") == "1":
+            pytest.fail("pvpython is required here (FEMHOTSPOT_REQUIRE_PARAVIEW=1)")
+        return
+    script = Path(__file__).with_name("pv_check_piston.py")
+    p = subprocess.run([pv, str(script), str(out)], capture_output=True, text=True,
+                       timeout=300, cwd=tmp_path.parent)
+    assert p.returncode == 0, p.stderr
+    got = json.loads(p.stdout.strip().splitlines()[-1])
+    assert got["n"] == 12 and math.isclose(got["t1"], res.t[-1], rel_tol=1e-9)
+    assert got["points"] == res.m.size
+    assert math.isclose(got["phi"][1], float(res.phi[-1].max()), rel_tol=1e-12)
+
+
+@pytest.mark.parametrize("args, match", [
+    (["--up", "-5", "--t-end", "1e-6"], "up"),
+    (["--up", "500", "--t-end", "0"], "t_end"),
+    (["--t-end", "1e-6"], "exactly one of --up"),
+    (["--up", "500", "--t-end", "1e-7", "--length", "1e-3", "--ncells", "12"],
+     "not be resolved"),
+])
+def test_piston_command_bad_input_exit_2_nothing_written(tmp_path, args, match):
+    r = _cli(*args, cwd=tmp_path)
+    assert r.returncode == 2, r.stderr
+    assert match in r.stderr and "Traceback" not in r.stderr
+    assert list(tmp_path.iterdir()) == []

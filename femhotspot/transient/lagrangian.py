@@ -111,6 +111,56 @@ class PistonResult:
     T_peak_history: np.ndarray | None = None
     info: dict = field(default_factory=dict, repr=False)
 
+    def save(self, path) -> None:
+        """Write a lossless ``.npz`` (atomically): every array and the metadata."""
+        import dataclasses
+        import io
+        import json
+        from pathlib import Path
+
+        from ..files import atomic_write_bytes, json_default
+
+        arrays, meta = {}, {"format": "femhotspot.PistonResult", "version": 1}
+        for f in dataclasses.fields(self):
+            v = getattr(self, f.name)
+            if isinstance(v, np.ndarray):
+                arrays[f.name] = v
+            else:
+                meta[f.name] = v.item() if isinstance(v, np.generic) else v
+        buf = io.BytesIO()
+        np.savez_compressed(buf, __meta__=np.array(json.dumps(meta, default=json_default)),
+                            **arrays)
+        atomic_write_bytes(Path(path), buf.getvalue())
+
+    @classmethod
+    def load(cls, path) -> PistonResult:
+        """Read a result written by :meth:`save`; a damaged file is an InputError."""
+        import dataclasses
+        import json
+        import zipfile
+
+        try:
+            with np.load(path, allow_pickle=False) as z:
+                meta = json.loads(str(z["__meta__"]))
+                arrays = {k: z[k] for k in z.files if k != "__meta__"}
+        except FileNotFoundError:
+            raise InputError(f"result file {str(path)!r} does not exist") from None
+        except (ValueError, KeyError, OSError, EOFError, zipfile.BadZipFile) as exc:
+            raise InputError(f"{str(path)!r} is not a readable femhotspot piston result: "
+                             f"{type(exc).__name__}: {exc}") from None
+        if meta.get("format") != "femhotspot.PistonResult":
+            raise InputError(f"{str(path)!r} is not a femhotspot piston result")
+        kw = {}
+        for f in dataclasses.fields(cls):
+            if f.name in arrays:
+                kw[f.name] = arrays[f.name]
+            elif f.name in meta:
+                kw[f.name] = meta[f.name]
+        try:
+            return cls(**kw)
+        except TypeError as exc:
+            raise InputError(f"{str(path)!r} is damaged: {exc}") from None
+
     def front(self, k: int, level: float = 0.5) -> float:
         """Eulerian position [m] of the last compaction front in snapshot k: where phi
         crosses phi0 + level (phi_plateau - phi0), from the piston side."""
@@ -387,7 +437,8 @@ def solve_piston(up: Any, t_end: float, phi0: float = 0.81, material: Material |
     if progress:
         from tqdm import tqdm
 
-        bar = tqdm(total=t_end, desc="piston", unit="s", leave=False, delay=1.0)
+        bar = tqdm(total=round(t_end * 1e9), desc="piston", unit="ns", leave=False,
+                   delay=1.0)
 
     def snapshot():
         rhos, _, Ps, T, P = bed.thermo(bed.v, bed.e, bed.phi, bed.phit)
@@ -463,7 +514,8 @@ def solve_piston(up: Any, t_end: float, phi0: float = 0.81, material: Material |
             hs.add(dt, dEc, Tb - T_prev, rb, force=due)
             T_prev = Tb
         if bar is not None:
-            bar.update(dt)
+            bar.n = round(t * 1e9)
+            bar.refresh()
         E = float(bed.dm @ bed.e + 0.5 * bed.mnode @ (bed.u ** 2))
         scale = abs(work) + abs(E0)
         if scale > 0.0:
