@@ -514,8 +514,7 @@ def solve_piston(up: Any, t_end: float, phi0: float = 0.81, material: Material |
             hs.add(dt, dEc, Tb - T_prev, rb, force=due)
             T_prev = Tb
         if bar is not None:
-            bar.n = round(t * 1e9)
-            bar.refresh()
+            bar.update(round(t * 1e9) - bar.n)
         E = float(bed.dm @ bed.e + 0.5 * bed.mnode @ (bed.u ** 2))
         scale = abs(work) + abs(E0)
         if scale > 0.0:
