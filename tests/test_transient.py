@@ -182,3 +182,18 @@ def test_piston_command_bad_input_exit_2_nothing_written(tmp_path, args, match):
     assert r.returncode == 2, r.stderr
     assert match in r.stderr and "Traceback" not in r.stderr
     assert list(tmp_path.iterdir()) == []
+
+
+def test_slow_piston_drives_a_single_viscoelastic_wave():
+    # below the yield state's particle speed (14.40 m/s): one elastic wave, no yield
+    es = fh.end_state(up=5.0)
+    assert es.regime == "elastic"
+    r = solve_piston(5.0, t_end=8e-6, length=8e-3, snapshots=30)
+    s = r.summary()
+    assert np.all(r.phit == 0.81)                      # never yields
+    assert r.phi.max() > 0.81 + 0.5 * (es.phi - 0.81)
+    # its (long, 15 mm) structure is still forming after 4.6 mm of travel: speed within
+    # 1 % (measured -0.56 %), plateau phi within 1e-3
+    assert abs(s["wave_speed"] - es.D) < 0.01 * es.D, (s["wave_speed"], es.D)
+    assert abs(s["phi_plateau"] - es.phi) < 1e-3 * es.phi
+    assert s["energy_error"] < 1e-12

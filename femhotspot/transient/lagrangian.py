@@ -384,7 +384,7 @@ def solve_piston(up: Any, t_end: float, phi0: float = 0.81, material: Material |
         if omega_speed is None:
             try:
                 es = end_state(up=max(u_end, 1e-3), phi0=phi0, material=material)
-                D_ref = es.D if es.regime == "single" else None
+                D_ref = es.D if es.regime in ("single", "elastic") else None
             except InputError:
                 D_ref = None
             if D_ref is None:
