@@ -196,7 +196,8 @@ def _finish(args, result, names: list[str]) -> None:
         if "T_peak" in s:
             print(f"  hot spot: T_peak {s['T_peak']:.2f} K at xi = {s['xi_T_peak'] * 1e3:.4f} mm, "
                   f"liquid fraction {s['liquid_fraction_max']:.5f}, "
-                  f"ledger error {s['energy_error_max']:.1e}")
+                  f"ledger error {s['energy_error_max']:.1e} (closes by construction: a "
+                  "solver check; the physics check is the bulk's E_c + E_p = Cv dT)")
         print(f"  wrote {args.out}/: {', '.join(names)}")
 
 
