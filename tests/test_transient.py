@@ -197,3 +197,19 @@ def test_slow_piston_drives_a_single_viscoelastic_wave():
     assert abs(s["wave_speed"] - es.D) < 0.01 * es.D, (s["wave_speed"], es.D)
     assert abs(s["phi_plateau"] - es.phi) < 1e-3 * es.phi
     assert s["energy_error"] < 1e-12
+
+
+def test_observed_order_of_the_wave_profile():
+    # phi(m) at t = 0.4 us on cells of L/5, L/10, L/20, L/40 (500 m/s): the L1 norm of
+    # the differences between successive grids falls at first order (measured 0.99, 1.01).
+    # First, not second: the relaxations are split from the hydro step (Lie) and the
+    # piston starts impulsively; both errors are O(dt) = O(h) at a fixed CFL number.
+    L = 100.0 / (1900.0 * fh.end_state(up=500.0).D)
+    runs = [solve_piston(500.0, t_end=0.4e-6, length=1.2e-3, snapshots=3,
+                         ncells=int(round(1.2e-3 / (L / k)))) for k in (5, 10, 20, 40)]
+    m = runs[0].m
+    prof = [np.interp(m, r.m, r.phi[-1]) for r in runs]
+    d = np.array([np.mean(np.abs(b - a)) for a, b in zip(prof, prof[1:])])
+    orders = np.log2(d[:-1] / d[1:])
+    print("transient phi-profile orders:", orders)
+    assert np.all(np.abs(orders - 1.0) < 0.2), orders
