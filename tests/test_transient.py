@@ -202,8 +202,9 @@ def test_slow_piston_drives_a_single_viscoelastic_wave():
 def test_observed_order_of_the_wave_profile():
     # phi(m) at t = 0.4 us on cells of L/5, L/10, L/20, L/40 (500 m/s): the L1 norm of
     # the differences between successive grids falls at first order (measured 0.99, 1.01).
-    # First, not second: the relaxations are split from the hydro step (Lie) and the
-    # piston starts impulsively; both errors are O(dt) = O(h) at a fixed CFL number.
+    # First, not second: the phi relaxation is backward Euler, O(dt) = O(h) at a fixed
+    # CFL number (checked: a Strang split of it, a ramped piston start and q_lin = 0
+    # all leave the order at 1.0).
     L = 100.0 / (1900.0 * fh.end_state(up=500.0).D)
     runs = [solve_piston(500.0, t_end=0.4e-6, length=1.2e-3, snapshots=3,
                          ncells=int(round(1.2e-3 / (L / k)))) for k in (5, 10, 20, 40)]
