@@ -20,10 +20,12 @@ import math
 import numpy as np
 from numpy.typing import ArrayLike
 
+from ._jit import jitable
 from .params import Compaction
 
 __all__ = ["h", "dh", "h_integral", "beta", "f", "yield_fraction", "B", "dB_dphie",
-           "max_fraction", "h_and_B_scalar"]
+           "max_fraction", "h_and_B_scalar", "h_integral_scalar",
+           "h_scalar"]
 
 
 def h(phie: ArrayLike, kap: float) -> np.ndarray:
@@ -44,6 +46,7 @@ def dh(phie: ArrayLike, kap: float) -> np.ndarray:
 _SERIES_CUT = 0.05
 
 
+@jitable
 def _series(t):
     """-sum_{m=2}^{15} t^m / m by Horner (floats or arrays)."""
     acc = 0.0 * t
@@ -60,6 +63,7 @@ def _log1p_minus_linear(t: np.ndarray) -> np.ndarray:
     return np.where(small, _series(np.where(small, t, 0.0)), direct)
 
 
+@jitable
 def _closed_form(x, t, R, kap, log_kap):
     """integral_0^x h from t = x / kap and R = log(1 - t) + t (floats or arrays)."""
     L = R - t
@@ -78,19 +82,32 @@ def h_integral(phie: ArrayLike, kap: float) -> np.ndarray:
     return _closed_form(x, t, _log1p_minus_linear(t), kap, np.log(kap))
 
 
+@jitable
+def h_integral_scalar(pe: float, kap: float, log_kap: float) -> float:
+    """:func:`h_integral` at one float phie, in plain float arithmetic (log_kap = ln kap)."""
+    t = pe / kap
+    R = _series(t) if abs(t) < _SERIES_CUT else math.log1p(-t) + t
+    return _closed_form(pe, t, R, kap, log_kap)
+
+
+@jitable
+def h_scalar(pe: float, kap: float) -> tuple[float, float]:
+    """(h, dh/dphie) at one float phie: :func:`h` and :func:`dh` on floats."""
+    u = kap - pe
+    lu = math.log(u)
+    return -pe * lu / u, (-lu * u + pe - pe * lu) / (u * u)
+
+
+@jitable
 def h_and_B_scalar(pe: float, kap: float) -> tuple[float, float, float]:
     """(h, integral_0^pe h, dh/dphie) at one float phie: the ODE right-hand sides' path.
 
     The same formulas as :func:`h`, :func:`h_integral` and :func:`dh`, in plain float
-    arithmetic (a numpy call per right-hand side costs more than the whole evaluation).
+    arithmetic (a numpy call per right-hand side costs more than the whole evaluation);
+    compiled kernels (:mod:`femhotspot._jit`) inline its parts.
     """
-    u = kap - pe
-    lu = math.log(u)
-    h_ = -pe * lu / u
-    t = pe / kap
-    R = _series(t) if abs(t) < _SERIES_CUT else math.log1p(-t) + t
-    dh_ = (-lu * u + pe - pe * lu) / (u * u)
-    return h_, _closed_form(pe, t, R, kap, math.log(kap)), dh_
+    h_, dh_ = h_scalar(pe, kap)
+    return h_, h_integral_scalar(pe, kap, math.log(kap)), dh_
 
 
 def beta(rhos: ArrayLike, phi: ArrayLike, phie: ArrayLike, c: Compaction,

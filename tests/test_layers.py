@@ -7,7 +7,7 @@ PKG = Path(__file__).resolve().parents[1] / "femhotspot"
 
 #: Bottom to top.  A module may import its own layer or any layer below.
 LAYERS = [
-    ["errors", "_version"],
+    ["errors", "_version", "_jit"],
     ["_fields", "files"],
     ["eos", "kinetics"],
     ["params"],

@@ -29,7 +29,36 @@ from collections.abc import Callable
 import numpy as np
 from numpy.typing import ArrayLike
 
+from .._jit import jitable
+
 __all__ = ["SolidEOSBase"]
+
+
+# The relations every constant-Cv, constant-(Gamma rhos) solid shares, on the cold-curve
+# values (pc, dpc, ec) at rhos: plain arithmetic on floats or arrays, used by the methods
+# below and inlined by the compiled kernels (femhotspot._jit), so both run one formula.
+@jitable
+def ps_from_es(pc, ec, es, gov):
+    """Ps(rhos, es) = Pc + gov (es - ec) [Pa]."""
+    return pc + gov * (es - ec)
+
+
+@jitable
+def t_from_es(ec, es, Ts0, Cv):
+    """T(rhos, es) = Ts0 + (es - ec) / Cv [K]."""
+    return Ts0 + (es - ec) / Cv
+
+
+@jitable
+def dps_drhos(pc, dpc, rhos, gov, Cv, Ts0):
+    """dPs/drhos at fixed es = Pc' - gov dec/drhos [m2/s2]."""
+    return dpc - gov * ((pc - gov * Cv * Ts0) / (rhos * rhos))
+
+
+@jitable
+def sound_speed2(dpc, T, rhos, Cv, gov):
+    """(dPs/drhos)_s = Pc' + Cv gov^2 T / rhos^2 [m2/s2]."""
+    return dpc + Cv * gov ** 2 * T / rhos ** 2
 
 
 class SolidEOSBase:
@@ -97,12 +126,12 @@ class SolidEOSBase:
 
     def temperature(self, rhos: ArrayLike, es: ArrayLike) -> np.ndarray:
         """Temperature T(rhos, es) [K], the inverse of :meth:`energy` at fixed rhos."""
-        return self.Ts0 + (np.asarray(es, dtype=float) - self.cold_energy(rhos)) / self.Cv
+        return t_from_es(self.cold_energy(rhos), np.asarray(es, dtype=float), self.Ts0, self.Cv)
 
     def pressure_from_energy(self, rhos: ArrayLike, es: ArrayLike) -> np.ndarray:
         """Solid pressure Ps(rhos, es) [Pa]."""
-        return self.cold_pressure(rhos) + self.gov * (
-            np.asarray(es, dtype=float) - self.cold_energy(rhos))
+        return ps_from_es(self.cold_pressure(rhos), self.cold_energy(rhos),
+                          np.asarray(es, dtype=float), self.gov)
 
     def pressure_derivatives(self, rhos: ArrayLike, es: ArrayLike
                              ) -> tuple[np.ndarray, np.ndarray]:
@@ -111,9 +140,8 @@ class SolidEOSBase:
         dPs/drhos|_es = Pc' - gov dec/drhos; dPs/des|_rhos = gov.
         """
         r = np.asarray(rhos, dtype=float)
-        pc = self.cold_pressure(r)
-        dec = (pc - self.gov * self.Cv * self.Ts0) / (r * r)
-        d_rho = self.cold_stiffness(r) - self.gov * dec
+        d_rho = dps_drhos(self.cold_pressure(r), self.cold_stiffness(r), r, self.gov, self.Cv,
+                          self.Ts0)
         return d_rho + 0.0 * np.asarray(es, float), np.full(np.shape(d_rho), self.gov)
 
     def grueneisen(self, rhos: ArrayLike) -> np.ndarray:
@@ -127,8 +155,8 @@ class SolidEOSBase:
         (dPs/dT)_rhos (dT/drhos)_s with dT/T = gov drhos / rhos^2 at constant entropy.
         """
         r = np.asarray(rhos, dtype=float)
-        c2 = self.cold_stiffness(r) + self.Cv * self.gov ** 2 * np.asarray(T, float) / r ** 2
-        return np.sqrt(c2)
+        return np.sqrt(sound_speed2(self.cold_stiffness(r), np.asarray(T, float), r, self.Cv,
+                                    self.gov))
 
     def ambient_sound_speed(self) -> float:
         """Ambient sound speed Csonic [m/s] (2766.8 m/s for the thesis' HMX)."""

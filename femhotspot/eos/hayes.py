@@ -20,6 +20,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from .._fields import INF, Validated, choice, param
+from .._jit import jitable
 from .base import SolidEOSBase
 
 __all__ = ["HayesEOS", "t3", "t4"]
@@ -58,19 +59,25 @@ class HayesEOS(Validated, SolidEOSBase):
     N: float = param(9.8, "-", 1, INF, "App. 1", "Hayes exponent N")
     eos: str = choice("hayes", ("hayes",), "equation of state", "App. 1 (Hayes EOS)")
 
-    def cold_pressure(self, rhos: ArrayLike) -> np.ndarray:
+    def _xn1(self, rhos: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
         x = np.asarray(rhos, dtype=float) / self.rhos0
-        return (self.akto / self.N) * (x ** self.N - 1.0)
+        return x, x ** (self.N - 1.0)
+
+    def cold_pressure(self, rhos: ArrayLike) -> np.ndarray:
+        x, xn1 = self._xn1(rhos)
+        return hayes_pc(x, xn1, self.akto, self.N)
 
     def cold_stiffness(self, rhos: ArrayLike) -> np.ndarray:
-        x = np.asarray(rhos, dtype=float) / self.rhos0
-        return self.akto * x ** (self.N - 1.0) / self.rhos0
+        return hayes_dpc(self._xn1(rhos)[1], self.akto, self.rhos0)
 
     def cold_energy(self, rhos: ArrayLike) -> np.ndarray:
-        x = np.asarray(rhos, dtype=float) / self.rhos0
-        n = self.N
-        ix = 1.0 / x
-        return -t3(self) * (1.0 - ix) + t4(self) * (x ** (n - 1.0) - (n - 1.0) * (1.0 - ix) - 1.0)
+        x, xn1 = self._xn1(rhos)
+        return hayes_ec(x, xn1, self.N, t3(self), t4(self))
+
+    def kernel_params(self) -> tuple[float, ...]:
+        """The constants compiled kernels take: (rhos0, akto, N, t3, t4, gov, Cv, Ts0)."""
+        return (float(self.rhos0), float(self.akto), float(self.N), t3(self), t4(self),
+                float(self.gov), float(self.Cv), float(self.Ts0))
 
     def cold_nd(self, D: float) -> Callable:
         """Closed-form nondimensional cold curve (plain arithmetic: floats stay floats)."""
@@ -97,3 +104,25 @@ def t3(solid: HayesEOS) -> float:
 def t4(solid: HayesEOS) -> float:
     """Hayes constant t4 = akto / (rhos0 N (N - 1)) [J/kg]."""
     return solid.akto / (solid.rhos0 * solid.N * (solid.N - 1.0))
+
+
+# The cold curve in x = rhos / rhos0 and xn1 = x^(N-1) (one power serves all three),
+# plain arithmetic on floats or arrays: the methods above call these, and so do the
+# compiled kernels (femhotspot._jit).
+@jitable
+def hayes_pc(x, xn1, akto, N):
+    """Cold pressure (akto / N) (x^N - 1) [Pa]."""
+    return (akto / N) * (xn1 * x - 1.0)
+
+
+@jitable
+def hayes_dpc(xn1, akto, rhos0):
+    """Cold stiffness dPc/drhos = akto x^(N-1) / rhos0 [m2/s2]."""
+    return akto * xn1 / rhos0
+
+
+@jitable
+def hayes_ec(x, xn1, N, a3, a4):
+    """Cold energy -t3 (1 - 1/x) + t4 (x^(N-1) - (N-1)(1 - 1/x) - 1) [J/kg]."""
+    ix = 1.0 / x
+    return -a3 * (1.0 - ix) + a4 * (xn1 - (N - 1.0) * (1.0 - ix) - 1.0)

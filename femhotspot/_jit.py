@@ -1,0 +1,72 @@
+"""Optional numba: formulas written once, compiled into kernels when numba is installed.
+
+A formula decorated with :func:`jitable` is an ordinary Python function (numpy calls it
+on arrays, the ODE right-hand sides on floats) that numba can also inline into a
+compiled kernel (``numba.extending.register_jitable``); so a compiled path uses the very
+formulas of the numpy path, never a copy.  Without numba (or with the environment
+variable ``FEMHOTSPOT_NUMBA=0``) :data:`HAVE_NUMBA` is False, :func:`jitable` returns the
+function unchanged, and every solver runs its numpy path.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
+from typing import Any
+
+__all__ = ["HAVE_NUMBA", "jitable", "njit", "numba_status", "numba_threads"]
+
+_reason = ""
+try:
+    if os.environ.get("FEMHOTSPOT_NUMBA", "1").strip() == "0":
+        raise ImportError("disabled by FEMHOTSPOT_NUMBA=0")
+    import numba as _numba
+    from numba.extending import register_jitable as _register_jitable
+except ImportError as exc:       # optional: the numpy paths need nothing of it
+    _numba = None
+    _register_jitable = None
+    _reason = str(exc)
+
+#: True when numba is importable and not disabled by ``FEMHOTSPOT_NUMBA=0``.
+HAVE_NUMBA: bool = _numba is not None
+
+
+def jitable(func: Callable) -> Callable:
+    """Mark a formula as usable both from Python and from compiled kernels."""
+    return _register_jitable(func) if _register_jitable is not None else func
+
+
+def njit(*args: Any, **kwargs: Any) -> Callable:
+    """``numba.njit(cache=True, ...)``; only called where :data:`HAVE_NUMBA` is True."""
+    if _numba is None:
+        raise RuntimeError(f"numba is not available ({_reason})")
+    kwargs.setdefault("cache", True)
+    return _numba.njit(*args, **kwargs)
+
+
+def numba_status() -> str:
+    """One line for logs and benchmarks: the numba version, or why it is not used."""
+    if _numba is None:
+        return f"numba: not used ({_reason or 'not installed'})"
+    return f"numba {_numba.__version__}"
+
+
+@contextmanager
+def numba_threads(n: int | None) -> Iterator[None]:
+    """Run the compiled kernels of this thread on ``n`` threads (None: numba's default).
+
+    Sweep workers use 1: the pool already runs one case per core, and GNU OpenMP's
+    spinning threads of several workers on the same cores slow every case down (seen:
+    a 2-worker piston sweep 6x slower with each case on 2 threads).  Thread-local, so
+    the threads of one Dask worker each set their own.
+    """
+    if _numba is None or n is None:
+        yield
+        return
+    old = _numba.get_num_threads()
+    _numba.set_num_threads(max(1, min(int(n), _numba.config.NUMBA_NUM_THREADS)))
+    try:
+        yield
+    finally:
+        _numba.set_num_threads(old)
