@@ -51,6 +51,7 @@ from .enthalpy import Enthalpy
 __all__ = ["RadialModel", "Banded"]
 
 _dgbsv = lapack.dgbsv
+_dgtsv = lapack.dgtsv
 GAMMA = 2.0 - math.sqrt(2.0)  # TR-BDF2 stage fraction: both stages share c = GAMMA dt / 2
 
 
@@ -249,6 +250,20 @@ class RadialModel:
         Kab = self.K.ab[:, None, :] * np.asarray(c, float)[None, :, None]   # (2bw+1, nb, n)
         if d is not None:
             Kab = Kab * d[None, :, :]
+        if bw == 1:
+            # tridiagonal (P1, FD): LAPACK's dgtsv, the same elimination with partial
+            # pivoting as dgbsv without its band bookkeeping (2-3x faster); the blocks'
+            # couplings across spheres are the zero corners of the band storage
+            ab = (self.M.ab[:, None, :] + Kab).reshape(3, nb * n)
+            diag = ab[1].copy()
+            if extra is not None:
+                diag += extra.reshape(-1)
+            _, _, _, x, info = _dgtsv(ab[2, :-1].copy(), diag, ab[0, 1:].copy(),
+                                      rhs.reshape(-1).copy(), overwrite_dl=1, overwrite_d=1,
+                                      overwrite_du=1, overwrite_b=1)
+            if info != 0:
+                raise NumericalError(f"singular stage matrix (LAPACK dgtsv info = {info})")
+            return x.reshape(nb, n)
         work = np.empty((3 * bw + 1, nb * n))
         work[:bw] = 0.0
         work[bw:] = (self.M.ab[:, None, :] + Kab).reshape(2 * bw + 1, nb * n)

@@ -38,7 +38,12 @@ from ..grain.reaction import Reaction, react
 from ..localization import flow_stress, hertz_radius
 from ..params import Material
 
-__all__ = ["CellHotspots"]
+__all__ = ["CellHotspots", "E_FLOOR"]
+
+#: Compaction energy [J/kg] below which a cell counts as never compacted (1e-6 J/kg is
+#: a temperature of 7e-10 K in HMX); its accumulated dissipation waits, in the ledger,
+#: until it exceeds the floor and is deposited in the hot spot.
+E_FLOOR = 1e-6
 
 
 class CellHotspots:
@@ -73,6 +78,11 @@ class CellHotspots:
         self.PY = flow_stress(g)
         self.tau_scale = g.k / (s.rhos0 * s.Cv) / self.r0 ** 2
         self.u = np.zeros((ncells, self.model.s.size))
+        # a never-compacted cell's field is uniform: its value is kept here (the same
+        # additions, so bit for bit the field's) and written into its row of u when
+        # the cell is first compacted; `flat` marks the cells whose row is not written
+        self.uval = np.zeros(ncells)
+        self.flat = np.ones(ncells, dtype=bool)
         self.lam = np.zeros_like(self.u)
         self.t_ignition = np.full(ncells, np.nan)
         self.h_chem = np.full(ncells, np.nan)
@@ -107,26 +117,45 @@ class CellHotspots:
         self.acc_c += dEc / Cv
         self.acc_p += dTb - dEc / Cv
         self.acc_t += dt
-        sh3 = self.heated_fraction(rhos, self.E_c + 0.5 * (self.acc_c * Cv))
-        uniform = (self.E_c == 0.0) & (self.acc_c == 0.0)
-        if uniform.any():
-            self.u[uniform] += self.acc_p[uniform, None]
-            self.acc_p[uniform] = 0.0
-            self.acc_t[uniform] = 0.0
-        rise = self.acc_c / sh3
-        tau = self.acc_t * self.tau_scale
-        due = ~uniform & (force | (rise > self.dT_step)
-                          | (tau > self.dtau_step * sh3 ** (2.0 / 3.0)))
-        if due.any():
-            self._step(np.nonzero(due)[0], sh3, t_now)
+        # "never compacted": no compaction energy above E_FLOOR has reached the cell (a
+        # floor, not an exact zero, so that round-off dissipation in a bed at rest,
+        # ~1e-13 J/kg, does not start a cell's hot-spot sub-cycling early)
+        uniform = (self.E_c == 0.0) & (np.abs(self.acc_c) * Cv <= E_FLOOR)
+        flat = uniform & self.flat
+        if flat.any():
+            self.uval[flat] += self.acc_p[flat]
+        rows = uniform & ~self.flat         # (a compacted cell whose E_c came back to 0)
+        if rows.any():
+            self.u[rows] += self.acc_p[rows, None]
+        self.acc_p[uniform] = 0.0
+        self.acc_t[uniform] = 0.0
+        leaving = self.flat & ~uniform
+        if leaving.any():
+            self.u[leaving] = self.uval[leaving, None]
+            self.flat[leaving] = False
+        nu = np.nonzero(~uniform)[0]
+        if nu.size:
+            sh3 = self.heated_fraction(rhos[nu], self.E_c[nu] + 0.5 * (self.acc_c[nu] * Cv))
+            rise = self.acc_c[nu] / sh3
+            tau = self.acc_t[nu] * self.tau_scale
+            due = force | (rise > self.dT_step) | (tau > self.dtau_step * sh3 ** (2.0 / 3.0))
+            if due.any():
+                self._step(nu[due], sh3[due], t_now)
         if force:
-            T = self.law.temperature(self.u)
-            self.T_max = T.max(axis=1)
+            T = self.law.temperature(self.u).max(axis=1)
+            self.T_max = np.where(self.flat, self.law.temperature(self.uval), T)
             self.T_peak = np.maximum(self.T_peak, self.T_max)
 
+    def fields(self) -> np.ndarray:
+        """The enthalpy fields of all cells, (ncells, nodes) [K] (uniform rows written)."""
+        u = self.u.copy()
+        u[self.flat] = self.uval[self.flat, None]
+        return u
+
     def _step(self, idx: np.ndarray, sh3: np.ndarray, t_now: float = 0.0) -> None:
+        """One grain step of the cells ``idx`` (heated fractions ``sh3``, theirs)."""
         Cv = self.s.Cv
-        prof = self.model.deposit_profile(np.cbrt(sh3[idx]))
+        prof = self.model.deposit_profile(np.cbrt(sh3))
         src = self.acc_c[idx, None] * prof + self.acc_p[idx, None]
         u = self.u[idx] + 0.5 * src
         dtau = self.acc_t[idx] * self.tau_scale
@@ -169,7 +198,7 @@ class CellHotspots:
         """Largest relative difference, over the cells, between the sphere-averaged grain
         enthalpy and the bulk thermal energy (both in kelvin units) [-]."""
         eb = T_bulk - self.s.Ts0
-        eg = self.model.energy(self.u) + self.acc_c + self.acc_p
+        eg = self.model.energy(self.fields()) + self.acc_c + self.acc_p
         if self.reacting:
             eg = eg - self.rx.q * self.model.energy(self.lam)
         scale = max(float(np.max(np.abs(eb))), 1e-300)
