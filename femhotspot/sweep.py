@@ -182,20 +182,23 @@ def make_cases(axes: Mapping[str, Sequence[Any]], base: RunConfig | None = None,
     return cases
 
 
-def _run_case(config_dict: dict, pack: bool = False) -> dict:
+def _run_case(config_dict: dict, pack: bool = False, threads: int | None = None) -> dict:
     """Worker: solve one case; returns a record (never raises for bad cases).
 
-    With ``pack`` the record carries the whole result as ``.npz`` bytes.
+    With ``pack`` the record carries the whole result as ``.npz`` bytes; ``threads``
+    caps the compiled kernels' threads (1 in pool and Dask workers, see
+    :func:`femhotspot._jit.numba_threads`).
     """
     import warnings
 
+    from ._jit import numba_threads
     from .solve import solve
     from .transient import solve_piston_config
 
     t0 = time.perf_counter()
     cfg = RunConfig.from_dict(config_dict)
     try:
-        with warnings.catch_warnings(record=True) as caught:
+        with warnings.catch_warnings(record=True) as caught, numba_threads(threads):
             warnings.simplefilter("always")
             res = solve_piston_config(cfg) if cfg.piston.transient else solve(cfg)
         rec = {"status": "ok", "summary": res.summary(),
@@ -473,7 +476,7 @@ def _run_all(result, todo, root, executor, write_case, keep_results, progress,
                 if bar:
                     bar.update()
         else:
-            futures = {ex.submit(_run_case, c.config.to_dict(), pack): c for c in todo}
+            futures = {ex.submit(_run_case, c.config.to_dict(), pack, 1): c for c in todo}
             pending = set(futures)
             while pending:
                 done, pending = cf.wait(pending, timeout=stall_timeout,

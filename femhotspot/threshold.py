@@ -141,7 +141,7 @@ def ignition_threshold(base: RunConfig, up_lo: float | None = None, up_hi: float
         if ex is None:
             recs = [_run_case(c) for c in cfgs]
         else:
-            futs = [ex.submit(_run_case, c) for c in cfgs]
+            futs = [ex.submit(_run_case, c, False, 1) for c in cfgs]
             recs = []
             for f in futs:
                 try:

@@ -36,6 +36,12 @@ elastically, but not below phit: ``phi >= phit`` is kept as a bound of the impli
 relaxation (the model has no grain separation; an unloaded bed keeps its no-load
 fraction and the solid carries any tension).
 
+Backends: the step runs compiled (:mod:`._kernel`, numba, when installed; the Hayes
+solid) or on whole arrays (``backend="numpy"``), the same operations in the same order
+on the same formulas, so the two agree to round-off (tests/test_kernel.py).  The
+compiled step computes only the cells the disturbance has reached (a step carries it
+one node further); the cells beyond stay exactly at rest.
+
 Boundaries: the piston on the left (prescribed velocity history); on the right a rigid
 wall (``"wall"``) or a free surface (``"free"``); ``"open"`` (default) is a wall far
 enough away that nothing reaches it, which the result checks (``reached_right``).
@@ -454,6 +460,160 @@ class _Bed:
         return phi, phit
 
 
+class _NumpyStepper:
+    """One step of the scheme (module docstring) on whole arrays: the reference path."""
+
+    def __init__(self, bed: _Bed, strang: bool, relaxation: str, right: str, cfl: float,
+                 grain: bool):
+        self.bed, self.strang, self.relaxation, self.right = bed, strang, relaxation, right
+        self.cfl, self.grain = cfl, grain
+        self.energy = 0.0
+        self.cell_steps = 0
+
+    def cfl_dt(self) -> float:
+        """The CFL time step [s] of the current state (kept for :meth:`step`)."""
+        bed = self.bed
+        rhos, es, Ps, T, P = bed.thermo(bed.v, bed.e, bed.phi, bed.phit)
+        du = np.diff(bed.u)
+        q = bed.viscosity(bed.v, du, rhos, T)
+        cs = bed.s.sound_speed(rhos, np.maximum(T, 1.0))
+        dx = np.diff(bed.x)
+        self._start = P, q, du
+        return self.cfl * float(np.min(dx / (cs + 4.0 * bed.q_quad
+                                             * np.abs(np.minimum(du, 0.0)) + 1e-30)))
+
+    def step(self, dt: float, pending: float, relax_after: bool, u_piston: float):
+        """Advance by dt; returns (piston work [J/m2], dEc [J/kg], rhos, T_bulk) with the
+        last three per cell after the step (None without grains)."""
+        bed, strang = self.bed, self.strang
+        P, q, du = self._start
+        dEc = 0.0       # compaction dissipation of this step [J/kg], for the grains
+        if strang:
+            # Strang: relax dt/2, hydro dt, relax dt/2; the second half of the last step
+            # and the first half of this one are one relaxation (as in FSAL schemes),
+            # so a step costs one relaxation; the halves are kept apart at snapshots
+            phi_a, phit_a = bed.phi, bed.phit
+            bed.phi, bed.phit = bed.relax(pending + 0.5 * dt, bed.v, bed.e, bed.phi,
+                                          bed.phit)
+            if self.grain:
+                dEc = bed.dissipation(bed.v, bed.e, phi_a, phit_a, bed.phi, bed.phit)
+            rhos, es, Ps, T, P = bed.thermo(bed.v, bed.e, bed.phi, bed.phit)
+            q = bed.viscosity(bed.v, du, rhos, T)
+        # predictor: the half-step pressure
+        xh = bed.x + 0.5 * dt * bed.u
+        vh = np.diff(xh) / bed.dm
+        eh = bed.e - (P + q) * (vh - bed.v)
+        rh, _, _, Th, Ph = bed.thermo(vh, eh, bed.phi, bed.phit)
+        qh = bed.viscosity(vh, du, rh, Th)
+        Pi = Ph + qh
+        # corrector: forces and work with the same Pi
+        u_new = bed.u.copy()
+        F = np.zeros_like(bed.u)
+        F[1:-1] = Pi[:-1] - Pi[1:]
+        if self.right == "free":
+            F[-1] = Pi[-1]      # the free surface does no work (P = 0 outside)
+        u_new[1:] = bed.u[1:] + dt * F[1:] / bed.mnode[1:]
+        if self.right in ("open", "wall"):
+            u_new[-1] = 0.0
+        u_new[0] = u_piston
+        ubar = 0.5 * (bed.u + u_new)
+        x_new = bed.x + dt * ubar
+        v_new = np.diff(x_new) / bed.dm
+        e_new = bed.e - dt * Pi * np.diff(ubar) / bed.dm
+        if np.any(v_new <= 0.0):
+            raise NumericalError("a cell inverted: lower cfl or refine")
+        work = dt * Pi[0] * ubar[0] + 0.5 * bed.mnode[0] * (u_new[0] ** 2 - bed.u[0] ** 2)
+        bed.x, bed.u, bed.v, bed.e = x_new, u_new, v_new, e_new
+        if relax_after:
+            phi_a, phit_a = bed.phi, bed.phit
+            bed.phi, bed.phit = bed.relax(0.5 * dt if strang else dt, bed.v, bed.e,
+                                          bed.phi, bed.phit, self.relaxation)
+            if self.grain:
+                dEc = dEc + bed.dissipation(bed.v, bed.e, phi_a, phit_a, bed.phi, bed.phit)
+        self.energy = float(bed.dm @ bed.e + 0.5 * bed.mnode @ (bed.u ** 2))
+        self.cell_steps += bed.v.size
+        if not self.grain:
+            return work, None, None, None
+        rb, _, _, Tb, _ = bed.thermo(bed.v, bed.e, bed.phi, bed.phit)
+        return work, dEc, rb, Tb
+
+
+class _JitStepper:
+    """The same step compiled (:mod:`._kernel`, numba), in place on the bed's arrays."""
+
+    def __init__(self, bed: _Bed, strang: bool, relaxation: str, right: str, cfl: float,
+                 grain: bool):
+        from . import _kernel
+
+        self.k, self.bed, self.strang, self.cfl, self.grain = _kernel, bed, strang, cfl, grain
+        c = bed.c
+        self.eos = bed.s.kernel_params()
+        self.cmp = (float(c.sigma0), float(c.kap), float(bed.kap_cap), float(c.muc),
+                    float(c.fp), float(c.cf), math.log(c.kap))
+        self.visc = (float(bed.q_quad), float(bed.q_lin), 1.0 if bed.q_limiter else 0.0)
+        self.right = {"open": 0, "wall": 1, "free": 2}[right]
+        self.trap_after = relaxation == "trapezoid"
+        n = bed.v.size
+        for name in ("x", "u", "v", "e", "phi", "phit"):
+            setattr(bed, name, np.ascontiguousarray(getattr(bed, name), dtype=float).copy())
+        self.du, self.lim = np.empty(n), np.empty(n)
+        self.Pq, self.Pi = np.empty(n), np.empty(n)
+        self.ubar = np.empty(n + 1)
+        self.dEc, self.rb, self.Tb = np.zeros(n), np.empty(n), np.empty(n)
+        self.flag = np.zeros(n, dtype=np.int64)
+        self.energy = 0.0
+        # a free surface is pushed by the (round-off) pressure of the bed at rest, so
+        # with it every cell moves from the start; else only the moving cells compute
+        self.act = np.array([n if right == "free" else 0], dtype=np.int64)
+        self.cell_steps = 0         # cells computed, summed over the steps
+        self.Prest, self.rest_cfl = np.empty(n), np.empty(n + 1)
+        _kernel.rest_state(self.eos, self.cmp, bed.x, bed.v, bed.e, bed.phi, bed.phit,
+                           self.Prest, self.rest_cfl, self.rb, self.Tb)
+
+    def cfl_dt(self) -> float:
+        b = self.bed
+        return self.cfl * self.k.cfl_dt(self.eos, self.cmp, self.visc, self.act, b.x, b.u,
+                                        b.v, b.e, b.phi, b.phit, self.du, self.lim,
+                                        self.Pq, self.rest_cfl)
+
+    def step(self, dt: float, pending: float, relax_after: bool, u_piston: float):
+        b, k = self.bed, self.k
+        code, work, self.energy = k.step(
+            self.eos, self.cmp, self.visc, float(b.mut), float(dt), float(pending),
+            self.strang, bool(relax_after), self.trap_after, float(u_piston), self.right,
+            self.grain, self.act, b.x, b.u, b.v, b.e, b.phi, b.phit, b.dm, b.mnode, self.du,
+            self.lim, self.Pq, self.Pi, self.ubar, self.dEc, self.rb, self.Tb, self.flag,
+            self.Prest)
+        if code == k.NO_CONVERGENCE:
+            raise NumericalError("the compaction relaxation did not converge in 60 Newton "
+                                 "iterations (a time step far above the relaxation time "
+                                 "of a cell near the elastic limit?)")
+        if code == k.INVERTED:
+            raise NumericalError("a cell inverted: lower cfl or refine")
+        self.cell_steps += int(self.act[0])
+        if not self.grain:
+            return work, None, None, None
+        return work, self.dEc.copy(), self.rb.copy(), self.Tb.copy()
+
+
+def _use_kernel(backend: str, material: Material) -> bool:
+    """Whether the compiled step runs: ``backend`` "auto", "numba" or "numpy"."""
+    from .._jit import HAVE_NUMBA, numba_status
+
+    if backend not in ("auto", "numba", "numpy"):
+        raise InputError(f"backend = {backend!r}; use 'auto' (numba when installed), "
+                         "'numba' or 'numpy'")
+    supported = hasattr(material.solid, "kernel_params")
+    if backend == "numba":
+        if not HAVE_NUMBA:
+            raise InputError(f"backend = 'numba' but {numba_status()}; install it with "
+                             "pip install 'femhotspot[fast]' or use backend='auto'")
+        if not supported:
+            raise InputError(f"backend = 'numba' supports the Hayes solid only, not "
+                             f"{type(material.solid).__name__}; use backend='auto'")
+    return backend != "numpy" and HAVE_NUMBA and supported
+
+
 def solve_piston(up: Any, t_end: float, phi0: float = 0.81, material: Material | str = HMX,
                  omega: float = 1e4, omega_speed: float | None = None,
                  mut: float | None = None, length: float | None = None,
@@ -462,7 +622,8 @@ def solve_piston(up: Any, t_end: float, phi0: float = 0.81, material: Material |
                  q_limiter: bool = True, relaxation: str = "trapezoid",
                  grain: str | None = None, element: str = "P1", nr: int = 50,
                  melting: bool = True, grain_dT: float = 5.0, grain_dtau: float = 0.1,
-                 kinetics: Any = None, progress: bool = False) -> PistonResult:
+                 kinetics: Any = None, progress: bool = False,
+                 backend: str = "auto") -> PistonResult:
     """Drive a granular bed with a piston and follow the compaction in time (bulk only).
 
     Parameters
@@ -519,6 +680,12 @@ def solve_piston(up: Any, t_end: float, phi0: float = 0.81, material: Material |
         (``PistonResult.t_ignition``, ``summary()["ignited"]``).
     progress : bool
         A tqdm bar over time.
+    backend : {"auto", "numba", "numpy"}
+        The bulk step: ``"numba"`` compiles it (:mod:`._kernel`; Hayes solid; install
+        ``femhotspot[fast]``), ``"numpy"`` runs it on whole arrays; ``"auto"`` (default)
+        takes numba when it is installed and supports the solid.  The two agree to
+        round-off (tests); numba is ~10x faster at thousands of cells.  The grains are
+        the same batched models either way.
 
     Returns
     -------
@@ -580,6 +747,7 @@ def solve_piston(up: Any, t_end: float, phi0: float = 0.81, material: Material |
         raise InputError(f"relaxation = {relaxation!r}; use 'trapezoid' (second order, "
                          "the default) or 'euler' (first order)")
     strang = relaxation == "trapezoid"
+    use_jit = _use_kernel(backend, material)
     bed = _Bed(material, phi0, ncells, length, mut, q_quad, q_lin, q_limiter)
     hs = None
     if grain is not None:
@@ -631,76 +799,28 @@ def solve_piston(up: Any, t_end: float, phi0: float = 0.81, material: Material |
     k_out = 1
     max_steps = 50_000_000 // max(1, ncells // 100)
     pending = 0.0       # relaxation time [s] owed to the bed (merged Strang halves)
+    stepper = (_JitStepper if use_jit else _NumpyStepper)(bed, strang, relaxation, right,
+                                                          cfl, hs is not None)
     while k_out < snapshots:
-        rhos, es, Ps, T, P = bed.thermo(bed.v, bed.e, bed.phi, bed.phit)
-        du = np.diff(bed.u)
-        q = bed.viscosity(bed.v, du, rhos, T)
-        cs = bed.s.sound_speed(rhos, np.maximum(T, 1.0))
-        dx = np.diff(bed.x)
-        dt = cfl * float(np.min(dx / (cs + 4.0 * q_quad * np.abs(np.minimum(du, 0.0))
-                                      + 1e-30)))
-        dt = min(dt, out_t[k_out] - t)
+        dt = min(stepper.cfl_dt(), out_t[k_out] - t)
         if not (dt > 0.0 and math.isfinite(dt)):
             raise NumericalError(f"the time step collapsed at t = {t:.6g} s (step {steps})")
-        dEc = 0.0       # compaction dissipation of this step [J/kg], for the grains
-        if strang:
-            # Strang: relax dt/2, hydro dt, relax dt/2; the second half of the last step
-            # and the first half of this one are one relaxation (as in FSAL schemes),
-            # so a step costs one relaxation; the halves are kept apart at snapshots
-            phi_a, phit_a = bed.phi, bed.phit
-            bed.phi, bed.phit = bed.relax(pending + 0.5 * dt, bed.v, bed.e, bed.phi,
-                                          bed.phit)
-            if hs is not None:
-                dEc = bed.dissipation(bed.v, bed.e, phi_a, phit_a, bed.phi, bed.phit)
-            rhos, es, Ps, T, P = bed.thermo(bed.v, bed.e, bed.phi, bed.phit)
-            q = bed.viscosity(bed.v, du, rhos, T)
-        # predictor: the half-step pressure
-        xh = bed.x + 0.5 * dt * bed.u
-        vh = np.diff(xh) / bed.dm
-        eh = bed.e - (P + q) * (vh - bed.v)
-        rh, _, _, Th, Ph = bed.thermo(vh, eh, bed.phi, bed.phit)
-        qh = bed.viscosity(vh, du, rh, Th)
-        Pi = Ph + qh
-        # corrector: forces and work with the same Pi
-        u_new = bed.u.copy()
-        F = np.zeros_like(bed.u)
-        F[1:-1] = Pi[:-1] - Pi[1:]
-        if right == "free":
-            F[-1] = Pi[-1]
-        u_new[1:] = bed.u[1:] + dt * F[1:] / bed.mnode[1:]
-        if right in ("open", "wall"):
-            u_new[-1] = 0.0
-        u_new[0] = history(t + dt)
-        ubar = 0.5 * (bed.u + u_new)
-        x_new = bed.x + dt * ubar
-        v_new = np.diff(x_new) / bed.dm
-        e_new = bed.e - dt * Pi * np.diff(ubar) / bed.dm
-        if np.any(v_new <= 0.0):
-            raise NumericalError(f"a cell inverted at t = {t:.6g} s (step {steps}): lower "
-                                 "cfl or refine")
-        work += dt * Pi[0] * ubar[0] + 0.5 * bed.mnode[0] * (u_new[0] ** 2 - bed.u[0] ** 2)
-        if right == "free":
-            pass  # the free surface does no work (P = 0 outside)
-        bed.x, bed.u, bed.v, bed.e = x_new, u_new, v_new, e_new
+        due = t + dt >= out_t[k_out] * (1 - 1e-14)
+        relax_after = not strang or due
+        try:
+            dwork, dEc, rb, Tb = stepper.step(dt, pending, relax_after, history(t + dt))
+        except NumericalError as exc:
+            raise NumericalError(f"{exc} (at t = {t:.6g} s, step {steps})") from None
+        work += dwork
+        pending = 0.0 if relax_after else 0.5 * dt
         t += dt
         steps += 1
-        due = t >= out_t[k_out] * (1 - 1e-14)
-        if not strang or due:
-            phi_a, phit_a = bed.phi, bed.phit
-            bed.phi, bed.phit = bed.relax(0.5 * dt if strang else dt, bed.v, bed.e,
-                                          bed.phi, bed.phit, relaxation)
-            pending = 0.0
-            if hs is not None:
-                dEc = dEc + bed.dissipation(bed.v, bed.e, phi_a, phit_a, bed.phi, bed.phit)
-        else:
-            pending = 0.5 * dt
         if hs is not None:
-            rb, _, _, Tb, _ = bed.thermo(bed.v, bed.e, bed.phi, bed.phit)
             hs.add(dt, dEc, Tb - T_prev, rb, force=due, t_now=t)
             T_prev = Tb
         if bar is not None:
             bar.update(round(t * 1e9) - bar.n)
-        E = float(bed.dm @ bed.e + 0.5 * bed.mnode @ (bed.u ** 2))
+        E = stepper.energy
         scale = abs(work) + abs(E0)
         if scale > 0.0:
             err = max(err, abs(E - E0 - work) / scale)
@@ -735,6 +855,8 @@ def solve_piston(up: Any, t_end: float, phi0: float = 0.81, material: Material |
                         reached_right=reached, phi0=phi0,
                         info={"work": work, "length": length, "L": L, "D_ref": D_ref,
                               "relaxation": relaxation, "q_limiter": bool(q_limiter),
+                              "backend": "numba" if use_jit else "numpy",
+                              "cell_steps": stepper.cell_steps,
                               "u_far": u_far, "phi_far": phi_far,
                               "phi_yield": _phi_yield(phi0, material),
                               **info_extra},

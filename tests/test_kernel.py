@@ -1,0 +1,146 @@
+"""The compiled bulk step (numba) against the numpy step of the same scheme.
+
+The two run the same operations in the same order on the same jitable formulas, so
+they differ by round-off only: a last-bit difference in a logarithm or a power (numpy's
+and LLVM's libm differ), amplified by the stiff solid at shocks and reflections.  How
+much a case amplifies round-off is a property of the case, so the tests measure it:
+the numpy step is rerun with the piston speed changed in its last bit (a relative
+2e-16), and the two backends must differ by no more than 10 times that (plus 1e-12 of
+the field's range).  Seen: the backends differ like the last-bit rerun, 1e-15 to 3e-9
+of the range (the wall reflection amplifies most).  The cells the disturbance has not
+reached are held at rest exactly in the compiled step (the numpy step carries their
+round-off pressures, ~1e-3 Pa), which is within the 1e-12 floor.
+"""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from femhotspot import HMX, InputError, MieGruneisenEOS, NumericalError
+from femhotspot.transient import piston_history, ramp, solve_piston, stop_at
+
+numba = pytest.importorskip("numba")
+
+
+def _both(up, **kw):
+    """(numpy, numba, numpy with the piston speed changed in its last bit)."""
+    a = solve_piston(up, **kw, backend="numpy")
+    b = solve_piston(up, **kw, backend="numba")
+    h = piston_history(up)
+    c = solve_piston(lambda t: h(t) * (1.0 + 2.0 ** -52), **kw, backend="numpy")
+    assert a.info["backend"] == "numpy" and b.info["backend"] == "numba"
+    return a, b, c
+
+
+def _agree(a, b, c, name):
+    A, B, C = (getattr(r, name) for r in (a, b, c))
+    scale = float(np.max(np.abs(A)))
+    diff, ulp = float(np.max(np.abs(A - B))), float(np.max(np.abs(A - C)))
+    assert diff <= 10.0 * ulp + 1e-12 * scale, (name, diff / scale, ulp / scale)
+
+
+@pytest.mark.parametrize("kw", [
+    dict(up=500.0, t_end=0.3e-6, length=1.0e-3),                          # default scheme
+    dict(up=500.0, t_end=0.3e-6, length=1.0e-3, relaxation="euler", q_limiter=False),
+    dict(up=1052.7, t_end=0.2e-6, length=0.8e-3),                         # solid shock
+    dict(up=ramp(300.0, 0.1e-6, smooth=True), t_end=0.3e-6, length=1.0e-3, mut=1e-9),
+    dict(up=stop_at(300.0, 0.1e-6), t_end=0.3e-6, length=1.0e-3, mut=1e-9),  # unloads
+    dict(up=500.0, t_end=0.5e-6, length=0.4e-3, right="wall"),            # reflects
+    dict(up=500.0, t_end=0.5e-6, length=0.4e-3, right="free"),            # releases
+], ids=["trapezoid", "euler", "shock", "ramp", "stop", "wall", "free"])
+def test_kernel_matches_numpy(kw):
+    kw = dict(kw)
+    up = kw.pop("up")
+    a, b, c = _both(up, **kw, snapshots=4)
+    assert a.steps == b.steps
+    for name in ("x", "u", "phi", "phit", "Ps", "T_bulk"):
+        _agree(a, b, c, name)
+    assert a.energy_error < 1e-12 and b.energy_error < 1e-12
+    assert b.mass_error == a.mass_error == 0.0
+
+
+def test_kernel_matches_numpy_with_grains():
+    a, b, c = _both(500.0, t_end=0.3e-6, length=1.0e-3, snapshots=4, grain="fem", nr=20)
+    assert a.info["grain_steps"] == b.info["grain_steps"]
+    for name in ("T_peak_history", "T_grain_max", "T_bulk"):
+        _agree(a, b, c, name)
+    assert b.info["grain_ledger_error"] < 1e-12
+
+
+def test_cells_ahead_of_the_disturbance_stay_exactly_at_rest():
+    # the disturbance moves at most one node per step: with fewer steps than cells
+    # the far cells were never computed, and they hold the ambient state exactly
+    r = solve_piston(500.0, t_end=0.05e-6, length=2.0e-3, snapshots=2, backend="numba")
+    n = r.summary()["ncells"]
+    assert r.steps < n
+    assert r.info["cell_steps"] < n * r.steps
+    far = slice(r.steps + 2, n)
+    assert np.all(r.u[-1][far] == 0.0)
+    assert np.all(r.phi[-1][far] == r.phi0)
+    assert np.all(r.Ps[-1][far] == r.Ps[-1][-1])
+    # a free surface feels the round-off pressure of the bed at rest: all cells run
+    f = solve_piston(500.0, t_end=0.05e-6, length=2.0e-3, snapshots=2, backend="numba",
+                     right="free")
+    assert f.info["cell_steps"] == n * f.steps
+
+
+def test_backend_choices_are_checked():
+    with pytest.raises(InputError, match="backend"):
+        solve_piston(500.0, t_end=1e-8, length=1e-3, backend="fortran")
+    mg = HMX.replace(solid=MieGruneisenEOS(rhos0=1900.0, c0=2740.0, s=2.6, Gamma0=1.1,
+                                           Cv=1500.0, Ts0=300.0))
+    with pytest.raises(InputError, match="Hayes"):
+        solve_piston(500.0, t_end=1e-8, length=1e-3, material=mg, backend="numba")
+    # auto falls back to the numpy step for a solid the kernel does not take
+    r = solve_piston(500.0, t_end=1e-8, length=1e-3, material=mg, snapshots=2)
+    assert r.info["backend"] == "numpy"
+
+
+@pytest.mark.parametrize("cfl", [3.0, 30.0])
+def test_a_step_too_large_fails_alike_and_says_where(cfl):
+    # far above the CFL limit a step fails in its relaxation or inverts a cell; both
+    # steps must fail the same way, with the time and step where it happened
+    msgs = []
+    for backend in ("numpy", "numba"):
+        with pytest.raises(NumericalError, match=r"at t = .* s, step \d+") as exc:
+            solve_piston(1052.7, t_end=0.05e-6, length=0.4e-3, cfl=cfl, backend=backend)
+        msgs.append(str(exc.value))
+    assert msgs[0] == msgs[1]
+
+
+def test_without_numba_the_numpy_step_runs_and_numba_is_refused_clearly():
+    code = (
+        "from femhotspot import solve_piston, InputError\n"
+        "from femhotspot._jit import HAVE_NUMBA\n"
+        "assert not HAVE_NUMBA\n"
+        "r = solve_piston(500.0, t_end=1e-8, length=1e-3, snapshots=2)\n"
+        "assert r.info['backend'] == 'numpy'\n"
+        "try:\n"
+        "    solve_piston(500.0, t_end=1e-8, length=1e-3, backend='numba')\n"
+        "except InputError as e:\n"
+        "    assert 'femhotspot[fast]' in str(e), e\n"
+        "else:\n"
+        "    raise SystemExit('no error')\n")
+    env = dict(os.environ, FEMHOTSPOT_NUMBA="0")
+    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True,
+                         text=True, timeout=120)
+    assert out.returncode == 0, out.stderr
+
+
+def test_results_do_not_depend_on_the_number_of_threads():
+    from femhotspot._jit import numba_threads
+
+    kw = dict(t_end=0.2e-6, length=1.0e-3, snapshots=3, grain="fem", nr=10,
+              backend="numba")
+    many = solve_piston(500.0, **kw)
+    with numba_threads(1):
+        assert numba.get_num_threads() == 1
+        one = solve_piston(500.0, **kw)
+    for name in ("x", "u", "phi", "phit", "Ps", "T_bulk", "T_peak_history"):
+        assert np.array_equal(getattr(one, name), getattr(many, name)), name
+    assert one.energy_error == many.energy_error
