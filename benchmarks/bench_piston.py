@@ -7,7 +7,10 @@ hot spot in every cell, and batched grain solves against a per-cell Python loop.
 Targets (issue 11): bulk >= 1e7 cell-steps/s; the full case (200 m/s into 20 mm at the
 resolution of the steady-limit test, 10 cells per compaction length) with FE P1 nr = 50
 hot spots in every cell under 30 s and 2 GiB.  A benchmark, not a test: it prints, it
-asserts nothing.  Memory is the peak resident set of this process [MB].
+asserts nothing.  Memory is the peak resident set of this process [MB].  The bulk runs
+on the backend ``solve_piston`` picks (numba when installed: ``pip install
+'femhotspot[fast]'``; ``FEMHOTSPOT_NUMBA=0`` for the numpy step); compilation is timed
+apart, in a warm-up.  "computed" counts the cells the disturbance had reached.
 """
 
 from __future__ import annotations
@@ -19,6 +22,7 @@ import time
 import numpy as np
 
 from femhotspot import HMX
+from femhotspot._jit import numba_status
 from femhotspot.grain import build
 from femhotspot.grain.enthalpy import Enthalpy
 from femhotspot.transient import solve_piston
@@ -60,13 +64,21 @@ def main() -> None:
     else:
         case = dict(up=500.0, t_end=1.2e-6, length=3.2e-3, snapshots=20)
     t0 = time.perf_counter()
+    for grain in (None, "fem"):     # numba compiles (or loads its cache) on first use
+        solve_piston(up=case["up"], t_end=2e-8, length=1e-3, snapshots=2, grain=grain)
+    print(f"warm-up (compilation or cache load): {time.perf_counter() - t0:.1f} s")
+    t0 = time.perf_counter()
     r = solve_piston(**case)
     bulk = time.perf_counter() - t0
     s = r.summary()
     rate = s["ncells"] * s["steps"] / bulk
+    computed = r.info["cell_steps"] / bulk
+    print(f"{numba_status()}; bulk backend {r.info['backend']}")
     print(f"bulk: up = {case['up']:g} m/s, bed {case['length'] * 1e3:g} mm: {s['ncells']} "
           f"cells, {s['steps']} steps, {bulk:.2f} s, {rate:.3g} cell-steps/s (target 1e7: "
           f"{'met' if rate >= 1e7 else 'MISSED'}); wave speed {s['wave_speed']:.2f} m/s")
+    print(f"  of which computed (cells the disturbance has reached): "
+          f"{r.info['cell_steps'] / (s['ncells'] * s['steps']):.0%}, {computed:.3g} per s")
     t0 = time.perf_counter()
     rg = solve_piston(**case, grain="fem", element="P1", nr=50)
     full = time.perf_counter() - t0
