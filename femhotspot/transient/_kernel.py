@@ -166,6 +166,20 @@ def _dissipation(eos, cmp, v, e, pa, pta, pb, ptb):
 
 
 @njit(parallel=True)
+def _relax_all(eos, cmp, dt, mut, E, trap, m, v, e, phi, phit, grain, dEc, flag):
+    """Relax cells 0..m-1 in place (E = exp(-dt/mut)); add each cell's dissipation to
+    dEc when ``grain``; a cell whose Newton iteration did not converge sets flag."""
+    for i in prange(m):
+        p, pt, ok = _relax_cell(eos, cmp, dt, mut, E, trap, v[i], e[i], phi[i], phit[i])
+        if not ok:
+            flag[i] = NO_CONVERGENCE
+        if grain:
+            dEc[i] += _dissipation(eos, cmp, v[i], e[i], phi[i], phit[i], p, pt)
+        phi[i] = p
+        phit[i] = pt
+
+
+@njit(parallel=True)
 def rest_state(eos, cmp, x, v, e, phi, phit, Prest, rest_cfl, rb, Tb):
     """The bed at rest before the first step: each cell's pressure (Prest), its CFL bound
     as the minimum over it and all cells after it (rest_cfl, n + 1 entries), and rhos,
@@ -251,15 +265,8 @@ def step(eos, cmp, visc, mut, dt, pending, strang, relax_after, trap_after, u_pi
         dEc[:] = 0.0
     E1 = math.exp(-(pending + 0.5 * dt) / mut) if mut > 0 else 0.0
     if strang:
-        for i in prange(m):
-            p, pt, ok = _relax_cell(eos, cmp, pending + 0.5 * dt, mut, E1, True, v[i], e[i],
-                                    phi[i], phit[i])
-            if not ok:
-                flag[i] = NO_CONVERGENCE
-            if grain:
-                dEc[i] += _dissipation(eos, cmp, v[i], e[i], phi[i], phit[i], p, pt)
-            phi[i] = p
-            phit[i] = pt
+        _relax_all(eos, cmp, pending + 0.5 * dt, mut, E1, True, m, v, e, phi, phit, grain,
+                   dEc, flag)
         for i in prange(m):
             rhos, Ps, T, dpc = _thermo(eos, cmp, v[i], e[i], phi[i], phit[i])
             Pq[i] = phi[i] * Ps + _q(eos, visc, v[i], du[i], lim[i], rhos, T, dpc)
@@ -310,15 +317,7 @@ def step(eos, cmp, visc, mut, dt, pending, strang, relax_after, trap_after, u_pi
     if bad:
         return INVERTED, 0.0, 0.0
     if relax_after:
-        for i in prange(mm):
-            p, pt, ok = _relax_cell(eos, cmp, dt2, mut, E2, trap_after, v[i], e[i], phi[i],
-                                    phit[i])
-            if not ok:
-                flag[i] = NO_CONVERGENCE
-            if grain:
-                dEc[i] += _dissipation(eos, cmp, v[i], e[i], phi[i], phit[i], p, pt)
-            phi[i] = p
-            phit[i] = pt
+        _relax_all(eos, cmp, dt2, mut, E2, trap_after, mm, v, e, phi, phit, grain, dEc, flag)
         if flag[:mm].max() != OK:
             return NO_CONVERGENCE, 0.0, 0.0
     if grain:
