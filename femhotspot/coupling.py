@@ -144,7 +144,8 @@ def march_grid(sol: BulkSolution, hs: HotspotNumerics, tau_scale: float,
 
 
 def march(sol: BulkSolution, hs: HotspotNumerics, progress: bool = False,
-          model: RadialModel | None = None, stacklevel: int = 2) -> GrainMarch:
+          model: RadialModel | None = None, stacklevel: int = 2,
+          backend: str = "auto") -> GrainMarch:
     """March the grain model along the bulk wave.
 
     Parameters
@@ -159,6 +160,11 @@ def march(sol: BulkSolution, hs: HotspotNumerics, progress: bool = False,
         A prebuilt radial discretization (default: built from ``hs``).
     stacklevel : int
         Stack level of the ledger warning (to point at the caller's code).
+    backend : {"auto", "numba", "numpy"}
+        ``"auto"`` runs the inert march of a tridiagonal model (FE P1, finite
+        differences) in the compiled kernel of :mod:`femhotspot.grain._kernel` when numba
+        is installed, and everything else (P2, a reacting grain) with numpy; the two
+        agree to round-off (tests/test_grain_kernel.py).
 
     Returns
     -------
@@ -231,15 +237,30 @@ def march(sol: BulkSolution, hs: HotspotNumerics, progress: bool = False,
     # memory CHUNK x ndofs)
     chunk, chunk_at = None, -CHUNK
     strang = hs.splitting == "strang"
-    steps = range(nsteps)
+    kern = _march_kernel(model, reacting, backend)
+    bar = None
     if progress:
         from tqdm import tqdm
 
         # shown only if the march takes longer than a second
-        steps = tqdm(steps, desc=f"grain {model.name}", unit="step", leave=False, delay=1.0)
+        bar = tqdm(total=nsteps, desc=f"grain {model.name}", unit="step", leave=False,
+                   delay=1.0)
+    best_T = np.array([best[0]])
+    best_u, best_lam, best_k = u.copy(), lam.copy(), 0
+    if kern is not None:
+        # rows of k_stored receive the stored fields the kernel computes
+        slot = np.full(nsteps + 1, -1, np.int64)
+        slot[store_at] = np.arange(store_at.size)
+        k_stored = np.zeros((store_at.size, u.size))
+        k_filled = np.zeros(store_at.size, bool)
+        args = (dEc, dEp, dtau, E_bulk, model.M.ab, model.K.ab, model.weights, strang,
+                hs.scheme == "trbdf2", law.melting, law.Ts0, law.u_melt, law.latent,
+                hs.nonlinear_tol, slot, k_stored, T_max, lam_avg, err, best_T, best_u)
     deadline = time.monotonic() + hs.max_seconds
-    for k in steps:
-        if k % 64 == 0 and time.monotonic() > deadline:
+    nsteps_done = nsteps
+    k = 0
+    while k < nsteps:
+        if (kern is not None or k % 64 == 0) and time.monotonic() > deadline:
             raise NumericalError(
                 f"the grain march stopped at its wall-time budget (hotspot.max_seconds = "
                 f"{hs.max_seconds:g} s) at xi = {xi[k]:.6g} m, step {k} of {nsteps}; raise "
@@ -247,6 +268,19 @@ def march(sol: BulkSolution, hs: HotspotNumerics, progress: bool = False,
         if k >= chunk_at + CHUNK:
             chunk_at = k
             chunk = model.deposit_profile(np.minimum(s_h[k:k + CHUNK], 1.0))
+        if kern is not None:
+            stop = min(chunk_at + CHUNK, nsteps)
+            code, kk, it, bk = kern.march_inert(u, k, stop, chunk, chunk_at, *args)
+            iters += it
+            k_filled |= (store_at > k) & (store_at <= kk)
+            if bk >= 0:
+                best_k = bk
+            if bar is not None:
+                bar.update(kk - k)
+            k = kk
+            if code == kern.OK:
+                continue
+            # a stage that did not converge: the numpy step below retries it
         src = dEc[k] * chunk[k - chunk_at] + dEp[k]
         where = f" at xi = {xi[k + 1]:.6g} m (step {k + 1} of {nsteps})"
         u = u + (0.5 * src if strang else src)
@@ -269,18 +303,31 @@ def march(sol: BulkSolution, hs: HotspotNumerics, progress: bool = False,
         released = chem.q_energy(model, lam, rx) if reacting else 0.0
         err[k + 1] = abs(model.energy(u) - released - eb) / max(abs(eb), 1e-300)
         lam_max[k + 1] = float(lam.max())
-        if tm > best[0]:
-            best = (tm, k + 1, u.copy(), lam.copy())
+        if tm > best_T[0]:
+            best_T[0] = tm
+            best_k = k + 1
+            best_u, best_lam = u.copy(), lam.copy()
+            if kern is not None:
+                args[-1][:] = u
         if k + 1 in store_set:
             stored[k + 1] = u.copy()
             stored_l[k + 1] = lam.copy()
+        if bar is not None:
+            bar.update(1)
+        k += 1
         if chem.ignited:
             # after ignition the inert bulk no longer describes the bed: stop here
-            stored[k + 1], stored_l[k + 1] = u.copy(), lam.copy()
-            nsteps_done = k + 1
+            stored[k], stored_l[k] = u.copy(), lam.copy()
+            nsteps_done = k
             break
-    else:
-        nsteps_done = nsteps
+    if bar is not None:
+        bar.close()
+    if kern is not None:
+        for i, row in zip(store_at, range(store_at.size)):
+            if k_filled[row] and i not in stored:
+                stored[i], stored_l[i] = k_stored[row].copy(), np.zeros_like(u)
+        best_u = args[-1]
+    best = (best_T[0], best_k, best_u, best_lam)
     if not np.all(np.isfinite(u)):
         raise NumericalError("the grain temperature became non-finite during the march")
     stored[best[1]], stored_l[best[1]] = best[2], best[3]
@@ -325,13 +372,35 @@ def march(sol: BulkSolution, hs: HotspotNumerics, progress: bool = False,
             "tau_total": float(dtau.sum()), "grain_seconds": time.perf_counter() - t0,
             "ndofs": int(model.s.size), "mapping": hs.heated_fraction,
             "refinement_met": bool(met), "step_retries": int(model.retries - retries0),
-            "ledger_error_max": errmax, "kinetics": kin.name}
+            "ledger_error_max": errmax, "kinetics": kin.name,
+            "grain_backend": "numpy" if kern is None else "numba"}
     if reacting:
         info.update(chem.summary(lam_max, dwell))
         info.update({"dwell": hs.dwell, "lumped_mass": True})
     if not math.isfinite(errmax):
         raise NumericalError("the energy ledger is not finite")
     return GrainMarch(arrays=arrays, info=info)
+
+
+def _march_kernel(model: RadialModel, reacting: bool, backend: str):
+    """The compiled march module if ``backend`` asks for it and it applies, else None."""
+    from ._jit import HAVE_NUMBA, numba_status
+
+    if backend not in ("auto", "numba", "numpy"):
+        raise InputError(f"backend = {backend!r}; use 'auto', 'numba' or 'numpy'")
+    fits = not reacting and model.M.bw == 1 and model.K.bw == 1
+    if backend == "numpy" or (backend == "auto" and not (fits and HAVE_NUMBA)):
+        return None
+    if not HAVE_NUMBA:
+        raise InputError(f"backend = 'numba' needs numba ({numba_status()}); install it "
+                         "with pip install 'femhotspot[fast]' or use backend = 'auto'")
+    if not fits:
+        raise InputError(f"backend = 'numba' runs only the inert march of a tridiagonal "
+                         f"grain model (FE P1, FD), not {model.name}"
+                         f"{' with chemistry' if reacting else ''}; use backend = 'auto'")
+    from .grain import _kernel
+
+    return _kernel
 
 
 class _ChemLog:

@@ -18,7 +18,9 @@ from femhotspot.config import RunConfig, apply_overrides
 from femhotspot.sweep import sweep
 
 FAST = apply_overrides(RunConfig(), ["hotspot.nr=20"])
-SLOW = ["--set", "hotspot.nr=1500"]          # ~0.7 s a case
+# ~1.6 s of computing a case (P2 runs the numpy march whether numba is installed or
+# not) and ~0.1 s of writing it: the cases still run when the first one is written
+SLOW = ["--set", "hotspot.element=P2", "--set", "hotspot.nr=50", "--set", "hotspot.refine=10"]
 
 
 def start_sweep(folder, *extra, cwd):
