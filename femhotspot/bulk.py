@@ -42,20 +42,32 @@ Choices (and why):
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
-from scipy.integrate import solve_ivp
+from scipy.integrate import BDF, solve_ivp
+from scipy.linalg.lapack import dgetrs as _dgetrs
 from scipy.optimize import brentq
+from scipy.sparse import issparse
 
 from . import compaction as cmp
+from ._jit import jitable
 from .checks import check_omega, check_phi0, check_speed
 from .config import BulkNumerics
 from .endstate import EndState, end_state, single_wave_limit
 from .errors import InputError, IntegrationError
 from .params import HMX, Material
-from .rayleigh import density_rate, density_scalar, energy_line, solve_density
+from .rayleigh import (
+    call_cold,
+    density_newton,
+    density_rate,
+    energy_line,
+    rate_terms,
+    solve_density,
+)
 from .scaling import WaveScales
 
 __all__ = ["BulkSolution", "integrate_bulk", "head_growth_rate", "bulk_fields"]
@@ -64,12 +76,104 @@ __all__ = ["BulkSolution", "integrate_bulk", "head_growth_rate", "bulk_fields"]
 PHI, PHIT, EC, EP, TIME = range(5)
 
 
+class _BDF(BDF):
+    """SciPy's BDF with its LU back-substitution called straight from LAPACK.
+
+    ``scipy.linalg.lu_solve`` checks its arguments on every call (~15 us, a quarter of
+    a step of this 5-component system); the solver's own factors need no checks, and
+    ``dgetrs`` is the routine lu_solve calls, so the steps are the same to the bit.
+    """
+
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, **kwargs)
+        if callable(getattr(self, "solve_lu", None)) and not issparse(self.J):
+            def solve_lu(LU, b):
+                x, info = _dgetrs(LU[0], LU[1], b, overwrite_b=1)
+                return x
+
+            self.solve_lu = solve_lu
+
+
+_METHODS = {"BDF": _BDF, "Radau": "Radau"}
+
+
+_sum = np.add.reduce   # finite iff every entry is (the entries are O(1))
+
+
 class _OutOfBudget(Exception):
     """Raised inside the right-hand side when bulk.max_nfev is exhausted."""
 
 
+@jitable
+def rhs_terms(phi, phit, last, omega, phi_floor, sig, phi0, kap, fp, cf, g0, a3, cold, cp):
+    """The right-hand side (dphi, dphit, dE_c*, dE_p*, dt*)/dxi* at (phi, phit), floats.
+
+    ``last`` holds the previous density root (warm start, updated in place), ``cold``,
+    ``cp`` the solid's cold curve (see :func:`femhotspot.rayleigh.density_newton`); the
+    other arguments are the wave's constants.  One source for the Python right-hand
+    side of :func:`_rhs_factory` and the compiled one of :mod:`femhotspot._bulk_kernel`.
+    """
+    nan = math.nan
+    # A granular bed carries no tension: phie < 0 (reached only by the solver's
+    # finite-difference Jacobian probes at the head) means beta = B = 0.
+    pe = max(phi - phit, 0.0)
+    if not (0.0 < phi < 1.0):
+        return nan, nan, nan, nan, nan
+    pe_c = kap * (1.0 - 1e-6)
+    ext = pe - pe_c
+    if ext > 0.0:
+        # Trial states of the implicit solver beyond the elastic limit: continue
+        # h and B by their Taylor expansion at kap (1 - 1e-6), far beyond any
+        # physical state (beta there exceeds Ps by orders of magnitude).
+        h, Bh, dh = cmp.h_and_B_scalar(pe_c, kap)
+        h, Bh = h + dh * ext, Bh + h * ext + 0.5 * dh * ext * ext
+    else:
+        h, Bh, _ = cmp.h_and_B_scalar(pe, kap)
+    Bs = sig * Bh
+    x = density_newton(phi, Bs, phi0, g0, a3, last[0], cold, cp)
+    if not (x == x) and phi < phi_floor:
+        x = density_newton(phi_floor, Bs, phi0, g0, a3, last[0], cold, cp)
+    if not (x == x):
+        return nan, nan, nan, nan, nan
+    last[0] = x
+    cc = phi0 / phi
+    ix = 1.0 / x
+    Ps = cc - cc * cc * ix
+    v = -cc * ix
+    beta = sig * x * phi * h
+    dphi = phi * (1.0 - phi) * (Ps - beta) / v
+    drive = fp + cf * (phi - fp) - phit
+    dphit = omega * drive / v if drive > 0.0 else 0.0
+    dEc = ((Ps - beta) * dphi + beta * dphit) / (x * phi)
+    dx, Ts = rate_terms(x, phi, dphi, sig * h * (dphi - dphit), Bs, phi0, g0, a3, cold, cp)
+    dEp = (g0 * Ts + a3) * dx * ix * ix
+    return dphi, dphit, dEc, dEp, 1.0 / v
+
+
+def _compiled(material: Material, backend: str):
+    """The compiled right-hand-side module if ``backend`` asks for it and it applies."""
+    from ._jit import HAVE_NUMBA, numba_status
+    from .eos.hayes import HayesEOS
+
+    if backend not in ("auto", "numba", "numpy"):
+        raise InputError(f"bulk backend = {backend!r}; use 'auto', 'numba' or 'numpy'")
+    hayes = isinstance(material.solid, HayesEOS)
+    if backend == "numpy" or (backend == "auto" and not (hayes and HAVE_NUMBA)):
+        return None
+    if not HAVE_NUMBA:
+        raise InputError(f"backend = 'numba' needs numba ({numba_status()}); install it "
+                         "with pip install 'femhotspot[fast]' or use backend = 'auto'")
+    if not hayes:
+        raise InputError(f"backend = 'numba' supports the Hayes solid only, not "
+                         f"{type(material.solid).__name__} (its cold energy is a "
+                         "quadrature); use backend = 'auto'")
+    from . import _bulk_kernel
+
+    return _bulk_kernel
+
+
 def _rhs_factory(sc: WaveScales, material: Material, omega: float, x0: float,
-                 phi_floor: float = 0.0):
+                 phi_floor: float = 0.0, backend: str = "auto"):
     """Right-hand side in xi* (scalar, pure-float arithmetic for speed).
 
     ``phi_floor`` is phi at the head.  The wave only compacts (phi grows from the head),
@@ -78,50 +182,30 @@ def _rhs_factory(sc: WaveScales, material: Material, omega: float, x0: float,
     a probe has no subsonic density at all (the energy line loses its larger root).
     Below the floor the density is therefore taken at phi_floor (continuous there), so
     the probes stay finite; no state of the integrated trajectory is affected.
+
+    With numba and the Hayes solid the same formulas (:func:`rhs_terms`) run compiled
+    (``backend="auto"``), ~10x faster per call; ``backend="numpy"`` forces Python.
     """
     c = material.compaction
-    kap, fp, cf, sig = c.kap, c.fp, c.cf, sc.sig
-    phi0 = sc.phi0
+    consts = (float(omega), float(phi_floor), sc.sig, sc.phi0, c.kap, c.fp, c.cf, sc.g0,
+              sc.a3)
+    kern = _compiled(material, backend)
+    if kern is not None:
+        last_a = np.array([float(x0)])
+        cp = material.solid.cold_nd_params(sc.D)
+
+        def rhs_compiled(xi, y):
+            return kern.rhs(y, last_a, consts, cp)
+
+        rhs_compiled.many = lambda Y: kern.rates(Y, last_a, consts, cp)
+        return rhs_compiled
     last = [x0]
-    pe_c = kap * (1.0 - 1e-6)
-    h_and_B = cmp.h_and_B_scalar
+    cold = sc.cold
 
     def rhs(xi, y):
-        phi, phit = y[0], y[1]
-        # A granular bed carries no tension: phie < 0 (reached only by the solver's
-        # finite-difference Jacobian probes at the head) means beta = B = 0.
-        pe = max(phi - phit, 0.0)
-        if not (0.0 < phi < 1.0):
-            return np.full(5, np.nan)
-        ext = pe - pe_c
-        if ext > 0.0:
-            # Trial states of the implicit solver beyond the elastic limit: continue
-            # h and B by their Taylor expansion at kap (1 - 1e-6), far beyond any
-            # physical state (beta there exceeds Ps by orders of magnitude).
-            h, Bh, dh = h_and_B(pe_c, kap)
-            h, Bh = h + dh * ext, Bh + h * ext + 0.5 * dh * ext * ext
-        else:
-            h, Bh, _ = h_and_B(pe, kap)
-        Bs = sig * Bh
-        x = density_scalar(phi, Bs, sc, last[0])
-        if not (x == x) and phi < phi_floor:
-            x = density_scalar(phi_floor, Bs, sc, last[0])
-        if not (x == x):
-            return np.full(5, np.nan)
-        last[0] = x
-        cc = phi0 / phi
-        ix = 1.0 / x
-        Ps = cc - cc * cc * ix
-        v = -cc * ix
-        beta = sig * x * phi * h
-        dphi = phi * (1.0 - phi) * (Ps - beta) / v
-        drive = fp + cf * (phi - fp) - phit
-        dphit = omega * drive / v if drive > 0.0 else 0.0
-        dEc = ((Ps - beta) * dphi + beta * dphit) / (x * phi)
-        dx, Ts = density_rate(x, phi, dphi, sig * h * (dphi - dphit), Bs, sc)
-        dEp = (sc.g0 * Ts + sc.a3) * dx * ix * ix
-        return np.array([dphi, dphit, dEc, dEp, 1.0 / v])
+        return np.array(rhs_terms(y[0], y[1], last, *consts, call_cold, cold))
 
+    rhs.many = lambda Y: np.array([rhs(0.0, Y[:, i]) for i in range(Y.shape[1])]).T
     return rhs
 
 
@@ -162,6 +246,8 @@ class BulkSolution:
     supersonic : bool
     nfev : int
         Right-hand-side evaluations.
+    backend : str
+        ``"numba"`` (compiled right-hand side) or ``"numpy"``.
     """
 
     scales: WaveScales
@@ -175,6 +261,7 @@ class BulkSolution:
     supersonic: bool
     nfev: int
     _segments: tuple
+    backend: str = "numpy"
 
     @property
     def xi(self) -> np.ndarray:
@@ -196,14 +283,18 @@ class BulkSolution:
         xs = np.clip(xs, lo, hi)   # metres -> L units may move the ends by an ulp
         out = np.empty((5, xs.size))
         done = np.zeros(xs.size, bool)
-        for lo, hi, sol in self._segments:  # lo > hi: xi* decreases along the wave
-            m = (xs <= lo) & (xs >= hi) & ~done
+        for (lo, hi, sol), table in zip(self._segments, self._tables):
+            m = (xs <= lo) & (xs >= hi) & ~done  # lo > hi: xi* decreases along the wave
             if m.any():
-                out[:, m] = sol(xs[m])
+                out[:, m] = sol(xs[m]) if table is None else _eval_table(table, sol, xs[m])
                 done |= m
         if not done.all():
             raise InputError(f"xi outside the integrated wave [{self.xi_end:.6g}, 0] m")
         return out
+
+    @cached_property
+    def _tables(self) -> tuple:
+        return tuple(_bdf_table(sol) for _, _, sol in self._segments)
 
     def fields(self, xi: np.ndarray | None = None) -> dict[str, np.ndarray]:
         """All bulk fields (SI) at ``xi`` [m] (default: the solver's output points)."""
@@ -246,6 +337,47 @@ class BulkSolution:
         return float(-xs * self.scales.length)
 
 
+def _bdf_table(sol) -> tuple | None:
+    """The BDF steps' interpolating polynomials of one ``OdeSolution`` as arrays.
+
+    SciPy evaluates a dense output with one Python call per solver step touched (~8 us
+    each; the coupling march evaluates ~900 points three times).  Its BDF interpolant
+    of step k is y = D_0 + sum_j D_j prod_{i<j} (t - t_shift_i) / denom_i; gathered here
+    (orders padded to 5 with zero differences) it is evaluated for all points at once,
+    equal to SciPy's values to round-off.  None (SciPy's own evaluation) for other
+    interpolants or a SciPy whose BDF interpolant lacks these attributes.
+    """
+    ints = list(getattr(sol, "interpolants", ()))
+    keys = ("order", "t_shift", "denom", "D")
+    if not ints or not all(all(hasattr(i, k) for k in keys) for i in ints):
+        return None
+    m, n = len(ints), ints[0].D.shape[1]
+    ts = np.zeros((m, 5))
+    den = np.ones((m, 5))
+    D = np.zeros((m, 6, n))
+    used = np.zeros((m, 5), bool)
+    for k, itp in enumerate(ints):
+        o = int(itp.order)
+        if o > 5 or itp.D.shape[0] < o + 1:
+            return None
+        ts[k, :o], den[k, :o], D[k, :o + 1] = itp.t_shift, itp.denom, itp.D[:o + 1]
+        used[k, :o] = True
+    return ts, den, D, used
+
+
+def _eval_table(table, sol, t: np.ndarray) -> np.ndarray:
+    """Evaluate ``sol`` at ``t`` from :func:`_bdf_table`, choosing each point's step as
+    ``OdeSolution.__call__`` does."""
+    ts, den, D, used = table
+    seg = np.searchsorted(sol.ts_sorted, t, side=getattr(sol, "side", "left")) - 1
+    seg = np.clip(seg, 0, sol.n_segments - 1)
+    if not sol.ascending:
+        seg = sol.n_segments - 1 - seg
+    x = np.where(used[seg], (t[:, None] - ts[seg]) / den[seg], 0.0)
+    p = np.cumprod(x, axis=1)
+    return (D[seg, 0] + np.einsum("pj,pjn->pn", p, D[seg, 1:])).T
+
+
 def _thermo(y: np.ndarray, sc: WaveScales, material: Material, head_x: float):
     """(rhos*, Ps*, v*, B*, es*, T*) of nondimensional states y (vectorised)."""
     c = material.compaction
@@ -277,8 +409,7 @@ def bulk_fields(xi_star: np.ndarray, y: np.ndarray, sc: WaveScales, material: Ma
     x, Ps, v, Bs, es, Ts = _thermo(y, sc, material, head_x)
     beta = sc.sig * x * phi * cmp.h(pe, c.kap)
     # rates along xi* from the same right-hand side as the integration
-    rhs = _rhs_factory(sc, material, omega, float(x[0]))
-    dy = np.array([rhs(0.0, y[:, i]) for i in range(y.shape[1])]).T
+    dy = _rhs_factory(sc, material, omega, float(x[0])).many(np.ascontiguousarray(y))
     L, D = sc.length, sc.D
     e2 = sc.energy
     # d/dt = v d/dxi = (v* D / L) d/dxi*
@@ -316,7 +447,7 @@ def _cumtrapz(f: np.ndarray, x: np.ndarray) -> np.ndarray:
 def integrate_bulk(D: float | None = None, up: float | None = None, phi0: float = 0.81,
                    material: Material = HMX, omega: float = 1e4,
                    numerics: BulkNumerics | None = None,
-                   end: EndState | None = None) -> BulkSolution:
+                   end: EndState | None = None, backend: str = "auto") -> BulkSolution:
     """Integrate the steady bulk wave from its head to the end state.
 
     Parameters
@@ -332,6 +463,9 @@ def integrate_bulk(D: float | None = None, up: float | None = None, phi0: float 
         Solver method, tolerances, head perturbation, stop criterion.
     end : EndState, optional
         Precomputed end state for the same wave (saves the root search).
+    backend : {"auto", "numba", "numpy"}
+        The right-hand side compiled with numba (Hayes solid; "auto" when numba is
+        installed) or in Python; both evaluate the same formulas to the same bits.
 
     Returns
     -------
@@ -409,7 +543,7 @@ def integrate_bulk(D: float | None = None, up: float | None = None, phi0: float 
     deadline = time.monotonic() + numerics.max_seconds
     for phase in (("elastic",) if elastic_only else ("elastic", "plastic")):
         om = 0.0 if phase == "elastic" else omega
-        rhs = _rhs_factory(sc, material, om, x_head, phi_head)
+        rhs = _rhs_factory(sc, material, om, x_head, phi_head, backend)
         events = [at_end] if (phase == "plastic" or elastic_only) else [at_yield]
         reached_ok = [start]
 
@@ -418,13 +552,13 @@ def integrate_bulk(D: float | None = None, up: float | None = None, phi0: float 
             if budget[0] < 0 or (budget[0] % 1024 == 0 and time.monotonic() > deadline):
                 raise _OutOfBudget
             out = rhs(xi, y)
-            if np.isfinite(out).all() and xi < reached_ok[0]:
+            if xi < reached_ok[0] and math.isfinite(_sum(out)):
                 reached_ok[0] = xi
             return out
 
         try:
             with np.errstate(all="ignore"):
-                sol = solve_ivp(tracked, (start, -xi_max), y0, method=numerics.method,
+                sol = solve_ivp(tracked, (start, -xi_max), y0, method=_METHODS[numerics.method],
                                 rtol=numerics.rtol, atol=numerics.atol, dense_output=True,
                                 events=events)
         except _OutOfBudget:
@@ -464,4 +598,5 @@ def integrate_bulk(D: float | None = None, up: float | None = None, phi0: float 
     y = np.concatenate(ys_all, axis=1)
     return BulkSolution(scales=sc, material=material, omega=float(omega), end=end,
                         xi_star=xi_star, y=y, xi_yield=xi_yield, head_x=x_head,
-                        supersonic=supersonic, nfev=nfev, _segments=tuple(segments))
+                        supersonic=supersonic, nfev=nfev, _segments=tuple(segments),
+                        backend="numpy" if _compiled(material, backend) is None else "numba")

@@ -31,9 +31,11 @@ import math
 import numpy as np
 from numpy.typing import ArrayLike
 
+from ._jit import jitable
 from .scaling import WaveScales
 
-__all__ = ["energy_line", "solve_density", "density_scalar", "density_rate"]
+__all__ = ["energy_line", "solve_density", "density_scalar", "density_rate", "line_terms",
+           "density_newton", "rate_terms"]
 
 
 def energy_line(x, c, b, Bs, sc: WaveScales):
@@ -55,12 +57,25 @@ def energy_line(x, c, b, Bs, sc: WaveScales):
         Residual [-], its derivative in x [-], and T* = Cv (T - Ts0) / D^2 [-].
     """
     pc, dpc, ec = sc.cold(x)
+    return line_terms(x, c, b, Bs, sc.g0, sc.a3, pc, dpc, ec)
+
+
+@jitable
+def line_terms(x, c, b, Bs, g0, a3, pc, dpc, ec):
+    """(F, dF/dx, T*) of :func:`energy_line` from the cold curve's (Pc*, dPc*/dx, ec*)."""
     ix = 1.0 / x
     Ts = 0.5 - Bs - c * ix + 0.5 * b * ix * ix - ec
-    F = sc.g0 * Ts + pc - c + b * ix
-    dTs = c * ix * ix - b * ix * ix * ix - (pc - sc.a3) * ix * ix
-    dF = sc.g0 * dTs + dpc - b * ix * ix
+    F = g0 * Ts + pc - c + b * ix
+    dTs = c * ix * ix - b * ix * ix * ix - (pc - a3) * ix * ix
+    dF = g0 * dTs + dpc - b * ix * ix
     return F, dF, Ts
+
+
+@jitable
+def call_cold(x, cold):
+    """``cold(x)``: the cold-curve argument of the generic formulas for a Python callable
+    (compiled kernels pass a compiled curve and its constants instead)."""
+    return cold(x)
 
 
 def solve_density(phi: ArrayLike, Bstar: ArrayLike, sc: WaveScales,
@@ -125,14 +140,21 @@ def density_scalar(phi: float, Bs: float, sc: WaveScales, x: float) -> float:
 
     ``x`` is the previous root; returns NaN when the subsonic root is lost.
     """
-    c = sc.phi0 / phi
+    return density_newton(phi, Bs, sc.phi0, sc.g0, sc.a3, x, call_cold, sc.cold)
+
+
+@jitable
+def density_newton(phi, Bs, phi0, g0, a3, x, cold, cp):
+    """:func:`density_scalar` on floats, with the cold curve ``cold(x, cp)`` (one source
+    for the Python right-hand sides and the compiled ones)."""
+    c = phi0 / phi
     b = c * c
     hi = math.inf
     lo = 0.0
     F = math.nan
     for _ in range(60):
-        F, dF, _ = energy_line(x, c, b, Bs, sc)
-        F, dF = float(F), float(dF)
+        pc, dpc, ec = cold(x, cp)
+        F, dF, _ = line_terms(x, c, b, Bs, g0, a3, pc, dpc, ec)
         if F > 0:
             hi = min(hi, x)
         elif F < 0:
@@ -158,11 +180,17 @@ def density_rate(x, phi, dphi, dB, Bs, sc: WaveScales):
     ``dphi`` and ``dB`` are dphi/dxi* and dB*/dxi*; floats or arrays.
     Returns (dx/dxi*, T*).
     """
-    c = sc.phi0 / phi
+    return rate_terms(x, phi, dphi, dB, Bs, sc.phi0, sc.g0, sc.a3, call_cold, sc.cold)
+
+
+@jitable
+def rate_terms(x, phi, dphi, dB, Bs, phi0, g0, a3, cold, cp):
+    """:func:`density_rate` with the cold curve ``cold(x, cp)`` (floats or arrays)."""
+    c = phi0 / phi
     b = c * c
-    _, dFdx, Ts = energy_line(x, c, b, Bs, sc)
+    pc, dpc, ec = cold(x, cp)
+    _, dFdx, Ts = line_terms(x, c, b, Bs, g0, a3, pc, dpc, ec)
     ix = 1.0 / x
-    g0 = sc.g0
     dFdc = -g0 * ix - 1.0
     dFdb = 0.5 * g0 * ix * ix + ix
     dFdphi = (-dFdc * c - 2.0 * dFdb * b) / phi

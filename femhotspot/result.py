@@ -80,6 +80,9 @@ class Diagnostics:
         Largest relative ledger error (closes by construction: a solver check) [-].
     grain_seconds : float
         Wall time of the grain march [s].
+    bulk_backend, grain_backend : str
+        ``"numba"`` (compiled kernels) or ``"numpy"``; empty in files written before
+        the kernels existed (and ``grain_backend`` without a grain model).
     """
 
     status: str
@@ -94,6 +97,8 @@ class Diagnostics:
     refinement_met: bool = True
     ledger_error_max: float = 0.0
     grain_seconds: float = 0.0
+    bulk_backend: str = ""
+    grain_backend: str = ""
 
     @classmethod
     def from_info(cls, info: dict, result: Any = None) -> Diagnostics:
@@ -121,7 +126,9 @@ class Diagnostics:
                    nonlinear_iterations=int(info.get("nonlinear_iterations", 0)),
                    step_retries=int(info.get("step_retries", 0)), refinement_met=met,
                    ledger_error_max=ledger,
-                   grain_seconds=float(info.get("grain_seconds", 0.0)))
+                   grain_seconds=float(info.get("grain_seconds", 0.0)),
+                   bulk_backend=str(info.get("bulk_backend", "")),
+                   grain_backend=str(info.get("grain_backend", "")))
 
 
 @dataclass(frozen=True)

@@ -136,7 +136,7 @@ def solve(config: RunConfig, progress: bool = False, _stacklevel: int = 2) -> Wa
     fields = _bulk_arrays(sol)
     grain_part: dict[str, Any] = {}
     info: dict[str, Any] = {"bulk_nfev": sol.nfev, "bulk_points": int(sol.xi.size),
-                            "bulk_seconds": t_bulk}
+                            "bulk_seconds": t_bulk, "bulk_backend": sol.backend}
     if config.hotspot.model != "none":
         from .coupling import march
 

@@ -125,11 +125,23 @@ def test_without_numba_the_numpy_step_runs_and_numba_is_refused_clearly():
         "except InputError as e:\n"
         "    assert 'femhotspot[fast]' in str(e), e\n"
         "else:\n"
-        "    raise SystemExit('no error')\n")
+        "    raise SystemExit('no error')\n"
+        # the steady wave: Python right-hand side and numpy march, the same numbers
+        "import femhotspot as fh\n"
+        "w = fh.solve_wave(D=3500.0, grain='fem', nr=20)\n"
+        "assert (w.info['bulk_backend'], w.info['grain_backend']) == ('numpy', 'numpy')\n"
+        "print(repr(w.summary()['T_peak']), repr(w.summary()['zone_length']))\n")
     env = dict(os.environ, FEMHOTSPOT_NUMBA="0")
     out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True,
                          text=True, timeout=120)
     assert out.returncode == 0, out.stderr
+    import femhotspot as fh
+
+    w = fh.solve_wave(D=3500.0, grain="fem", nr=20)
+    assert (w.info["bulk_backend"], w.info["grain_backend"]) == ("numba", "numba")
+    T_peak, zone = (float(v) for v in out.stdout.split())
+    assert abs(T_peak - w.summary()["T_peak"]) <= 1e-12 * T_peak
+    assert abs(zone - w.summary()["zone_length"]) <= 1e-12 * zone
 
 
 def test_results_do_not_depend_on_the_number_of_threads():

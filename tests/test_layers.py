@@ -14,7 +14,7 @@ LAYERS = [
     ["checks", "compaction", "scaling", "config"],
     ["rayleigh", "localization", "grain"],
     ["endstate"],
-    ["hugoniot", "bulk"],
+    ["hugoniot", "bulk", "_bulk_kernel"],
     ["coupling", "transient", "ignition"],
     ["result"],
     ["solve", "compare", "quasistatic"],

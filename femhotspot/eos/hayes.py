@@ -81,19 +81,18 @@ class HayesEOS(Validated, SolidEOSBase):
 
     def cold_nd(self, D: float) -> Callable:
         """Closed-form nondimensional cold curve (plain arithmetic: floats stay floats)."""
-        e = D * D
-        n = self.N
-        ak = self.akto / (self.rhos0 * e)
-        a3 = t3(self) / e
-        a4 = t4(self) / e
+        cp = self.cold_nd_params(D)
 
         def cold(x):
-            xn1 = x ** (n - 1.0)
-            ix = 1.0 / x
-            return ((ak / n) * (xn1 * x - 1.0), ak * xn1,
-                    -a3 * (1.0 - ix) + a4 * (xn1 - (n - 1.0) * (1.0 - ix) - 1.0))
+            return hayes_cold_nd(x, cp)
 
         return cold
+
+    def cold_nd_params(self, D: float) -> tuple[float, float, float, float]:
+        """Constants (ak, N, a3, a4) of :func:`hayes_cold_nd` for a wave of speed D [m/s]:
+        akto / (rhos0 D^2), N, t3 / D^2, t4 / D^2."""
+        e = D * D
+        return (self.akto / (self.rhos0 * e), float(self.N), t3(self) / e, t4(self) / e)
 
 
 def t3(solid: HayesEOS) -> float:
@@ -126,3 +125,13 @@ def hayes_ec(x, xn1, N, a3, a4):
     """Cold energy -t3 (1 - 1/x) + t4 (x^(N-1) - (N-1)(1 - 1/x) - 1) [J/kg]."""
     ix = 1.0 / x
     return -a3 * (1.0 - ix) + a4 * (xn1 - (N - 1.0) * (1.0 - ix) - 1.0)
+
+
+@jitable
+def hayes_cold_nd(x, cp):
+    """Nondimensional cold curve (Pc*, dPc*/dx, ec*) at x = rhos / rhos0, with
+    cp = :meth:`HayesEOS.cold_nd_params`: the three formulas above in units of
+    rhos0 D^2 and D^2 (the ODE right-hand sides' cold curve, compiled or not)."""
+    ak, n, a3, a4 = cp
+    xn1 = x ** (n - 1.0)
+    return hayes_pc(x, xn1, ak, n), hayes_dpc(xn1, ak, 1.0), hayes_ec(x, xn1, n, a3, a4)
