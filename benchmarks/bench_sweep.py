@@ -1,7 +1,9 @@
 """Time a sweep of 32 piston speeds from 106.08 to 1053 m/s (bulk + FE P1 hot spots):
 serially and on a pool of 2 worker processes.
 
-Target (issue 6): under 10 s with 2 workers on the 2-core development machine.
+Target (issue 9): under 5 s with 2 workers on the 2-core development machine (issue 6
+asked for 10 s).  The pool's workers are new processes: each pays its imports and
+loading numba's cached kernels (~1 s) before its first case.
 
 Run:  python benchmarks/bench_sweep.py [--workers 2] [--n 32]
 """
@@ -15,7 +17,7 @@ import numpy as np
 
 from femhotspot.sweep import sweep
 
-TARGET = 10.0
+TARGET = 5.0
 
 
 def main() -> None:
@@ -24,6 +26,9 @@ def main() -> None:
     ap.add_argument("--n", type=int, default=32)
     ap.add_argument("--skip-serial", action="store_true")
     args = ap.parse_args()
+    from femhotspot._jit import numba_status
+
+    print(numba_status())
     speeds = list(np.linspace(106.08, 1053.0, args.n))
     if not args.skip_serial:
         t = time.perf_counter()

@@ -1,7 +1,10 @@
 """Time the coupled waves (bulk + grain) at D = 748.2 and 3500 m/s, Nr = 100, melting on.
 
-Target (issue 4): under 0.3 s per wave on the 2-core development machine; a monolithic
-stiff solve of the same system with solve_ivp's BDF takes about 1.7 s there.
+D = 748.2 and 3500 m/s are the piston speeds 106 and 1053 m/s.  Target (issue 9): at
+most 0.1 s per wave on the 2-core development machine (issue 4 asked for 0.3 s; a
+monolithic stiff solve of the same system with solve_ivp's BDF takes about 1.7 s).
+With numba the bulk right-hand side and the grain march run compiled; without it (or
+with FEMHOTSPOT_NUMBA=0) the same solve runs in Python, ~0.3 s per wave.
 
 Run:  python benchmarks/bench_wave.py [--repeat 5] [--profile]
 Prints the best wall time of each case and where the time goes (bulk vs grain).
@@ -17,7 +20,7 @@ import time
 import femhotspot as fh
 
 CASES = [(748.2, "fem", "P1"), (748.2, "fd", "P1"), (3500.0, "fem", "P1"), (3500.0, "fd", "P1")]
-TARGET = 0.3
+TARGET = 0.1
 
 
 def run(D: float, grain: str, element: str) -> fh.WaveResult:
@@ -29,8 +32,13 @@ def main() -> None:
     ap.add_argument("--repeat", type=int, default=5)
     ap.add_argument("--profile", action="store_true", help="cProfile the first case")
     args = ap.parse_args()
-    run(*CASES[0])  # import and first-call costs are not what we measure
-    print(f"{'case':28s} {'best [s]':>9s} {'bulk [s]':>9s} {'grain [s]':>9s} {'steps':>6s}  target")
+    from femhotspot._jit import numba_status
+
+    print(numba_status())
+    for case in CASES:  # import, compilation and first-call costs are not what we measure
+        run(*case)
+    print(f"{'case':28s} {'best [s]':>9s} {'bulk [s]':>9s} {'grain [s]':>9s} {'steps':>6s}  "
+          f"backends  target")
     worst = 0.0
     for case in CASES:
         best, res = float("inf"), None
@@ -44,7 +52,8 @@ def main() -> None:
         name = f"D={case[0]:g} {case[1]} {case[2]}"
         print(f"{name:28s} {best:9.3f} {res.info['bulk_seconds']:9.3f} "
               f"{res.info['grain_seconds']:9.3f} {res.info['steps']:6d}  "
-              f"{'ok' if best < TARGET else 'MISSED'} (< {TARGET} s)")
+              f"{res.info['bulk_backend']}/{res.info['grain_backend']}  "
+              f"{'ok' if best <= TARGET else 'MISSED'} (<= {TARGET} s)")
     if args.profile:
         cProfile.runctx("run(*CASES[0])", globals(), locals(), "/tmp/bench_wave.prof")
         pstats.Stats("/tmp/bench_wave.prof").sort_stats("cumtime").print_stats(25)
