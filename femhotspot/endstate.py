@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from functools import lru_cache
 
 import numpy as np
 from scipy.optimize import brentq
@@ -271,7 +272,13 @@ def minimum_wave_speed(phi0: float = 0.81, material: Material | str = HMX) -> fl
     HMX at phi0 = 0.81).
     """
     material = resolve_material(material)
-    phi0 = check_phi0(phi0, material)
+    return _minimum_wave_speed(check_phi0(phi0, material), material)
+
+
+@lru_cache(maxsize=256)
+def _minimum_wave_speed(phi0: float, material: Material) -> float:
+    # cached: every end state asks for it (to name its regime), a sweep for the same
+    # bed; a material is a frozen dataclass, equal and hashable by its values
     cs = material.solid.ambient_sound_speed()
     lo, hi = 1.0, cs
     glo = _yield_residual(lo, phi0, material)
