@@ -179,8 +179,20 @@ def grain_field_figure(r, path: str | Path, title: str = "") -> None:
     save_figure(fig, path)
 
 
+#: Radial rows of a grain-field figure: finer grids are resampled to this many (the
+#: figure has ~400 pixel rows; Gouraud shading of a 1500-node grid took 11 s of a 15 s run).
+FIGURE_ROWS = 400
+
+
 def _grain_panel(a, r, fig, vmax=None):
-    pc = a.pcolormesh(r.grain_xi * 1e3, r.grain_r * 1e6, r.T.T, shading="gouraud",
+    rr, T = r.grain_r, r.T
+    if rr.size > FIGURE_ROWS:
+        # linear resampling onto a uniform radius grid (the nodes' own interpolant); the
+        # annotated peak below is the march's, not the resampled field's
+        fine = np.linspace(rr[0], rr[-1], FIGURE_ROWS)
+        T = np.array([np.interp(fine, rr, row) for row in T])
+        rr = fine
+    pc = a.pcolormesh(r.grain_xi * 1e3, rr * 1e6, T.T, shading="gouraud",
                       cmap="inferno", vmin=min(r.T.min(), r.T_bulk[0]), vmax=vmax)
     fig.colorbar(pc, ax=a, label="grain temperature [K]")
     a.set_xlabel("xi [mm]")

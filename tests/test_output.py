@@ -229,3 +229,26 @@ def test_sweep_axes_and_csv_headers_carry_units():
     assert axis_unit("up") == "m/s" and axis_unit("R0") == "m"
     assert axis_unit("compaction.muc") == "kg/(m s)" and axis_unit("solid.c0") == "m/s"
     assert axis_unit("omega") == "-"
+
+
+def test_grain_field_figure_resamples_fine_grids(monkeypatch, tmp_path):
+    """A grid finer than the figure has rows is drawn on FIGURE_ROWS uniform radii
+    (Gouraud shading of every node of a 1500-node grid took 11 s of a 15 s run); the
+    resampled field is the nodal field's linear interpolant."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from femhotspot import plot
+
+    r = fh.solve_wave(D=3500.0, grain="fem", nr=30, n_store=12)
+    monkeypatch.setattr(plot, "FIGURE_ROWS", 16)
+    plt = plot._plt()
+    fig, a = plt.subplots()
+    plot._grain_panel(a, r, fig)
+    mesh = a.collections[0]
+    shown = np.asarray(mesh.get_array()).reshape(16, -1)        # (radii, xi stations)
+    fine = np.linspace(r.grain_r[0], r.grain_r[-1], 16)
+    expect = np.array([np.interp(fine, r.grain_r, row) for row in r.T]).T
+    assert shown.shape == (16, r.grain_xi.size)
+    np.testing.assert_allclose(shown, expect, rtol=1e-12)
+    plt.close(fig)
