@@ -161,10 +161,9 @@ def march(sol: BulkSolution, hs: HotspotNumerics, progress: bool = False,
     stacklevel : int
         Stack level of the ledger warning (to point at the caller's code).
     backend : {"auto", "numba", "numpy"}
-        ``"auto"`` runs the inert march of a tridiagonal model (FE P1, finite
-        differences) in the compiled kernel of :mod:`femhotspot.grain._kernel` when numba
-        is installed, and everything else (P2, a reacting grain) with numpy; the two
-        agree to round-off (tests/test_grain_kernel.py).
+        ``"auto"`` runs the inert march (FE P1/P2, finite differences) in the compiled
+        kernel of :mod:`femhotspot.grain._kernel` when numba is installed, and a reacting
+        grain with numpy; the two agree to round-off (tests/test_grain_kernel.py).
 
     Returns
     -------
@@ -388,15 +387,15 @@ def _march_kernel(model: RadialModel, reacting: bool, backend: str):
 
     if backend not in ("auto", "numba", "numpy"):
         raise InputError(f"backend = {backend!r}; use 'auto', 'numba' or 'numpy'")
-    fits = not reacting and model.M.bw == 1 and model.K.bw == 1
+    fits = not reacting and model.M.bw == model.K.bw <= 2
     if backend == "numpy" or (backend == "auto" and not (fits and HAVE_NUMBA)):
         return None
     if not HAVE_NUMBA:
         raise InputError(f"backend = 'numba' needs numba ({numba_status()}); install it "
                          "with pip install 'femhotspot[fast]' or use backend = 'auto'")
     if not fits:
-        raise InputError(f"backend = 'numba' runs only the inert march of a tridiagonal "
-                         f"grain model (FE P1, FD), not {model.name}"
+        raise InputError(f"backend = 'numba' runs only the inert march of a banded "
+                         f"grain model (FE P1/P2, FD), not {model.name}"
                          f"{' with chemistry' if reacting else ''}; use backend = 'auto'")
     from .grain import _kernel
 

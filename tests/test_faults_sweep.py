@@ -18,14 +18,16 @@ from femhotspot.config import RunConfig, apply_overrides
 from femhotspot.sweep import sweep
 
 FAST = apply_overrides(RunConfig(), ["hotspot.nr=20"])
-# ~1.6 s of computing a case (P2 runs the numpy march whether numba is installed or
-# not) and ~0.1 s of writing it: the cases still run when the first one is written
+# ~1.6 s of computing a case and ~0.1 s of writing it, so that the cases still run when
+# the first one is written: P2, nr = 50, every march step split in ten, on the numpy
+# march (SLOW_ENV: without the compiled kernels, whose speed is not what these test)
 SLOW = ["--set", "hotspot.element=P2", "--set", "hotspot.nr=50", "--set", "hotspot.refine=10"]
+SLOW_ENV = {**os.environ, "FEMHOTSPOT_NUMBA": "0"}
 
 
 def start_sweep(folder, *extra, cwd):
     return subprocess.Popen([sys.executable, "-m", "femhotspot.cli", "sweep", "--quiet",
-                             "--out", str(folder), *extra], cwd=cwd,
+                             "--out", str(folder), *extra], cwd=cwd, env=SLOW_ENV,
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
 
 
@@ -130,7 +132,7 @@ def test_lost_dask_scheduler_is_an_infrastructure_failure(tmp_path):
     pytest.importorskip("distributed")
     port = _free_port()
     addr = f"tcp://127.0.0.1:{port}"
-    env = {**os.environ, "DASK_DISTRIBUTED__WORKER__DAEMON": "False"}
+    env = {**SLOW_ENV, "DASK_DISTRIBUTED__WORKER__DAEMON": "False"}
     sched = subprocess.Popen([sys.executable, "-m", "distributed.cli.dask_scheduler",
                               "--host", "127.0.0.1", "--port", str(port),
                               "--no-dashboard"], cwd=tmp_path, env=env,

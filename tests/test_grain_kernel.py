@@ -1,11 +1,14 @@
 """The compiled inert grain march (femhotspot/grain/_kernel.py) against the numpy march.
 
-The kernel runs the numpy march's operations in the same order (the tridiagonal solve
-is LAPACK dgtsv's algorithm), so the two agree to round-off; only the residual norms
-are summed in another order, and they decide when a Newton iteration has converged,
-never a value.  A different decision would show as a difference of the order of the
-solve's tolerance (1e-12 relative), so that is the bound asserted on every march array
-(seen: the arrays are identical to the bit).
+The kernel runs the numpy march's operations in the same order (the band solves are
+the algorithms of LAPACK dgtsv and dgbsv), so the two agree to round-off; only the
+residual norms are summed in another order, and they decide when a Newton iteration
+has converged, never a value.  A different decision would show as a difference of the
+order of the solve's tolerance (1e-12 relative), so that is the bound asserted on every
+march array, relative to the array's largest value; the ledger errors are themselves
+relative energy differences at round-off level (~1e-14), so theirs is 1e-12 absolute.
+Seen: P1 and FD identical to the bit; P2 within 2e-13 (its LU is dgbsv's algorithm,
+but OpenBLAS runs its own kernels for the rank-one updates).
 """
 
 from __future__ import annotations
@@ -16,6 +19,7 @@ import pytest
 from femhotspot import InputError, coupling
 from femhotspot.bulk import integrate_bulk
 from femhotspot.config import HotspotNumerics
+from femhotspot.grain import build
 
 pytest.importorskip("numba")
 from femhotspot.grain import _kernel  # noqa: E402  (needs numba)
@@ -32,7 +36,8 @@ def _agree(a, b):
     for key, x in a.arrays.items():
         x, y = np.asarray(x, float), np.asarray(b.arrays[key], float)
         assert x.shape == y.shape, key
-        scale = max(float(np.max(np.abs(x))), 1e-300)
+        scale = 1.0 if key.endswith("energy_error") else max(float(np.max(np.abs(x))),
+                                                                 1e-300)
         assert float(np.max(np.abs(x - y))) <= 1e-12 * scale, key
 
 
@@ -43,7 +48,11 @@ def _agree(a, b):
     ("subsonic", dict(model="fem", nr=40, melting=False)),
     ("subsonic", dict(model="fem", nr=40, splitting="lie", scheme="euler")),
     ("supersonic", dict(model="fd", nr=40, scheme="euler")),
-], ids=["P1", "FD", "P1-shock", "no-melting", "lie-euler", "FD-euler-shock"])
+    ("subsonic", dict(model="fem", element="P2", nr=40)),
+    ("supersonic", dict(model="fem", element="P2", nr=40, splitting="lie", scheme="euler")),
+    ("subsonic", dict(model="fem", element="P2", nr=40, melting=False)),
+], ids=["P1", "FD", "P1-shock", "no-melting", "lie-euler", "FD-euler-shock", "P2",
+        "P2-lie-euler-shock", "P2-no-melting"])
 def test_compiled_march_matches_numpy(waves, wave, opts):
     hs = HotspotNumerics(**opts)
     a = coupling.march(waves[wave], hs, backend="numpy")
@@ -84,7 +93,9 @@ def test_backend_choices():
     sol = integrate_bulk(D=3500.0)
     with pytest.raises(InputError, match="backend = 'gpu'"):
         coupling.march(sol, HotspotNumerics(nr=20), backend="gpu")
-    with pytest.raises(InputError, match="tridiagonal.*FE P2"):
-        coupling.march(sol, HotspotNumerics(nr=20, element="P2"), backend="numba")
-    # auto takes P2 to the numpy march
-    assert coupling.march(sol, HotspotNumerics(nr=10, element="P2")).info["steps"] > 0
+    model = build("fem", 20, "P1")
+    with pytest.raises(InputError, match="inert march.*with chemistry"):
+        coupling._march_kernel(model, True, "numba")
+    assert coupling._march_kernel(model, True, "auto") is None    # numpy for chemistry
+    assert coupling.march(sol, HotspotNumerics(nr=10, element="P2")).info[
+        "grain_backend"] == "numba"

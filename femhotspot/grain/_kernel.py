@@ -1,16 +1,17 @@
-"""Compiled single-sphere march of a tridiagonal grain model (imported only with numba).
+"""Compiled single-sphere march of a banded grain model (imported only with numba).
 
 :func:`march_inert` runs a stretch of the steady coupling's inert grain march
-(:func:`femhotspot.coupling.march`) for one sphere of a tridiagonal model (FE P1 and the
-finite differences) in one compiled call: the source deposit, the TR-BDF2 or backward
-Euler step with its semismooth Newton, backtracking and Chernoff relaxation
+(:func:`femhotspot.coupling.march`) for one sphere of a banded model (FE P1 and the
+finite differences, tridiagonal; FE P2, bandwidth 2) in one compiled call: the source
+deposit, the TR-BDF2 or backward Euler step with its semismooth Newton, backtracking
+and Chernoff relaxation
 (:meth:`femhotspot.grain.base.RadialModel._solve_stage`), and the per-step diagnostics.
 The operations are those of the numpy path in the same order, so the two agree to
 round-off; only the residual norms are summed in a different order (they decide
-convergence, never a value).  The tridiagonal solve is LAPACK's ``dgtsv`` algorithm
-(Gaussian elimination with partial pivoting, the routine the numpy path calls),
-restated here because a compiled kernel cannot call scipy's LAPACK without losing
-numba's on-disk cache.
+convergence, never a value).  The band solves are the algorithms of the LAPACK
+routines the numpy path calls, ``dgtsv`` (tridiagonal) and ``dgbsv`` (``dgbtf2`` +
+``dgbtrs``: banded LU with partial pivoting), restated here because a compiled kernel
+cannot call scipy's LAPACK without losing numba's on-disk cache.
 
 Why a kernel: the numpy path spends ~150 us per step of a 101-node sphere in Python
 and numpy call overheads, ~30x the arithmetic.  A stage that does not converge returns
@@ -87,14 +88,83 @@ def _gtsv(dl, d, du, b):
 
 @njit
 def _matvec(ab, x, y):
-    """y = A x for a tridiagonal A in LAPACK band storage (Banded.matvec's order)."""
+    """y = A x for a banded A in LAPACK band storage, in Banded.matvec's order."""
     n = x.size
+    bw = (ab.shape[0] - 1) // 2
     for i in range(n):
-        y[i] = ab[1, i] * x[i]
-    for i in range(n - 1):
-        y[i] = y[i] + ab[0, i + 1] * x[i + 1]
-    for i in range(1, n):
-        y[i] = y[i] + ab[2, i - 1] * x[i - 1]
+        y[i] = ab[bw, i] * x[i]
+    for k in range(1, bw + 1):
+        for i in range(n - k):
+            y[i] = y[i] + ab[bw - k, i + k] * x[i + k]
+        for i in range(k, n):
+            y[i] = y[i] + ab[bw + k, i - k] * x[i - k]
+
+
+@njit
+def _gbsv(ab, kl, ku, b):
+    """Solve the banded system in place (LAPACK dgbsv = dgbtf2 + dgbtrs, one right-hand
+    side, for the small bandwidths where dgbtrf runs its unblocked dgbtf2).
+
+    ``ab`` (2 kl + ku + 1, n) holds the matrix in rows kl.. (A[i, j] at
+    ab[kl + ku + i - j, j]) and is overwritten by the factors; ``b`` becomes the
+    solution.  Returns 0, or j + 1 if the j-th pivot is exactly zero.
+    """
+    n = ab.shape[1]
+    kv = ku + kl
+    ipiv = np.empty(n, np.int64)
+    for j in range(ku + 1, min(kv, n)):
+        for i in range(kv - j, kl):
+            ab[i, j] = 0.0
+    ju = 0
+    for j in range(n):
+        if j + kv < n:
+            for i in range(kl):
+                ab[i, j + kv] = 0.0
+        km = min(kl, n - 1 - j)
+        jp = 0
+        best = abs(ab[kv, j])
+        for i in range(1, km + 1):
+            if abs(ab[kv + i, j]) > best:
+                best = abs(ab[kv + i, j])
+                jp = i
+        ipiv[j] = jp + j
+        if ab[kv + jp, j] == 0.0:
+            return j + 1
+        ju = max(ju, min(j + ku + jp, n - 1))
+        if jp != 0:
+            for c in range(ju - j + 1):
+                t = ab[kv + jp - c, j + c]
+                ab[kv + jp - c, j + c] = ab[kv - c, j + c]
+                ab[kv - c, j + c] = t
+        if km > 0:
+            r = 1.0 / ab[kv, j]
+            for i in range(1, km + 1):
+                ab[kv + i, j] = ab[kv + i, j] * r
+            for c in range(1, ju - j + 1):
+                y = ab[kv - c, j + c]
+                if y != 0.0:
+                    t = -y
+                    for i in range(1, km + 1):
+                        ab[kv + i - c, j + c] = ab[kv + i - c, j + c] + ab[kv + i, j] * t
+    # dgbtrs: L (row interchanges and multipliers), then U by back substitution
+    for j in range(n - 1):
+        lm = min(kl, n - 1 - j)
+        piv = ipiv[j]
+        if piv != j:
+            t = b[piv]
+            b[piv] = b[j]
+            b[j] = t
+        if b[j] != 0.0:
+            t = -b[j]
+            for i in range(1, lm + 1):
+                b[j + i] = b[j + i] + ab[kv + i, j] * t
+    for j in range(n - 1, -1, -1):
+        if b[j] != 0.0:
+            b[j] = b[j] / ab[kv, j]
+            t = b[j]
+            for i in range(j - 1, max(0, j - kv) - 1, -1):
+                b[i] = b[i] - t * ab[kv + i - j, j]
+    return 0
 
 
 @njit
@@ -118,20 +188,29 @@ def _piece(u, out, melting, um, lat):
 
 @njit
 def _solve(Mab, Kab, c, d, rhs, x):
-    """x = (M + c K diag(d))^-1 rhs (the numpy path's bw = 1 branch); returns info."""
+    """x = (M + c K diag(d))^-1 rhs, as RadialModel._banded_solve; returns info."""
     n = rhs.size
-    dl = np.empty(n - 1)
-    dd = np.empty(n)
-    du = np.empty(n - 1)
+    bw = (Mab.shape[0] - 1) // 2
+    if bw == 1:
+        dl = np.empty(n - 1)
+        dd = np.empty(n)
+        du = np.empty(n - 1)
+        for j in range(n):
+            # column j of K diag(d) is d_j times column j of K, in band storage ab[:, j]
+            dd[j] = Mab[1, j] + Kab[1, j] * c * d[j]
+            if j > 0:
+                du[j - 1] = Mab[0, j] + Kab[0, j] * c * d[j]
+            if j < n - 1:
+                dl[j] = Mab[2, j] + Kab[2, j] * c * d[j]
+            x[j] = rhs[j]
+        return _gtsv(dl, dd, du, x)
+    work = np.zeros((3 * bw + 1, n))
+    for r in range(2 * bw + 1):
+        for j in range(n):
+            work[bw + r, j] = Mab[r, j] + Kab[r, j] * c * d[j]
     for j in range(n):
-        # column j of K diag(d) is d_j times column j of K, in band storage ab[:, j]
-        dd[j] = Mab[1, j] + Kab[1, j] * c * d[j]
-        if j > 0:
-            du[j - 1] = Mab[0, j] + Kab[0, j] * c * d[j]
-        if j < n - 1:
-            dl[j] = Mab[2, j] + Kab[2, j] * c * d[j]
         x[j] = rhs[j]
-    return _gtsv(dl, dd, du, x)
+    return _gbsv(work, bw, bw, x)
 
 
 @njit
