@@ -15,7 +15,7 @@ from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from typing import Any
 
-__all__ = ["HAVE_NUMBA", "jitable", "njit", "numba_status", "numba_threads"]
+__all__ = ["HAVE_NUMBA", "jitable", "njit", "numba_status", "numba_threads", "use_numba"]
 
 _reason = ""
 try:
@@ -43,6 +43,28 @@ def njit(*args: Any, **kwargs: Any) -> Callable:
         raise RuntimeError(f"numba is not available ({_reason})")
     kwargs.setdefault("cache", True)
     return _numba.njit(*args, **kwargs)
+
+
+def use_numba(backend: str, supported: bool, unsupported: str = "",
+              what: str = "backend") -> bool:
+    """Whether a compiled path runs: ``backend`` "auto" (numba when installed and the
+    case is ``supported``), "numba" (or a clear error) or "numpy".
+
+    ``unsupported`` says what the compiled path does not cover (for the error), ``what``
+    names the setting in the messages.
+    """
+    from .errors import InputError
+
+    if backend not in ("auto", "numba", "numpy"):
+        raise InputError(f"{what} = {backend!r}; use 'auto' (numba when installed), "
+                         "'numba' or 'numpy'")
+    if backend == "numba":
+        if _numba is None:
+            raise InputError(f"{what} = 'numba' but {numba_status()}; install it with "
+                             f"pip install 'femhotspot[fast]' or use {what} = 'auto'")
+        if not supported:
+            raise InputError(f"{what} = 'numba' {unsupported}; use {what} = 'auto'")
+    return backend != "numpy" and _numba is not None and supported
 
 
 def numba_status() -> str:

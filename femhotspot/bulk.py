@@ -152,21 +152,13 @@ def rhs_terms(phi, phit, last, omega, phi_floor, sig, phi0, kap, fp, cf, g0, a3,
 
 def _compiled(material: Material, backend: str):
     """The compiled right-hand-side module if ``backend`` asks for it and it applies."""
-    from ._jit import HAVE_NUMBA, numba_status
+    from ._jit import use_numba
     from .eos.hayes import HayesEOS
 
-    if backend not in ("auto", "numba", "numpy"):
-        raise InputError(f"bulk backend = {backend!r}; use 'auto', 'numba' or 'numpy'")
-    hayes = isinstance(material.solid, HayesEOS)
-    if backend == "numpy" or (backend == "auto" and not (hayes and HAVE_NUMBA)):
+    if not use_numba(backend, isinstance(material.solid, HayesEOS),
+                     f"supports the Hayes solid only, not {type(material.solid).__name__} "
+                     "(its cold energy is a quadrature)", what="bulk backend"):
         return None
-    if not HAVE_NUMBA:
-        raise InputError(f"backend = 'numba' needs numba ({numba_status()}); install it "
-                         "with pip install 'femhotspot[fast]' or use backend = 'auto'")
-    if not hayes:
-        raise InputError(f"backend = 'numba' supports the Hayes solid only, not "
-                         f"{type(material.solid).__name__} (its cold energy is a "
-                         "quadrature); use backend = 'auto'")
     from . import _bulk_kernel
 
     return _bulk_kernel

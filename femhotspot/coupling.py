@@ -383,20 +383,13 @@ def march(sol: BulkSolution, hs: HotspotNumerics, progress: bool = False,
 
 def _march_kernel(model: RadialModel, reacting: bool, backend: str):
     """The compiled march module if ``backend`` asks for it and it applies, else None."""
-    from ._jit import HAVE_NUMBA, numba_status
+    from ._jit import use_numba
 
-    if backend not in ("auto", "numba", "numpy"):
-        raise InputError(f"backend = {backend!r}; use 'auto', 'numba' or 'numpy'")
     fits = not reacting and model.M.bw == model.K.bw <= 2
-    if backend == "numpy" or (backend == "auto" and not (fits and HAVE_NUMBA)):
+    if not use_numba(backend, fits, f"runs only the inert march of a banded grain model "
+                     f"(FE P1/P2, FD), not {model.name}"
+                     f"{' with chemistry' if reacting else ''}"):
         return None
-    if not HAVE_NUMBA:
-        raise InputError(f"backend = 'numba' needs numba ({numba_status()}); install it "
-                         "with pip install 'femhotspot[fast]' or use backend = 'auto'")
-    if not fits:
-        raise InputError(f"backend = 'numba' runs only the inert march of a banded "
-                         f"grain model (FE P1/P2, FD), not {model.name}"
-                         f"{' with chemistry' if reacting else ''}; use backend = 'auto'")
     from .grain import _kernel
 
     return _kernel

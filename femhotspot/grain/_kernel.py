@@ -40,38 +40,24 @@ def _gtsv(dl, d, du, b):
     the solution.  Returns 0, or i + 1 if the i-th pivot is exactly zero.
     """
     n = d.size
-    for i in range(n - 2):
+    for i in range(n - 1):
+        last = i == n - 2        # the last elimination has no second superdiagonal
         if abs(d[i]) >= abs(dl[i]):
             if d[i] == 0.0:
                 return i + 1
             fact = dl[i] / d[i]
             d[i + 1] = d[i + 1] - fact * du[i]
             b[i + 1] = b[i + 1] - fact * b[i]
-            dl[i] = 0.0
+            if not last:
+                dl[i] = 0.0
         else:
             fact = d[i] / dl[i]
             d[i] = dl[i]
             temp = d[i + 1]
             d[i + 1] = du[i] - fact * temp
-            dl[i] = du[i + 1]
-            du[i + 1] = -fact * dl[i]
-            du[i] = temp
-            temp = b[i]
-            b[i] = b[i + 1]
-            b[i + 1] = temp - fact * b[i + 1]
-    if n > 1:
-        i = n - 2
-        if abs(d[i]) >= abs(dl[i]):
-            if d[i] == 0.0:
-                return i + 1
-            fact = dl[i] / d[i]
-            d[i + 1] = d[i + 1] - fact * du[i]
-            b[i + 1] = b[i + 1] - fact * b[i]
-        else:
-            fact = d[i] / dl[i]
-            d[i] = dl[i]
-            temp = d[i + 1]
-            d[i + 1] = du[i] - fact * temp
+            if not last:
+                dl[i] = du[i + 1]
+                du[i + 1] = -fact * dl[i]
             du[i] = temp
             temp = b[i]
             b[i] = b[i + 1]

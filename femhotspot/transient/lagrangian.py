@@ -598,20 +598,10 @@ class _JitStepper:
 
 def _use_kernel(backend: str, material: Material) -> bool:
     """Whether the compiled step runs: ``backend`` "auto", "numba" or "numpy"."""
-    from .._jit import HAVE_NUMBA, numba_status
+    from .._jit import use_numba
 
-    if backend not in ("auto", "numba", "numpy"):
-        raise InputError(f"backend = {backend!r}; use 'auto' (numba when installed), "
-                         "'numba' or 'numpy'")
-    supported = hasattr(material.solid, "kernel_params")
-    if backend == "numba":
-        if not HAVE_NUMBA:
-            raise InputError(f"backend = 'numba' but {numba_status()}; install it with "
-                             "pip install 'femhotspot[fast]' or use backend='auto'")
-        if not supported:
-            raise InputError(f"backend = 'numba' supports the Hayes solid only, not "
-                             f"{type(material.solid).__name__}; use backend='auto'")
-    return backend != "numpy" and HAVE_NUMBA and supported
+    return use_numba(backend, hasattr(material.solid, "kernel_params"),
+                     f"supports the Hayes solid only, not {type(material.solid).__name__}")
 
 
 def solve_piston(up: Any, t_end: float, phi0: float = 0.81, material: Material | str = HMX,
