@@ -1,14 +1,15 @@
 """The compiled bulk step (numba) against the numpy step of the same scheme.
 
-The two run the same operations in the same order on the same jitable formulas, so
-they differ by round-off only: a last-bit difference in a logarithm or a power (numpy's
-and LLVM's libm differ), amplified by the stiff solid at shocks and reflections.  How
-much a case amplifies round-off is a property of the case, so the tests measure it:
-the numpy step is rerun with the piston speed changed in its last bit (a relative
-2e-16), and the two backends must differ by no more than 10 times that (plus 1e-12 of
-the field's range).  Seen: the backends differ like the last-bit rerun, 1e-15 to 3e-9
-of the range (the wall reflection amplifies most).  The cells the disturbance has not
-reached are held at rest exactly in the compiled step (the numpy step carries their
+The two run the same operations in the same order on the same jitable formulas, so they
+differ by round-off only: a last-bit difference in a logarithm or a power (numpy's and
+LLVM's libm differ) or in the compiled step's fused multiply-adds and reciprocals (its
+fast-math flags, ``_kernel.FAST``), amplified by the stiff solid at shocks and
+reflections. How much a case amplifies round-off is a property of the case, so the tests
+measure it: the numpy step is rerun with the piston speed changed in its last bit (a
+relative 2e-16), and the two backends must differ by no more than 10 times that (plus
+1e-12 of the field's range). Seen: the backends differ like the last-bit rerun, 1e-15 to
+3e-9 of the range (the wall reflection amplifies most). The cells the disturbance has
+not reached are held at rest exactly in the compiled step (the numpy step carries their
 round-off pressures, ~1e-3 Pa), which is within the 1e-12 floor.
 """
 

@@ -27,8 +27,17 @@ from ..eos.hayes import hayes_dpc, hayes_ec, hayes_pc
 # kernel error codes (the Python side turns them into NumericalError)
 OK, NO_CONVERGENCE, INVERTED = 0, 1, 2
 
+#: LLVM's fast-math flags of every kernel here: "arcp" lets a division by a value used
+#: twice become one reciprocal and products, "contract" fuses a product and a sum into
+#: one FMA.  Both change results in the last bit only (each is within an ulp of the
+#: strict operation) and neither assumes away NaN, infinities or signed zeros, so the
+#: checks ``not v > 0`` still see a NaN.  No "reassoc": the series and closed form of
+#: the B integral and the clamps 1 - 1e-12 depend on the order of their operations.
+#: Seen: ~10 % off the bulk step (benchmarks/bench_piston.py).
+FAST = {"arcp", "contract"}
 
-@njit
+
+@njit(fastmath=FAST)
 def _cold(eos, rhos):
     """(Pc, dPc/drhos, ec) of the Hayes solid at rhos: one power for the three."""
     rhos0, akto, N, a3, a4 = eos[0], eos[1], eos[2], eos[3], eos[4]
@@ -37,51 +46,86 @@ def _cold(eos, rhos):
     return hayes_pc(x, xn1, akto, N), hayes_dpc(xn1, akto, rhos0), hayes_ec(x, xn1, N, a3, a4)
 
 
-@njit
-def _thermo(eos, cmp, v, e, phi, phit):
-    """(rhos, Ps, T, dPc/drhos) of one cell, as ``_Bed.thermo``."""
+@njit(fastmath=FAST)
+def _thermo_parts(eos, cmp, v, e, phi, phit):
+    """(rhos, Ps, T, dPc/drhos, Pc, ec, es) of one cell, as ``_Bed.thermo``: with the
+    parts that the next relaxation's first Newton iterate reuses."""
     rhos0, gov, Cv, Ts0 = eos[0], eos[5], eos[6], eos[7]
     sigma0, kap, log_kap = cmp[0], cmp[1], cmp[6]
     rhos = 1.0 / (v * phi)
     pe = max(phi - phit, 0.0)
     es = e - (sigma0 / rhos0) * h_integral_scalar(pe, kap, log_kap)
     pc, dpc, ec = _cold(eos, rhos)
-    return rhos, ps_from_es(pc, ec, es, gov), t_from_es(ec, es, Ts0, Cv), dpc
+    return rhos, ps_from_es(pc, ec, es, gov), t_from_es(ec, es, Ts0, Cv), dpc, pc, ec, es
 
 
-@njit
+@njit(fastmath=FAST)
+def _thermo(eos, cmp, v, e, phi, phit):
+    """(rhos, Ps, T, dPc/drhos) of one cell, as ``_Bed.thermo``."""
+    r = _thermo_parts(eos, cmp, v, e, phi, phit)
+    return r[0], r[1], r[2], r[3]
+
+
+@njit(fastmath=FAST)
 def _cs(eos, rhos, T, dpc):
     return math.sqrt(sound_speed2(dpc, max(T, 1.0), rhos, eos[6], eos[5]))
 
 
-@njit
+@njit(fastmath=FAST)
 def _beta(eos, cmp, v, phi, phit):
     sigma0, kap, kap_cap = cmp[0], cmp[1], cmp[2]
     pe = min(max(phi - phit, 0.0), kap_cap)
     return sigma0 * h_scalar(pe, kap)[0] / (eos[0] * v)
 
 
-@njit
-def _psi(du, i):
-    """The monotonic limiter of ``_Bed.viscosity`` at cell i (one-sided at the ends)."""
-    n = du.size
-    d = du[i]
-    rL = du[i - 1] / d if i > 0 else du[i + 1] / d
-    rR = du[i + 1] / d if i < n - 1 else du[i - 1] / d
+@njit(fastmath=FAST)
+def _psi3(dl, d, dr):
+    """The monotonic limiter of ``_Bed.viscosity`` of a cell with velocity jump d and
+    neighbours' jumps dl, dr."""
+    rL = dl / d
+    rR = dr / d
     psi = min(min(0.5 * (rL + rR), 2.0 * rL), 2.0 * rR)
     return min(max(psi, 0.0), 1.0)
 
 
-@njit
-def _q(eos, visc, v, d, lim, rhos, T, dpc):
-    """von Neumann-Richtmyer q of a cell with velocity jump d and limiter factor lim
-    (1 - psi, from :func:`cfl_dt`), as ``_Bed.viscosity``."""
+@njit(fastmath=FAST)
+def _lim_u(visc, u, i, n):
+    """(du, 1 - psi) of cell i from the node velocities (one-sided at the ends); the
+    node after the disturbance and the one after it are at rest, so their difference
+    is 0.0 (as :func:`cfl_dt` sets it)."""
+    d = u[i + 1] - u[i]
+    if not (visc[2] > 0.0 and d != 0.0):
+        return d, 1.0
+    dl = u[i] - u[i - 1] if i > 0 else u[i + 2] - u[i + 1]
+    dr = u[i + 2] - u[i + 1] if i < n - 1 else u[i] - u[i - 1]
+    return d, 1.0 - _psi3(dl, d, dr)
+
+
+@njit(fastmath=FAST)
+def _psi(du, i):
+    """The monotonic limiter of ``_Bed.viscosity`` at cell i (one-sided at the ends)."""
+    n = du.size
+    dl = du[i - 1] if i > 0 else du[i + 1]
+    dr = du[i + 1] if i < n - 1 else du[i - 1]
+    return _psi3(dl, du[i], dr)
+
+
+@njit(fastmath=FAST)
+def _q_cs(visc, v, d, lim, cs):
+    """von Neumann-Richtmyer q of a cell with velocity jump d, limiter factor lim
+    (1 - psi) and sound speed cs, as ``_Bed.viscosity``."""
     q_quad, q_lin = visc[0], visc[1]
     comp = min(d, 0.0)
-    return (1.0 / v) * (q_quad * comp * comp - q_lin * _cs(eos, rhos, T, dpc) * comp) * lim
+    return (1.0 / v) * (q_quad * comp * comp - q_lin * cs * comp) * lim
 
 
-@njit
+@njit(fastmath=FAST)
+def _q(eos, visc, v, d, lim, rhos, T, dpc):
+    """:func:`_q_cs` with the sound speed of (rhos, T, dPc/drhos)."""
+    return _q_cs(visc, v, d, lim, _cs(eos, rhos, T, dpc))
+
+
+@njit(fastmath=FAST)
 def _phit_end(cmp, dt, mut, p, p_n, phit_n, E, trap):
     fp, cf = cmp[4], cmp[5]
     f1 = fp + cf * (p - fp)
@@ -98,18 +142,23 @@ def _phit_end(cmp, dt, mut, p, p_n, phit_n, E, trap):
     return ph, d
 
 
-@njit
-def _rate(eos, cmp, p, phit, dphit, v, e):
-    rhos0, gov, Cv, Ts0 = eos[0], eos[5], eos[6], eos[7]
-    sigma0, kap, kap_cap, muc, log_kap = cmp[0], cmp[1], cmp[2], cmp[3], cmp[6]
-    k_over = sigma0 / rhos0
+@njit(fastmath=FAST)
+def _pe(cmp, p, phit, dphit):
+    """(phie, dphie/dphi) of a Newton iterate, phie clipped to [0, kap_cap]."""
+    kap_cap = cmp[2]
     pe_raw = p - phit
     pe = min(max(pe_raw, 0.0), kap_cap)
     dpe = 1.0 - dphit if (pe_raw > 0.0 and pe_raw < kap_cap) else 0.0
+    return pe, dpe
+
+
+@njit(fastmath=FAST)
+def _rate_tail(eos, cmp, p, pe, dpe, v, rhos, pc, dpc, ec, es):
+    """(g, dg/dphi, Ps) of :func:`_rate` from its thermodynamic parts."""
+    rhos0, gov, Cv, Ts0 = eos[0], eos[5], eos[6], eos[7]
+    sigma0, kap, muc = cmp[0], cmp[1], cmp[3]
+    k_over = sigma0 / rhos0
     h, dh = h_scalar(pe, kap)
-    rhos = 1.0 / (v * p)
-    es = e - k_over * h_integral_scalar(pe, kap, log_kap)
-    pc, dpc, ec = _cold(eos, rhos)
     Ps = ps_from_es(pc, ec, es, gov)
     dPr = dps_drhos(pc, dpc, rhos, gov, Cv, Ts0)
     beta = sigma0 * h / (rhos0 * v)
@@ -117,26 +166,68 @@ def _rate(eos, cmp, p, phit, dphit, v, e):
     dbeta = sigma0 * dh * dpe / (rhos0 * v)
     g = p * (1.0 - p) * (Ps - beta) / muc
     dg = ((1.0 - 2.0 * p) * (Ps - beta) + p * (1.0 - p) * (dPs - dbeta)) / muc
+    return g, dg, Ps
+
+
+@njit(fastmath=FAST)
+def _es(eos, cmp, e, pe):
+    """Solid specific energy [J/kg] at elastic fraction pe: e minus the stored B."""
+    return e - (cmp[0] / eos[0]) * h_integral_scalar(pe, cmp[1], cmp[6])
+
+
+@njit(fastmath=FAST)
+def _rate(eos, cmp, p, phit, dphit, v, e):
+    """(g, dg/dphi) of the compaction rate at phi = p, as ``_Bed._rate``."""
+    pe, dpe = _pe(cmp, p, phit, dphit)
+    rhos = 1.0 / (v * p)
+    pc, dpc, ec = _cold(eos, rhos)
+    g, dg, _ = _rate_tail(eos, cmp, p, pe, dpe, v, rhos, pc, dpc, ec, _es(eos, cmp, e, pe))
     return g, dg
 
 
-@njit
-def _relax_cell(eos, cmp, dt, mut, E, trap, v, e, pn, pt):
-    """(phi, phit, converged) of one cell after a relaxation of dt, as ``_Bed.relax``."""
-    kap_cap = cmp[2]
+@njit(fastmath=FAST)
+def _relax_cell(eos, cmp, dt, mut, E, trap, v, e, pn, pt, pc_n, dpc_n, ec_n, es_n):
+    """One cell's relaxation of dt, as ``_Bed.relax``: (phi, phit, converged) and the
+    end state's thermodynamics (rhos, Ps, T, dPc/drhos, Pc, ec, es).
+
+    (pc_n, dpc_n, ec_n, es_n) are :func:`_thermo_parts` of the start state.  The first
+    iterate evaluates the rate at phi = pn, i.e. at the start state's density, so its
+    cold curve is that of the start state, bit for bit, and so is its es where phit
+    has not moved (no yield) and phie is not clipped.  Where the iteration ends on the
+    point of its last evaluation (bit for bit, the common case: the last update is
+    below the last bit), the end state's thermodynamics is that evaluation's; else it
+    is computed.  Same operations, so the same bits as evaluating everything afresh.
+    """
+    kap_cap, Ts0, Cv = cmp[2], eos[7], eos[6]
+    rhos_n = 1.0 / (v * pn)
     p = pn
-    phit, dphit = _phit_end(cmp, dt, mut, p, pn, pt, E, trap)
-    g, dg = _rate(eos, cmp, p, phit, dphit, v, e)
     g_n = 0.0
-    if trap:
-        # g does not depend on dphit: where phit at the start is phit_n (a cell that
-        # does not yield), the first iterate's rate is the start rate, bit for bit
-        g_n = g if phit == pt else _rate(eos, cmp, pn, pt, 0.0, v, e)[0]
     ok = False
+    rhos, pc, dpc, ec, es, Ps = rhos_n, pc_n, dpc_n, ec_n, es_n, 0.0
+    last, last_plain = -1.0, False
     for it in range(60):
-        if it > 0:
-            phit, dphit = _phit_end(cmp, dt, mut, p, pn, pt, E, trap)
-            g, dg = _rate(eos, cmp, p, phit, dphit, v, e)
+        phit, dphit = _phit_end(cmp, dt, mut, p, pn, pt, E, trap)
+        pe, dpe = _pe(cmp, p, phit, dphit)
+        plain = p - phit <= kap_cap          # phie as the thermodynamics has it
+        if it == 0:
+            rhos, pc, dpc, ec = rhos_n, pc_n, dpc_n, ec_n
+            es = es_n if (phit == pt and plain) else _es(eos, cmp, e, pe)
+        else:
+            rhos = 1.0 / (v * p)
+            pc, dpc, ec = _cold(eos, rhos)
+            es = _es(eos, cmp, e, pe)
+        g, dg, Ps = _rate_tail(eos, cmp, p, pe, dpe, v, rhos, pc, dpc, ec, es)
+        if it == 0 and trap:
+            # g does not depend on dphit: where phit at the start is phit_n (a cell
+            # that does not yield), the first iterate's rate is the start rate
+            if phit == pt:
+                g_n = g
+            else:
+                pe0, dpe0 = _pe(cmp, pn, pt, 0.0)
+                es0 = es_n if pn - pt <= kap_cap else _es(eos, cmp, e, pe0)
+                g_n = _rate_tail(eos, cmp, pn, pe0, dpe0, v, rhos_n, pc_n, dpc_n, ec_n,
+                                 es0)[0]
+        last, last_plain = p, plain
         if trap:
             new = p - (p - pn - 0.5 * dt * (g_n + g)) / (1.0 - 0.5 * dt * dg)
         else:
@@ -151,35 +242,24 @@ def _relax_cell(eos, cmp, dt, mut, E, trap, v, e, pn, pt):
         if not moved:
             ok = True
             break
-    return p, _phit_end(cmp, dt, mut, p, pn, pt, E, trap)[0], ok
+    phit = _phit_end(cmp, dt, mut, p, pn, pt, E, trap)[0]
+    if p == last and last_plain:
+        return p, phit, ok, rhos, Ps, t_from_es(ec, es, Ts0, Cv), dpc, pc, ec, es
+    r = _thermo_parts(eos, cmp, v, e, p, phit)
+    return p, phit, ok, r[0], r[1], r[2], r[3], r[4], r[5], r[6]
 
 
-@njit
-def _dissipation(eos, cmp, v, e, pa, pta, pb, ptb):
-    """Compaction dissipation [J/kg] of a relaxation, as ``_Bed.dissipation``."""
-    ra, Pa, _, _ = _thermo(eos, cmp, v, e, pa, pta)
-    rb, Pb, _, _ = _thermo(eos, cmp, v, e, pb, ptb)
+@njit(fastmath=FAST)
+def _dissipation(eos, cmp, v, pa, pta, pb, ptb, ra, Pa, rb, Pb):
+    """Compaction dissipation [J/kg] of a relaxation from (pa, pta) to (pb, ptb), with
+    the two states' rhos and Ps, as ``_Bed.dissipation``."""
     ba, bb = _beta(eos, cmp, v, pa, pta), _beta(eos, cmp, v, pb, ptb)
     Psm, bm = 0.5 * (Pa + Pb), 0.5 * (ba + bb)
     rm, pm = 0.5 * (ra + rb), 0.5 * (pa + pb)
     return ((Psm - bm) * (pb - pa) + bm * (ptb - pta)) / (rm * pm)
 
 
-@njit(parallel=True)
-def _relax_all(eos, cmp, dt, mut, E, trap, m, v, e, phi, phit, grain, dEc, flag):
-    """Relax cells 0..m-1 in place (E = exp(-dt/mut)); add each cell's dissipation to
-    dEc when ``grain``; a cell whose Newton iteration did not converge sets flag."""
-    for i in prange(m):
-        p, pt, ok = _relax_cell(eos, cmp, dt, mut, E, trap, v[i], e[i], phi[i], phit[i])
-        if not ok:
-            flag[i] = NO_CONVERGENCE
-        if grain:
-            dEc[i] += _dissipation(eos, cmp, v[i], e[i], phi[i], phit[i], p, pt)
-        phi[i] = p
-        phit[i] = pt
-
-
-@njit(parallel=True)
+@njit(parallel=True, fastmath=FAST)
 def rest_state(eos, cmp, x, v, e, phi, phit, Prest, rest_cfl, rb, Tb):
     """The bed at rest before the first step: each cell's pressure (Prest), its CFL bound
     as the minimum over it and all cells after it (rest_cfl, n + 1 entries), and rhos,
@@ -196,10 +276,14 @@ def rest_state(eos, cmp, x, v, e, phi, phit, Prest, rest_cfl, rb, Tb):
         rest_cfl[i] = min(rest_cfl[i], rest_cfl[i + 1])
 
 
-@njit(parallel=True)
-def cfl_dt(eos, cmp, visc, act, x, u, v, e, phi, phit, du, lim, Pq, rest_cfl):
-    """Largest stable dt / cfl [s]; leaves du = diff(u), the limiter factors lim and
-    P + q of the cells in Pq.
+@njit(parallel=True, fastmath=FAST)
+def cfl_dt(eos, cmp, visc, act, x, u, v, e, phi, phit, du, lim, Pq, rest_cfl, cache):
+    """Largest stable dt / cfl [s] of the current state; leaves du = diff(u), the
+    limiter factors lim, P + q of the cells in Pq and each cell's (Pc, dPc/drhos, ec,
+    es) in the rows of ``cache`` (the start state the next relaxation reuses).
+
+    :func:`step` does the same at the end of every step, for the next one; this is the
+    first step's (and any step's after the state was changed from outside).
 
     The cells after the last moving node that have never moved are at rest, exactly:
     a step moves the disturbance by at most one node (the first node at rest is pushed
@@ -226,14 +310,15 @@ def cfl_dt(eos, cmp, visc, act, x, u, v, e, phi, phit, du, lim, Pq, rest_cfl):
         lim[i] = 1.0 - _psi(du, i) if visc[2] > 0.0 and du[i] != 0.0 else 1.0
     best = rest_cfl[m]
     for i in prange(m):
-        rhos, Ps, T, dpc = _thermo(eos, cmp, v[i], e[i], phi[i], phit[i])
+        rhos, Ps, T, dpc, pc, ec, es = _thermo_parts(eos, cmp, v[i], e[i], phi[i], phit[i])
+        cache[0, i], cache[1, i], cache[2, i], cache[3, i] = pc, dpc, ec, es
         cs = _cs(eos, rhos, T, dpc)
-        Pq[i] = phi[i] * Ps + _q(eos, visc, v[i], du[i], lim[i], rhos, T, dpc)
+        Pq[i] = phi[i] * Ps + _q_cs(visc, v[i], du[i], lim[i], cs)
         best = min(best, (x[i + 1] - x[i]) / (cs + 4.0 * q_quad * abs(min(du[i], 0.0)) + 1e-30))
     return best
 
 
-@njit
+@njit(fastmath=FAST)
 def _energies(dm, e, mnode, u, m):
     """(sum dm e, sum mnode u^2) over the first m cells and m + 1 nodes, serially: in a
     fixed order, so that the energy error does not depend on the number of threads."""
@@ -246,38 +331,60 @@ def _energies(dm, e, mnode, u, m):
     return E, K
 
 
-@njit(parallel=True)
+@njit(parallel=True, fastmath=FAST)
 def step(eos, cmp, visc, mut, dt, pending, strang, relax_after, trap_after, u_piston,
          right, grain, act, x, u, v, e, phi, phit, dm, mnode, du, lim, Pq, Pi, ubar, dEc, rb,
-         Tb, flag, Prest):
-    """One step of the scheme in place, after :func:`cfl_dt` (du, lim, Pq and act from it).
+         Tb, cache, Prest, rest_cfl):
+    """One step of the scheme in place, after :func:`cfl_dt` or the step before (du,
+    lim, Pq, cache and act from it).
 
-    Three passes, each over cells or nodes independently (numba's threads): relax
-    (Strang's first half) + half-step pressure; node forces + velocities + positions;
-    volumes + work + the relaxation after (when due) + the grains' bulk state.
-    ``right``: 0 open, 1 wall, 2 free.  Returns (code, piston work [J/m2], E [J/m2])
-    with E the bed's internal plus kinetic energy after the step.
+    Three passes, each over cells or nodes independently (numba's threads):
+
+    1. cells: relaxation (Strang's first half, merged with the last step's second),
+       P + q after it, and the predictor's half-step pressure;
+    2. nodes: forces, velocities, positions;
+    3. cells: volumes and work, the relaxation after (when due), the end state's
+       thermodynamics (the grains' bulk state, and the ``cache`` for the next step's
+       relaxation), and the next step's du, limiter, P + q and CFL bound.
+
+    Pass 1 is the numpy path's relax, pressure and predictor cell by cell, pass 3 its
+    volumes, relax and next :meth:`cfl_dt`: per cell the same operations in the same
+    order, so the same bits as running them as separate sweeps.
+    ``right``: 0 open, 1 wall, 2 free.  Returns (code, piston work [J/m2], E [J/m2],
+    the next step's dt / cfl [s]) with E the bed's internal plus kinetic energy after
+    the step.
     """
     n = v.size
     m = act[0]
-    flag[:] = OK
+    q_quad = visc[0]
     if grain:
         dEc[:] = 0.0
-    E1 = math.exp(-(pending + 0.5 * dt) / mut) if mut > 0 else 0.0
-    if strang:
-        _relax_all(eos, cmp, pending + 0.5 * dt, mut, E1, True, m, v, e, phi, phit, grain,
-                   dEc, flag)
-        for i in prange(m):
-            rhos, Ps, T, dpc = _thermo(eos, cmp, v[i], e[i], phi[i], phit[i])
-            Pq[i] = phi[i] * Ps + _q(eos, visc, v[i], du[i], lim[i], rhos, T, dpc)
+    dt1 = pending + 0.5 * dt
+    E1 = math.exp(-dt1 / mut) if mut > 0 else 0.0
+    nbad1 = 0
     for i in prange(m):
+        vi, ei, p, pt = v[i], e[i], phi[i], phit[i]
+        if strang:
+            pc, dpc, ec, es = cache[0, i], cache[1, i], cache[2, i], cache[3, i]
+            p2, pt2, ok, rhos, Ps, T, dpc2, _, _, _ = _relax_cell(
+                eos, cmp, dt1, mut, E1, True, vi, ei, p, pt, pc, dpc, ec, es)
+            if not ok:
+                nbad1 += 1
+            if grain:
+                dEc[i] += _dissipation(eos, cmp, vi, p, pt, p2, pt2, 1.0 / (vi * p),
+                                       ps_from_es(pc, ec, es, eos[5]), rhos, Ps)
+            phi[i], phit[i] = p2, pt2
+            p, pt = p2, pt2
+            Pqi = p * Ps + _q(eos, visc, vi, du[i], lim[i], rhos, T, dpc2)
+        else:
+            Pqi = Pq[i]
         # predictor: the half-step pressure
         vh = ((x[i + 1] + 0.5 * dt * u[i + 1]) - (x[i] + 0.5 * dt * u[i])) / dm[i]
-        eh = e[i] - Pq[i] * (vh - v[i])
-        rh, Ph, Th, dpc = _thermo(eos, cmp, vh, eh, phi[i], phit[i])
-        Pi[i] = phi[i] * Ph + _q(eos, visc, vh, du[i], lim[i], rh, Th, dpc)
-    if m > 0 and flag[:m].max() != OK:
-        return NO_CONVERGENCE, 0.0, 0.0
+        eh = ei - Pqi * (vh - vi)
+        rh, Ph, Th, dpch = _thermo(eos, cmp, vh, eh, p, pt)
+        Pi[i] = p * Ph + _q(eos, visc, vh, du[i], lim[i], rh, Th, dpch)
+    if nbad1:
+        return NO_CONVERGENCE, 0.0, 0.0, 0.0
     if m < n:
         Pi[m] = Prest[m]
     # corrector: forces and work with the same Pi, on the nodes of the moving cells and
@@ -307,24 +414,45 @@ def step(eos, cmp, visc, mut, dt, pending, strang, relax_after, trap_after, u_pi
     dt2 = 0.5 * dt if strang else dt
     E2 = math.exp(-dt2 / mut) if mut > 0 else 0.0
     bad = 0
+    nbad2 = 0
+    best = rest_cfl[mm]
     for i in prange(mm):
         vn = (x[i + 1] - x[i]) / dm[i]
         v[i] = vn
-        e[i] = e[i] - dt * Pi[i] * (ubar[i + 1] - ubar[i]) / dm[i]
+        en = e[i] - dt * Pi[i] * (ubar[i + 1] - ubar[i]) / dm[i]
+        e[i] = en
         if not vn > 0.0:
             bad += 1
+            continue
+        p, pt = phi[i], phit[i]
+        if relax_after:
+            r0, P0, _, dpc0, pc0, ec0, es0 = _thermo_parts(eos, cmp, vn, en, p, pt)
+            p2, pt2, ok, rhos, Ps, T, dpc, pc, ec, es = _relax_cell(
+                eos, cmp, dt2, mut, E2, trap_after, vn, en, p, pt, pc0, dpc0, ec0, es0)
+            if not ok:
+                nbad2 += 1
+            if grain:
+                dEc[i] += _dissipation(eos, cmp, vn, p, pt, p2, pt2, r0, P0, rhos, Ps)
+            phi[i], phit[i] = p2, pt2
+            p = p2
+        else:
+            rhos, Ps, T, dpc, pc, ec, es = _thermo_parts(eos, cmp, vn, en, p, pt)
+        cache[0, i], cache[1, i], cache[2, i], cache[3, i] = pc, dpc, ec, es
+        if grain:
+            rb[i] = rhos
+            Tb[i] = T
+        # the next step's cfl_dt, on the state it would see
+        d, li = _lim_u(visc, u, i, n)
+        du[i] = d
+        lim[i] = li
+        cs = _cs(eos, rhos, T, dpc)
+        Pq[i] = p * Ps + _q_cs(visc, vn, d, li, cs)
+        best = min(best, (x[i + 1] - x[i]) / (cs + 4.0 * q_quad * abs(min(d, 0.0)) + 1e-30))
     act[0] = mm
     if bad:
-        return INVERTED, 0.0, 0.0
-    if relax_after:
-        _relax_all(eos, cmp, dt2, mut, E2, trap_after, mm, v, e, phi, phit, grain, dEc, flag)
-        if flag[:mm].max() != OK:
-            return NO_CONVERGENCE, 0.0, 0.0
-    if grain:
-        for i in prange(mm):
-            r_, _, T_, _ = _thermo(eos, cmp, v[i], e[i], phi[i], phit[i])
-            rb[i] = r_
-            Tb[i] = T_
+        return INVERTED, 0.0, 0.0, 0.0
+    if nbad2:
+        return NO_CONVERGENCE, 0.0, 0.0, 0.0
     Eint, K = _energies(dm, e, mnode, u, mm)
     work = dt * Pi[0] * ubar[0] + 0.5 * mnode[0] * (u_piston ** 2 - u0 ** 2)
-    return OK, work, Eint + 0.5 * K
+    return OK, work, Eint + 0.5 * K, best

@@ -560,7 +560,8 @@ class _JitStepper:
         self.Pq, self.Pi = np.empty(n), np.empty(n)
         self.ubar = np.empty(n + 1)
         self.dEc, self.rb, self.Tb = np.zeros(n), np.empty(n), np.empty(n)
-        self.flag = np.zeros(n, dtype=np.int64)
+        self.cache = np.empty((4, n))   # each cell's (Pc, dPc/drhos, ec, es), for the relax
+        self.next_dt = None             # the CFL bound the last step left [s], or None
         self.energy = 0.0
         # a free surface is pushed by the (round-off) pressure of the bed at rest, so
         # with it every cell moves from the start; else only the moving cells compute
@@ -571,25 +572,31 @@ class _JitStepper:
                            self.Prest, self.rest_cfl, self.rb, self.Tb)
 
     def cfl_dt(self) -> float:
-        b = self.bed
-        return self.cfl * self.k.cfl_dt(self.eos, self.cmp, self.visc, self.act, b.x, b.u,
-                                        b.v, b.e, b.phi, b.phit, self.du, self.lim,
-                                        self.Pq, self.rest_cfl)
+        # the step computes the next step's bound on its end state; only the first
+        # step (or one after a failed step) evaluates it here
+        if self.next_dt is None:
+            b = self.bed
+            self.next_dt = self.k.cfl_dt(self.eos, self.cmp, self.visc, self.act, b.x, b.u,
+                                         b.v, b.e, b.phi, b.phit, self.du, self.lim,
+                                         self.Pq, self.rest_cfl, self.cache)
+        return self.cfl * self.next_dt
 
     def step(self, dt: float, pending: float, relax_after: bool, u_piston: float):
         b, k = self.bed, self.k
-        code, work, self.energy = k.step(
+        self.next_dt = None
+        code, work, self.energy, next_dt = k.step(
             self.eos, self.cmp, self.visc, float(b.mut), float(dt), float(pending),
             self.strang, bool(relax_after), self.trap_after, float(u_piston), self.right,
             self.grain, self.act, b.x, b.u, b.v, b.e, b.phi, b.phit, b.dm, b.mnode, self.du,
-            self.lim, self.Pq, self.Pi, self.ubar, self.dEc, self.rb, self.Tb, self.flag,
-            self.Prest)
+            self.lim, self.Pq, self.Pi, self.ubar, self.dEc, self.rb, self.Tb, self.cache,
+            self.Prest, self.rest_cfl)
         if code == k.NO_CONVERGENCE:
             raise NumericalError("the compaction relaxation did not converge in 60 Newton "
                                  "iterations (a time step far above the relaxation time "
                                  "of a cell near the elastic limit?)")
         if code == k.INVERTED:
             raise NumericalError("a cell inverted: lower cfl or refine")
+        self.next_dt = next_dt
         self.cell_steps += int(self.act[0])
         if not self.grain:
             return work, None, None, None
