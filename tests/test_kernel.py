@@ -157,3 +157,71 @@ def test_results_do_not_depend_on_the_number_of_threads():
     for name in ("x", "u", "phi", "phit", "Ps", "T_bulk", "T_peak_history"):
         assert np.array_equal(getattr(one, name), getattr(many, name)), name
     assert one.energy_error == many.energy_error
+
+
+def _captured_bed(monkeypatch, at_step, **kw):
+    """The compiled stepper's state before step ``at_step`` of a run, as copies."""
+    from femhotspot.transient import lagrangian
+
+    seen = {}
+    real = lagrangian._JitStepper.step
+
+    def spy(self, dt, pending, relax_after, u_piston):
+        self.calls = getattr(self, "calls", 0) + 1
+        if self.calls == at_step:
+            b = self.bed
+            seen.update(st=self, dt1=pending + 0.5 * dt, mut=float(b.mut),
+                        m=int(self.act[0]), cache=self.cache.copy(),
+                        **{k: getattr(b, k).copy() for k in ("v", "e", "phi", "phit")})
+        return real(self, dt, pending, relax_after, u_piston)
+
+    monkeypatch.setattr(lagrangian._JitStepper, "step", spy)
+    solve_piston(**kw, snapshots=2, backend="numba")
+    return seen
+
+
+@pytest.mark.parametrize("kw, at_step", [
+    (dict(up=200.0, t_end=1.0e-6, length=2.5e-3), 600),     # plateau + bed ahead
+    (dict(up=1052.7, t_end=0.2e-6, length=0.8e-3), 300),    # solid shock at the head
+    (dict(up=60.0, t_end=1.0e-6, length=1.0e-3, mut=1e-9), 400),   # two waves
+], ids=["200", "shock", "60"])
+def test_the_relaxations_early_exit_is_the_full_newton_to_round_off(monkeypatch, kw,
+                                                                    at_step):
+    # _relax_cell(taylor=True) stops after an update below TAYLOR_DPHI that crosses no
+    # switch and carries the thermodynamics to the new phi to first order.  Its phi
+    # must be the full iteration's to 2 ulp (the update it skips is ~1e-21; the two
+    # paths' last bits differ), and its (rhos, Ps, T, dPc/drhos) those of the state
+    # it returns, evaluated afresh, to round-off: the first-order error is ~N^2 d^2 <
+    # 1e-18.  The round-off floor of a fresh evaluation: x = rhos/rhos0 carries an ulp
+    # (fast-math's reciprocal), which the power x^(N-1) makes (N-1) ulp, i.e. akto
+    # x^N eps absolute in Pc (and Ps) and (N-1) eps relative in dPc/drhos.  Allowed:
+    # 2 eps (rhos), 4 akto x^N eps (Ps), 8 eps (T), 2 N eps (dPc/drhos).  Seen: 0,
+    # 1.5, 3.3 and 7.7 of those units.  (A first-order term left out shows at once:
+    # the wrong dec/drhos put T off by 6e5 eps.)
+    import math
+
+    from femhotspot.transient import _kernel as K
+
+    s = _captured_bed(monkeypatch, at_step, **kw)
+    st, m = s["st"], s["m"]
+    rhos0, akto, N = st.eos[0], st.eos[1], st.eos[2]
+    eps = np.finfo(float).eps
+    E = math.exp(-s["dt1"] / s["mut"])
+    early = 0
+    for i in range(m):
+        v, e = s["v"][i], s["e"][i]
+        args = (st.eos, st.cmp, s["dt1"], s["mut"], E, True, v, e, s["phi"][i],
+                s["phit"][i], *s["cache"][:, i])
+        a = K._relax_cell(*args, True)
+        b = K._relax_cell(*args, False)
+        assert a[2] and b[2]
+        assert abs(a[0] - b[0]) <= 2.0 * np.spacing(b[0]), i
+        assert a[1] == b[1] or abs(a[1] - b[1]) <= 2.0 * np.spacing(b[1]), i
+        if a[7] == 0.0:               # the early exit (it returns no Pc, ec, es)
+            early += 1
+            rhos, Ps, T, dpc = K._thermo(st.eos, st.cmp, v, e, a[0], a[1])
+            assert abs(a[3] - rhos) <= 2.0 * eps * rhos, i
+            assert abs(a[4] - Ps) <= 4.0 * eps * akto * (rhos / rhos0) ** N, (i, a[4], Ps)
+            assert abs(a[5] - T) <= 8.0 * eps * T, (i, a[5], T)
+            assert abs(a[6] - dpc) <= 2.0 * N * eps * dpc, (i, a[6], dpc)
+    assert early >= 10, (early, m)      # the test exercised the early exit

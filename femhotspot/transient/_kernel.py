@@ -8,6 +8,19 @@ the jitable one the numpy path calls (:func:`femhotspot.compaction.h_scalar`,
 is written here is only the order of the operations, which is the numpy path's, and the
 test ``test_kernel_matches_numpy`` holds the two to round-off.
 
+What the compiled step does beyond the numpy path's order, none of it a change of the
+scheme (each is tested):
+
+- three passes per step (cells, nodes, cells) instead of one per operation, the last
+  leaving the next step's CFL bound, limiter and pressure computed on the end state;
+- no evaluation twice: the relaxation's first Newton iterate is at the start state,
+  whose cold curve (and es) the last pass computed; its last iterate is the relaxed
+  state, whose thermodynamics it has;
+- an early exit from the relaxation's Newton iteration when the next update would be
+  below round-off (:data:`TAYLOR_DPHI`), 40-50 % of the cells of a bed;
+- the cells dealt to the threads in blocks in turn (:data:`BLOCK`), for balance;
+- LLVM fast-math flags that change the last bits only (:data:`FAST`).
+
 Supported: the Hayes solid (the kernels take its constants as a tuple; other solids run
 the numpy path).  Nothing here is imported unless numba is (:mod:`femhotspot._jit`).
 """
@@ -154,7 +167,7 @@ def _pe(cmp, p, phit, dphit):
 
 @njit(fastmath=FAST)
 def _rate_tail(eos, cmp, p, pe, dpe, v, rhos, pc, dpc, ec, es):
-    """(g, dg/dphi, Ps) of :func:`_rate` from its thermodynamic parts."""
+    """(g, dg/dphi, Ps, dPs/dphi, h) of :func:`_rate` from its thermodynamic parts."""
     rhos0, gov, Cv, Ts0 = eos[0], eos[5], eos[6], eos[7]
     sigma0, kap, muc = cmp[0], cmp[1], cmp[3]
     k_over = sigma0 / rhos0
@@ -166,7 +179,7 @@ def _rate_tail(eos, cmp, p, pe, dpe, v, rhos, pc, dpc, ec, es):
     dbeta = sigma0 * dh * dpe / (rhos0 * v)
     g = p * (1.0 - p) * (Ps - beta) / muc
     dg = ((1.0 - 2.0 * p) * (Ps - beta) + p * (1.0 - p) * (dPs - dbeta)) / muc
-    return g, dg, Ps
+    return g, dg, Ps, dPs, h
 
 
 @njit(fastmath=FAST)
@@ -181,12 +194,29 @@ def _rate(eos, cmp, p, phit, dphit, v, e):
     pe, dpe = _pe(cmp, p, phit, dphit)
     rhos = 1.0 / (v * p)
     pc, dpc, ec = _cold(eos, rhos)
-    g, dg, _ = _rate_tail(eos, cmp, p, pe, dpe, v, rhos, pc, dpc, ec, _es(eos, cmp, e, pe))
+    g, dg, _, _, _ = _rate_tail(eos, cmp, p, pe, dpe, v, rhos, pc, dpc, ec,
+                             _es(eos, cmp, e, pe))
     return g, dg
 
 
+#: A Newton update of the relaxation below this [-] ends the iteration when it crosses
+#: no switch (yield, the clip of phie): the next update would be below round-off.  The
+#: iteration converges quadratically, d1 = K d0^2; measured on the 60, 200 and 1053 m/s
+#: runs, K <= 0.15 where no switch is crossed, so that d0 = 1e-10 gives d1 ~ 1e-21,
+#: five decades below the last bit of phi (1.1e-16).  Seen: 40-45 % of the cells of a
+#: 200 m/s bed end there, in the plateau and ahead of the wave.
+TAYLOR_DPHI = 1e-10
+
+
 @njit(fastmath=FAST)
-def _relax_cell(eos, cmp, dt, mut, E, trap, v, e, pn, pt, pc_n, dpc_n, ec_n, es_n):
+def _phie_kind(cmp, p, phit):
+    """0: phie <= 0; 1: inside (0, kap_cap); 2: at or above the clip kap_cap."""
+    pr = p - phit
+    return 0 if pr <= 0.0 else (1 if pr < cmp[2] else 2)
+
+
+@njit(fastmath=FAST)
+def _relax_cell(eos, cmp, dt, mut, E, trap, v, e, pn, pt, pc_n, dpc_n, ec_n, es_n, taylor):
     """One cell's relaxation of dt, as ``_Bed.relax``: (phi, phit, converged) and the
     end state's thermodynamics (rhos, Ps, T, dPc/drhos, Pc, ec, es).
 
@@ -196,7 +226,17 @@ def _relax_cell(eos, cmp, dt, mut, E, trap, v, e, pn, pt, pc_n, dpc_n, ec_n, es_
     has not moved (no yield) and phie is not clipped.  Where the iteration ends on the
     point of its last evaluation (bit for bit, the common case: the last update is
     below the last bit), the end state's thermodynamics is that evaluation's; else it
-    is computed.  Same operations, so the same bits as evaluating everything afresh.
+    is computed.  The same operations as evaluating everything afresh; under the
+    fast-math flags (:data:`FAST`) a formula may round differently where it is
+    inlined, so "the same" means to the last bits of x = rhos/rhos0 (see
+    tests/test_kernel.py, the early-exit test, for the floor).
+
+    With ``taylor``, an update d below :data:`TAYLOR_DPHI` that crosses no switch ends
+    the iteration without the evaluation that would confirm it (the next update would
+    be ~1e-21), and the end state's (rhos, Ps, T, dPc/drhos) are the last
+    evaluation's carried to phi + d to first order: their second-order terms are
+    ~N^2 d^2 ~ 1e-18 relative, below the last bit.  (Pc, ec, es) are then not
+    returned (zeros): the caller must not keep them.
     """
     kap_cap, Ts0, Cv = cmp[2], eos[7], eos[6]
     rhos_n = 1.0 / (v * pn)
@@ -216,7 +256,7 @@ def _relax_cell(eos, cmp, dt, mut, E, trap, v, e, pn, pt, pc_n, dpc_n, ec_n, es_
             rhos = 1.0 / (v * p)
             pc, dpc, ec = _cold(eos, rhos)
             es = _es(eos, cmp, e, pe)
-        g, dg, Ps = _rate_tail(eos, cmp, p, pe, dpe, v, rhos, pc, dpc, ec, es)
+        g, dg, Ps, dPs, h = _rate_tail(eos, cmp, p, pe, dpe, v, rhos, pc, dpc, ec, es)
         if it == 0 and trap:
             # g does not depend on dphit: where phit at the start is phit_n (a cell
             # that does not yield), the first iterate's rate is the start rate
@@ -232,12 +272,28 @@ def _relax_cell(eos, cmp, dt, mut, E, trap, v, e, pn, pt, pc_n, dpc_n, ec_n, es_
             new = p - (p - pn - 0.5 * dt * (g_n + g)) / (1.0 - 0.5 * dt * dg)
         else:
             new = p - (p - pn - dt * g) / (1.0 - dt * dg)
+        raw = new
         hi = phit + kap_cap
         if new >= hi:
             new = 0.5 * (p + hi)
         new = min(max(new, 1e-6), 1.0 - 1e-12)
         new = max(new, pt)
-        moved = abs(new - p) > 1e-15
+        d = new - p
+        if taylor and abs(d) < TAYLOR_DPHI and d != 0.0 and new == raw:
+            phit2, dphit2 = _phit_end(cmp, dt, mut, new, pn, pt, E, trap)
+            kind = _phie_kind(cmp, p, phit)
+            if ((dphit2 == 0.0) == (dphit == 0.0) and kind != 2
+                    and _phie_kind(cmp, new, phit2) == kind):
+                N, k_over = eos[2], cmp[0] / eos[0]
+                r2 = 1.0 / (v * new)
+                T = t_from_es(ec, es, Ts0, Cv)
+                # dec/drhos = (Pc - gov Cv Ts0) / rhos^2 (as in dps_drhos), drhos/dphi
+                # = -rhos / phi
+                dT = (-k_over * h * dpe + (pc - eos[5] * Cv * Ts0) / (rhos * p)) / Cv
+                T2 = T + d * dT
+                dpc2 = dpc * (1.0 + (N - 1.0) * ((r2 - rhos) / rhos))
+                return new, phit2, True, r2, Ps + dPs * d, T2, dpc2, 0.0, 0.0, 0.0
+        moved = abs(d) > 1e-15
         p = new
         if not moved:
             ok = True
@@ -318,23 +374,18 @@ def cfl_dt(eos, cmp, visc, act, x, u, v, e, phi, phit, du, lim, Pq, rest_cfl, ca
     return best
 
 
-@njit(fastmath=FAST)
-def _energies(dm, e, mnode, u, m):
-    """(sum dm e, sum mnode u^2) over the first m cells and m + 1 nodes, serially: in a
-    fixed order, so that the energy error does not depend on the number of threads."""
-    E = 0.0
-    for i in range(m):
-        E += dm[i] * e[i]
-    K = 0.0
-    for k in range(m + 1):
-        K += mnode[k] * (u[k] * u[k])
-    return E, K
+#: Cells per block of the two cell passes of :func:`step`.  The blocks go to the
+#: threads in turn (block b to thread b mod threads): the cost of a cell varies ~3x
+#: along the bed (the plateau's relaxation iterates more than the bed ahead of the
+#: wave), so that halving the bed, as a static schedule does, left one thread twice
+#: the other's work; 64 cells (512 bytes per array) keep the threads' writes apart.
+BLOCK = 64
 
 
 @njit(parallel=True, fastmath=FAST)
 def step(eos, cmp, visc, mut, dt, pending, strang, relax_after, trap_after, u_piston,
          right, grain, act, x, u, v, e, phi, phit, dm, mnode, du, lim, Pq, Pi, ubar, dEc, rb,
-         Tb, cache, Prest, rest_cfl):
+         Tb, cache, Prest, rest_cfl, esum, nt):
     """One step of the scheme in place, after :func:`cfl_dt` or the step before (du,
     lim, Pq, cache and act from it).
 
@@ -362,27 +413,30 @@ def step(eos, cmp, visc, mut, dt, pending, strang, relax_after, trap_after, u_pi
     dt1 = pending + 0.5 * dt
     E1 = math.exp(-dt1 / mut) if mut > 0 else 0.0
     nbad1 = 0
-    for i in prange(m):
-        vi, ei, p, pt = v[i], e[i], phi[i], phit[i]
-        if strang:
-            pc, dpc, ec, es = cache[0, i], cache[1, i], cache[2, i], cache[3, i]
-            p2, pt2, ok, rhos, Ps, T, dpc2, _, _, _ = _relax_cell(
-                eos, cmp, dt1, mut, E1, True, vi, ei, p, pt, pc, dpc, ec, es)
-            if not ok:
-                nbad1 += 1
-            if grain:
-                dEc[i] += _dissipation(eos, cmp, vi, p, pt, p2, pt2, 1.0 / (vi * p),
-                                       ps_from_es(pc, ec, es, eos[5]), rhos, Ps)
-            phi[i], phit[i] = p2, pt2
-            p, pt = p2, pt2
-            Pqi = p * Ps + _q(eos, visc, vi, du[i], lim[i], rhos, T, dpc2)
-        else:
-            Pqi = Pq[i]
-        # predictor: the half-step pressure
-        vh = ((x[i + 1] + 0.5 * dt * u[i + 1]) - (x[i] + 0.5 * dt * u[i])) / dm[i]
-        eh = ei - Pqi * (vh - vi)
-        rh, Ph, Th, dpch = _thermo(eos, cmp, vh, eh, p, pt)
-        Pi[i] = p * Ph + _q(eos, visc, vh, du[i], lim[i], rh, Th, dpch)
+    nblk = (m + BLOCK - 1) // BLOCK
+    for t in prange(nt):
+        for b in range(t, nblk, nt):
+            for i in range(b * BLOCK, min(m, b * BLOCK + BLOCK)):
+                vi, ei, p, pt = v[i], e[i], phi[i], phit[i]
+                if strang:
+                    pc, dpc, ec, es = cache[0, i], cache[1, i], cache[2, i], cache[3, i]
+                    p2, pt2, ok, rhos, Ps, T, dpc2, _, _, _ = _relax_cell(
+                        eos, cmp, dt1, mut, E1, True, vi, ei, p, pt, pc, dpc, ec, es, True)
+                    if not ok:
+                        nbad1 += 1
+                    if grain:
+                        dEc[i] += _dissipation(eos, cmp, vi, p, pt, p2, pt2, 1.0 / (vi * p),
+                                               ps_from_es(pc, ec, es, eos[5]), rhos, Ps)
+                    phi[i], phit[i] = p2, pt2
+                    p, pt = p2, pt2
+                    Pqi = p * Ps + _q(eos, visc, vi, du[i], lim[i], rhos, T, dpc2)
+                else:
+                    Pqi = Pq[i]
+                # predictor: the half-step pressure
+                vh = ((x[i + 1] + 0.5 * dt * u[i + 1]) - (x[i] + 0.5 * dt * u[i])) / dm[i]
+                eh = ei - Pqi * (vh - vi)
+                rh, Ph, Th, dpch = _thermo(eos, cmp, vh, eh, p, pt)
+                Pi[i] = p * Ph + _q(eos, visc, vh, du[i], lim[i], rh, Th, dpch)
     if nbad1:
         return NO_CONVERGENCE, 0.0, 0.0, 0.0
     if m < n:
@@ -416,43 +470,57 @@ def step(eos, cmp, visc, mut, dt, pending, strang, relax_after, trap_after, u_pi
     bad = 0
     nbad2 = 0
     best = rest_cfl[mm]
-    for i in prange(mm):
-        vn = (x[i + 1] - x[i]) / dm[i]
-        v[i] = vn
-        en = e[i] - dt * Pi[i] * (ubar[i + 1] - ubar[i]) / dm[i]
-        e[i] = en
-        if not vn > 0.0:
-            bad += 1
-            continue
-        p, pt = phi[i], phit[i]
-        if relax_after:
-            r0, P0, _, dpc0, pc0, ec0, es0 = _thermo_parts(eos, cmp, vn, en, p, pt)
-            p2, pt2, ok, rhos, Ps, T, dpc, pc, ec, es = _relax_cell(
-                eos, cmp, dt2, mut, E2, trap_after, vn, en, p, pt, pc0, dpc0, ec0, es0)
-            if not ok:
-                nbad2 += 1
-            if grain:
-                dEc[i] += _dissipation(eos, cmp, vn, p, pt, p2, pt2, r0, P0, rhos, Ps)
-            phi[i], phit[i] = p2, pt2
-            p = p2
-        else:
-            rhos, Ps, T, dpc, pc, ec, es = _thermo_parts(eos, cmp, vn, en, p, pt)
-        cache[0, i], cache[1, i], cache[2, i], cache[3, i] = pc, dpc, ec, es
-        if grain:
-            rb[i] = rhos
-            Tb[i] = T
-        # the next step's cfl_dt, on the state it would see
-        d, li = _lim_u(visc, u, i, n)
-        du[i] = d
-        lim[i] = li
-        cs = _cs(eos, rhos, T, dpc)
-        Pq[i] = p * Ps + _q_cs(visc, vn, d, li, cs)
-        best = min(best, (x[i + 1] - x[i]) / (cs + 4.0 * q_quad * abs(min(d, 0.0)) + 1e-30))
+    nblk = (mm + BLOCK - 1) // BLOCK
+    for t in prange(nt):
+        for b in range(t, nblk, nt):
+            Eb, Kb = 0.0, 0.0
+            for i in range(b * BLOCK, min(mm, b * BLOCK + BLOCK)):
+                vn = (x[i + 1] - x[i]) / dm[i]
+                v[i] = vn
+                en = e[i] - dt * Pi[i] * (ubar[i + 1] - ubar[i]) / dm[i]
+                e[i] = en
+                Eb += dm[i] * en
+                Kb += mnode[i] * (u[i] * u[i])
+                if not vn > 0.0:
+                    bad += 1
+                    continue
+                p, pt = phi[i], phit[i]
+                if relax_after:
+                    r0, P0, _, dpc0, pc0, ec0, es0 = _thermo_parts(eos, cmp, vn, en, p, pt)
+                    p2, pt2, ok, rhos, Ps, T, dpc, pc, ec, es = _relax_cell(
+                        eos, cmp, dt2, mut, E2, trap_after, vn, en, p, pt, pc0, dpc0, ec0, es0,
+                        False)
+                    if not ok:
+                        nbad2 += 1
+                    if grain:
+                        dEc[i] += _dissipation(eos, cmp, vn, p, pt, p2, pt2, r0, P0, rhos, Ps)
+                    phi[i], phit[i] = p2, pt2
+                    p = p2
+                else:
+                    rhos, Ps, T, dpc, pc, ec, es = _thermo_parts(eos, cmp, vn, en, p, pt)
+                cache[0, i], cache[1, i], cache[2, i], cache[3, i] = pc, dpc, ec, es
+                if grain:
+                    rb[i] = rhos
+                    Tb[i] = T
+                # the next step's cfl_dt, on the state it would see
+                d, li = _lim_u(visc, u, i, n)
+                du[i] = d
+                lim[i] = li
+                cs = _cs(eos, rhos, T, dpc)
+                Pq[i] = p * Ps + _q_cs(visc, vn, d, li, cs)
+                best = min(best, (x[i + 1] - x[i]) / (cs + 4.0 * q_quad * abs(min(d, 0.0))
+                                                      + 1e-30))
+            esum[0, b], esum[1, b] = Eb, Kb
     act[0] = mm
     if bad:
         return INVERTED, 0.0, 0.0, 0.0
     if nbad2:
         return NO_CONVERGENCE, 0.0, 0.0, 0.0
-    Eint, K = _energies(dm, e, mnode, u, mm)
+    # the bed's energy from the blocks' sums, in block order: the same sum whatever the
+    # number of threads
+    Eint, K = 0.0, mnode[mm] * (u[mm] * u[mm])
+    for b in range(nblk):
+        Eint += esum[0, b]
+        K += esum[1, b]
     work = dt * Pi[0] * ubar[0] + 0.5 * mnode[0] * (u_piston ** 2 - u0 ** 2)
     return OK, work, Eint + 0.5 * K, best

@@ -543,8 +543,11 @@ class _JitStepper:
 
     def __init__(self, bed: _Bed, strang: bool, relaxation: str, right: str, cfl: float,
                  grain: bool):
+        from numba import get_num_threads
+
         from . import _kernel
 
+        self.threads = get_num_threads      # the kernel deals its blocks to them
         self.k, self.bed, self.strang, self.cfl, self.grain = _kernel, bed, strang, cfl, grain
         c = bed.c
         self.eos = bed.s.kernel_params()
@@ -562,6 +565,7 @@ class _JitStepper:
         self.dEc, self.rb, self.Tb = np.zeros(n), np.empty(n), np.empty(n)
         self.cache = np.empty((4, n))   # each cell's (Pc, dPc/drhos, ec, es), for the relax
         self.next_dt = None             # the CFL bound the last step left [s], or None
+        self.esum = np.empty((2, -(-n // _kernel.BLOCK)))   # per-block energy sums
         self.energy = 0.0
         # a free surface is pushed by the (round-off) pressure of the bed at rest, so
         # with it every cell moves from the start; else only the moving cells compute
@@ -589,7 +593,7 @@ class _JitStepper:
             self.strang, bool(relax_after), self.trap_after, float(u_piston), self.right,
             self.grain, self.act, b.x, b.u, b.v, b.e, b.phi, b.phit, b.dm, b.mnode, self.du,
             self.lim, self.Pq, self.Pi, self.ubar, self.dEc, self.rb, self.Tb, self.cache,
-            self.Prest, self.rest_cfl)
+            self.Prest, self.rest_cfl, self.esum, self.threads())
         if code == k.NO_CONVERGENCE:
             raise NumericalError("the compaction relaxation did not converge in 60 Newton "
                                  "iterations (a time step far above the relaxation time "
