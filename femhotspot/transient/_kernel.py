@@ -14,8 +14,9 @@ scheme (each is tested):
 - three passes per step (cells, nodes, cells) instead of one per operation, the last
   leaving the next step's CFL bound, limiter and pressure computed on the end state;
 - no evaluation twice: the relaxation's first Newton iterate is at the start state,
-  whose cold curve (and es) the last pass computed; its last iterate is the relaxed
-  state, whose thermodynamics it has;
+  whose cold curve (and B) the last pass computed; its last iterate is the relaxed
+  state, whose thermodynamics it has; the stored energy B, a function of phi - phit
+  alone, is the relaxation's for the predictor and the end state;
 - an early exit from the relaxation's Newton iteration when the next update would be
   below round-off (:data:`TAYLOR_DPHI`), 40-50 % of the cells of a bed;
 - the cells dealt to the threads in blocks in turn (:data:`BLOCK`), for balance;
@@ -60,16 +61,32 @@ def _cold(eos, rhos):
 
 
 @njit(fastmath=FAST)
-def _thermo_parts(eos, cmp, v, e, phi, phit):
-    """(rhos, Ps, T, dPc/drhos, Pc, ec, es) of one cell, as ``_Bed.thermo``: with the
-    parts that the next relaxation's first Newton iterate reuses."""
-    rhos0, gov, Cv, Ts0 = eos[0], eos[5], eos[6], eos[7]
-    sigma0, kap, log_kap = cmp[0], cmp[1], cmp[6]
+def _kB(eos, cmp, pe):
+    """The stored compaction energy B [J/kg] at elastic fraction pe (sigma0/rhos0 times
+    the integral of h): es = e - B."""
+    return (cmp[0] / eos[0]) * h_integral_scalar(pe, cmp[1], cmp[6])
+
+
+@njit(fastmath=FAST)
+def _thermo_B(eos, v, e, phi, kB):
+    """(rhos, Ps, T, dPc/drhos, Pc, ec) of one cell whose stored energy B is known.
+
+    B depends on phi - phit only, which only the relaxation changes: the predictor and
+    the end of a step take it from the relaxation instead of its logarithm again."""
+    gov, Cv, Ts0 = eos[5], eos[6], eos[7]
     rhos = 1.0 / (v * phi)
-    pe = max(phi - phit, 0.0)
-    es = e - (sigma0 / rhos0) * h_integral_scalar(pe, kap, log_kap)
+    es = e - kB
     pc, dpc, ec = _cold(eos, rhos)
-    return rhos, ps_from_es(pc, ec, es, gov), t_from_es(ec, es, Ts0, Cv), dpc, pc, ec, es
+    return rhos, ps_from_es(pc, ec, es, gov), t_from_es(ec, es, Ts0, Cv), dpc, pc, ec
+
+
+@njit(fastmath=FAST)
+def _thermo_parts(eos, cmp, v, e, phi, phit):
+    """(rhos, Ps, T, dPc/drhos, Pc, ec, B) of one cell, as ``_Bed.thermo``: with the
+    parts that the next relaxation's first Newton iterate reuses."""
+    kB = _kB(eos, cmp, max(phi - phit, 0.0))
+    r = _thermo_B(eos, v, e, phi, kB)
+    return r[0], r[1], r[2], r[3], r[4], r[5], kB
 
 
 @njit(fastmath=FAST)
@@ -185,7 +202,7 @@ def _rate_tail(eos, cmp, p, pe, dpe, v, rhos, pc, dpc, ec, es):
 @njit(fastmath=FAST)
 def _es(eos, cmp, e, pe):
     """Solid specific energy [J/kg] at elastic fraction pe: e minus the stored B."""
-    return e - (cmp[0] / eos[0]) * h_integral_scalar(pe, cmp[1], cmp[6])
+    return e - _kB(eos, cmp, pe)
 
 
 @njit(fastmath=FAST)
@@ -216,11 +233,11 @@ def _phie_kind(cmp, p, phit):
 
 
 @njit(fastmath=FAST)
-def _relax_cell(eos, cmp, dt, mut, E, trap, v, e, pn, pt, pc_n, dpc_n, ec_n, es_n, taylor):
+def _relax_cell(eos, cmp, dt, mut, E, trap, v, e, pn, pt, pc_n, dpc_n, ec_n, kB_n, taylor):
     """One cell's relaxation of dt, as ``_Bed.relax``: (phi, phit, converged) and the
-    end state's thermodynamics (rhos, Ps, T, dPc/drhos, Pc, ec, es).
+    end state's thermodynamics (rhos, Ps, T, dPc/drhos, Pc, ec, B).
 
-    (pc_n, dpc_n, ec_n, es_n) are :func:`_thermo_parts` of the start state.  The first
+    (pc_n, dpc_n, ec_n, kB_n) are :func:`_thermo_parts` of the start state.  The first
     iterate evaluates the rate at phi = pn, i.e. at the start state's density, so its
     cold curve is that of the start state, bit for bit, and so is its es where phit
     has not moved (no yield) and phie is not clipped.  Where the iteration ends on the
@@ -235,15 +252,15 @@ def _relax_cell(eos, cmp, dt, mut, E, trap, v, e, pn, pt, pc_n, dpc_n, ec_n, es_
     the iteration without the evaluation that would confirm it (the next update would
     be ~1e-21), and the end state's (rhos, Ps, T, dPc/drhos) are the last
     evaluation's carried to phi + d to first order: their second-order terms are
-    ~N^2 d^2 ~ 1e-18 relative, below the last bit.  (Pc, ec, es) are then not
-    returned (zeros): the caller must not keep them.
+    ~N^2 d^2 ~ 1e-18 relative, below the last bit, and so is B's.  (Pc, ec) are then
+    not returned (zeros): the caller must not keep them.
     """
     kap_cap, Ts0, Cv = cmp[2], eos[7], eos[6]
     rhos_n = 1.0 / (v * pn)
     p = pn
     g_n = 0.0
     ok = False
-    rhos, pc, dpc, ec, es, Ps = rhos_n, pc_n, dpc_n, ec_n, es_n, 0.0
+    rhos, pc, dpc, ec, kB, es, Ps = rhos_n, pc_n, dpc_n, ec_n, kB_n, e - kB_n, 0.0
     last, last_plain = -1.0, False
     for it in range(60):
         phit, dphit = _phit_end(cmp, dt, mut, p, pn, pt, E, trap)
@@ -251,11 +268,12 @@ def _relax_cell(eos, cmp, dt, mut, E, trap, v, e, pn, pt, pc_n, dpc_n, ec_n, es_
         plain = p - phit <= kap_cap          # phie as the thermodynamics has it
         if it == 0:
             rhos, pc, dpc, ec = rhos_n, pc_n, dpc_n, ec_n
-            es = es_n if (phit == pt and plain) else _es(eos, cmp, e, pe)
+            kB = kB_n if (phit == pt and plain) else _kB(eos, cmp, pe)
         else:
             rhos = 1.0 / (v * p)
             pc, dpc, ec = _cold(eos, rhos)
-            es = _es(eos, cmp, e, pe)
+            kB = _kB(eos, cmp, pe)
+        es = e - kB
         g, dg, Ps, dPs, h = _rate_tail(eos, cmp, p, pe, dpe, v, rhos, pc, dpc, ec, es)
         if it == 0 and trap:
             # g does not depend on dphit: where phit at the start is phit_n (a cell
@@ -264,7 +282,7 @@ def _relax_cell(eos, cmp, dt, mut, E, trap, v, e, pn, pt, pc_n, dpc_n, ec_n, es_
                 g_n = g
             else:
                 pe0, dpe0 = _pe(cmp, pn, pt, 0.0)
-                es0 = es_n if pn - pt <= kap_cap else _es(eos, cmp, e, pe0)
+                es0 = e - (kB_n if pn - pt <= kap_cap else _kB(eos, cmp, pe0))
                 g_n = _rate_tail(eos, cmp, pn, pe0, dpe0, v, rhos_n, pc_n, dpc_n, ec_n,
                                  es0)[0]
         last, last_plain = p, plain
@@ -292,7 +310,8 @@ def _relax_cell(eos, cmp, dt, mut, E, trap, v, e, pn, pt, pc_n, dpc_n, ec_n, es_
                 dT = (-k_over * h * dpe + (pc - eos[5] * Cv * Ts0) / (rhos * p)) / Cv
                 T2 = T + d * dT
                 dpc2 = dpc * (1.0 + (N - 1.0) * ((r2 - rhos) / rhos))
-                return new, phit2, True, r2, Ps + dPs * d, T2, dpc2, 0.0, 0.0, 0.0
+                return (new, phit2, True, r2, Ps + dPs * d, T2, dpc2, 0.0, 0.0,
+                        kB + d * (k_over * h * dpe))
         moved = abs(d) > 1e-15
         p = new
         if not moved:
@@ -300,7 +319,7 @@ def _relax_cell(eos, cmp, dt, mut, E, trap, v, e, pn, pt, pc_n, dpc_n, ec_n, es_
             break
     phit = _phit_end(cmp, dt, mut, p, pn, pt, E, trap)[0]
     if p == last and last_plain:
-        return p, phit, ok, rhos, Ps, t_from_es(ec, es, Ts0, Cv), dpc, pc, ec, es
+        return p, phit, ok, rhos, Ps, t_from_es(ec, es, Ts0, Cv), dpc, pc, ec, kB
     r = _thermo_parts(eos, cmp, v, e, p, phit)
     return p, phit, ok, r[0], r[1], r[2], r[3], r[4], r[5], r[6]
 
@@ -366,8 +385,8 @@ def cfl_dt(eos, cmp, visc, act, x, u, v, e, phi, phit, du, lim, Pq, rest_cfl, ca
         lim[i] = 1.0 - _psi(du, i) if visc[2] > 0.0 and du[i] != 0.0 else 1.0
     best = rest_cfl[m]
     for i in prange(m):
-        rhos, Ps, T, dpc, pc, ec, es = _thermo_parts(eos, cmp, v[i], e[i], phi[i], phit[i])
-        cache[0, i], cache[1, i], cache[2, i], cache[3, i] = pc, dpc, ec, es
+        rhos, Ps, T, dpc, pc, ec, kB = _thermo_parts(eos, cmp, v[i], e[i], phi[i], phit[i])
+        cache[0, i], cache[1, i], cache[2, i], cache[3, i] = pc, dpc, ec, kB
         cs = _cs(eos, rhos, T, dpc)
         Pq[i] = phi[i] * Ps + _q_cs(visc, v[i], du[i], lim[i], cs)
         best = min(best, (x[i + 1] - x[i]) / (cs + 4.0 * q_quad * abs(min(du[i], 0.0)) + 1e-30))
@@ -419,23 +438,28 @@ def step(eos, cmp, visc, mut, dt, pending, strang, relax_after, trap_after, u_pi
             for i in range(b * BLOCK, min(m, b * BLOCK + BLOCK)):
                 vi, ei, p, pt = v[i], e[i], phi[i], phit[i]
                 if strang:
-                    pc, dpc, ec, es = cache[0, i], cache[1, i], cache[2, i], cache[3, i]
-                    p2, pt2, ok, rhos, Ps, T, dpc2, _, _, _ = _relax_cell(
-                        eos, cmp, dt1, mut, E1, True, vi, ei, p, pt, pc, dpc, ec, es, True)
+                    pc, dpc, ec, kB = cache[0, i], cache[1, i], cache[2, i], cache[3, i]
+                    p2, pt2, ok, rhos, Ps, T, dpc2, _, _, kB = _relax_cell(
+                        eos, cmp, dt1, mut, E1, True, vi, ei, p, pt, pc, dpc, ec, kB, True)
                     if not ok:
                         nbad1 += 1
                     if grain:
                         dEc[i] += _dissipation(eos, cmp, vi, p, pt, p2, pt2, 1.0 / (vi * p),
-                                               ps_from_es(pc, ec, es, eos[5]), rhos, Ps)
+                                               ps_from_es(pc, ec, ei - cache[3, i], eos[5]),
+                                               rhos, Ps)
                     phi[i], phit[i] = p2, pt2
                     p, pt = p2, pt2
                     Pqi = p * Ps + _q(eos, visc, vi, du[i], lim[i], rhos, T, dpc2)
+                    cache[3, i] = kB        # the relaxed B, for the predictor and pass 3
                 else:
                     Pqi = Pq[i]
                 # predictor: the half-step pressure
                 vh = ((x[i + 1] + 0.5 * dt * u[i + 1]) - (x[i] + 0.5 * dt * u[i])) / dm[i]
                 eh = ei - Pqi * (vh - vi)
-                rh, Ph, Th, dpch = _thermo(eos, cmp, vh, eh, p, pt)
+                if strang:
+                    rh, Ph, Th, dpch, _, _ = _thermo_B(eos, vh, eh, p, cache[3, i])
+                else:
+                    rh, Ph, Th, dpch = _thermo(eos, cmp, vh, eh, p, pt)
                 Pi[i] = p * Ph + _q(eos, visc, vh, du[i], lim[i], rh, Th, dpch)
     if nbad1:
         return NO_CONVERGENCE, 0.0, 0.0, 0.0
@@ -486,9 +510,9 @@ def step(eos, cmp, visc, mut, dt, pending, strang, relax_after, trap_after, u_pi
                     continue
                 p, pt = phi[i], phit[i]
                 if relax_after:
-                    r0, P0, _, dpc0, pc0, ec0, es0 = _thermo_parts(eos, cmp, vn, en, p, pt)
-                    p2, pt2, ok, rhos, Ps, T, dpc, pc, ec, es = _relax_cell(
-                        eos, cmp, dt2, mut, E2, trap_after, vn, en, p, pt, pc0, dpc0, ec0, es0,
+                    r0, P0, _, dpc0, pc0, ec0, kB0 = _thermo_parts(eos, cmp, vn, en, p, pt)
+                    p2, pt2, ok, rhos, Ps, T, dpc, pc, ec, kB = _relax_cell(
+                        eos, cmp, dt2, mut, E2, trap_after, vn, en, p, pt, pc0, dpc0, ec0, kB0,
                         False)
                     if not ok:
                         nbad2 += 1
@@ -496,9 +520,13 @@ def step(eos, cmp, visc, mut, dt, pending, strang, relax_after, trap_after, u_pi
                         dEc[i] += _dissipation(eos, cmp, vn, p, pt, p2, pt2, r0, P0, rhos, Ps)
                     phi[i], phit[i] = p2, pt2
                     p = p2
+                elif strang and i < m:
+                    # B from pass 1's relaxation (phi and phit have not changed since)
+                    kB = cache[3, i]
+                    rhos, Ps, T, dpc, pc, ec = _thermo_B(eos, vn, en, p, kB)
                 else:
-                    rhos, Ps, T, dpc, pc, ec, es = _thermo_parts(eos, cmp, vn, en, p, pt)
-                cache[0, i], cache[1, i], cache[2, i], cache[3, i] = pc, dpc, ec, es
+                    rhos, Ps, T, dpc, pc, ec, kB = _thermo_parts(eos, cmp, vn, en, p, pt)
+                cache[0, i], cache[1, i], cache[2, i], cache[3, i] = pc, dpc, ec, kB
                 if grain:
                     rb[i] = rhos
                     Tb[i] = T
