@@ -196,7 +196,7 @@ def test_the_relaxations_early_exit_is_the_full_newton_to_round_off(monkeypatch,
     # (fast-math's reciprocal), which the power x^(N-1) makes (N-1) ulp, i.e. akto
     # x^N eps absolute in Pc (and Ps) and (N-1) eps relative in dPc/drhos.  Allowed:
     # 2 eps (rhos), 4 akto x^N eps (Ps), 8 eps (T), 2 N eps (dPc/drhos).  Seen: 0,
-    # 1.5, 3.3 and 7.7 of those units.  (A first-order term left out shows at once:
+    # 1.7, 2.6 and 10 eps (dPc/drhos: 2 N = 19.6).  (A first-order term left out shows at once:
     # the wrong dec/drhos put T off by 6e5 eps.)
     import math
 
