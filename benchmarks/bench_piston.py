@@ -74,18 +74,22 @@ def main() -> None:
     rate = s["ncells"] * s["steps"] / bulk
     computed = r.info["cell_steps"] / bulk
     print(f"{numba_status()}; bulk backend {r.info['backend']}")
+    # the targets are issue 11's, for its case: a smaller bed pays more per-step overhead
+    verdict = (f"target 1e7: {'met' if rate >= 1e7 else 'MISSED'}" if args.full
+               else "the 1e7 target is --full's")
     print(f"bulk: up = {case['up']:g} m/s, bed {case['length'] * 1e3:g} mm: {s['ncells']} "
-          f"cells, {s['steps']} steps, {bulk:.2f} s, {rate:.3g} cell-steps/s (target 1e7: "
-          f"{'met' if rate >= 1e7 else 'MISSED'}); wave speed {s['wave_speed']:.2f} m/s")
+          f"cells, {s['steps']} steps, {bulk:.2f} s, {rate:.3g} cell-steps/s ({verdict}); "
+          f"wave speed {s['wave_speed']:.2f} m/s")
     print(f"  of which computed (cells the disturbance has reached): "
           f"{r.info['cell_steps'] / (s['ncells'] * s['steps']):.0%}, {computed:.3g} per s")
     t0 = time.perf_counter()
     rg = solve_piston(**case, grain="fem", element="P1", nr=50)
     full = time.perf_counter() - t0
     mem = _peak_mb()
+    verdict = (f"targets 30 s, 2048 MB: {'met' if full < 30 and mem < 2048 else 'MISSED'}"
+               if args.full else "the targets are --full's")
     print(f"with FE P1 nr = 50 in every cell: {full:.2f} s ({rg.info['grain_steps']} grain "
-          f"steps), peak memory {mem:.0f} MB (targets 30 s, 2048 MB: "
-          f"{'met' if full < 30 and mem < 2048 else 'MISSED'}); T_peak "
+          f"steps), peak memory {mem:.0f} MB ({verdict}); T_peak "
           f"{rg.summary()['T_peak']:.1f} K")
     batched, loop = batched_against_loop(s["ncells"], 50)
     print(f"one grain step of {s['ncells']} spheres: batched {batched * 1e3:.1f} ms, per-cell "
