@@ -49,7 +49,8 @@ def flow_stress(grain: GrainProperties) -> float:
 
 
 def geometry(phi0: float, D: float, rhos: ArrayLike, u: ArrayLike, E_c: ArrayLike,
-             material: Material, rc0: float | None = None) -> dict[str, np.ndarray]:
+             material: Material, rc0: float | None = None,
+             phi: ArrayLike | None = None) -> dict[str, np.ndarray]:
     """Localization geometry along the wave.
 
     Parameters
@@ -68,6 +69,11 @@ def geometry(phi0: float, D: float, rhos: ArrayLike, u: ArrayLike, E_c: ArrayLik
     rc0 : float, optional
         Initial contact radius [m]; default the Hertz radius of the grain at element 0
         (pass it when element 0 is not the head).
+    phi : array_like, optional
+        Solid volume fraction along the wave [-]: n then follows from mass
+        conservation, n = n0 phi rhos / (phi0 rhos0), which is n0 D / (D - u) for a
+        wave from the ambient bed and holds through both waves of a two-wave structure
+        (whose plastic wave has another D); without it n = n0 D / (D - u).
 
     Returns
     -------
@@ -78,7 +84,10 @@ def geometry(phi0: float, D: float, rhos: ArrayLike, u: ArrayLike, E_c: ArrayLik
     g, s = material.grain, material.solid
     rhos = np.asarray(rhos, float)
     n0 = 3.0 * phi0 / (4.0 * np.pi * g.R0 ** 3)
-    n = n0 * D / (D - np.asarray(u, float))
+    if phi is None:
+        n = n0 * D / (D - np.asarray(u, float))
+    else:
+        n = n0 * np.asarray(phi, float) * rhos / (phi0 * s.rhos0)
     R = g.R0 * (s.rhos0 / rhos) ** (1.0 / 3.0)
     r0 = R * (0.5 * g.gamma) ** (-1.0 / 3.0)
     if rc0 is None:

@@ -22,7 +22,7 @@ def rhs(y, last, k, cp):
     wave constants of :func:`femhotspot.steady.bulk._rhs_factory`, ``cp`` the cold curve's."""
     out = np.empty(5)
     r = rhs_terms(y[0], y[1], last, k[0], k[1], k[2], k[3], k[4], k[5], k[6], k[7], k[8],
-                  hayes_cold_nd, cp)
+                  k[9], k[10], k[11], hayes_cold_nd, cp)
     for i in range(5):
         out[i] = r[i]
     return out
@@ -35,7 +35,7 @@ def rates(Y, last, k, cp):
     out = np.empty((5, n))
     for j in range(n):
         r = rhs_terms(Y[0, j], Y[1, j], last, k[0], k[1], k[2], k[3], k[4], k[5], k[6],
-                      k[7], k[8], hayes_cold_nd, cp)
+                      k[7], k[8], k[9], k[10], k[11], hayes_cold_nd, cp)
         for i in range(5):
             out[i, j] = r[i]
     return out

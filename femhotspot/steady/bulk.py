@@ -22,7 +22,12 @@ Choices (and why):
   ``phi0 > f(phi)`` instead, which would let phit fall back if phi ever decreased).
   The switch makes the right-hand side non-smooth at the yield point phi_y, so the
   integration stops there with an event and restarts with the plastic system: the
-  corner is located to solver precision instead of being stepped over.
+  corner is located to solver precision instead of being stepped over.  Beyond the
+  yield point (phi >= phi_y) phit relaxes by the linear law Omega (f(phi) - phit)
+  without the max(., 0): a steady wave compacts monotonically, so f(phi) - phit stays
+  >= 0 on its trajectory (tests/test_two_wave.py checks every accepted state), and the
+  kink of max(., 0) at f(phi) = phit made BDF chatter in the near-equilibrium tail of
+  slow waves (40 000 steps instead of 500 for the plastic wave of a 30 m/s piston).
 * **Subsonic head.**  The ambient state is an equilibrium; as in the listing the
   integration starts at phi = phi0 + ``head_perturbation`` (1e-4), with rhos from the
   energy line (the listing keeps rhos* = 1 there).  Near the head phi - phi0 grows like
@@ -69,7 +74,7 @@ from ..errors import InputError, IntegrationError
 from ..material import compaction as cmp
 from ..material.params import HMX, Material
 from ..material.scaling import WaveScales
-from .endstate import EndState, end_state, single_wave_limit
+from .endstate import EndState, WaveState, end_state, single_wave_limit
 from .rayleigh import (
     call_cold,
     density_newton,
@@ -114,7 +119,8 @@ class _OutOfBudget(Exception):
 
 
 @jitable
-def rhs_terms(phi, phit, last, omega, phi_floor, sig, phi0, kap, fp, cf, g0, a3, cold, cp):
+def rhs_terms(phi, phit, last, omega, phi_floor, sig, mass, mom, h0, kap, fp, cf, g0, a3,
+              phi_yield, cold, cp):
     """The right-hand side (dphi, dphit, dE_c*, dE_p*, dt*)/dxi* at (phi, phit), floats.
 
     ``last`` holds the previous density root (warm start, updated in place), ``cold``,
@@ -139,22 +145,25 @@ def rhs_terms(phi, phit, last, omega, phi_floor, sig, phi0, kap, fp, cf, g0, a3,
     else:
         h, Bh, _ = cmp.h_and_B_scalar(pe, kap)
     Bs = sig * Bh
-    x = density_newton(phi, Bs, phi0, g0, a3, last[0], cold, cp)
+    x = density_newton(phi, Bs, mass, mom, h0, g0, a3, last[0], cold, cp)
     if not (x == x) and phi < phi_floor:
-        x = density_newton(phi_floor, Bs, phi0, g0, a3, last[0], cold, cp)
+        x = density_newton(phi_floor, Bs, mass, mom, h0, g0, a3, last[0], cold, cp)
     if not (x == x):
         return nan, nan, nan, nan, nan
     last[0] = x
-    cc = phi0 / phi
+    cc = mom / phi
+    cm = mass / phi
     ix = 1.0 / x
-    Ps = cc - cc * cc * ix
-    v = -cc * ix
+    Ps = cc - cm * cm * ix
+    v = -cm * ix
     beta = sig * x * phi * h
     dphi = phi * (1.0 - phi) * (Ps - beta) / v
-    drive = fp + cf * (phi - fp) - phit
-    dphit = omega * drive / v if drive > 0.0 else 0.0
+    # below the yield point phit is frozen; above it it relaxes by the linear law (see
+    # "Yield switch" in the module docstring)
+    dphit = omega * (fp + cf * (phi - fp) - phit) / v if phi >= phi_yield else 0.0
     dEc = ((Ps - beta) * dphi + beta * dphit) / (x * phi)
-    dx, Ts = rate_terms(x, phi, dphi, sig * h * (dphi - dphit), Bs, phi0, g0, a3, cold, cp)
+    dx, Ts = rate_terms(x, phi, dphi, sig * h * (dphi - dphit), Bs, mass, mom, h0, g0, a3,
+                        cold, cp)
     dEp = (g0 * Ts + a3) * dx * ix * ix
     return dphi, dphit, dEc, dEp, 1.0 / v
 
@@ -188,8 +197,8 @@ def _rhs_factory(sc: WaveScales, material: Material, omega: float, x0: float,
     (``backend="auto"``), ~10x faster per call; ``backend="numpy"`` forces Python.
     """
     c = material.compaction
-    consts = (float(omega), float(phi_floor), sc.sig, sc.phi0, c.kap, c.fp, c.cf, sc.g0,
-              sc.a3)
+    consts = (float(omega), float(phi_floor), sc.sig, sc.mass, sc.mom, sc.h0, c.kap, c.fp,
+              c.cf, sc.g0, sc.a3, cmp.yield_fraction(sc.phi0, c))
     kern = _compiled(material, backend)
     if kern is not None:
         last_a = np.array([float(x0)])
@@ -208,6 +217,33 @@ def _rhs_factory(sc: WaveScales, material: Material, omega: float, x0: float,
 
     rhs.many = lambda Y: np.array([rhs(0.0, Y[:, i]) for i in range(Y.shape[1])]).T
     return rhs
+
+
+def _unstable_slope(sc: WaveScales, material: Material, omega: float, phi: float,
+                    phit: float, backend: str) -> float:
+    """dphit/dphi along the unstable direction of the equilibrium (phi, phit) [-].
+
+    The plastic system is smooth there (the linear relaxation law; see "Yield switch"),
+    so its 2 x 2 Jacobian in (phi, phit) by central differences has one eigenvalue
+    < 0 in xi*: the direction in which a wave leaves the state as xi* decreases.
+    """
+    x0 = float(solve_density(np.array([phi]), np.array([sc.sig * float(
+        cmp.h_integral(phi - phit, material.compaction.kap))]), sc, x0=np.array([1.5]))[0])
+    rhs = _rhs_factory(sc, material, omega, x0, phi - 1e-3, backend)
+    h = 1e-7 * phi
+    J = np.empty((2, 2))
+    for k in range(2):
+        e = np.zeros(5)
+        e[k] = h
+        # centred a hair above phi: below the yield point phit is frozen (a kink)
+        y = np.array([phi + 2.0 * h, phit, 0.0, 0.0, 0.0])
+        J[:, k] = (rhs(0.0, y + e)[:2] - rhs(0.0, y - e)[:2]) / (2 * h)
+    w, V = np.linalg.eig(J)
+    k = int(np.argmin(w.real))
+    if not w[k].real < 0.0 or V[0, k] == 0.0:
+        raise IntegrationError("the upstream state of the wave has no unstable direction "
+                               "(no wave leaves it)", xi=0.0, message="stable upstream")
+    return float((V[1, k] / V[0, k]).real)
 
 
 def head_growth_rate(D: float, phi0: float = 0.81, material: Material = HMX,
@@ -253,6 +289,9 @@ class BulkSolution:
         The perturbation of phi at a subsonic head actually used [-] (0 when supersonic).
     reference_fraction : float
         Level of the phi rise that defines the reference point [-].
+    phi_start : float
+        phi of the state ahead, from which the rise is measured [-]: phi0, or phi_y for
+        the plastic wave of a two-wave structure (NaN: phi0).
     """
 
     scales: WaveScales
@@ -269,6 +308,7 @@ class BulkSolution:
     backend: str = "numpy"
     head_perturbation: float = 0.0
     reference_fraction: float = 0.01
+    phi_start: float = float("nan")
 
     @property
     def xi(self) -> np.ndarray:
@@ -329,7 +369,8 @@ class BulkSolution:
     def xi_at(self, fraction: float) -> float:
         """Position [m] (<= 0) at which phi first completed ``fraction`` of its rise from
         phi0 to the end state (NaN if it never did; 0 if the head is already there)."""
-        phi0, phie = self.scales.phi0, self.end.phi
+        phi0 = self.scales.phi0 if math.isnan(self.phi_start) else self.phi_start
+        phie = self.end.phi
         target = phi0 + fraction * (phie - phi0)
         phi = self.y[PHI]
         i = int(np.argmax(phi >= target))
@@ -408,11 +449,11 @@ def _thermo(y: np.ndarray, sc: WaveScales, material: Material, head_x: float):
     pe = np.maximum(phi - phit, 0.0)
     Bs = sc.sig * cmp.h_integral(pe, c.kap)
     x = solve_density(phi, Bs, sc, x0=np.maximum(1.5, 1.2 * head_x))
-    cc = sc.phi0 / phi
-    Ps = cc - cc * cc / x
-    v = -cc / x
-    es = 0.5 - Bs - Ps / x - 0.5 * v * v
-    _, _, Ts = energy_line(x, cc, cc * cc, Bs, sc)
+    cc, b = sc.line(phi)
+    Ps = cc - b / x
+    v = -np.sqrt(b) / x
+    es = sc.h0 - Bs - Ps / x - 0.5 * v * v
+    _, _, Ts = energy_line(x, cc, b, Bs, sc)
     return x, Ps, v, Bs, es, Ts
 
 
@@ -470,7 +511,8 @@ def _cumtrapz(f: np.ndarray, x: np.ndarray) -> np.ndarray:
 def integrate_bulk(D: float | None = None, up: float | None = None, phi0: float = 0.81,
                    material: Material = HMX, omega: float = 1e4,
                    numerics: BulkNumerics | None = None,
-                   end: EndState | None = None, backend: str = "auto") -> BulkSolution:
+                   end: EndState | None = None, backend: str = "auto",
+                   upstream: WaveState | None = None) -> BulkSolution:
     """Integrate the steady bulk wave from its head to the end state.
 
     Parameters
@@ -489,6 +531,14 @@ def integrate_bulk(D: float | None = None, up: float | None = None, phi0: float 
     backend : {"auto", "numba", "numpy"}
         The right-hand side compiled with numba (Hayes solid; "auto" when numba is
         installed) or in Python; both evaluate the same formulas to the same bits.
+    upstream : WaveState, optional
+        The steady state the wave runs into, instead of the ambient bed: the yield
+        state, for the plastic wave of a two-wave structure
+        (:mod:`femhotspot.steady.twowave`).  ``end`` must then be given (its headline
+        state is where this wave ends; its ``D`` this wave's speed).  That state is an
+        equilibrium too and the wave starts from it, phi perturbed as at a subsonic
+        head, with its conservation constants (:meth:`WaveScales.of`); phit starts at
+        ``upstream.phit``.
 
     Returns
     -------
@@ -505,20 +555,42 @@ def integrate_bulk(D: float | None = None, up: float | None = None, phi0: float 
     phi0 = check_phi0(phi0, material)
     omega = check_omega(omega)
     if end is None:
+        if upstream is not None:
+            raise InputError("integrate_bulk: a wave from an upstream state needs its end "
+                             "state (end=...)")
         end = end_state(D=D, up=up, phi0=phi0, material=material)
     D = check_speed("D", end.D)
-    if end.regime == "two-wave":
+    if end.regime == "two-wave" and upstream is None:
         raise InputError(
             f"D = {D:.4f} m/s (up = {end.up:.4f} m/s) is in the two-wave regime for "
             f"phi0 = {phi0}: no single steady wave exists below D_min = {end.D_min:.4f} m/s; "
             f"use D > {end.D_min:.4f} m/s or up >= "
             f"{single_wave_limit(phi0, material):.4f} m/s")
-    sc = WaveScales.of(D, phi0, material)
+    sc = WaveScales.of(D, phi0, material, upstream=upstream)
     c = material.compaction
     phiy = cmp.yield_fraction(phi0, c)
     cs = material.solid.ambient_sound_speed()
-    supersonic = D > cs
-    if supersonic:
+    supersonic = D > cs and upstream is None
+    phi_start, phit_start = ((phi0, phi0) if upstream is None else
+                             (float(upstream.phi), float(upstream.phit)))
+    if upstream is not None:
+        delta = min(numerics.head_perturbation,
+                    0.1 * numerics.reference_fraction * (end.phi - phi_start))
+        # along the unstable direction of the upstream equilibrium, so that the wave
+        # leaves it on its own trajectory (a kick in phi alone first relaxes phit and
+        # lets phi fall back by ~1e-9)
+        slope = _unstable_slope(sc, material, omega, phi_start, phit_start, backend)
+        phi_head = phi_start + delta
+        phit_start = phit_start + slope * delta
+        x_head = float(solve_density(
+            np.array([phi_head]),
+            np.array([sc.sig * float(cmp.h_integral(phi_head - phit_start, c.kap))]),
+            sc, x0=np.array([1.5]))[0])
+        if not math.isfinite(x_head):
+            raise IntegrationError(f"no subsonic state at the head of the wave of D = {D:.6g} "
+                                   "m/s into the upstream state", xi=0.0,
+                                   message="no head state")
+    elif supersonic:
         phi_head = phi0
         x_head = float(solve_density(np.array([phi0]), np.array([0.0]), sc,
                                      x0=np.array([1.5]))[0])
@@ -535,8 +607,8 @@ def integrate_bulk(D: float | None = None, up: float | None = None, phi0: float 
                                      np.array([sc.sig * float(cmp.h_integral(phi_head - phi0,
                                                                              c.kap))]),
                                      sc, x0=np.array([1.5]))[0])
-    dphi_tot = end.phi - phi0
-    dphit_tot = end.phit - phi0
+    dphi_tot = end.phi - phi_start
+    dphit_tot = end.phit - phit_start
     tol = numerics.end_tolerance
 
     def at_end(xi, y):
@@ -553,7 +625,7 @@ def integrate_bulk(D: float | None = None, up: float | None = None, phi0: float 
     at_yield.terminal = True
     at_yield.direction = 1
 
-    y0 = np.array([phi_head, phi0, 0.0, 0.0, 0.0])
+    y0 = np.array([phi_head, phit_start, 0.0, 0.0, 0.0])
     # The stall near the yield point of slow waves is long: allow ample room.
     xi_max = 1e9
     segments = []
@@ -564,7 +636,9 @@ def integrate_bulk(D: float | None = None, up: float | None = None, phi0: float 
     elastic_only = end.regime == "elastic"
     budget = [numerics.max_nfev]
     deadline = time.monotonic() + numerics.max_seconds
-    for phase in (("elastic",) if elastic_only else ("elastic", "plastic")):
+    phases = (("elastic",) if elastic_only else ("plastic",) if phi_head >= phiy else
+              ("elastic", "plastic"))
+    for phase in phases:
         om = 0.0 if phase == "elastic" else omega
         rhs = _rhs_factory(sc, material, om, x_head, phi_head, backend)
         events = [at_end] if (phase == "plastic" or elastic_only) else [at_yield]
@@ -623,5 +697,6 @@ def integrate_bulk(D: float | None = None, up: float | None = None, phi0: float 
                         xi_star=xi_star, y=y, xi_yield=xi_yield, head_x=x_head,
                         supersonic=supersonic, nfev=nfev, _segments=tuple(segments),
                         backend="numpy" if _compiled(material, backend) is None else "numba",
-                        head_perturbation=float(phi_head - phi0),
-                        reference_fraction=float(numerics.reference_fraction))
+                        head_perturbation=float(phi_head - phi_start),
+                        reference_fraction=float(numerics.reference_fraction),
+                        phi_start=float(phi_start))

@@ -33,7 +33,7 @@ from ..errors import InputError, NumericalError
 from ..material import compaction as cmp
 from ..material.params import HMX, Material, resolve_material
 from ..material.scaling import WaveScales
-from .rayleigh import energy_line, jump_density, solve_density
+from .rayleigh import call_cold, density_newton, energy_line, solve_density
 
 __all__ = [
     "RootState",
@@ -117,7 +117,8 @@ class EndState:
     regime : str
         ``"single"``, ``"elastic"`` or ``"two-wave"``.
     roots : tuple of RootState
-        Every end-state root, by increasing phi.
+        Every end-state root, by increasing phi; for a piston in the two-wave regime
+        the states its two waves end at (the yield state, the final state).
     D_min : float
         Minimum wave speed of a single steady wave for this phi0 [m/s].
     Csonic : float
@@ -220,7 +221,8 @@ def _endstate_g(phi: np.ndarray, sc: WaveScales, material: Material):
     pe = phi - phit
     Bs = cmp.h_integral(pe, c.kap) * sc.sig
     x = solve_density(phi, Bs, sc)
-    Ps = sc.phi0 / phi - sc.phi0 ** 2 / (x * phi ** 2)
+    c_, b_ = sc.line(phi)
+    Ps = c_ - b_ / x
     beta = sc.sig * x * phi * cmp.h(pe, c.kap)
     return Ps - beta, x, phit
 
@@ -228,12 +230,12 @@ def _endstate_g(phi: np.ndarray, sc: WaveScales, material: Material):
 def _root_state(phi: float, sc: WaveScales, material: Material) -> RootState:
     g, x, phit = _endstate_g(np.array([phi]), sc, material)
     x, phit = float(x[0]), float(phit[0])
-    Ps = sc.phi0 / phi - sc.phi0 ** 2 / (x * phi ** 2)
-    v = -sc.phi0 / (x * phi)
+    cc, b = sc.line(phi)
+    Ps = cc - b / x
+    v = -math.sqrt(b) / x
     pe = phi - phit
     Bs = sc.sig * float(cmp.h_integral(pe, material.compaction.kap))
-    cc = sc.phi0 / phi
-    _, _, Ts = energy_line(x, cc, cc * cc, Bs, sc)
+    _, _, Ts = energy_line(x, cc, b, Bs, sc)
     return RootState(
         phi=phi, phit=phit, rhos=x * sc.rhos0, Ps=Ps * sc.pressure, P=phi * Ps * sc.pressure,
         up=sc.D * (1.0 + v), T_bulk=float(sc.temperature(Ts)),
@@ -408,45 +410,59 @@ def plastic_wave(D2: float, upstream: WaveState, material: Material) -> WaveStat
     """The fully compacted end state of a steady wave of speed D2 [m/s] running into
     ``upstream`` (the yield state), or None if there is none.
 
-    Jump conditions in the frame of the wave (mass, momentum, energy) through
-    :func:`femhotspot.steady.rayleigh.jump_density`, closed by Ps = beta and phit = f(phi);
-    of the roots in phi the largest is taken, as for single waves (the trivial one,
-    phi = phi_y, is the upstream state itself).
+    Jump conditions in the frame of the wave (mass, momentum, energy): the energy line
+    of :mod:`femhotspot.steady.rayleigh` with the upstream state's constants
+    (:meth:`WaveScales.of` with ``upstream``), vectorised over a scan in phi, closed by
+    Ps = beta and phit = f(phi); of the roots in phi the largest is taken, as for single
+    waves (the trivial one, phi = phi_y, is the upstream state itself).
+    :func:`femhotspot.steady.rayleigh.jump_density` solves the same jump in SI (a test
+    checks that the two agree).
     """
     c, s = material.compaction, material.solid
-    rho1 = upstream.phi * upstream.rhos
-    v1 = upstream.u - D2
-    m = rho1 * v1
-    mom = upstream.P + m * v1
-    H = upstream.e + upstream.P / rho1 + 0.5 * v1 * v1
+    phi0 = float(upstream.phit)          # the yield state has phit = phi0 of the bed
+    sc = WaveScales.of(D2, phi0, material, upstream=upstream)
 
-    def state(phi2):
-        pe = phi2 - float(cmp.f(phi2, c))
-        B = float(cmp.B(pe, c, s.rhos0))
-        r = jump_density(phi2, B, m, mom, H, s)
-        rho2 = phi2 * r
-        v2 = m / rho2
-        Ps = (mom - m * v2) / phi2
-        return Ps - float(cmp.beta(r, phi2, pe, c, s.rhos0)), r, v2, B
+    def g(phi2):
+        phi2 = np.atleast_1d(np.asarray(phi2, float))
+        pe = phi2 - cmp.f(phi2, c)
+        Bs = sc.sig * cmp.h_integral(pe, c.kap)
+        x = solve_density(phi2, Bs, sc)
+        cc, b = sc.line(phi2)
+        return cc - b / x - sc.sig * x * phi2 * cmp.h(pe, c.kap), x, Bs
 
     phimax = cmp.max_fraction(c) * (1 - 1e-12)
     grid = upstream.phi + (phimax - upstream.phi) * np.geomspace(1e-10, 1.0, 60)
-    g = np.array([state(p)[0] for p in grid])
-    fin = np.isfinite(g)
-    sg = np.sign(np.where(fin, g, 0.0))
+    gv = g(grid)[0]
+    fin = np.isfinite(gv)
+    sg = np.sign(np.where(fin, gv, 0.0))
     idx = np.nonzero((sg[:-1] * sg[1:] < 0) & fin[:-1] & fin[1:])[0]
     if idx.size == 0:
         return None
     i = int(idx[-1])
-    phi2 = float(brentq(lambda p: state(p)[0], grid[i], grid[i + 1], xtol=1e-15,
-                        rtol=1e-15, maxiter=200))
-    _, r, v2, B = state(phi2)
-    phit2 = float(cmp.f(phi2, c))
-    rho2 = phi2 * r
-    P2 = mom - m * v2
-    es = H - B - P2 / rho2 - 0.5 * v2 * v2
-    return WaveState(D=D2, phi=phi2, phit=phit2, rhos=r, Ps=P2 / phi2, P=P2, u=D2 + v2,
-                     T_bulk=float(s.temperature(r, es)), e=es + B)
+    last = [float(g(grid[i + 1])[1][0])]
+
+    def g1(p):
+        # the scalar, warm-started energy-line Newton: ~40 calls per root
+        pe = p - float(cmp.f(p, c))
+        h, Bh, _ = cmp.h_and_B_scalar(pe, c.kap)
+        Bs = sc.sig * Bh
+        x = density_newton(p, Bs, sc.mass, sc.mom, sc.h0, sc.g0, sc.a3, last[0], call_cold,
+                           sc.cold)
+        last[0] = x
+        cc, b = sc.line(p)
+        return cc - b / x - sc.sig * x * p * h
+
+    phi2 = float(brentq(g1, grid[i], grid[i + 1], xtol=1e-15, rtol=1e-15, maxiter=200))
+    _, x, Bs = g(phi2)
+    x, Bs = float(x[0]), float(Bs[0])
+    cc, b = sc.line(phi2)
+    Ps = (cc - b / x) * sc.pressure
+    v2 = -math.sqrt(b) / x * D2
+    B = Bs * sc.energy
+    es = (sc.h0 - Bs - (cc - b / x) / x - 0.5 * b / (x * x)) * sc.energy
+    return WaveState(D=D2, phi=phi2, phit=float(cmp.f(phi2, c)), rhos=x * s.rhos0, Ps=Ps,
+                     P=phi2 * Ps, u=D2 + v2, T_bulk=float(s.temperature(x * s.rhos0, es)),
+                     e=es + B)
 
 
 def two_wave_state(*, up: float, phi0: float = 0.81, material: Material | str = HMX
@@ -506,7 +522,11 @@ def _elastic_wave_speed(up: float, phi0: float, material: Material, dmin: float)
 
 def _two_wave_end_state(up: float, phi0: float, material: Material) -> EndState:
     pre, pla = two_wave_state(up=up, phi0=phi0, material=material)
-    roots = end_state_roots(D=pla.D, phi0=phi0, material=material)
+    # the states the two waves end at (the roots of the Rayleigh line from the ambient
+    # bed at the plastic wave's speed belong to no wave of the structure)
+    roots = tuple(RootState(phi=w.phi, phit=w.phit, rhos=w.rhos, Ps=w.Ps, P=w.P, up=w.u,
+                            T_bulk=w.T_bulk, branch=b)
+                  for w, b in ((pre, "elastic"), (pla, "plastic")))
     return EndState(D=pla.D, up=pla.u, phi0=phi0, phi=pla.phi, phit=pla.phit, rhos=pla.rhos,
                     Ps=pla.Ps, P=pla.P, T_bulk=pla.T_bulk, regime="two-wave", roots=roots,
                     D_min=pre.D, Csonic=material.solid.ambient_sound_speed(),

@@ -7,6 +7,14 @@ The three conservation laws integrate to algebraic constants across a steady wav
     Ps* = phi0/phi - phi0^2 / (rhos* phi^2)                  (Rayleigh line)
     es* + B* + Ps*/rhos* + v*^2/2 = 1/2                      (energy)
 
+A wave that runs into another steady state (the plastic wave of a two-wave structure
+runs into the yield state) has the same three lines with that state's constants:
+mass flux ``mass``, momentum flux ``mom`` and total enthalpy ``h0``
+(:class:`femhotspot.material.scaling.WaveScales`), so that with c = mom/phi and
+b = (mass/phi)^2 the Rayleigh line is Ps* = c - b/rhos*, v* = -sqrt(b)/rhos* and the
+energy line es* = h0 - B* - c/rhos* + b/(2 rhos*^2).  From the ambient bed c = phi0/phi,
+b = c^2 and h0 = 1/2: every formula below is written once, for any upstream state.
+
 For given (phi, B) these and the EOS, Ps* = Pc*(x) + g0 (es* - ec*(x)) with
 x = rhos*, leave one scalar equation
 
@@ -46,7 +54,8 @@ def energy_line(x, c, b, Bs, sc: WaveScales):
     x : float or array
         Solid density ratio rhos / rhos0 [-].
     c, b : float or array
-        phi0 / phi and its square [-].
+        The Rayleigh-line constants at phi, :meth:`WaveScales.line` (phi0 / phi and its
+        square from the ambient bed) [-].
     Bs : float or array
         B / D^2 [-].
     sc : WaveScales
@@ -57,14 +66,15 @@ def energy_line(x, c, b, Bs, sc: WaveScales):
         Residual [-], its derivative in x [-], and T* = Cv (T - Ts0) / D^2 [-].
     """
     pc, dpc, ec = sc.cold(x)
-    return line_terms(x, c, b, Bs, sc.g0, sc.a3, pc, dpc, ec)
+    return line_terms(x, c, b, sc.h0, Bs, sc.g0, sc.a3, pc, dpc, ec)
 
 
 @jitable
-def line_terms(x, c, b, Bs, g0, a3, pc, dpc, ec):
-    """(F, dF/dx, T*) of :func:`energy_line` from the cold curve's (Pc*, dPc*/dx, ec*)."""
+def line_terms(x, c, b, h0, Bs, g0, a3, pc, dpc, ec):
+    """(F, dF/dx, T*) of :func:`energy_line` from the cold curve's (Pc*, dPc*/dx, ec*);
+    ``h0`` is the wave's total-enthalpy constant (1/2 from the ambient bed)."""
     ix = 1.0 / x
-    Ts = 0.5 - Bs - c * ix + 0.5 * b * ix * ix - ec
+    Ts = h0 - Bs - c * ix + 0.5 * b * ix * ix - ec
     F = g0 * Ts + pc - c + b * ix
     dTs = c * ix * ix - b * ix * ix * ix - (pc - a3) * ix * ix
     dF = g0 * dTs + dpc - b * ix * ix
@@ -100,8 +110,7 @@ def solve_density(phi: ArrayLike, Bstar: ArrayLike, sc: WaveScales,
         rhos* (NaN where no subsonic state exists: the flow would be choked).
     """
     phi, Bs = np.broadcast_arrays(np.asarray(phi, float), np.asarray(Bstar, float))
-    c = sc.phi0 / phi
-    b = c * c
+    c, b = sc.line(phi)
     x = np.full(phi.shape, 1.5) if x0 is None else np.broadcast_to(
         np.asarray(x0, float), phi.shape).copy()
     with np.errstate(invalid="ignore", over="ignore"):
@@ -140,21 +149,24 @@ def density_scalar(phi: float, Bs: float, sc: WaveScales, x: float) -> float:
 
     ``x`` is the previous root; returns NaN when the subsonic root is lost.
     """
-    return density_newton(phi, Bs, sc.phi0, sc.g0, sc.a3, x, call_cold, sc.cold)
+    return density_newton(phi, Bs, sc.mass, sc.mom, sc.h0, sc.g0, sc.a3, x, call_cold,
+                          sc.cold)
 
 
 @jitable
-def density_newton(phi, Bs, phi0, g0, a3, x, cold, cp):
+def density_newton(phi, Bs, mass, mom, h0, g0, a3, x, cold, cp):
     """:func:`density_scalar` on floats, with the cold curve ``cold(x, cp)`` (one source
-    for the Python right-hand sides and the compiled ones)."""
-    c = phi0 / phi
-    b = c * c
+    for the Python right-hand sides and the compiled ones); ``mass``, ``mom``, ``h0``
+    are the wave's constants (:class:`WaveScales`)."""
+    c = mom / phi
+    m = mass / phi
+    b = m * m
     hi = math.inf
     lo = 0.0
     F = math.nan
     for _ in range(60):
         pc, dpc, ec = cold(x, cp)
-        F, dF, _ = line_terms(x, c, b, Bs, g0, a3, pc, dpc, ec)
+        F, dF, _ = line_terms(x, c, b, h0, Bs, g0, a3, pc, dpc, ec)
         if F > 0:
             hi = min(hi, x)
         elif F < 0:
@@ -180,16 +192,18 @@ def density_rate(x, phi, dphi, dB, Bs, sc: WaveScales):
     ``dphi`` and ``dB`` are dphi/dxi* and dB*/dxi*; floats or arrays.
     Returns (dx/dxi*, T*).
     """
-    return rate_terms(x, phi, dphi, dB, Bs, sc.phi0, sc.g0, sc.a3, call_cold, sc.cold)
+    return rate_terms(x, phi, dphi, dB, Bs, sc.mass, sc.mom, sc.h0, sc.g0, sc.a3,
+                      call_cold, sc.cold)
 
 
 @jitable
-def rate_terms(x, phi, dphi, dB, Bs, phi0, g0, a3, cold, cp):
+def rate_terms(x, phi, dphi, dB, Bs, mass, mom, h0, g0, a3, cold, cp):
     """:func:`density_rate` with the cold curve ``cold(x, cp)`` (floats or arrays)."""
-    c = phi0 / phi
-    b = c * c
+    c = mom / phi
+    m = mass / phi
+    b = m * m
     pc, dpc, ec = cold(x, cp)
-    _, dFdx, Ts = line_terms(x, c, b, Bs, g0, a3, pc, dpc, ec)
+    _, dFdx, Ts = line_terms(x, c, b, h0, Bs, g0, a3, pc, dpc, ec)
     ix = 1.0 / x
     dFdc = -g0 * ix - 1.0
     dFdb = 0.5 * g0 * ix * ix + ix
