@@ -148,6 +148,11 @@ def _add_run_options(p: argparse.ArgumentParser, out_default: str | None) -> Non
     g.add_argument("--up", type=_speed, metavar="SPEED", help="piston speed [m/s]")
     p.add_argument("--phi0", type=float, help="initial solid volume fraction")
     p.add_argument("--omega", type=float, help="relaxation-rate ratio Omega")
+    p.add_argument("--omega-speed", type=float, metavar="D",
+                   help="the wave speed [m/s] Omega refers to (default: the wave's own; "
+                        "a two-wave structure, 14.4 < up < 106.07 m/s, needs it or --mut)")
+    p.add_argument("--mut", type=float, help="no-load relaxation time [s] (instead of "
+                                             "--omega)")
     p.add_argument("--config", metavar="FILE.toml", help="configuration file (TOML)")
     p.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE",
                    dest="overrides", help="override one setting (repeatable)")
@@ -170,8 +175,9 @@ def _config(args: argparse.Namespace):
         extra.append(f"wave.up={args.up!r}")
     if args.phi0 is not None:
         extra.append(f"wave.phi0={args.phi0!r}")
-    if args.omega is not None:
-        extra.append(f"wave.omega={args.omega!r}")
+    for name in ("omega", "omega_speed", "mut"):
+        if getattr(args, name, None) is not None:
+            extra.append(f"wave.{name}={getattr(args, name)!r}")
     cfg = load_config(args.config, extra + list(args.overrides))
     from .checks import check_phi0, check_speed
 
@@ -219,16 +225,28 @@ def _finish(args, result, names: list[str]) -> None:
         _print_json(result.summary(), SUMMARY_UNITS)
     elif not args.quiet:
         s = result.summary()
-        print(f"femhotspot: D = {s['D']:.4f} m/s, up = {s['up']:.4f} m/s "
-              f"({'supersonic' if s['supersonic'] else 'subsonic'}), "
-              f"zone {s['zone_length'] * 1e3:.4f} mm (from 1 % of the phi rise), "
-              f"rc_end {s['rc_end'] * 1e6:.4f} um, "
-              f"T_bulk_end {s['T_bulk_end']:.2f} K")
+        if s.get("regime") == "two-wave":
+            print(f"femhotspot: two waves, up = {s['up']:.4f} m/s: precursor D = "
+                  f"{s['D_precursor']:.4f} m/s ({s['precursor_length'] * 1e3:.4f} mm) to the "
+                  f"yield state (phi {s['phi_yield']:.5f}, u {s['u_yield']:.3f} m/s), then "
+                  f"the plastic wave D = {s['D']:.4f} m/s, zone {s['zone_length'] * 1e3:.4f} "
+                  f"mm (from 1 % of its phi rise), rc_end {s['rc_end'] * 1e6:.4f} um, "
+                  f"T_bulk_end {s['T_bulk_end']:.2f} K")
+        else:
+            print(f"femhotspot: D = {s['D']:.4f} m/s, up = {s['up']:.4f} m/s "
+                  f"({'supersonic' if s['supersonic'] else 'subsonic'}"
+                  f"{', elastic: no plastic work' if s.get('regime') == 'elastic' else ''}), "
+                  f"zone {s['zone_length'] * 1e3:.4f} mm (from 1 % of the phi rise), "
+                  f"rc_end {s['rc_end'] * 1e6:.4f} um, "
+                  f"T_bulk_end {s['T_bulk_end']:.2f} K")
         if "T_peak" in s:
             print(f"  hot spot: T_peak {s['T_peak']:.2f} K at xi = {s['xi_T_peak'] * 1e3:.4f} mm, "
                   f"liquid fraction {s['liquid_fraction_max']:.5f}, "
                   f"ledger error {s['energy_error_max']:.1e} (closes by construction: a "
                   "solver check; the physics check is the bulk's E_c + E_p = Cv dT)")
+            if s.get("plateau_spread") is not None:
+                print(f"  between the waves: a dwell on the plateau changes T_peak by at most "
+                      f"{s['plateau_spread']:.2f} K (the grain's spread at the yield state)")
         if "ignited" in s:
             if s["ignited"]:
                 print(f"  ignition ({s['kinetics']}): criterion "
@@ -285,8 +303,8 @@ def _piston_config(args: argparse.Namespace):
     from .config import load_config
 
     flags = {"up": "wave.up", "phi0": "wave.phi0", "omega": "wave.omega",
-             "t_end": "piston.t_end", "omega_speed": "piston.omega_speed",
-             "mut": "piston.mut", "length": "piston.length", "ncells": "piston.ncells",
+             "t_end": "piston.t_end", "omega_speed": "wave.omega_speed",
+             "mut": "wave.mut", "length": "piston.length", "ncells": "piston.ncells",
              "right": "piston.right", "snapshots": "piston.snapshots",
              "grain": "piston.grain", "nr": "piston.nr", "element": "hotspot.element",
              "kinetics": "kinetics.preset"}
@@ -689,8 +707,9 @@ def build_parser() -> argparse.ArgumentParser:
     q.set_defaults(func=_cmd_fit_quasistatic)
 
     it = sub.add_parser("ignition-threshold",
-                        help="slowest piston whose steady wave ignites the hot spots "
-                             "(bisection on up; a map over phi0 and R0)")
+                        help="slowest piston whose steady wave (two waves below the "
+                             "single-wave limit) ignites the hot spots, converged in the "
+                             "grain grid (bisection on up; a map over phi0 and R0)")
     it.add_argument("--phi0", default="0.81", metavar="PHI[,PHI...]",
                     help="initial solid volume fraction(s)")
     it.add_argument("--R0", metavar="R[,R...]", help="grain radius/radii [m]")
@@ -699,8 +718,12 @@ def build_parser() -> argparse.ArgumentParser:
     it.add_argument("--dwell", type=float, metavar="SECONDS",
                     help="continue the grains after the zone for this long [s]")
     it.add_argument("--up-min", type=float, default=None, metavar="SPEED",
-                    help="lower end of the search [m/s] (default: just above the "
-                         "single-wave limit, whose slow, long wave is the costliest probe)")
+                    help="lower end of the search [m/s] (default: just above the yield "
+                         "state's particle speed, 14.4 m/s at phi0 = 0.81)")
+    it.add_argument("--no-grid-check", action="store_true",
+                    help="one grain grid only (hotspot.nr), no convergence check")
+    it.add_argument("--max-nr", type=int, default=400,
+                    help="finest grain grid of the convergence check (default 400)")
     it.add_argument("--up-max", type=float, default=2000.0, metavar="SPEED",
                     help="upper end of the search [m/s] (default 2000)")
     it.add_argument("--rtol", type=float, default=0.01,
@@ -874,30 +897,37 @@ def _cmd_ignition_threshold(args: argparse.Namespace) -> int:
     try:
         for p, cfg in cases:
             res = ignition_threshold(cfg, up_lo=args.up_min, up_hi=args.up_max,
-                                     rtol=args.rtol,
+                                     rtol=args.rtol, grid_check=not args.no_grid_check,
+                                     max_nr=args.max_nr,
                                      executor=executor, progress=not args.quiet)
             rows.append(res)
             if not args.quiet:
                 what = (f"{res.up_threshold:.2f} m/s (bracket {res.up_lo:.2f}-"
-                        f"{res.up_hi:.2f})" if res.up_threshold is not None else
-                        ("below the steady range (the slowest single wave already "
-                         "ignites)" if res.below_steady_range else
-                         f"below the search's lower end {res.up_hi:g} m/s (it ignites)"
-                         if res.up_hi is not None else f"none up to {res.up_lo:g} m/s"))
+                        f"{res.up_hi:.2f}, {res.regime})" if res.up_threshold is not None
+                        else ("below the yield state's particle speed (the weakest plastic "
+                              "wave already ignites)" if res.below_steady_range else
+                              f"below the search's lower end {res.up_hi:g} m/s (it ignites)"
+                              if res.up_hi is not None else f"none up to {res.up_lo:g} m/s"))
                 hs = cfg.hotspot
                 grid = (f"{hs.model.upper()} {hs.element if hs.model == 'fem' else ''} "
-                        f"nr = {hs.nr}").replace("  ", " ")
+                        f"nr = {res.nr}").replace("  ", " ")
+                conv = ("" if not res.grids else
+                        "; grids " + ", ".join(f"nr {g['nr']}: {g['up_hi']:.2f}"
+                                               for g in res.grids)
+                        + (f" ({'converged' if res.converged else 'NOT converged'} to "
+                           "1 %)" if res.converged is not None else ""))
                 print(f"phi0 = {p:g}, R0 = {cfg.grain.R0:g} m: threshold {what}; grain "
                       f"{grid}, {cfg.material.kinetics.name} kinetics, ignition "
-                      f"criterion {hs.ignition}, Cv {hs.heat_capacity} (the threshold "
-                      "depends on the grain grid: compare nr = 100 and 200)", flush=True)
+                      f"criterion {hs.ignition}, Cv {hs.heat_capacity}, mut "
+                      f"{res.mut:.3g} s{conv}", flush=True)
     finally:
         if client is not None:
             client.close()
     buf = io.StringIO()
     cols = list(rows[0].as_row())
     units = {"phi0": "-", "R0": "m", "up_threshold": "m/s", "up_lo": "m/s",
-             "up_hi": "m/s", "width": "m/s", "seconds": "s"}
+             "up_hi": "m/s", "width": "m/s", "seconds": "s", "mut": "s", "nr": "-",
+             "grid_change": "-"}
     w = csv.writer(buf)
     w.writerow([f"{c} [{units[c]}]" if c in units else c for c in cols])
     for r in rows:
@@ -906,7 +936,8 @@ def _cmd_ignition_threshold(args: argparse.Namespace) -> int:
         atomic_write_text(tmp / "threshold.csv", buf.getvalue())
         atomic_write_text(tmp / "threshold.json", json.dumps(
             {"rows": [r.as_row() for r in rows],
-             "probes": [{"phi0": r.phi0, "R0": r.R0, "probes": r.probes} for r in rows],
+             "probes": [{"phi0": r.phi0, "R0": r.R0, "probes": r.probes,
+                         "grids": r.grids} for r in rows],
              "config": base.to_dict(), "femhotspot": __version__},
             indent=2, default=json_default) + "\n")
         from .plot import threshold_figure

@@ -38,6 +38,14 @@ from .material.params import (
     resolve_material,
 )
 
+
+def _optional(unit: str, lo: float, hi: float, doc: str, integer: bool = False) -> Any:
+    """An optional numeric field (None = the solver's own default)."""
+    return field(default=None, metadata={"unit": unit, "range": (lo, hi, True, True),
+                                         "optional": True, "source": "", "doc": doc,
+                                         "integer": integer})
+
+
 __all__ = [
     "WaveSettings",
     "BulkNumerics",
@@ -66,7 +74,16 @@ class WaveSettings(_Validated):
     up : float or None
         Piston (end-state particle) speed [m/s].
     omega : float
-        Omega = muc / (rhos0 D^2 mut), ratio of relaxation rates of phi and phit [-].
+        Omega = muc / (rhos0 D^2 mut), ratio of relaxation rates of phi and phit [-],
+        referred to the wave's own speed D unless ``omega_speed`` is set.
+    omega_speed : float or None
+        The wave speed that ``omega`` refers to [m/s]: mut = muc / (rhos0
+        omega_speed^2 omega) is then the relaxation time of every wave (both waves of
+        a two-wave structure, every speed of a sweep, the transient run).  A two-wave
+        structure needs this or ``mut``.
+    mut : float or None
+        The no-load relaxation time [s] itself, instead of ``omega`` (give one of them:
+        with a non-default omega or with omega_speed it is refused as contradictory).
     """
 
     _section = "wave"
@@ -78,12 +95,28 @@ class WaveSettings(_Validated):
         "unit": "m/s", "range": (0, _INF, True, True), "optional": True,
         "source": "Section 4.4.1", "doc": "piston speed"})
     omega: float = _p(1e4, "-", 0, _INF, "Section 4.4", "relaxation-rate ratio Omega")
+    omega_speed: float | None = _optional("m/s", 0, _INF, "wave speed omega refers to")
+    mut: float | None = _optional("s", 0, _INF, "no-load relaxation time")
 
     def __post_init__(self) -> None:
         super().__post_init__()
         if (self.D is None) == (self.up is None):
             raise InputError("wave: give exactly one of wave.D [m/s] and wave.up [m/s] "
                              "(set the other to none/omit it)")
+        if self.mut is not None and (self.omega_speed is not None or self.omega != 1e4):
+            raise InputError(f"wave: mut = {self.mut:g} s contradicts omega = "
+                             f"{self.omega:g}" + (f" at omega_speed = {self.omega_speed:g} "
+                                                  "m/s" if self.omega_speed else "")
+                             + "; give the relaxation time one way: wave.mut [s], or "
+                             "wave.omega [-] with wave.omega_speed [m/s]")
+
+    def omega_for(self, D: float | None, material: Any) -> float:
+        """Omega [-] of a wave of speed ``D`` [m/s] (None: a two-wave structure, which
+        needs ``omega_speed`` or ``mut``; :func:`femhotspot.material.scaling.omega_from`)."""
+        from .material.scaling import omega_from
+
+        return omega_from(None if self.mut is not None else self.omega, self.omega_speed,
+                          self.mut, D, material)
 
 
 @dataclass(frozen=True)
@@ -291,13 +324,6 @@ class HotspotNumerics(_Validated):
         return "head" if self.variant == "listing" else "mass"
 
 
-def _optional(unit: str, lo: float, hi: float, doc: str, integer: bool = False) -> Any:
-    """An optional numeric field (None = the solver's own default)."""
-    return field(default=None, metadata={"unit": unit, "range": (lo, hi, True, True),
-                                         "optional": True, "source": "", "doc": doc,
-                                         "integer": integer})
-
-
 @dataclass(frozen=True)
 class PistonSettings(_Validated):
     """A transient piston run (:func:`femhotspot.solve_piston`), section ``[piston]``.
@@ -338,10 +364,9 @@ class PistonSettings(_Validated):
         Second-order (Strang, trapezoidal) or first-order relaxation step.
     q_limiter : bool
         Limit the artificial viscosity where the velocity is smooth.
-    omega_speed : float or None
-        Wave speed that ``wave.omega`` refers to [m/s].
-    mut : float or None
-        No-load relaxation time [s] (overrides ``wave.omega``).
+    omega_speed, mut : float or None
+        The older spelling of ``wave.omega_speed`` [m/s] and ``wave.mut`` [s], still
+        read by piston runs; use the ``[wave]`` keys, which both solvers share.
     tension : float
         Tension cut-off: the largest tensile mixture stress the bed carries before its
         grains separate [Pa] (default 0: a granular bed carries none).

@@ -76,7 +76,14 @@ def write_bulk_vtu(result, path: Path) -> None:
     cells = [("line", np.column_stack([np.arange(n - 1), np.arange(1, n)]))]
     data = {name: np.ascontiguousarray(getattr(result, name), dtype=float)
             for name in VTU_BULK_ARRAYS}
-    meshio.write(path, meshio.Mesh(pts, cells, point_data=data), file_format="vtu")
+    fd = {"D": float(result.D), "up": float(result.up)}
+    if getattr(result, "regime", "single") == "two-wave":
+        # both waves on one line: "wave" tells them apart (0 precursor, 1 plastic),
+        # the field data says where the yield state between them is
+        data["wave"] = (result.xi < result.xi_yield).astype(float)
+        fd.update({"xi_yield": float(result.xi_yield), "D_precursor": float(result.D_precursor),
+                   "phi_yield": float(result.phi_yield)})
+    _write_vtu(path, meshio.Mesh(pts, cells, point_data=data), fd)
 
 
 def write_grain_vtu(result, path: Path) -> None:

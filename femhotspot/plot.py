@@ -7,6 +7,7 @@ backend, and writes the figure atomically (PNG, or PDF if the suffix says so).
 from __future__ import annotations
 
 import io as _io
+import math
 from pathlib import Path
 
 import numpy as np
@@ -102,7 +103,25 @@ def _xi_mm(r):
 
 
 def _case(r) -> str:
+    if getattr(r, "regime", "single") == "two-wave":
+        return (f"phi0 = {r.phi0:g}, up = {r.up:.1f} m/s: precursor {r.D_precursor:.1f} m/s,"
+                f" plastic wave {r.D:.1f} m/s (Omega {r.omega:.3g})")
     return f"phi0 = {r.phi0:g}, D = {r.D:.1f} m/s, up = {r.up:.1f} m/s, Omega = {r.omega:g}"
+
+
+def _mark_waves(axes, r, label: bool = True) -> None:
+    """A two-wave structure: the yield state between the precursor (right, xi near 0)
+    and the plastic wave, as a dotted line on every axis (labelled on the first)."""
+    if getattr(r, "regime", "single") != "two-wave":
+        return
+    x = r.xi_yield * 1e3
+    for k, a in enumerate(np.atleast_1d(axes).ravel()):
+        a.axvline(x, color="0.4", ls=":", lw=1.0)
+        if k == 0 and label:
+            a.annotate("yield state\n<- plastic | precursor ->", (x, 0.97),
+                       xycoords=("data", "axes fraction"), ha="center", va="top",
+                       fontsize=7, color="0.3",
+                       bbox={"boxstyle": "round", "fc": "white", "ec": "none", "alpha": 0.8})
 
 
 def bulk_figure(r, path: str | Path) -> None:
@@ -130,6 +149,7 @@ def bulk_figure(r, path: str | Path) -> None:
         axk.grid(alpha=0.3)
     for axk in ax[-1]:
         axk.set_xlabel("xi [mm]")
+    _mark_waves(a, r)
     fig.suptitle(f"bulk wave structure: {_case(r)}")
     save_figure(fig, path)
 
@@ -150,6 +170,7 @@ def heating_figure(r, path: str | Path) -> None:
     a.set_ylim(bottom=max(floor, 1e-6 * r.S_compaction.max()))
     a.legend()
     a.grid(alpha=0.3, which="both")
+    _mark_waves(a, r, label=False)
     a.set_title(_case(r), fontsize=9)
     save_figure(fig, path)
 
@@ -167,6 +188,7 @@ def radii_figure(r, path: str | Path) -> None:
     # outside the axes: inside, it covered the R line
     a.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8)
     a.grid(alpha=0.3)
+    _mark_waves(a, r)
     a.set_title(_case(r), fontsize=9)
     fig.tight_layout()
     save_figure(fig, path)
@@ -203,6 +225,10 @@ def _grain_panel(a, r, fig, vmax=None):
     a.annotate(f"peak {r.march_T_max[i]:.1f} K", (r.march_xi[i] * 1e3, 0),
                xytext=(0.02, 0.9), textcoords="axes fraction", color="w",
                arrowprops={"arrowstyle": "->", "color": "w"})
+    if getattr(r, "regime", "single") == "two-wave":
+        a.axvline(r.xi_yield * 1e3, color="w", ls=":", lw=1.0)
+        a.annotate("yield state", (r.xi_yield * 1e3, 0.5), xycoords=("data", "axes fraction"),
+                   rotation=90, color="w", fontsize=7, ha="right", va="center")
 
 
 def melting_figure(without, with_, path: str | Path) -> None:
@@ -291,7 +317,42 @@ def _piston_sweep_figures(ok, axes, folder: Path, units: dict) -> list[str]:
         name = f"sweep_piston_vs_{axis}.png"
         save_figure(fig, folder / name)
         written.append(name)
+    if "up" in axes and any(_finite(r.get("t_ignition")) for r in ok):
+        written.append(_ignition_run_figure(ok, axes, folder))
     return written
+
+
+def _finite(v) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+
+
+def _ignition_run_figure(ok, axes, folder: Path) -> str:
+    """Time and distance to ignition against piston speed, log-log (the form of
+    run-to-detonation data): one line per group of the other axes (e.g. R0); cases
+    that did not ignite within their run are left out (the table has them)."""
+    plt = _plt()
+    others, groups = _groups(ok, "up", axes)
+    fig, (a, b) = plt.subplots(1, 2, figsize=(9, 3.8))
+    for gkey, rs in groups.items():
+        rs = sorted((r for r in rs if _finite(r.get("t_ignition"))), key=lambda r: r["up"])
+        if not rs:
+            continue
+        up = [r["up"] for r in rs]
+        lab = _label(others, gkey) or None
+        a.loglog(up, [1e6 * r["t_ignition"] for r in rs], "o-", ms=4, label=lab)
+        b.loglog(up, [1e3 * r["x_ignition"] for r in rs], "s-", ms=4, label=lab)
+    a.set_ylabel("time to ignition [us]")
+    b.set_ylabel("run distance to ignition [mm]")
+    for ax in (a, b):
+        ax.set_xlabel("piston speed up [m/s]")
+        ax.grid(alpha=0.3, which="both")
+    if any(_label(others, g) for g in groups):
+        a.legend(fontsize=7)
+    fig.suptitle("first ignition of a parcel (transient, reacting hot spots)")
+    fig.tight_layout()
+    name = "ignition_vs_up.png"
+    save_figure(fig, folder / name)
+    return name
 
 
 def sweep_figures(rows, axes, folder: Path, results: dict | None = None,
@@ -511,10 +572,14 @@ def piston_figures(r, folder: Path, times: int = 4, material=None) -> list[str]:
 
 def threshold_figure(rows, path: str | Path) -> None:
     """Threshold piston speed [m/s] against grain radius R0 [um], one line per phi0
-    (the band is the final bisection bracket).  A bed whose slowest steady wave already
-    ignites has its threshold below the single-wave limit: a downward triangle at that
-    limit (its up_hi), not a band up to the search's top; one that does not ignite up to
-    the top, an upward triangle there (its up_lo)."""
+    (the band is the final bisection bracket, on the finest grain grid).  The
+    single-wave limit of each phi0 is a dashed line: thresholds below it come from the
+    two-wave structure.  A bed whose weakest plastic wave already ignites has its
+    threshold below the yield state's particle speed: a downward triangle there (its
+    up_hi); one that does not ignite up to the top, an upward triangle there (its
+    up_lo)."""
+    from .steady.endstate import single_wave_limit
+
     plt = _plt()
     fig, ax = plt.subplots(figsize=(5.5, 4))
     for k, p in enumerate(sorted({r.phi0 for r in rows})):
@@ -526,18 +591,19 @@ def threshold_figure(rows, path: str | Path) -> None:
                 label=rf"$\phi_0$ = {p:g}")
         ax.fill_between(x, [r.up_lo for r in found], [r.up_hi for r in found],
                         color=color, alpha=0.2)
+        ax.axhline(single_wave_limit(p), color=color, ls="--", lw=0.8,
+                   label=rf"$\phi_0$ = {p:g}: single-wave limit (two waves below)")
         below = [r for r in sel if r.up_threshold is None and r.below_steady_range]
         if below:
             ax.plot([r.R0 * 1e6 for r in below], [r.up_hi for r in below], "v",
-                    color=color, ms=8, label=rf"$\phi_0$ = {p:g}: below the single-wave "
-                    "limit")
+                    color=color, ms=8, label=rf"$\phi_0$ = {p:g}: below yield")
         none = [r for r in sel if r.up_threshold is None and not r.below_steady_range]
         if none:
             ax.plot([r.R0 * 1e6 for r in none], [r.up_lo for r in none], "^",
                     color=color, ms=8, label=rf"$\phi_0$ = {p:g}: none up to the top")
     ax.set_xlabel(r"grain radius $R_0$ [$\mu$m]")
     ax.set_ylabel(r"threshold piston speed $u_p$ [m/s]")
-    ax.set_title("slowest steady wave that ignites", fontsize=10)
+    ax.set_title("slowest steady wave (or two-wave structure) that ignites", fontsize=10)
     ax.legend(fontsize=8)
     save_figure(fig, path)
 

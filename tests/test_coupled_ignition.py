@@ -101,7 +101,8 @@ def test_threshold_moves_with_grain_size_and_porosity():
     base = load_config(None, ["kinetics.preset=henson", "hotspot.model=fem",
                               "hotspot.nr=16", "grain.R0=12.5e-6"])
     # from 115 m/s: the probe at the single-wave limit alone takes a minute
-    ref = ignition_threshold(base, rtol=0.03, up_lo=115.0, up_hi=600.0, executor=2)
+    ref = ignition_threshold(base, rtol=0.03, up_lo=115.0, up_hi=600.0, executor=2,
+                             grid_check=False)
     assert ref.up_threshold is not None and not ref.below_steady_range
     assert ref.width <= 0.03 * ref.up_hi
     ups = [p["up"] for p in ref.probes]
@@ -160,8 +161,8 @@ def test_ignition_threshold_command(tmp_path):
     # --up-min 120: the probe at the single-wave limit (a 13 mm reacting zone) alone
     # takes a minute; the limit's own case is tested with stand-in probes below
     assert main(["ignition-threshold", "--R0", "12.5e-6", "--set", "hotspot.nr=12",
-                 "--rtol", "0.1", "--up-min", "120", "--up-max", "400", "--quiet", "--out",
-                 str(out)]) == 0
+                 "--rtol", "0.1", "--up-min", "120", "--up-max", "400", "--quiet",
+                 "--no-grid-check", "--out", str(out)]) == 0
     rows = list(csv.DictReader((out / "threshold.csv").open()))
     assert len(rows) == 1 and float(rows[0]["up_threshold [m/s]"]) > 120.0
     assert (out / "threshold.png").exists() and (out / "threshold.json").exists()
@@ -218,7 +219,7 @@ def test_threshold_probes_on_dask_match_serial():
 
     base = load_config(None, ["kinetics.preset=henson", "hotspot.model=fem",
                               "hotspot.nr=12", "grain.R0=12.5e-6"])
-    kw = dict(rtol=0.3, up_lo=130.0, up_hi=250.0, width=2)
+    kw = dict(rtol=0.3, up_lo=130.0, up_hi=250.0, width=2, grid_check=False)
     serial = ignition_threshold(base, **kw)
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
                                   host="127.0.0.1", dashboard_address=None) as cluster, \
@@ -249,16 +250,20 @@ def test_threshold_progress_and_settings_line(tmp_path, monkeypatch, capsys):
     assert "probe" in err and "bracket [" in err
     line = [ln for ln in out.splitlines() if "threshold" in ln][-1]
     assert "threshold 15" in line
-    for part in ("FEM P1 nr = 8", "rogers kinetics", "criterion local", "Cv constant"):
+    # the grid check searched nr = 8 and 16 (the stand-in agrees on both: converged)
+    for part in ("FEM P1 nr = 16", "rogers kinetics", "criterion local", "Cv constant",
+                 "grids nr 8: 15", "nr 16: 15", "(converged to 1 %)", "mut 9.4e-12 s"):
         assert part in line, line
 
 
 def test_below_the_steady_range_is_a_bound_not_a_band(tmp_path, monkeypatch, capsys):
-    """issue 22 item 7: a bed whose slowest steady wave ignites has its threshold below
-    the single-wave limit: threshold.csv gives that limit as up_hi and no up_lo (not a
-    bracket to the search's top), and the figure marks it (probes faked, as above)."""
+    """issue 22 item 7, issue 19 item 3: a bed whose weakest plastic wave ignites has
+    its threshold below the search's start just above u_y: threshold.csv gives that
+    start as up_hi and no up_lo (not a bracket to the search's top), and the figure
+    marks it (probes faked, as above)."""
     from femhotspot.cli import main
     from femhotspot.studies import threshold as thr
+    from femhotspot.studies.threshold import START_FRACTION
 
     monkeypatch.setattr(thr, "run_case", lambda cfg, *a: {
         "status": "ok", "summary": {"ignited": True, "t_ignition": None, "T_peak": 1.0}})
@@ -267,7 +272,10 @@ def test_below_the_steady_range_is_a_bound_not_a_band(tmp_path, monkeypatch, cap
     head, row = (out / "threshold.csv").read_text().splitlines()[:2]
     cells = dict(zip([h.split(" [")[0] for h in head.split(",")], row.split(",")))
     assert cells["up_lo"] == "" and cells["width"] == ""
-    assert abs(float(cells["up_hi"]) - 106.07) < 0.01 and cells["below_steady_range"] == "True"
+    u_y, upmin = fh.yield_state(0.81).u, fh.single_wave_limit(0.81)
+    start = u_y + START_FRACTION * (upmin - u_y)
+    assert abs(float(cells["up_hi"]) - start) < 1e-9 and cells["below_steady_range"] == "True"
+    assert 16.0 < start < 16.5
     assert (out / "threshold.png").stat().st_size > 1000
 
 

@@ -22,6 +22,7 @@ LAYERS = [
     ["steady.rayleigh", "material.localization", "grain"],
     ["steady.endstate"],
     ["steady.hugoniot", "steady.bulk", "steady._bulk_kernel"],
+    ["steady.twowave"],
     ["steady.coupling", "transient"],
     ["steady.result"],
     ["steady.solve", "studies.compare", "studies.quasistatic"],

@@ -147,7 +147,7 @@ def march_grid(sol: BulkSolution, hs: HotspotNumerics, tau_scale: float,
 
 def march(sol: BulkSolution, hs: HotspotNumerics, progress: bool = False,
           model: RadialModel | None = None, stacklevel: int = 2,
-          backend: str = "auto") -> GrainMarch:
+          backend: str = "auto", keep: tuple = ()) -> GrainMarch:
     """March the grain model along the bulk wave.
 
     Parameters
@@ -166,6 +166,9 @@ def march(sol: BulkSolution, hs: HotspotNumerics, progress: bool = False,
         ``"auto"`` runs the inert march (FE P1/P2, finite differences) in the compiled
         kernel of :mod:`femhotspot.grain._kernel` when numba is installed, and a reacting
         grain with numpy; the two agree to round-off (tests/test_grain_kernel.py).
+    keep : tuple of float
+        Positions [m] whose grain profile is stored whatever ``hotspot.n_store`` (the
+        station of the march nearest each): the junction of a two-wave structure.
 
     Returns
     -------
@@ -224,7 +227,9 @@ def march(sol: BulkSolution, hs: HotspotNumerics, progress: bool = False,
     lam = np.zeros_like(u)
     chem = _ChemLog(reacting, sol.t_reference, sol.xi_reference)
     n_store = min(hs.n_store, nsteps + 1)
-    store_at = np.unique(np.linspace(0, nsteps, n_store).round().astype(int))
+    store_at = np.unique(np.concatenate([
+        np.linspace(0, nsteps, n_store).round().astype(int),
+        np.array([int(np.argmin(np.abs(xi - x))) for x in keep], int)]))
     store_set = set(store_at.tolist())
     stored: dict[int, np.ndarray] = {0: u.copy()}
     stored_l: dict[int, np.ndarray] = {0: lam.copy()}

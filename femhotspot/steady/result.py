@@ -34,6 +34,8 @@ SUMMARY_UNITS = {
     "t_ignition_from_head": "s", "xi_ignition_from_head": "m",
     "r_ignition": "m", "ignition_in": "", "reacted_max": "-", "dwell": "s",
     "ignition_criterion": "", "ignition_threshold": "-",
+    "regime": "", "mut": "s", "D_precursor": "m/s", "phi_yield": "-", "u_yield": "m/s",
+    "precursor_length": "m", "plateau_spread": "K", "heating": "",
 }
 
 #: Bulk arrays along xi (name -> unit).
@@ -272,6 +274,12 @@ class WaveResult:
     zone_length: float
     xi_yield: float
     xi_reference: float = 0.0
+    regime: str = "single"
+    mut: float | None = None
+    D_precursor: float | None = None
+    phi_yield: float | None = None
+    precursor_length: float | None = None
+    u_yield: float | None = None
     config: Any = field(repr=False, default=None)
     info: dict = field(repr=False, default_factory=dict)
     grain_xi: np.ndarray | None = field(repr=False, default=None)
@@ -361,11 +369,23 @@ class WaveResult:
         arrays are attributes; ``summary()`` has every headline number)."""
         s = self.summary()
         kind = "supersonic" if self.supersonic else "subsonic"
-        lines = [f"WaveResult: D = {self.D:.4f} m/s, up = {self.up:.4f} m/s ({kind}), "
-                 f"phi0 = {self.phi0:g}, omega = {self.omega:g}",
-                 f"  zone {1e3 * s['zone_length']:.4g} mm (from 1 % of the phi rise), "
-                 f"phi_end {s['phi_end']:.5f}, Ps_end {s['Ps_end'] / 1e6:.4g} MPa, "
-                 f"T_bulk_end {s['T_bulk_end']:.2f} K, {self.xi.size} xi points"]
+        if self.regime == "elastic":
+            kind += ", elastic: no plastic work"
+        if self.regime == "two-wave":
+            lines = [f"WaveResult: two waves, up = {self.up:.4f} m/s, phi0 = {self.phi0:g}: "
+                     f"precursor D = {self.D_precursor:.4f} m/s to the yield state (phi "
+                     f"{self.phi_yield:.5f}), plastic wave D = {self.D:.4f} m/s (omega "
+                     f"{self.omega:.4g}, mut {self.mut:.3g} s)",
+                     f"  plastic zone {1e3 * s['zone_length']:.4g} mm, precursor "
+                     f"{1e3 * s['precursor_length']:.4g} mm (each from 1 % of its phi rise), "
+                     f"phi_end {s['phi_end']:.5f}, Ps_end {s['Ps_end'] / 1e6:.4g} MPa, "
+                     f"T_bulk_end {s['T_bulk_end']:.2f} K, {self.xi.size} xi points"]
+        else:
+            lines = [f"WaveResult: D = {self.D:.4f} m/s, up = {self.up:.4f} m/s ({kind}), "
+                     f"phi0 = {self.phi0:g}, omega = {self.omega:g}",
+                     f"  zone {1e3 * s['zone_length']:.4g} mm (from 1 % of the phi rise), "
+                     f"phi_end {s['phi_end']:.5f}, Ps_end {s['Ps_end'] / 1e6:.4g} MPa, "
+                     f"T_bulk_end {s['T_bulk_end']:.2f} K, {self.xi.size} xi points"]
         if self.T is not None:
             lines.append(f"  hot spot: T_peak {s['T_peak']:.2f} K, liquid fraction max "
                          f"{s['liquid_fraction_max']:.4g} ({s.get('grain_model')} "
@@ -381,9 +401,16 @@ class WaveResult:
 
         Keys: ``D, up, phi0, omega, supersonic, phi_end, phit_end, rhos_end, Ps_end,
         zone_length, zone_length_from_head, xi_reference, rc_end, r0_end,
-        plastic_strain_end, hotspot_volume, T_bulk_end`` and, with a grain model,
-        ``T_peak, xi_T_peak, liquid_fraction_max, energy_error_max`` and the grain
-        settings; with reacting kinetics ``ignited, t_ignition, xi_ignition`` (from the
+        plastic_strain_end, hotspot_volume, T_bulk_end, regime, mut`` and, with a grain
+        model, ``T_peak, xi_T_peak, liquid_fraction_max, energy_error_max`` and the grain
+        settings.  A two-wave structure (``regime == "two-wave"``,
+        :mod:`femhotspot.steady.twowave`): ``D`` is the plastic wave's (the slower),
+        ``D_precursor`` the precursor's, ``phi_yield`` and ``u_yield`` the yield state
+        between them, ``zone_length`` the plastic wave's (from its reference point),
+        ``precursor_length`` the precursor's (from its own), ``plateau_spread`` [K] the
+        bound on what a dwell on the plateau between the waves changes in ``T_peak``
+        (None for one wave); an elastic wave (``regime == "elastic"``) says what heats it
+        in ``heating``; with reacting kinetics ``ignited, t_ignition, xi_ignition`` (from the
         reference point), ``t_ignition_from_head, xi_ignition_from_head`` and the
         ``ignition_criterion`` with its ``ignition_threshold`` ([-], [K] for runaway).  Positions
         ``xi_*`` are measured from the reference point (negative behind it).
@@ -404,7 +431,12 @@ class WaveResult:
             "T_bulk_end": float(self.T_bulk[-1]),
             "T_head": float(self.T_bulk[0]),
             "S_compaction_max": float(np.max(self.S_compaction)),
+            "regime": self.regime, "mut": self.mut,
+            "D_precursor": self.D_precursor, "phi_yield": self.phi_yield,
+            "u_yield": self.u_yield, "precursor_length": self.precursor_length,
         }
+        if "heating" in self.info:
+            out["heating"] = self.info["heating"]
         if self.has_grain:
             i = int(np.argmax(self.march_T_max))
             out.update({
@@ -413,6 +445,7 @@ class WaveResult:
                 "liquid_fraction_max": float(np.max(self.march_liquid_fraction)),
                 "energy_error_max": float(np.max(self.march_energy_error)),
                 "T_grain_end_max": float(self.march_T_max[-1]),
+                "plateau_spread": self.info.get("plateau_spread"),
             })
             for k in ("grain_model", "element", "nr", "melting", "melting_law",
                       "heat_capacity", "Tm_max", "splitting", "scheme",

@@ -19,6 +19,7 @@ from ..errors import InputError, NumericalError
 from ..grain import RadialModel, grain_settings
 from ..material.localization import geometry, volumetric_rates
 from ..material.params import HMX, Material, resolve_material
+from ..material.scaling import relaxation_time
 from .bulk import BulkSolution, integrate_bulk
 from .endstate import end_state
 from .result import WaveResult
@@ -27,7 +28,8 @@ __all__ = ["solve_wave", "solve", "config_from_kwargs"]
 
 
 def config_from_kwargs(*, up: float | None = None, D: float | None = None, phi0: float = 0.81,
-                       material: Material | str = HMX, omega: float = 1e4,
+                       material: Material | str = HMX, omega: float | None = None,
+                       omega_speed: float | None = None, mut: float | None = None,
                        muc: float | None = None, grain: Any = None,
                        element: str = "P1", nr: int = 100, melting: bool = True,
                        splitting: str = "strang", bulk: BulkNumerics | None = None,
@@ -41,7 +43,13 @@ def config_from_kwargs(*, up: float | None = None, D: float | None = None, phi0:
         material = material.replace(kinetics=kinetics)
     if D is None and up is None:
         raise InputError("give one of D (wave speed) [m/s] or up (piston speed) [m/s]")
-    wave = WaveSettings(phi0=phi0, D=D, up=up, omega=omega)
+    if mut is not None and (omega is not None or omega_speed is not None):
+        raise InputError(f"solve_wave: mut = {mut!r} s and omega = {omega!r}"
+                         + (f" (omega_speed = {omega_speed!r} m/s)" if omega_speed else "")
+                         + " both given; give the relaxation time one way: mut [s], or "
+                         "omega [-] with omega_speed [m/s]")
+    wave = WaveSettings(phi0=phi0, D=D, up=up, omega=1e4 if omega is None else omega,
+                        omega_speed=omega_speed, mut=mut)
     extra: dict[str, Any] = {}
     if isinstance(grain, RadialModel):
         # the configuration records what the object is; the object itself is passed on
@@ -73,7 +81,9 @@ def config_from_kwargs(*, up: float | None = None, D: float | None = None, phi0:
 
 
 def solve_wave(*, up: float | None = None, D: float | None = None, phi0: float = 0.81,
-               material: Material | str = HMX, omega: float = 1e4, muc: float | None = None,
+               material: Material | str = HMX, omega: float | None = None,
+               omega_speed: float | None = None, mut: float | None = None,
+               muc: float | None = None,
                grain: Any = None, element: str = "P1", nr: int = 100,
                melting: bool = True, splitting: str = "strang",
                bulk: BulkNumerics | None = None, hotspot: HotspotNumerics | None = None,
@@ -94,8 +104,17 @@ def solve_wave(*, up: float | None = None, D: float | None = None, phi0: float =
     material : Material or str
         Material parameters (default the HMX preset) or a preset name (``"HMX"``);
         change any with ``material.replace(section__key=value)``.
-    omega : float
-        Omega = muc / (rhos0 D^2 mut), the relaxation-rate ratio [-].
+    omega : float, optional
+        Omega = muc / (rhos0 D^2 mut), the relaxation-rate ratio [-] (default 1e4),
+        referred to the wave's own speed D unless ``omega_speed`` is given.
+    omega_speed : float, optional
+        The wave speed [m/s] that ``omega`` refers to: the relaxation time is then
+        mut = muc / (rhos0 omega_speed^2 omega), the same for every wave (as in
+        :func:`femhotspot.solve_piston`).  A piston in the two-wave regime
+        (u_yield < up < up_min) drives two waves of two speeds and needs this or
+        ``mut``.
+    mut : float, optional
+        The no-load relaxation time [s] instead of ``omega`` (not with it).
     muc : float, optional
         Compaction viscosity [kg/(m s)]; default the material's (100).
     grain : {None, "fem", "fd"} or RadialModel
@@ -131,8 +150,12 @@ def solve_wave(*, up: float | None = None, D: float | None = None, phi0: float =
     Returns
     -------
     WaveResult
+        For a piston in the two-wave regime, both waves on one axis
+        (``regime == "two-wave"``; :mod:`femhotspot.steady.twowave`); below the yield
+        state's particle speed the single viscoelastic wave (``regime == "elastic"``).
     """
-    cfg = config_from_kwargs(up=up, D=D, phi0=phi0, material=material, omega=omega, muc=muc,
+    cfg = config_from_kwargs(up=up, D=D, phi0=phi0, material=material, omega=omega,
+                             omega_speed=omega_speed, mut=mut, muc=muc,
                              grain=grain, element=element, nr=nr, melting=melting,
                              splitting=splitting, bulk=bulk, hotspot=hotspot,
                              kinetics=kinetics, **hotspot_options)
@@ -157,8 +180,28 @@ def solve(config: RunConfig, progress: bool = False, grain_model: RadialModel | 
     material = config.material
     w = config.wave
     es = end_state(D=w.D, up=w.up, phi0=w.phi0, material=material)
-    sol = integrate_bulk(phi0=w.phi0, material=material, omega=w.omega, numerics=config.bulk,
-                         end=es)
+    two = es.regime == "two-wave" and es.precursor is not None
+    given = w.omega_speed is not None or w.mut is not None
+    if two and not given:
+        from .endstate import single_wave_limit
+
+        raise InputError(
+            f"up = {es.up:g} m/s lies in the two-wave regime of phi0 = {w.phi0:g} "
+            f"({es.precursor.u:.4f} < up < {single_wave_limit(w.phi0, material):.4f} m/s): "
+            f"a precursor at {es.precursor.D:.2f} m/s and a plastic wave at {es.D:.2f} m/s."
+            " Omega = muc / (rhos0 D^2 mut) needs the wave speed it refers to: give "
+            f"omega_speed [m/s] (e.g. {es.precursor.D:.2f}, the slowest single wave's) or "
+            "mut [s] (wave.omega_speed / wave.mut in a configuration file, --omega-speed / "
+            "--mut on the command line)")
+    omega = w.omega_for(es.D, material)
+    if two:
+        from .twowave import integrate_two_wave
+
+        sol: Any = integrate_two_wave(end=es, phi0=w.phi0, material=material, omega=omega,
+                                      numerics=config.bulk)
+    else:
+        sol = integrate_bulk(phi0=w.phi0, material=material, omega=omega,
+                             numerics=config.bulk, end=es)
     t_bulk = time.perf_counter() - t_start
     fields = _bulk_arrays(sol)
     grain_part: dict[str, Any] = {}
@@ -172,15 +215,33 @@ def solve(config: RunConfig, progress: bool = False, grain_model: RadialModel | 
     if config.hotspot.model != "none":
         from .coupling import march
 
+        keep = (sol.xi_junction,) if two else ()
         g = march(sol, config.hotspot, progress=progress, model=grain_model,
-                  stacklevel=_stacklevel + 1)
+                  stacklevel=_stacklevel + 1, keep=keep)
         grain_part = g.arrays
         info.update(g.info)
+        if two:
+            j = int(np.argmin(np.abs(g.arrays["grain_xi"] - sol.xi_junction)))
+            T_j = g.arrays["T"][j]
+            info["plateau_spread"] = float(T_j.max() - T_j.min())
+            info["T_grain_yield_max"] = float(T_j.max())
     # measured from the reference point, not from the (numerical) head
     xi_ref = sol.xi_reference
     zone = sol.zone_length(config.bulk.zone_fraction) + xi_ref
     info.update({"head_perturbation": sol.head_perturbation, "t_reference": sol.t_reference,
                  "reference_fraction": sol.reference_fraction})
+    extra: dict[str, Any] = {}
+    if two:
+        frac = config.bulk.zone_fraction
+        extra = {"D_precursor": float(es.precursor.D), "phi_yield": float(es.precursor.phi),
+                 "precursor_length": float(sol.precursor_length(frac)),
+                 "u_yield": float(es.precursor.u)}
+        info.update({"t_junction": sol.t_junction,
+                     "precursor_reference": float(sol.precursor.xi_reference),
+                     "plastic_head_perturbation": sol.plastic.head_perturbation})
+    elif es.regime == "elastic":
+        info["heating"] = ("compression and the compaction viscosity only: the bed stays "
+                           "below yield, so there is no plastic work (phit = phi0)")
     info.update(_clamp_record(fields, material, _stacklevel + 1))
     if 2.0 * material.grain.R0 > zone:
         import warnings
@@ -194,7 +255,8 @@ def solve(config: RunConfig, progress: bool = False, grain_model: RadialModel | 
     info["seconds"] = time.perf_counter() - t_start
     res = WaveResult(
         **fields, **grain_part, D=float(es.D), up=float(es.up), phi0=float(w.phi0),
-        omega=float(w.omega), muc=float(material.compaction.muc),
+        omega=float(omega), muc=float(material.compaction.muc),
+        regime=str(es.regime), mut=float(relaxation_time(omega, es.D, material)), **extra,
         supersonic=bool(sol.supersonic), Csonic=material.solid.ambient_sound_speed(),
         D_min=float(es.D_min), zone_length=zone, xi_reference=xi_ref,
         xi_yield=float(sol.xi_yield * sol.scales.length), config=config,
@@ -235,7 +297,8 @@ def _clamp_record(fields: dict[str, Any], material: Any, stacklevel: int) -> dic
 
 def _bulk_arrays(sol: BulkSolution) -> dict[str, np.ndarray]:
     f = sol.fields()
-    geo = geometry(sol.scales.phi0, sol.scales.D, f["rhos"], f["u"], f["E_c"], sol.material)
+    geo = geometry(sol.scales.phi0, sol.scales.D, f["rhos"], f["u"], f["E_c"], sol.material,
+                   phi=f["phi"])
     return {"_rc_uncapped": geo["rc_uncapped"],
         "xi": f["xi"], "phi": f["phi"], "phit": f["phit"], "rhos": f["rhos"], "Ps": f["Ps"],
         "P": f["P"], "u": f["u"], "T_bulk": f["T_bulk"], "B": f["B"],

@@ -69,12 +69,13 @@ SUMMARY_KEYS = ("D", "up", "phi0", "omega", "muc", "supersonic", "phi_end", "phi
                 "rhos_end", "Ps_end", "zone_length", "rc_end", "r0_end",
                 "plastic_strain_end", "hotspot_volume", "T_bulk_end", "S_compaction_max",
                 "T_peak", "xi_T_peak", "liquid_fraction_max", "energy_error_max",
-                "T_grain_end_max")
+                "T_grain_end_max", "regime", "D_precursor", "precursor_length", "mut")
 #: Summary fields of piston cases (``piston.t_end`` set), written to summary.csv.
 PISTON_KEYS = ("wave_speed", "precursor_speed", "phi_between", "phi_plateau", "Ps_plateau",
                "T_peak", "energy_error", "mass_error", "ncells", "steps", "reached_right")
 #: Added to summary.csv when some case ran reacting kinetics.
-IGNITION_KEYS = ("ignited", "t_ignition", "xi_ignition", "r_ignition", "reacted_max")
+IGNITION_KEYS = ("ignited", "t_ignition", "xi_ignition", "r_ignition", "reacted_max",
+                 "x_ignition")
 
 
 #: Largest number of cases of one sweep: each is a folder and a record; a sweep beyond

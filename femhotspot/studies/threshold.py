@@ -1,4 +1,5 @@
-"""Critical piston speed: the slowest steady compaction wave whose hot spots ignite.
+"""Critical piston speed: the slowest steady compaction wave (or two-wave structure)
+whose hot spots ignite.
 
 :func:`ignition_threshold` brackets the piston speed up between a speed that does not
 ignite and one that does, each probe a full coupled reacting wave
@@ -8,10 +9,27 @@ process pool or a Dask client's executor), and keeps the sub-interval where igni
 starts.  It assumes that ignition is monotone in up (a faster piston heats the hot
 spots more; every probe is returned so this can be checked).
 
-The steady model exists only from the single-wave limit up (106.07 m/s at
-phi0 = 0.81); if the slowest admissible wave already ignites, the threshold lies in
-the two-wave regime that the steady model cannot describe, and the result says so
-(``below_steady_range``) instead of inventing a number.
+The search runs from just above the yield state's particle speed u_y (14.40 m/s at
+phi0 = 0.81; from 16.2 m/s, :data:`START_FRACTION`): below the single-wave limit
+(106.07 m/s) each probe is the steady two-wave structure
+(:mod:`femhotspot.steady.twowave`), above it the single wave.  Below u_y the bed
+does not yield (a viscoelastic wave, no plastic work); a bed whose weakest plastic
+wave searched already ignites is reported as such (``below_steady_range``, which now
+means only "below the search's start, near u_y") instead of inventing a number.
+
+Relaxation time.  Two waves have two speeds, so Omega alone does not set the no-load
+relaxation time.  Unless the base configuration gives ``wave.omega_speed`` or
+``wave.mut``, the search refers ``wave.omega`` to D_min, the slowest single wave's
+speed: one relaxation time mut = muc / (rhos0 D_min^2 Omega) for every probe, two-wave
+or single (a bed has one), equal at the single-wave limit to the thesis' Omega at the
+wave's own speed.  The result records it (``mut``).
+
+Grain grid.  The threshold depends on the grain grid (nr = 16 put the 25 um bed below
+106 m/s where nr = 30 and 100 put it at 109.5 m/s), so by default each threshold is
+searched again on a grid twice as fine, in a narrow bracket around the first, until
+two successive grids agree within ``grid_rtol`` (1 %) or ``max_nr`` is reached; the
+result is the finest grid's, with every grid's bracket in ``grids`` and ``converged``
+saying whether the last two agreed.
 
 :func:`threshold_map` repeats it over grain radii R0 and volume fractions phi0.
 """
@@ -38,7 +56,13 @@ from .sweep import (
     shutdown_executor,
 )
 
-__all__ = ["ignition_threshold", "ThresholdResult", "threshold_map"]
+__all__ = ["ignition_threshold", "ThresholdResult", "threshold_map", "START_FRACTION"]
+
+#: Where the default search starts: u_y + START_FRACTION (up_min - u_y).  The plastic
+#: wave weakens to nothing as up -> u_y and its length diverges (0.08 m at 20 m/s, 0.29 m
+#: at 16 m/s, 65 m and a budget-stopped integration at 14.42 m/s), so the search starts
+#: a little above u_y, at 16.2 m/s for phi0 = 0.81.
+START_FRACTION = 0.02
 
 
 @dataclass
@@ -48,8 +72,9 @@ class ThresholdResult:
     Attributes
     ----------
     up_threshold : float or None
-        Slowest probed piston speed that ignites (the upper end of the final bracket)
-        [m/s]; None when none ignites or the threshold is below the steady range.
+        Slowest probed piston speed that ignites (the upper end of the final bracket,
+        on the finest grain grid) [m/s]; None when none ignites or the weakest plastic
+        wave already does.
     up_lo, up_hi : float or None
         Final bracket: fastest probe that did not ignite, slowest that did [m/s].  A
         bed whose slowest steady wave ignites has no lower end (``up_lo`` None, the
@@ -59,7 +84,19 @@ class ThresholdResult:
     width : float or None
         up_hi - up_lo [m/s] (None without both ends).
     below_steady_range : bool
-        The slowest steady wave (the single-wave limit) already ignites.
+        The weakest plastic wave searched (the default lower end, just above u_y:
+        :data:`START_FRACTION`) already ignites: the threshold lies below it, near or
+        below u_y, where the bed does not yield.
+    nr : int
+        Radial cells of the grain grid the reported bracket was found on [-].
+    converged : bool or None
+        The last two grids' thresholds agree within ``grid_rtol`` (None: no grid check).
+    grids : list of dict
+        Every grid searched: ``nr``, ``up_lo``, ``up_hi`` [m/s].
+    regime : str or None
+        ``"two-wave"`` or ``"single"``: the structure at the threshold.
+    mut : float or None
+        The no-load relaxation time of every probe [s].
     probes : list of dict
         Every probe: ``up`` [m/s], ``ignited``, ``t_ignition`` [s], ``T_peak`` [K],
         ``status``.
@@ -76,13 +113,22 @@ class ThresholdResult:
     R0: float
     probes: list = field(default_factory=list)
     seconds: float = 0.0
+    nr: int | None = None
+    converged: bool | None = None
+    grids: list = field(default_factory=list)
+    regime: str | None = None
+    mut: float | None = None
 
     def as_row(self) -> dict[str, Any]:
         """One CSV row."""
+        change = None
+        if len(self.grids) >= 2 and self.grids[-1]["up_hi"] and self.grids[-2]["up_hi"]:
+            change = self.grids[-1]["up_hi"] / self.grids[-2]["up_hi"] - 1.0
         return {"phi0": self.phi0, "R0": self.R0, "up_threshold": self.up_threshold,
                 "up_lo": self.up_lo, "up_hi": self.up_hi, "width": self.width,
-                "below_steady_range": self.below_steady_range, "probes": len(self.probes),
-                "seconds": self.seconds}
+                "below_steady_range": self.below_steady_range, "regime": self.regime,
+                "nr": self.nr, "converged": self.converged, "grid_change": change,
+                "mut": self.mut, "probes": len(self.probes), "seconds": self.seconds}
 
 
 def _probe_config(base: RunConfig, up: float) -> dict:
@@ -90,18 +136,40 @@ def _probe_config(base: RunConfig, up: float) -> dict:
     return cfg.to_dict()
 
 
+def _relaxation_base(base: RunConfig) -> tuple[RunConfig, float]:
+    """The base configuration with its relaxation time fixed for every probe (see the
+    module docstring) and that time mut [s]."""
+    from ..material.scaling import relaxation_time
+    from ..steady.endstate import minimum_wave_speed
+
+    w, mat = base.wave, base.material
+    if w.mut is not None:
+        return base, float(w.mut)
+    if w.omega_speed is None:
+        dmin = minimum_wave_speed(w.phi0, mat)
+        base = dataclasses.replace(base, wave=dataclasses.replace(w, omega_speed=dmin))
+    w = base.wave
+    return base, float(relaxation_time(w.omega, w.omega_speed, mat))
+
+
 def ignition_threshold(base: RunConfig, up_lo: float | None = None, up_hi: float = 2000.0,
                        rtol: float = 0.01, executor: Any = None, width: int | None = None,
-                       max_rounds: int = 30, progress: bool = False) -> ThresholdResult:
-    """Slowest piston speed whose steady wave ignites its hot spots.
+                       max_rounds: int = 30, progress: bool = False,
+                       grid_check: bool = True, grid_rtol: float = 0.01,
+                       max_nr: int = 400) -> ThresholdResult:
+    """Slowest piston speed whose steady wave (or two-wave structure) ignites its hot
+    spots, converged in the grain grid.
 
     Parameters
     ----------
     base : RunConfig
         Everything but the speed: reacting kinetics and a grain model are required
-        (``kinetics.preset``, ``hotspot.model``); ``hotspot.dwell`` is honoured.
+        (``kinetics.preset``, ``hotspot.model``); ``hotspot.dwell`` is honoured; the
+        relaxation time as ``wave.mut`` or ``wave.omega`` with ``wave.omega_speed``
+        (default: Omega referred to D_min; module docstring).
     up_lo : float, optional
-        Lower end of the search [m/s]; default just above the single-wave limit.
+        Lower end of the search [m/s]; default u_y + 2 % of the two-wave range
+        (:data:`START_FRACTION`; 16.2 m/s at phi0 = 0.81).
     up_hi : float
         Upper end [m/s]; must ignite.
     rtol : float
@@ -117,11 +185,17 @@ def ignition_threshold(base: RunConfig, up_lo: float | None = None, up_hi: float
     progress : bool
         A tqdm bar on stderr over the probes (the two ends, then ``width`` per round
         until the bracket is ``rtol`` wide), the current bracket beside it.
+    grid_check : bool
+        Search again on grids of 2, 4, ... times ``hotspot.nr`` cells until two
+        successive thresholds agree within ``grid_rtol`` [-] or the grid would exceed
+        ``max_nr`` [-] (module docstring).
 
     Returns
     -------
     ThresholdResult
     """
+    from ..steady.endstate import yield_state
+
     t0 = time.perf_counter()
     if base.kinetics.inert:
         raise InputError("ignition-threshold needs reacting kinetics, and kinetics is inert "
@@ -132,17 +206,23 @@ def ignition_threshold(base: RunConfig, up_lo: float | None = None, up_hi: float
                          "'fd'")
     if not (rtol > 0 and math.isfinite(rtol)):
         raise InputError(f"rtol = {rtol!r} must be a number > 0")
+    if not (grid_rtol > 0 and math.isfinite(grid_rtol)):
+        raise InputError(f"grid_rtol = {grid_rtol!r} must be a number > 0")
     phi0 = base.wave.phi0
+    base, mut = _relaxation_base(base)
     limit = single_wave_limit(phi0=phi0, material=base.material)
-    lo = limit * (1.0 + 1e-6) if up_lo is None else float(up_lo)
+    u_y = yield_state(phi0, base.material).u
+    start = u_y + START_FRACTION * (limit - u_y)
+    lo = start if up_lo is None else float(up_lo)
     hi = float(up_hi)
     if not (math.isfinite(lo) and math.isfinite(hi) and 0 < lo < hi):
         raise InputError(f"the speed bracket [{lo:g}, {hi:g}] m/s must satisfy "
                          "0 < up_lo < up_hi")
-    if lo < limit:
-        raise InputError(f"up_lo = {lo:g} m/s is below the single-wave limit "
-                         f"{limit:.4g} m/s at phi0 = {phi0:g}; the steady model "
-                         "has no wave there (leave up_lo unset)")
+    if lo <= u_y:
+        raise InputError(f"up_lo = {lo:g} m/s is not above the yield state's particle "
+                         f"speed {u_y:.4f} m/s at phi0 = {phi0:g}: slower pistons do not "
+                         "make the bed yield (no plastic work heats the grains); use a "
+                         "larger up_lo, or leave it unset")
     ex, owned = make_executor(executor)
     if width is None:
         width = executor if isinstance(executor, int) and not isinstance(executor, bool) \
@@ -159,8 +239,8 @@ def ignition_threshold(base: RunConfig, up_lo: float | None = None, up_hi: float
         bar = tqdm(total=2 + width * rounds, unit="probe", file=sys.stderr,
                    desc=f"threshold phi0 = {phi0:g}, R0 = {1e6 * base.grain.R0:g} um")
 
-    def run(speeds):
-        cfgs = [_probe_config(base, u) for u in speeds]
+    def run(speeds, cfg_base):
+        cfgs = [_probe_config(cfg_base, u) for u in speeds]
         if ex is None:
             recs = [run_case(c) for c in cfgs]
         else:
@@ -183,38 +263,72 @@ def ignition_threshold(base: RunConfig, up_lo: float | None = None, up_hi: float
             s = rec["summary"]
             p = {"up": float(u), "ignited": bool(s.get("ignited")),
                  "t_ignition": s.get("t_ignition"), "T_peak": s.get("T_peak"),
-                 "status": rec["status"]}
+                 "status": rec["status"], "nr": int(cfg_base.hotspot.nr),
+                 "regime": s.get("regime")}
             probes.append(p)
             out.append(p["ignited"])
         return out
 
-    clean = False
-    try:
-        ends = run([lo, hi])
-        below = ends[0]
-        if below or not ends[1]:
-            clean = True
-            # the end that is not a bracket end is None: a CSV row or a figure then
-            # cannot show a band from the single-wave limit to the search's top
-            # "below the steady range" only when the lower end is the single-wave
-            # limit; a given up_lo that ignites bounds the threshold from above only
-            return ThresholdResult(
-                up_threshold=None, up_lo=None if below else hi,
-                up_hi=lo if below else None, width=None,
-                below_steady_range=bool(below) and up_lo is None, phi0=phi0,
-                R0=base.grain.R0,
-                probes=probes, seconds=time.perf_counter() - t0)
+    def narrow(lo, hi, cfg_base):
         for _round in range(max_rounds):
             if hi - lo <= rtol * hi:
                 break
             speeds = list(np.linspace(lo, hi, width + 2)[1:-1])
-            got = run(speeds)
+            got = run(speeds, cfg_base)
             grid = [lo] + speeds + [hi]
             flags = [False] + got + [True]
             first = flags.index(True)
             lo, hi = grid[first - 1], grid[first]
             if bar is not None:
-                bar.set_postfix_str(f"bracket [{lo:.2f}, {hi:.2f}] m/s")
+                bar.set_postfix_str(f"bracket [{lo:.2f}, {hi:.2f}] m/s, nr "
+                                    f"{cfg_base.hotspot.nr}")
+        return lo, hi
+
+    def regime_at(u):
+        return "two-wave" if u < limit else "single"
+
+    clean = False
+    grids: list[dict] = []
+    nr = int(base.hotspot.nr)
+    converged = None
+    try:
+        ends = run([lo, hi], base)
+        below = ends[0]
+        if below or not ends[1]:
+            clean = True
+            # the end that is not a bracket end is None: a CSV row or a figure then
+            # cannot show a band from u_y to the search's top; "below the steady
+            # range" only when the lower end is the default, just above u_y; a given
+            # up_lo that ignites bounds the threshold from above only
+            return ThresholdResult(
+                up_threshold=None, up_lo=None if below else hi,
+                up_hi=lo if below else None, width=None,
+                below_steady_range=bool(below) and up_lo is None, phi0=phi0,
+                R0=base.grain.R0, probes=probes, seconds=time.perf_counter() - t0,
+                nr=nr, mut=mut)
+        lo, hi = narrow(lo, hi, base)
+        grids.append({"nr": nr, "up_lo": lo, "up_hi": hi})
+        cfg = base
+        while grid_check and 2 * nr <= max_nr:
+            nr *= 2
+            cfg = apply_overrides(base, [f"hotspot.nr={nr}"])
+            # a bracket a few widths around the coarser grid's, widened until it holds
+            span = max(hi - lo, rtol * hi)
+            a, b = max(lo - 2 * span, start), hi + 2 * span
+            for _ in range(20):
+                fa, fb = run([a, b], cfg)
+                if not fa and fb:
+                    break
+                a, b = (max(a - 4 * span, start), a) if fa else (b, b + 4 * span)
+                span *= 4
+            else:  # pragma: no cover - ignition is monotone in up
+                raise NumericalError(f"no ignition bracket on the nr = {nr} grid")
+            lo2, hi2 = narrow(a, b, cfg)
+            grids.append({"nr": nr, "up_lo": lo2, "up_hi": hi2})
+            converged = abs(hi2 / hi - 1.0) <= grid_rtol
+            lo, hi = lo2, hi2
+            if converged:
+                break
         clean = True
     finally:
         if bar is not None:
@@ -223,7 +337,8 @@ def ignition_threshold(base: RunConfig, up_lo: float | None = None, up_hi: float
             shutdown_executor(ex, kill=not clean)
     return ThresholdResult(up_threshold=hi, up_lo=lo, up_hi=hi, width=hi - lo,
                            below_steady_range=False, phi0=phi0, R0=base.grain.R0,
-                           probes=probes, seconds=time.perf_counter() - t0)
+                           probes=probes, seconds=time.perf_counter() - t0, nr=nr,
+                           converged=converged, grids=grids, regime=regime_at(hi), mut=mut)
 
 
 def threshold_map(base: RunConfig, R0: list[float], phi0: list[float],

@@ -72,6 +72,7 @@ from ..errors import FemhotspotError, InputError, NumericalError
 from ..material import compaction as cmp
 from ..material.kinetics import resolve_kinetics
 from ..material.params import HMX, Material, resolve_material
+from ..material.scaling import relaxation_time
 from ..steady.endstate import end_state, yield_state
 from ._contact import SEPARATION_ITERATIONS, SEPARATION_RESIDUAL, SEPARATION_ULPS, piston_face
 from .piston import peak_speed, piston_history
@@ -84,16 +85,12 @@ PISTON_UNITS = {"wave_speed": "m/s", "precursor_speed": "m/s", "phi_between": "-
                 "phi_plateau": "-", "Ps_plateau": "Pa", "energy_error": "-",
                 "mass_error": "-", "ncells": "-", "steps": "-", "seconds": "s",
                 "reached_right": "", "T_peak": "K", "T_peak_all": "K", "start_length": "m",
+                "T_peak_startup": "K", "T_peak_parcels": "-",
                 "heat_capacity": "",
                 "ignited": "", "t_ignition": "s", "t_ignition_all": "s",
-                "m_ignition": "kg/m2", "reacted_max": "-", "ignition_criterion": "",
+                "m_ignition": "kg/m2", "x_ignition": "m", "reacted_max": "-",
+                "ignition_criterion": "",
                 "ignition_threshold": "-"}
-
-
-def relaxation_time(omega: float, D: float, material: Material) -> float:
-    """mut = muc / (rhos0 D^2 Omega) [s]: the no-load relaxation time of Omega at D."""
-    c = material.compaction
-    return c.muc / (material.solid.rhos0 * D * D * omega)
 
 
 @dataclass(frozen=True)
@@ -253,8 +250,11 @@ class PistonResult:
         A precursor of the two-wave structure carries the bed to the yield state
         phi_y (:func:`femhotspot.yield_state`, stored by :func:`solve_piston` in
         ``info["phi_yield"]``); there is one when, ahead of the last front, phi rises to
-        at least 90 % of phi_y - phi0 while the last wave's plateau lies above phi_y.  Its
-        front is where phi crosses phi0 + (phi_y - phi0) / 2, from the far side.
+        at least 90 % of phi_y - phi0 while the last wave's plateau lies above phi_y, and
+        the bed between the two fronts sits at the yield state (within a quarter of
+        phi_y - phi0, on at least 30 % and 5 of the cells between them: the toe of a
+        single wave only passes through it).  Its front is where phi crosses
+        phi0 + (phi_y - phi0) / 2, from the far side.
         """
         phi_y = self.info.get("phi_yield")
         xf = self.front(k)
@@ -268,9 +268,19 @@ class PistonResult:
         above = np.nonzero(ahead & (phi >= target))[0]
         i = int(above[-1])
         if i + 1 >= phi.size:
-            return float(x[i]), float(phi_y)
-        x0, x1, p0, p1 = x[i], x[i + 1], phi[i], phi[i + 1]
-        return float(x0 + (target - p0) * (x1 - x0) / (p1 - p0)), float(phi_y)
+            xp = float(x[i])
+        else:
+            x0, x1, p0, p1 = x[i], x[i + 1], phi[i], phi[i + 1]
+            xp = float(x0 + (target - p0) * (x1 - x0) / (p1 - p0))
+        # a precursor stands apart: between it and the last front the bed sits at the
+        # yield state.  The toe of a single wave also rises past phi_y ahead of its
+        # front (at 300 m/s it was taken for a 1474 m/s "precursor"), but only in
+        # passing, on a few cells
+        between = (x > xf) & (x < xp)
+        at_yield = between & (np.abs(phi - phi_y) < 0.25 * (phi_y - self.phi0))
+        if at_yield.sum() < max(5, 0.3 * between.sum()):
+            return None
+        return xp, float(phi_y)
 
     def to_xarray(self):
         """The run as an :class:`xarray.Dataset` (needs xarray: ``femhotspot[data]``).
@@ -418,20 +428,44 @@ class PistonResult:
         return float(self.info.get("rhos0", HMX.solid.rhos0))
 
     def _hot_spots(self) -> dict[str, Any]:
-        """``T_peak`` [K] over the parcels the start did not mark (:func:`_start_length`),
-        ``T_peak_all`` [K] over all, ``start_length`` [m]; and the ignition keys."""
+        """The hot-spot keys of :meth:`summary` and the ignition keys.
+
+        ``T_peak`` [K]: what the steady wave predicts, the peak grain temperature of the
+        settled plateau parcels: those that started beyond ``start_length``
+        (:func:`_start_length`) and sit on the final plateau (phi past 99.9 % of its
+        rise), the median over the outer half of them (the start-up's mark decays with
+        distance: at 60 m/s, two waves, the parcels at 13 mm are 1.4 % above the steady
+        peak, those at 20 mm 0.5 %); without such parcels (a run too short) the largest
+        over the parcels beyond start_length.  ``T_peak_startup`` [K]: the largest over
+        the parcels within start_length (the "wall heating" of the impulsive start);
+        ``T_peak_all`` [K]: over all.  ``T_peak_parcels`` [-]: how many parcels the
+        median is over (0 for the fallback).
+        """
         if self.T_peak_history is None:
             return {"T_peak": None, **self._ignition()}
         last = self.T_peak_history[-1]
         keep = self._formed()
-        return {"T_peak": float(np.max(last[keep])), "T_peak_all": float(np.max(last)),
+        phi = self.phi[-1]
+        settled = keep & (phi >= self.phi0 + 0.999 * (self._plateau(self.t.size - 1)
+                                                        - self.phi0))
+        idx = np.nonzero(settled)[0]
+        if idx.size >= 2:
+            outer = idx[idx.size // 2:]
+            peak, n = float(np.median(last[outer])), int(outer.size)
+        else:
+            peak, n = float(np.max(last[keep])), 0
+        start = ~keep
+        return {"T_peak": peak, "T_peak_parcels": n,
+                "T_peak_startup": float(np.max(last[start])) if start.any() else None,
+                "T_peak_all": float(np.max(last)),
                 "start_length": self.info.get("start_length"),
                 "heat_capacity": self.info.get("heat_capacity", "constant"),
                 **self._ignition()}
 
     def _ignition(self) -> dict[str, Any]:
         """``ignited``, ``t_ignition`` [s] (first cell), ``m_ignition`` [kg/m2] (its
-        Lagrangian coordinate), ``reacted_max`` [-], ``ignition_criterion`` and
+        Lagrangian coordinate), ``x_ignition`` [m] (where that parcel started: the run
+        distance from the piston's start), ``reacted_max`` [-], ``ignition_criterion`` and
         ``ignition_threshold`` ([-]; [K] for runaway) -- with reacting kinetics only."""
         if self.t_ignition is None:
             return {}
@@ -444,6 +478,9 @@ class PistonResult:
                 "t_ignition_all": (float(np.nanmin(self.t_ignition)) if every.any()
                                    else None),
                 "m_ignition": float(self.m[i]) if i is not None else None,
+                # the run distance: where the igniting parcel started, from the piston
+                "x_ignition": (float(self.m[i] / (self.phi0 * self._rhos0()))
+                               if i is not None else None),
                 "reacted_max": float(np.max(self.reacted_max)),
                 "ignition_criterion": self.info.get("ignition_criterion", "local"),
                 "ignition_threshold": self.info.get("ignition_threshold", 0.5)}
@@ -892,26 +929,33 @@ def _max_steps(ncells: int) -> int:
 
 def _start_length(es, phi0: float, mut: float, material: Material) -> float | None:
     """How far from the piston the impulsive start marks the parcels [m]: the steady
-    wave's zone (99.9 % of the phi rise, from the head) at the piston's largest speed,
-    for a single wave; None where there is none (two-wave regime).
+    wave's zone (99.9 % of the phi rise, from the head) at the piston's largest speed;
+    for a two-wave structure the plastic wave's (from its head at the yield state to
+    99.9 % of its rise), the wave that heats the grains; None if it cannot be solved.
 
     The rule behind the piston run's headline hot-spot numbers (PistonResult.summary):
     a parcel that starts within one zone length of the piston is compacted before the
     wave has its steady structure (at 500 m/s, 2617 K at 0.2 mm against the steady
-    2537 K, within 0.4 % from 0.8 mm on), so it is left out of ``T_peak`` and
-    ``t_ignition`` (kept as ``T_peak_all``, ``t_ignition_all``).
+    2537 K, within 0.4 % from 0.8 mm on; at 60 m/s, two waves, 923 K at 0.5 mm, 574 K
+    at 10 mm and 565 K at 20 mm against the steady 562.5 K, FE P1 nr 20), so it is left
+    out of ``T_peak`` and ``t_ignition`` (kept as ``T_peak_all``, ``t_ignition_all``).
     """
-    if es.regime == "two-wave":
-        return None
     from ..config import BulkNumerics
+    from ..material.scaling import plastic_omega
     from ..steady.bulk import integrate_bulk
 
-    omega = material.compaction.muc / (material.solid.rhos0 * es.D ** 2 * mut)
+    frac = BulkNumerics().zone_fraction
+    omega = plastic_omega(mut, es.D, material)
     try:
+        if es.regime == "two-wave" and es.precursor is not None:
+            from ..steady.twowave import integrate_two_wave
+
+            sol = integrate_two_wave(end=es, phi0=phi0, material=material, omega=omega)
+            return float(sol.plastic.zone_length(frac))
         sol = integrate_bulk(phi0=phi0, material=material, omega=omega, end=es)
     except FemhotspotError:
         return None
-    return float(sol.zone_length(BulkNumerics().zone_fraction))
+    return float(sol.zone_length(frac))
 
 
 def _use_kernel(backend: str, material: Material) -> bool:
@@ -1306,8 +1350,23 @@ def solve_piston_config(config: Any, up: Any = None, progress: bool = False) -> 
                              f"{w.D!r} (set wave.up=...)")
         else:
             up = w.up
+    # wave.omega_speed / wave.mut are the relaxation time of both solvers;
+    # piston.omega_speed / piston.mut are their older spelling, still read
+    omega_speed, mut = w.omega_speed, w.mut
+    for name, old in (("omega_speed", pc.omega_speed), ("mut", pc.mut)):
+        new = getattr(w, name)
+        if old is not None and new is not None and old != new:
+            raise InputError(f"piston.{name} = {old!r} and wave.{name} = {new!r} disagree; "
+                             f"give wave.{name} only (piston.{name} is its older name)")
+    omega_speed = omega_speed if omega_speed is not None else pc.omega_speed
+    mut = mut if mut is not None else pc.mut
+    if mut is not None and (omega_speed is not None or w.omega != 1e4):
+        raise InputError(f"mut = {mut:g} s contradicts omega = {w.omega:g}"
+                         + (f" at omega_speed = {omega_speed:g} m/s" if omega_speed else "")
+                         + "; give the relaxation time one way: wave.mut [s], or "
+                         "wave.omega [-] with wave.omega_speed [m/s]")
     return solve_piston(up, pc.t_end, phi0=w.phi0, material=config.material, omega=w.omega,
-                        omega_speed=pc.omega_speed, mut=pc.mut, length=pc.length,
+                        omega_speed=omega_speed, mut=mut, length=pc.length,
                         ncells=pc.ncells, right=pc.right, snapshots=pc.snapshots,
                         cfl=pc.cfl, q_quad=pc.q_quad, q_lin=pc.q_lin,
                         grain=None if pc.grain == "none" else pc.grain,
