@@ -57,8 +57,8 @@ def reacting(up_threshold: float, R0: float, nr: int, t_end: float, length: floa
         up = f * up_threshold
         t0 = time.perf_counter()
         r = solve_piston(ramp(up, 5e-7, smooth=True), t_end=t_end, omega_speed=DMIN,
-                         length=length, grain="fem", nr=nr, kinetics="henson",
-                         material=mat)
+                         length=length, ncells=round(1100 * length / 3.2e-2), grain="fem",
+                         nr=nr, kinetics="henson", material=mat)
         s = r.summary()
         where = ""
         if s.get("ignited"):

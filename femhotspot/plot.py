@@ -343,9 +343,16 @@ def _ignition_run_figure(ok, axes, folder: Path) -> str:
         b.loglog(up, [1e3 * r["x_ignition"] for r in rs], "s-", ms=4, label=lab)
     a.set_ylabel("time to ignition [us]")
     b.set_ylabel("run distance to ignition [mm]")
+    from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter
+
     for ax in (a, b):
         ax.set_xlabel("piston speed up [m/s]")
         ax.grid(alpha=0.3, which="both")
+        for axis in (ax.xaxis, ax.yaxis):
+            # plain numbers at 1, 2, 5 x 10^k: the default 7x10^1 8x10^1 ... overlap
+            axis.set_major_locator(LogLocator(subs=(1.0, 2.0, 5.0)))
+            axis.set_major_formatter(FuncFormatter(lambda v, _: f"{v:g}"))
+            axis.set_minor_formatter(NullFormatter())
     if any(_label(others, g) for g in groups):
         a.legend(fontsize=7)
     fig.suptitle("first ignition of a parcel (transient, reacting hot spots)")

@@ -202,6 +202,9 @@ def test_piston_cells_ignite_and_keep_their_ledger():
     r = solve_piston(500.0, kinetics="henson", **kw)
     s = r.summary()
     assert s["ignited"] and 0 < s["t_ignition"] < kw["t_end"]
+    # the run distance: where the first igniting parcel started
+    assert s["x_ignition"] == pytest.approx(s["m_ignition"] / (0.81 * 1900.0), rel=1e-12)
+    assert 0 <= s["x_ignition"] < kw["length"]
     assert r.reacted_max.shape == r.T_grain_max.shape
     assert r.info["grain_ledger_error"] < 1e-10
     assert s["ignition_criterion"] == "local" and s["ignition_threshold"] == 0.5
@@ -290,3 +293,21 @@ def test_a_given_lower_end_that_ignites_is_not_called_below_the_steady_range(
                  str(tmp_path / "t")]) == 0
     line = [ln for ln in capsys.readouterr().out.splitlines() if "threshold" in ln][-1]
     assert "below the search's lower end 150 m/s" in line and "steady range" not in line
+
+
+def test_sweep_of_reacting_pistons_draws_time_and_distance_to_ignition(tmp_path):
+    """issue 19 item 4: a sweep over up of reacting piston cases writes a log-log figure
+    of the time and run distance to ignition against piston speed, one line per grain
+    size (rows stand in for the runs: the figure is what is tested)."""
+    from femhotspot.plot import sweep_figures
+
+    rows = []
+    for R0 in (25e-6, 100e-6):
+        for up, t in ((70.0, 9e-6), (100.0, 4e-6), (150.0, 2e-6), (40.0, None)):
+            rows.append({"status": "ok", "up": up, "R0": R0, "wave_speed": 600.0 + up,
+                         "T_peak": 900.0, "t_ignition": t if t else float("nan"),
+                         "x_ignition": 0.7 * t * 748.0 if t else float("nan"),
+                         "ignited": t is not None, "case": f"c{up}{R0}"})
+    names = sweep_figures(rows, ["up", "R0"], tmp_path, units={"up": "m/s", "R0": "m"})
+    assert "ignition_vs_up.png" in names
+    assert (tmp_path / "ignition_vs_up.png").stat().st_size > 5000
