@@ -58,15 +58,26 @@ def reacting(up_threshold: float, R0: float, nr: int, t_end: float, length: floa
         t0 = time.perf_counter()
         r = solve_piston(ramp(up, 5e-7, smooth=True), t_end=t_end, omega_speed=DMIN,
                          length=length, ncells=round(1100 * length / 3.2e-2), grain="fem",
-                         nr=nr, kinetics="henson", material=mat)
+                         nr=nr, kinetics="henson", material=mat, stop_at_ignition=True)
         s = r.summary()
-        where = ""
-        if s.get("ignited"):
-            x0 = r.m / (0.81 * mat.solid.rhos0)
-            i = int(np.nanargmin(np.where(np.isfinite(r.t_ignition), r.t_ignition, np.inf)))
-            where = f" at t = {1e6 * s['t_ignition']:.3f} us, parcel from {1e3 * x0[i]:.2f} mm"
-        print(f"  {f:4.2f} x {up_threshold:g} = {up:7.2f} m/s: ignited {s.get('ignited')}"
-              f"{where} (window {1e6 * t_end:g} us; {time.perf_counter() - t0:.0f} s)")
+        if s["ignited"]:
+            st = fh.solve_wave(up=up, omega_speed=DMIN, grain="fem", nr=nr,
+                               kinetics="henson", material=mat).summary()
+            what = (f"ignited: settled parcels at t = {1e6 * s['t_ignition']:.3f} us, "
+                    f"x0 = {1e3 * s['x_ignition']:.2f} mm, delay after the plastic wave "
+                    f"{1e6 * s['ignition_delay']:.2f} us (steady t_ignition "
+                    f"{1e6 * st['t_ignition']:.2f} us); first anywhere at "
+                    f"{1e6 * s['t_ignition_all']:.3f} us, x0 = "
+                    f"{1e3 * s['x_ignition_all']:.2f} mm")
+        elif s["t_ignition_all"] is not None:
+            what = (f"settled parcels not ignited; a start-up parcel at "
+                    f"{1e6 * s['t_ignition_all']:.3f} us, x0 = "
+                    f"{1e3 * s['x_ignition_all']:.2f} mm")
+        else:
+            what = f"not ignited (reacted_max {s['reacted_max']:.3g})"
+        print(f"  {f:4.2f} x {up_threshold:g} = {up:7.2f} m/s, window {1e6 * t_end:g} us, "
+              f"start_length {1e3 * s['start_length']:.2f} mm: {what} "
+              f"({time.perf_counter() - t0:.0f} s)", flush=True)
 
 
 def main() -> None:

@@ -307,11 +307,13 @@ def _piston_config(args: argparse.Namespace):
              "mut": "wave.mut", "length": "piston.length", "ncells": "piston.ncells",
              "right": "piston.right", "snapshots": "piston.snapshots",
              "grain": "piston.grain", "nr": "piston.nr", "element": "hotspot.element",
-             "kinetics": "kinetics.preset"}
+             "kinetics": "kinetics.preset", "rise": "piston.rise"}
     extra = [f"{key}={getattr(args, name)!r}" for name, key in flags.items()
              if getattr(args, name) is not None]
     if args.no_melting:
         extra.append("hotspot.melting=false")
+    if args.stop_at_ignition:
+        extra.append("piston.stop_at_ignition=true")
     cfg = load_config(args.config, extra + list(args.overrides))
     if not cfg.piston.transient:
         raise InputError("piston: give the end time, --t-end SECONDS (or piston.t_end in "
@@ -373,6 +375,15 @@ def _cmd_piston(args: argparse.Namespace) -> int:
         print(f"femhotspot piston: {ws}, plateau phi "
               f"{s['phi_plateau']:.5f}, Ps {s['Ps_plateau'] * 1e-6:.2f} MPa{tp}; energy "
               f"error {s['energy_error']:.1e}; {s['ncells']} cells, {s['steps']} steps")
+        if s.get("ignited") is not None:
+            if s["ignited"]:
+                print(f"  ignited at t = {1e6 * s['t_ignition']:.4g} us, in the parcel that "
+                      f"started {1e3 * s['x_ignition']:.4g} mm from the piston"
+                      + ("; the run stopped there (--stop-at-ignition)"
+                         if r.info.get("stopped_at_ignition") else ""))
+            else:
+                print(f"  not ignited by t = {1e6 * r.t[-1]:.4g} us (reacted_max "
+                      f"{s['reacted_max']:.3g})")
         if s["reached_right"]:
             print("  note: the disturbance reached the right end of the bed (use a longer "
                   "--length for an open bed)")
@@ -657,6 +668,11 @@ def build_parser() -> argparse.ArgumentParser:
     pp.add_argument("--no-melting", action="store_true", help="no melting in the grains")
     pp.add_argument("--kinetics", metavar="PRESET",
                     help="reacting grains (a preset of femhotspot.KINETICS, e.g. henson)")
+    pp.add_argument("--rise", type=float, metavar="SECONDS",
+                    help="smooth rise time of the piston to --up [s] (default 0: impulsive; "
+                         "its wall heating can ignite the first parcels early)")
+    pp.add_argument("--stop-at-ignition", action="store_true",
+                    help="end a reacting run when the first parcel ignites")
     pp.add_argument("--config", metavar="FILE.toml",
                     help="configuration (TOML; [piston], [wave], material sections)")
     pp.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE",

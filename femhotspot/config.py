@@ -370,6 +370,16 @@ class PistonSettings(_Validated):
     tension : float
         Tension cut-off: the largest tensile mixture stress the bed carries before its
         grains separate [Pa] (default 0: a granular bed carries none).
+    rise : float or None
+        Rise time [s] of the piston to ``wave.up`` along the smooth quintic ramp
+        (:func:`femhotspot.transient.ramp`); unset or 0: an impulsive start, whose
+        "wall heating" is hotter than any steady hot spot and can ignite the first
+        parcels early (``femhotspot piston --rise``).
+    stop_at_ignition : bool or None
+        End a reacting run at the first snapshot after a parcel ignites (the
+        ``stop_at_ignition`` of :func:`~femhotspot.solve_piston`; unset: False).
+        ``rise`` and ``stop_at_ignition`` are written only when set, so piston sweep cases
+        made before they existed keep their ids.
     up_table : tuple of (float, float) or None
         A piston history as rows (t [s], up [m/s]), linear between them (``femhotspot
         piston --up-table FILE.csv`` stores its table here, so that the run's
@@ -397,12 +407,22 @@ class PistonSettings(_Validated):
     omega_speed: float | None = _optional("m/s", 0, _INF, "wave speed omega refers to")
     mut: float | None = _optional("s", 0, _INF, "no-load relaxation time")
     tension: float = _p(0.0, "Pa", 0, 1e10, "", "tension cut-off", lo_open=False)
+    rise: float | None = field(default=None, metadata={
+        "optional": True, "unit": "s", "range": (0.0, 1.0, False, True), "source": "",
+        "doc": "smooth rise time of the piston to wave.up (0: impulsive)", "integer": False})
+    stop_at_ignition: bool | None = field(default=None, metadata={
+        "optional": True, "unit": "", "doc": "end a reacting run after the first ignition"})
     up_table: tuple | None = field(default=None, metadata={
         "optional": True, "unit": "s, m/s",
         "doc": "piston history: rows (t [s], up [m/s]), instead of wave.up"})
 
     def __post_init__(self) -> None:
         super().__post_init__()
+        if self.stop_at_ignition is not None:
+            if not isinstance(self.stop_at_ignition, (bool, np.bool_)):
+                raise InputError(f"piston.stop_at_ignition = {self.stop_at_ignition!r} "
+                                 "must be true or false")
+            object.__setattr__(self, "stop_at_ignition", bool(self.stop_at_ignition))
         if self.up_table is None:
             return
         try:

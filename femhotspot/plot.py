@@ -328,19 +328,29 @@ def _finite(v) -> bool:
 
 def _ignition_run_figure(ok, axes, folder: Path) -> str:
     """Time and distance to ignition against piston speed, log-log (the form of
-    run-to-detonation data): one line per group of the other axes (e.g. R0); cases
-    that did not ignite within their run are left out (the table has them)."""
+    run-to-detonation data): one colour per group of the other axes (e.g. R0); solid,
+    the first ignition among the settled parcels (``t_ignition``, ``x_ignition``: those
+    that started beyond the start-up's length, what the steady wave describes); dashed,
+    the first anywhere (``t_ignition_all``, ``x_ignition_all``: from impact, as an
+    experiment times it, the start-up's parcels too).  Cases that did not ignite within
+    their run are left out (the table has them)."""
     plt = _plt()
     others, groups = _groups(ok, "up", axes)
     fig, (a, b) = plt.subplots(1, 2, figsize=(9, 3.8))
-    for gkey, rs in groups.items():
-        rs = sorted((r for r in rs if _finite(r.get("t_ignition"))), key=lambda r: r["up"])
-        if not rs:
-            continue
-        up = [r["up"] for r in rs]
-        lab = _label(others, gkey) or None
-        a.loglog(up, [1e6 * r["t_ignition"] for r in rs], "o-", ms=4, label=lab)
-        b.loglog(up, [1e3 * r["x_ignition"] for r in rs], "s-", ms=4, label=lab)
+    for n, (gkey, rs) in enumerate(groups.items()):
+        lab = _label(others, gkey)
+        for tk, xk, style, what in (("t_ignition", "x_ignition", "o-", "settled parcels"),
+                                    ("t_ignition_all", "x_ignition_all", "s--",
+                                     "first anywhere")):
+            rr = sorted((r for r in rs if _finite(r.get(tk)) and _finite(r.get(xk))),
+                        key=lambda r: r["up"])
+            if not rr:
+                continue
+            up = [r["up"] for r in rr]
+            name = f"{lab}, {what}" if lab else what
+            a.loglog(up, [1e6 * r[tk] for r in rr], style, ms=4, color=f"C{n}",
+                     label=name)
+            b.loglog(up, [1e3 * r[xk] for r in rr], style, ms=4, color=f"C{n}")
     a.set_ylabel("time to ignition [us]")
     b.set_ylabel("run distance to ignition [mm]")
     from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter
@@ -353,8 +363,7 @@ def _ignition_run_figure(ok, axes, folder: Path) -> str:
             axis.set_major_locator(LogLocator(subs=(1.0, 2.0, 5.0)))
             axis.set_major_formatter(FuncFormatter(lambda v, _: f"{v:g}"))
             axis.set_minor_formatter(NullFormatter())
-    if any(_label(others, g) for g in groups):
-        a.legend(fontsize=7)
+    a.legend(fontsize=7)
     fig.suptitle("first ignition of a parcel (transient, reacting hot spots)")
     fig.tight_layout()
     name = "ignition_vs_up.png"

@@ -205,11 +205,29 @@ def test_piston_cells_ignite_and_keep_their_ledger():
     # the run distance: where the first igniting parcel started
     assert s["x_ignition"] == pytest.approx(s["m_ignition"] / (0.81 * 1900.0), rel=1e-12)
     assert 0 <= s["x_ignition"] < kw["length"]
+    # its delay after the wave's reference point reached that parcel
+    assert 0 < s["ignition_delay"] <= s["t_ignition"]
     assert r.reacted_max.shape == r.T_grain_max.shape
     assert r.info["grain_ledger_error"] < 1e-10
     assert s["ignition_criterion"] == "local" and s["ignition_threshold"] == 0.5
     # the hydrodynamics does not see the chemistry (one-way coupling)
     assert np.array_equal(r.phi, inert.phi)
+    # stopped at the first snapshot after that ignition: the same run up to there
+    st = solve_piston(500.0, kinetics="henson", stop_at_ignition=True, **kw)
+    ss = st.summary()
+    assert st.info["stopped_at_ignition"] and ss["stopped_at_ignition"]
+    assert not s["stopped_at_ignition"]
+    k = st.t.size
+    assert k < r.t.size and np.array_equal(st.t, r.t[:k])
+    assert r.t[k - 2] < ss["t_ignition"] <= st.t[-1]
+    assert ss["t_ignition"] == s["t_ignition"] and ss["x_ignition"] == s["x_ignition"]
+    assert np.array_equal(st.phi, r.phi[:k]) and np.array_equal(st.T_grain_max,
+                                                                 r.T_grain_max[:k])
+    assert st.info["grain_ledger_error"] < 1e-10
+    # first ignition anywhere: never later than among the settled parcels
+    assert s["t_ignition_all"] <= s["t_ignition"] and 0 <= s["x_ignition_all"] < kw["length"]
+    with pytest.raises(InputError, match="stop_at_ignition = True needs reacting grains"):
+        solve_piston(500.0, stop_at_ignition=True, **kw)
 
 
 def test_threshold_probes_on_dask_match_serial():

@@ -123,3 +123,31 @@ def test_cli_sweep_of_piston_cases_plots_their_own_figure(tmp_path):
     assert len(rows) == 3 and all(",ok," in r for r in rows[1:])
     speed = float(rows[2].split(",")[rows[0].split(",").index("wave_speed [m/s]")])
     assert math.isclose(speed, _direct(500.0).summary()["wave_speed"], rel_tol=1e-9)
+
+
+def test_rise_and_stop_at_ignition_settings():
+    """piston.rise ramps wave.up smoothly (the ramp() of the API), piston.stop_at_ignition
+    reaches solve_piston; both are left out of the TOML when unset, so earlier piston
+    sweep cases keep their ids; contradictions name both settings."""
+    from femhotspot.transient import ramp
+
+    cfg = load_config(None, [*SHORT, "wave.up=500"])
+    assert "rise" not in cfg.to_dict()["piston"]
+    assert "stop_at_ignition" not in cfg.to_dict()["piston"]
+    rc = load_config(None, [*SHORT, "wave.up=500", "piston.rise=5e-8",
+                            "piston.stop_at_ignition=false"])
+    assert RunConfig.from_dict(rc.to_dict()) == rc
+    a = fh.solve_piston_config(rc)
+    b = fh.solve_piston(ramp(500.0, 5e-8, smooth=True), 3e-7, length=1e-3, snapshots=8)
+    assert np.array_equal(a.phi, b.phi) and not a.info["stopped_at_ignition"]
+    with pytest.raises(fh.InputError, match="piston.rise .* outside"):
+        load_config(None, ["piston.rise=-1e-7"])
+    with pytest.raises(fh.InputError, match="stop_at_ignition .* true or false"):
+        load_config(None, ["piston.stop_at_ignition=2"])
+    both = load_config(None, [*SHORT, "piston.rise=5e-8",
+                              "piston.up_table=[[0.0, 0.0], [1e-7, 500.0]]"])
+    with pytest.raises(fh.InputError, match="piston.rise .* and piston.up_table"):
+        fh.solve_piston_config(both)
+    with pytest.raises(fh.InputError, match="needs reacting grains"):
+        fh.solve_piston_config(load_config(None, [*SHORT, "wave.up=500",
+                                                  "piston.stop_at_ignition=true"]))

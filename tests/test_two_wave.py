@@ -342,3 +342,39 @@ def test_steady_two_wave_structure_matches_the_transient_piston_at_90():
     assert abs(s["phi_between"] / st["phi_yield"] - 1) < 0.01
     assert abs(s["phi_plateau"] / st["phi_end"] - 1) < 0.01
     assert abs(s["Ps_plateau"] / st["Ps_end"] - 1) < 0.01
+
+
+@pytest.mark.long
+@pytest.mark.skipif(not __import__("os").environ.get("FEMHOTSPOT_LONG"),
+                    reason="~6 min: FEMHOTSPOT_LONG=1 python -m pytest -m long")
+def test_reacting_transient_pistons_bracket_the_steady_threshold():
+    """issue 19 item 3: the steady threshold of a 100 um bed (two-wave regime, FE P1
+    nr 16, the grid of the transient spheres) is bracketed by the reacting transient
+    solver: a smoothly ramped piston (0.5 us) at 1.25x ignites a settled parcel within
+    40 us, one at 0.8x does not; the igniting parcel's delay after the plastic wave
+    reached it is the steady wave's t_ignition shortened by the start-up's heat, which
+    that parcel (the nearest settled one) still carries (measured -28 % at 65 m/s;
+    bounded here by the steady value and half of it).  At 0.8x the cells at the piston
+    face do ignite (the start-up's fast compaction) and the plastic wave has not yet
+    reached start_length in 40 us: the check there covers what the window holds
+    (docs/validation.md)."""
+    from femhotspot.config import load_config
+    from femhotspot.studies.threshold import ignition_threshold
+    from femhotspot.transient import ramp, solve_piston
+
+    base = load_config(None, ["kinetics.preset=henson", "hotspot.model=fem",
+                              "hotspot.nr=16", "grain.R0=100e-6"])
+    thr = ignition_threshold(base, rtol=0.01, up_hi=300.0, executor=2, grid_check=False)
+    assert thr.regime == "two-wave"
+    mat = fh.HMX.replace(grain__R0=100e-6)
+    for f, want in ((1.25, True), (0.8, False)):
+        up = f * thr.up_threshold
+        r = solve_piston(ramp(up, 5e-7, smooth=True), t_end=4e-5, omega_speed=DMIN,
+                         length=3.2e-2, ncells=1100, grain="fem", nr=16,
+                         kinetics="henson", material=mat, stop_at_ignition=True)
+        s = r.summary()
+        assert s["ignited"] is want, f"{up:.2f} m/s"
+        if want:
+            steady = fh.solve_wave(up=up, omega_speed=DMIN, grain="fem", nr=16,
+                                   kinetics="henson", material=mat).summary()
+            assert 0.5 * steady["t_ignition"] < s["ignition_delay"] < steady["t_ignition"]

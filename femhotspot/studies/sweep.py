@@ -75,7 +75,7 @@ PISTON_KEYS = ("wave_speed", "precursor_speed", "phi_between", "phi_plateau", "P
                "T_peak", "energy_error", "mass_error", "ncells", "steps", "reached_right")
 #: Added to summary.csv when some case ran reacting kinetics.
 IGNITION_KEYS = ("ignited", "t_ignition", "xi_ignition", "r_ignition", "reacted_max",
-                 "x_ignition")
+                 "x_ignition", "t_ignition_all", "x_ignition_all", "ignition_delay")
 
 
 #: Largest number of cases of one sweep: each is a folder and a record; a sweep beyond

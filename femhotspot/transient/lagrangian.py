@@ -88,8 +88,10 @@ PISTON_UNITS = {"wave_speed": "m/s", "precursor_speed": "m/s", "phi_between": "-
                 "T_peak_startup": "K", "T_peak_parcels": "-",
                 "heat_capacity": "",
                 "ignited": "", "t_ignition": "s", "t_ignition_all": "s",
-                "m_ignition": "kg/m2", "x_ignition": "m", "reacted_max": "-",
-                "ignition_criterion": "",
+                "ignition_delay": "s",
+                "m_ignition": "kg/m2", "x_ignition": "m", "x_ignition_all": "m",
+                "reacted_max": "-",
+                "ignition_criterion": "", "stopped_at_ignition": "",
                 "ignition_threshold": "-"}
 
 
@@ -462,28 +464,69 @@ class PistonResult:
                 "heat_capacity": self.info.get("heat_capacity", "constant"),
                 **self._ignition()}
 
+    def _arrival(self, i: int) -> float | None:
+        """When the heating wave's reference point reached parcel ``i`` [s]: phi past
+        1 % of its rise (``BulkNumerics.reference_fraction``), from phi0, or from the
+        yield state behind a precursor (the plastic wave's, as the steady two-wave
+        structure measures it), linear between snapshots; None if it never did."""
+        from ..config import BulkNumerics
+
+        k = self.t.size - 1
+        plateau = self._plateau(k)
+        start = self.phi0
+        phi_y = self.info.get("phi_yield")
+        if phi_y is not None and plateau > phi_y and self.precursor(k) is not None:
+            start = phi_y
+        level = start + BulkNumerics().reference_fraction * (plateau - start)
+        phi = self.phi[:, i]
+        past = np.nonzero(phi >= level)[0]
+        if past.size == 0:
+            return None
+        n = int(past[0])
+        if n == 0:
+            return float(self.t[0])
+        f = (level - phi[n - 1]) / (phi[n] - phi[n - 1])
+        return float(self.t[n - 1] + f * (self.t[n] - self.t[n - 1]))
+
     def _ignition(self) -> dict[str, Any]:
         """``ignited``, ``t_ignition`` [s] (first cell), ``m_ignition`` [kg/m2] (its
         Lagrangian coordinate), ``x_ignition`` [m] (where that parcel started: the run
         distance from the piston's start), ``reacted_max`` [-], ``ignition_criterion`` and
-        ``ignition_threshold`` ([-]; [K] for runaway) -- with reacting kinetics only."""
+        ``ignition_threshold`` ([-]; [K] for runaway), ``stopped_at_ignition`` -- with
+        reacting kinetics only.  Only parcels that started beyond ``start_length`` count
+        (``t_ignition_all`` [s] and ``x_ignition_all`` [m] count every parcel, the
+        start-up's too: what an experiment that times from impact would see first).
+        ``ignition_delay`` [s]: the igniting settled parcel's ignition time less the
+        time the heating wave's reference point reached it (:meth:`_arrival`): the
+        steady wave's ``t_ignition``, which is measured from that point, is its
+        prediction (a parcel nearer the piston carries more of the start-up's heat and
+        ignites sooner, so the first settled parcel to ignite is usually the nearest,
+        at ``start_length``, and its delay is a little shorter than the steady one)."""
         if self.t_ignition is None:
             return {}
         t_ign = np.where(self._formed(), self.t_ignition, np.nan)
         ok = np.isfinite(t_ign)
         i = int(np.nanargmin(t_ign)) if ok.any() else None
         every = np.isfinite(self.t_ignition)
+        j = int(np.nanargmin(self.t_ignition)) if every.any() else None
+        x0 = self.m / (self.phi0 * self._rhos0())
+        delay = None
+        if i is not None:
+            arrive = self._arrival(i)
+            delay = float(t_ign[i] - arrive) if arrive is not None else None
         return {"ignited": bool(ok.any()),
+                "ignition_delay": delay,
                 "t_ignition": float(t_ign[i]) if i is not None else None,
                 "t_ignition_all": (float(np.nanmin(self.t_ignition)) if every.any()
                                    else None),
                 "m_ignition": float(self.m[i]) if i is not None else None,
                 # the run distance: where the igniting parcel started, from the piston
-                "x_ignition": (float(self.m[i] / (self.phi0 * self._rhos0()))
-                               if i is not None else None),
+                "x_ignition": float(x0[i]) if i is not None else None,
+                "x_ignition_all": float(x0[j]) if j is not None else None,
                 "reacted_max": float(np.max(self.reacted_max)),
                 "ignition_criterion": self.info.get("ignition_criterion", "local"),
-                "ignition_threshold": self.info.get("ignition_threshold", 0.5)}
+                "ignition_threshold": self.info.get("ignition_threshold", 0.5),
+                "stopped_at_ignition": bool(self.info.get("stopped_at_ignition", False))}
 
 
 #: Largest CFL number accepted [-]: the step is explicit, beyond 1 it fails (tests
@@ -977,7 +1020,8 @@ def solve_piston(up: Any, t_end: float, phi0: float = 0.81, material: Material |
                  kinetics: Any = None, progress: bool = False,
                  backend: str = "auto", ignition: str = "local",
                  ignition_threshold: float | None = None,
-                 tension: float = 0.0, heat_capacity: str = "constant") -> PistonResult:
+                 tension: float = 0.0, heat_capacity: str = "constant",
+                 stop_at_ignition: bool = False) -> PistonResult:
     """Drive a granular bed with a piston and follow the compaction in time (bulk only).
 
     Parameters
@@ -1056,6 +1100,14 @@ def solve_piston(up: Any, t_end: float, phi0: float = 0.81, material: Material |
     tension : float
         Tension cut-off [Pa]: the largest tensile mixture stress the bed carries before
         its grains separate (module docstring); default 0.
+    stop_at_ignition : bool
+        With reacting grains: end the run at the first snapshot after a parcel ignites
+        (``t`` then ends there, ``info["stopped_at_ignition"]`` is True); a parcel that
+        summary() counts, one that started beyond ``start_length`` (the start-up's
+        parcels, heated by the piston's start, run on).  The inert bed
+        no longer describes the bed after ignition, and a sweep for the time and
+        distance to ignition need not pay for the rest of the window; ``t_ignition`` is
+        the grain's own, not the snapshot's.
 
     Returns
     -------
@@ -1151,6 +1203,8 @@ def solve_piston(up: Any, t_end: float, phi0: float = 0.81, material: Material |
         raise InputError(f"tension = {tension!r} [Pa] must be a finite number >= 0 (the "
                          "tensile stress the bed carries before its grains separate; 0, "
                          "the default, for a granular bed)")
+    if not isinstance(stop_at_ignition, (bool, np.bool_)):
+        raise InputError(f"stop_at_ignition = {stop_at_ignition!r} must be True or False")
     bed = _Bed(material, phi0, ncells, length, mut, q_quad, q_lin, q_limiter, tension)
     hs = None
     start_length = None
@@ -1167,6 +1221,18 @@ def solve_piston(up: Any, t_end: float, phi0: float = 0.81, material: Material |
                           dtau_step=check_positive("grain_dtau", grain_dtau, "-"),
                           ignition=ignition, ignition_threshold=ignition_threshold,
                           heat_capacity=heat_capacity)
+    if stop_at_ignition and (hs is None or not hs.reacting):
+        raise InputError("stop_at_ignition = True needs reacting grains to stop at: give "
+                         "kinetics (e.g. 'henson') and grain='fem' or 'fd' (CLI: "
+                         "--kinetics henson --grain fem), or leave stop_at_ignition out")
+    watch = None
+    if stop_at_ignition:
+        # the parcels whose ignition summary() reports (PistonResult._formed): a start-up
+        # parcel's ignition is the impulsive start's, not the wave's, and does not stop it
+        x0 = (np.cumsum(bed.dm) - 0.5 * bed.dm) / (phi0 * material.solid.rhos0)
+        watch = x0 >= start_length
+        if not watch.any():
+            watch[:] = True
     out_t = np.linspace(0.0, t_end, snapshots)
     store: dict[str, list] = {k: [] for k in ("x", "u", "phi", "phit", "rhos", "Ps", "P",
                                               "T_bulk", "T_grain_max", "T_peak_history",
@@ -1213,6 +1279,7 @@ def solve_piston(up: Any, t_end: float, phi0: float = 0.81, material: Material |
     stepper.piston[1] = bed.u[0]    # the piston's speed at t = 0, in contact with the face
     t_loop = time.perf_counter()
     warned_long = False
+    stopped = False
     while k_out < snapshots:
         dt = min(stepper.cfl_dt(), out_t[k_out] - t)
         if not (dt > 0.0 and math.isfinite(dt)):
@@ -1239,6 +1306,12 @@ def solve_piston(up: Any, t_end: float, phi0: float = 0.81, material: Material |
         if due:
             snapshot()
             k_out += 1
+            if stop_at_ignition and bool(np.isfinite(hs.t_ignition[watch]).any()):
+                # the grains are synchronised at a snapshot (force=due): the stop
+                # leaves a whole, consistent state, the relaxation's half-steps paid
+                stopped = True
+                out_t = out_t[:k_out]
+                break
         if steps > max_steps:
             raise NumericalError(f"the run needs more than {max_steps} steps; shorten "
                                  "t_end or coarsen")
@@ -1297,6 +1370,7 @@ def solve_piston(up: Any, t_end: float, phi0: float = 0.81, material: Material |
                               "cell_steps": stepper.cell_steps,
                               "u_far": u_far, "phi_far": phi_far,
                               "phi_yield": _phi_yield(phi0, material),
+                              "t_end": float(t_end), "stopped_at_ignition": stopped,
                               **info_extra},
                         **arrays)
 
@@ -1350,6 +1424,16 @@ def solve_piston_config(config: Any, up: Any = None, progress: bool = False) -> 
                              f"{w.D!r} (set wave.up=...)")
         else:
             up = w.up
+    if pc.rise is not None and pc.rise > 0.0:
+        if pc.up_table is not None:
+            raise InputError(f"piston.rise = {pc.rise:g} s and piston.up_table both shape "
+                             "the piston's start; give one (a table carries its own rise)")
+        if not isinstance(up, (int, float, np.floating, np.integer)):
+            raise InputError(f"piston.rise = {pc.rise:g} s ramps a constant piston speed "
+                             "(wave.up); a given history carries its own rise")
+        from .piston import ramp
+
+        up = ramp(float(up), pc.rise, smooth=True)
     # wave.omega_speed / wave.mut are the relaxation time of both solvers;
     # piston.omega_speed / piston.mut are their older spelling, still read
     omega_speed, mut = w.omega_speed, w.mut
@@ -1375,5 +1459,6 @@ def solve_piston_config(config: Any, up: Any = None, progress: bool = False) -> 
                         grain_dtau=pc.grain_dtau, relaxation=pc.relaxation,
                         q_limiter=pc.q_limiter, ignition=config.hotspot.ignition,
                         tension=pc.tension, heat_capacity=config.hotspot.heat_capacity,
+                        stop_at_ignition=bool(pc.stop_at_ignition),
                         ignition_threshold=config.hotspot.ignition_threshold,
                         progress=progress)
