@@ -16,7 +16,7 @@ from .files import atomic_write_bytes
 
 __all__ = ["save_figure", "hugoniot_figure", "convergence_figure", "bulk_figure",
            "heating_figure", "radii_figure", "grain_field_figure", "melting_figure",
-           "run_figures", "sweep_figures", "quasistatic_figure"]
+           "run_figures", "sweep_figures", "quasistatic_figure", "calibration_figure"]
 
 
 def _plt():
@@ -274,8 +274,16 @@ def _groups(rows, axis, axes):
 
 
 def _label(others, key):
-    return ", ".join(f"{o} = {v:g}" if isinstance(v, float) else f"{o} = {v}"
-                     for o, v in zip(others, key)) or None
+    return ", ".join(_value_text(o, v) for o, v in zip(others, key)) or None
+
+
+def _value_text(name: str, value) -> str:
+    """``name = value`` for a legend; a grain radius [m] in um, as the field says it."""
+    if isinstance(value, float):
+        if name.split(".")[-1] == "R0":
+            return f"{name} = {1e6 * value:g} um"
+        return f"{name} = {value:g}"
+    return f"{name} = {value}"
 
 
 def _axis_label(axis: str, units: dict) -> str:
@@ -677,5 +685,51 @@ def ignition_figure(r, path: str | Path) -> None:
     b.legend(pl, [ln.get_label() for ln in pl], fontsize=8, loc="upper right")
     b.set_title(f"last stored station, xi = {r.grain_xi[-1] * 1e3:.4g} mm")
     fig.suptitle(f"{_case(r)}; kinetics {r.info.get('kinetics', '?')}")
+    fig.tight_layout()
+    save_figure(fig, path)
+
+
+_CAL_LABELS = {"D": ("wave speed D", "m/s", 1.0), "phi_end": ("end phi", "-", 1.0),
+               "Ps_end": ("end solid pressure Ps", "MPa", 1e-6),
+               "zone_length": ("zone length", "mm", 1e3),
+               "beta": ("intergranular stress beta", "MPa", 1e-6)}
+_CONTROL_LABELS = {"wave.up": "piston speed up [m/s]", "wave.phi0": "phi0 [-]",
+                   "phi": "phi on the loading curve [-]", "wave.D": "wave speed D [m/s]"}
+
+
+def calibration_figure(result, path: str | Path) -> None:
+    """Data against the calibrated model, one panel per observed quantity: the
+    observations with their sigma (where given) and the model with its first-order
+    95 % band, against the control that varies most among that quantity's rows (the
+    row number when none does)."""
+    plt = _plt()
+    qs = list(dict.fromkeys(r["quantity"] for r in result.residuals))
+    fig, axes = plt.subplots(1, len(qs), figsize=(3.8 * len(qs), 3.6), squeeze=False)
+    for ax, q in zip(axes.ravel(), qs):
+        rs = [r for r in result.residuals if r["quantity"] == q]
+        keys = sorted({k for r in rs for k in r["controls"]})
+        spread = {k: np.ptp([r["controls"].get(k, np.nan) for r in rs]) for k in keys}
+        spread = {k: v for k, v in spread.items() if np.isfinite(v) and v > 0}
+        xkey = max(spread, key=spread.get) if spread else None
+        x = np.array([r["controls"][xkey] if xkey else r["row"] for r in rs], float)
+        lab, unit, sc = _CAL_LABELS.get(q, (q, "", 1.0))
+        obs = np.array([r["observed"] for r in rs]) * sc
+        sig = np.array([r["sigma"] if r["sigma"] is not None else 0.0 for r in rs]) * sc
+        mod = np.array([r["model"] for r in rs]) * sc
+        band = np.array([r["band95"] if r["band95"] is not None else 0.0 for r in rs]) * sc
+        ax.errorbar(x, obs, yerr=sig if sig.any() else None, fmt="o", color="k", ms=4,
+                    capsize=2, label="observed")
+        order = np.argsort(x)
+        ax.errorbar(x[order], mod[order], yerr=band[order] if band.any() else None,
+                    fmt="s-", color="C3", ms=3, capsize=2, alpha=0.8,
+                    label="model, 95 % band")
+        ax.set_xlabel(_CONTROL_LABELS.get(xkey, xkey) if xkey else "row")
+        ax.set_ylabel(f"{lab} [{unit}]")
+        ax.grid(alpha=0.3)
+    axes.ravel()[0].legend(fontsize=7)
+    fit = ", ".join(f"{n.split('.')[-1]} = {result.best[n]:.4g}"
+                    + (f" +- {result.stderr[n]:.2g}" if result.stderr[n] is not None
+                       else " (free)") for n in result.names)
+    fig.suptitle(f"calibration: {fit}", fontsize=9)
     fig.tight_layout()
     save_figure(fig, path)

@@ -329,3 +329,7 @@ def test_sweep_of_reacting_pistons_draws_time_and_distance_to_ignition(tmp_path)
     names = sweep_figures(rows, ["up", "R0"], tmp_path, units={"up": "m/s", "R0": "m"})
     assert "ignition_vs_up.png" in names
     assert (tmp_path / "ignition_vs_up.png").stat().st_size > 5000
+    # the legend names grain radii in um, as the configuration's docs do
+    from femhotspot.plot import _label
+
+    assert _label(["R0", "phi0"], (1e-4, 0.81)) == "R0 = 100 um, phi0 = 0.81"

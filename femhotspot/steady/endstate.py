@@ -319,6 +319,16 @@ def _minimum_wave_speed(phi0: float, material: Material) -> float:
 def final_root(D: float, phi0: float, material: Material) -> RootState:
     roots = end_state_roots(D=D, phi0=phi0, material=material)
     if not roots:
+        c = material.compaction
+        full = (1.0 - c.cf) * (1.0 - c.fp)
+        if c.kap >= full:
+            # the yield line reaches phi = 1 at a finite intergranular stress: a wave
+            # stronger than that stress has no end state in this model
+            raise NumericalError(
+                f"no end state found for D = {D} m/s, phi0 = {phi0}: with compaction.kap "
+                f"= {c.kap:g} >= (1 - cf)(1 - fp) = {full:.6g} the bed reaches full "
+                "density at a finite stress, and a wave this strong has no end state; "
+                f"use kap < {full:.6g} (HMX: 0.03), or a weaker wave")
         raise NumericalError(f"no end state found for D = {D} m/s, phi0 = {phi0}")
     return roots[-1]
 
