@@ -45,6 +45,7 @@ from .steady.endstate import (
 from .steady.hugoniot import hugoniot, shock_jump
 from .steady.result import Diagnostics, WaveResult
 from .steady.solve import solve, solve_wave
+from .studies.calibrate import CalibrationResult, calibrate
 from .transient import PistonResult, solve_piston, solve_piston_config
 
 __all__ = [
@@ -59,7 +60,8 @@ __all__ = [
     "WaveResult", "Diagnostics", "solve_wave",
     "solve", "solve_piston", "solve_piston_config", "PistonSettings", "PistonResult",
     "Kinetics", "KINETICS", "hotspot_ignition",
-    "HotspotIgnition", "critical_hotspot", "CriticalHotspot", "__version__",
+    "HotspotIgnition", "critical_hotspot", "CriticalHotspot", "calibrate",
+    "CalibrationResult", "__version__",
 ]
 
 _install_compat()

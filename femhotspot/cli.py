@@ -484,6 +484,55 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _fit_spec(items: list[str]) -> dict:
+    """--fit NAME[=LO:HI][,NAME...] (repeatable) -> {name: (lo, hi) or None}."""
+    out: dict = {}
+    for item in items:
+        for part in (t.strip() for t in item.split(",")):
+            if not part:
+                continue
+            name, _, rng = part.partition("=")
+            bounds = None
+            if rng:
+                lo, sep, hi = rng.partition(":")
+                try:
+                    bounds = (float(lo), float(hi))
+                except ValueError:
+                    raise InputError(f"--fit {part!r}: bounds must look like NAME=LO:HI, "
+                                     "e.g. compaction.sigma0=1e6:2e7") from None
+                if not sep:
+                    raise InputError(f"--fit {part!r}: bounds must look like NAME=LO:HI")
+            out[name.strip()] = bounds
+    if not out:
+        raise InputError("calibrate: name the parameters to fit, e.g. --fit "
+                         "compaction.sigma0,compaction.muc")
+    return out
+
+
+def _cmd_calibrate(args: argparse.Namespace) -> int:
+    from .config import load_config
+    from .files import OutputFolder
+    from .studies.calibrate import calibrate, read_observations
+
+    fit = _fit_spec(args.fit)
+    read_observations(args.data)             # a bad file fails before the folder is made
+    base = load_config(args.config, list(args.overrides))
+    out = OutputFolder(args.out, force=args.force)
+    out.check()
+    executor = args.workers if args.workers and args.workers > 1 else None
+    res = calibrate(args.data, fit, base=base, executor=executor,
+                    progress=not args.quiet and not args.json)
+    with out as tmp:
+        names = res.save(tmp)
+    if args.json:
+        _print_json(res.summary())
+    elif not args.quiet:
+        print(repr(res))
+        print(f"  wrote {args.out}/: {', '.join(names)} (femhotspot run --config "
+              f"{args.out}/calibrated.toml runs the calibrated model)")
+    return EXIT_OK
+
+
 def _cmd_fit_quasistatic(args: argparse.Namespace) -> int:
     import dataclasses
 
@@ -721,6 +770,28 @@ def build_parser() -> argparse.ArgumentParser:
     q.add_argument("--json", action="store_true", help="print the fit as JSON")
     q.add_argument("--quiet", action="store_true", help="print nothing on success")
     q.set_defaults(func=_cmd_fit_quasistatic)
+
+    cb = sub.add_parser("calibrate",
+                        help="fit model parameters to measured wave speeds, end states, "
+                             "zone lengths or quasi-static stresses, with error bars")
+    cb.add_argument("data", metavar="DATA.csv",
+                    help="rows: controls (up [m/s], phi0, any section.key) and observed "
+                         "D [m/s], phi_end, Ps_end [Pa], zone_length [m] (or phi with beta "
+                         "[Pa], quasi-static), each with an optional sigma_<name>")
+    cb.add_argument("--fit", action="append", required=True, metavar="NAME[=LO:HI],...",
+                    help="parameters to fit, e.g. compaction.sigma0,compaction.muc "
+                         "(default bounds: the setting's allowed range)")
+    cb.add_argument("--workers", type=int, default=1,
+                    help="local worker processes for the model runs")
+    cb.add_argument("--config", metavar="FILE.toml", help="base configuration (TOML)")
+    cb.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE",
+                    dest="overrides", help="override one setting of the base (repeatable)")
+    cb.add_argument("--out", default="femhotspot-calibration", metavar="DIR",
+                    help="output folder")
+    cb.add_argument("--force", action="store_true", help="replace an existing output folder")
+    cb.add_argument("--json", action="store_true", help="print the result as JSON")
+    cb.add_argument("--quiet", action="store_true", help="print nothing on success")
+    cb.set_defaults(func=_cmd_calibrate)
 
     it = sub.add_parser("ignition-threshold",
                         help="slowest piston whose steady wave (two waves below the "

@@ -725,11 +725,13 @@ def calibration_figure(result, path: str | Path) -> None:
                     label="model, 95 % band")
         ax.set_xlabel(_CONTROL_LABELS.get(xkey, xkey) if xkey else "row")
         ax.set_ylabel(f"{lab} [{unit}]")
-        ax.grid(alpha=0.3)
+        if q == "beta" and np.all(obs > 0) and np.all(mod > 0):
+            ax.set_yscale("log")    # quasi-static stresses span decades
+        ax.grid(alpha=0.3, which="both")
     axes.ravel()[0].legend(fontsize=7)
     fit = ", ".join(f"{n.split('.')[-1]} = {result.best[n]:.4g}"
                     + (f" +- {result.stderr[n]:.2g}" if result.stderr[n] is not None
-                       else " (free)") for n in result.names)
+                       else " (no error bar)") for n in result.names)
     fig.suptitle(f"calibration: {fit}", fontsize=9)
     fig.tight_layout()
     save_figure(fig, path)

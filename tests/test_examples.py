@@ -37,10 +37,20 @@ CHECKS = {
                               lambda: fh.solve_wave(up=200.0).plastic_strain[-1], 5e-5)],
     "fe_versus_fd": [(r"FE P1\s+40\s+41\s+(\S+)",
                       lambda: _fe40(), 5e-4)],
+    "calibrate_thesis": [(r"fit b: .*model D = (\S+) m/s", lambda out: _calibrated_D(out),
+                          5e-4)],
     "piston_steady_limit": [(r"500 m/s: wave speed (\S+) m/s", lambda: _piston500(), 0.05),
                             (r"steady D (\S+) m/s", lambda: fh.end_state(up=500.0).D,
                              0.05)],
 }
+
+
+def _calibrated_D(stdout):
+    """The end-state D at the fitted sigma0 the example printed (the fit reproduces the
+    observed 400 m/s; here the end-state algebra confirms the printed model value)."""
+    sigma0 = float(re.search(r"fit b: sigma0 = (\S+) Pa", stdout).group(1))
+    mat = fh.HMX.replace(compaction__sigma0=sigma0)
+    return fh.end_state(up=100.0, phi0=0.73, material=mat).D
 
 
 def _piston500():
@@ -80,4 +90,6 @@ def test_example_runs_small(script, tmp_path):
     for pattern, compute, tol in checks:
         m = re.search(pattern, r.stdout)
         assert m, (pattern, r.stdout)
-        assert abs(float(m.group(1)) - compute()) <= tol * (1 + 1e-9), (pattern, r.stdout)
+        # a check may read the output itself (a value it has to confirm)
+        want = compute(r.stdout) if compute.__code__.co_argcount else compute()
+        assert abs(float(m.group(1)) - want) <= tol * (1 + 1e-9), (pattern, r.stdout)

@@ -1,0 +1,648 @@
+"""Calibration: fit model parameters to a user's measurements, with error bars.
+
+``calibrate(observations, fit)`` adjusts the named parameters of a base configuration
+(dotted names, as ``--set`` spells them: ``compaction.sigma0``, ``compaction.muc``,
+``compaction.kap``, ``wave.omega``, ``wave.mut``, ``grain.R0``, ...) so that the model
+reproduces the observations in the weighted least-squares sense
+(``scipy.optimize.least_squares``, trust-region reflective within the bounds).
+
+Observations are rows.  A row holds its controlled inputs (``up`` [m/s], ``phi0`` [-]
+or any setting by its dotted name) and one or more observed quantities:
+
+* steady-wave rows: ``D`` [m/s] (the plastic wave's speed for two waves), ``phi_end``
+  [-], ``Ps_end`` [Pa], ``zone_length`` [m] -- the model is :func:`femhotspot.solve`,
+  bulk only (the grains do not change the bulk), or the end-state algebra alone when a
+  row observes no zone length;
+* quasi-static rows (thesis Chapter 2): ``phi`` [-] (the solid volume fraction on the
+  loading curve) and the observed intergranular stress ``beta`` [Pa], modelled by
+  ``beta = sigma0 phi h((1 - cf)(phi - fp); kap)`` with the configuration's compaction
+  relations (:mod:`femhotspot.studies.quasistatic`).
+
+Each observed quantity may carry its standard deviation, ``sigma_<name>`` (same unit).
+
+Choices, stated:
+
+* *Weights.*  With every observation's sigma given, residuals are ``(model - obs) /
+  sigma`` and the covariance is ``(J^T J)^-1`` (absolute: ``chi2`` and its degrees of
+  freedom say whether the sigmas are believable).  Otherwise a missing sigma is
+  replaced by ``|obs|`` (relative residuals, so that speeds and pressures mix) and the
+  covariance is scaled by ``s^2 = RSS / (n - p)``, the residual variance: the error
+  bars then come from the scatter of the data about the fit, and need n > p.
+* *Variables.*  Positive parameters are fitted in ``log`` (their error bars are then
+  relative, and a bound at 0 cannot be crossed); the standard errors are reported in
+  the parameters' own units (first order: ``stderr = value x stderr(log value)``).
+* *Jacobian.*  Central differences in the fitted variables (step 1e-4), every model run
+  of one Jacobian submitted at once to the executor (a process pool or a Dask client's
+  executor, as in :func:`femhotspot.studies.sweep.sweep`).
+* *Stopping.*  Relative changes of 1e-8 in the cost, the variables or the gradient
+  (``least_squares``' ftol, xtol, gtol): the bulk ODE's own tolerances make tighter
+  ones unreachable (the fit then wanders in the noise until it runs out of
+  evaluations).
+* *Identifiability.*  At the optimum the forward and backward slopes are compared:
+  where they differ (a kink, e.g. a wave on the single-wave limit, where the regime
+  changes) there are no error bars, and the result says so.  Then from the singular
+  values of the weighted Jacobian: a direction whose singular value is below
+  ``1e-6`` of the largest is not determined by the data; its parameters get no
+  standard error (None) and the result says which combination the data leave free,
+  instead of printing a meaningless bar.
+* *Failure.*  A fit that does not converge raises :class:`~femhotspot.NumericalError`
+  with its last parameters and cost; it is never returned as a result.
+"""
+
+from __future__ import annotations
+
+import csv
+import dataclasses
+import json
+import math
+import time
+from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..config import RunConfig, apply_overrides, load_config
+from ..errors import FemhotspotError, InputError, NumericalError
+
+__all__ = ["OBSERVABLES", "Observation", "CalibrationResult", "calibrate",
+           "read_observations"]
+
+#: Observed quantities a row may hold, and their units.
+OBSERVABLES = {"D": "m/s", "phi_end": "-", "Ps_end": "Pa", "zone_length": "m",
+               "beta": "Pa"}
+#: Short names of the controls (the CLI's and the thesis' spelling) -> dotted names.
+CONTROL_ALIASES = {"up": "wave.up", "phi0": "wave.phi0", "omega": "wave.omega",
+                   "omega_speed": "wave.omega_speed", "mut": "wave.mut",
+                   "R0": "grain.R0"}
+#: Relative step of the central-difference Jacobian in the fitted variables [-].
+JAC_STEP = 1e-4
+#: A singular value below this fraction of the largest marks an undetermined direction.
+SINGULAR_RTOL = 1e-6
+
+
+@dataclass(frozen=True)
+class Observation:
+    """One row of data.
+
+    Attributes
+    ----------
+    controls : dict
+        Dotted setting -> value (``wave.up`` [m/s], ``wave.phi0`` [-], ...); for a
+        quasi-static row also ``phi`` [-].
+    observed : dict
+        Observed quantity (a key of :data:`OBSERVABLES`) -> value.
+    sigma : dict
+        Observed quantity -> standard deviation (same unit), where given.
+    row : int
+        Row number in the data (1 = the first data row), for messages.
+    """
+
+    controls: dict
+    observed: dict
+    sigma: dict
+    row: int
+
+    @property
+    def quasistatic(self) -> bool:
+        return "beta" in self.observed
+
+
+def _number(text: Any, what: str) -> float | None:
+    if text is None:
+        return None
+    if isinstance(text, str):
+        t = text.strip()
+        if t == "":
+            return None
+        try:
+            return float(t)
+        except ValueError:
+            raise InputError(f"{what} = {text!r} is not a number") from None
+    if isinstance(text, bool):
+        raise InputError(f"{what} = {text!r} is not a number")
+    return float(text)
+
+
+def read_observations(observations: str | Path | Iterable[Mapping[str, Any]]
+                      ) -> list[Observation]:
+    """Rows of a CSV file (a header row; units in brackets are dropped: ``D [m/s]``)
+    or dicts, checked: each row needs at least one observed quantity, every value
+    finite, a sigma positive, a quasi-static row its ``phi``.
+
+    Raises
+    ------
+    InputError
+        Naming the row and the column.
+    """
+    if isinstance(observations, (str, Path)):
+        p = Path(observations)
+        if not p.is_file():
+            raise InputError(f"observations file {str(p)!r} does not exist (or is not a "
+                             "file); give a CSV with a header row, e.g. 'phi0,up,D,sigma_D'")
+        with p.open(newline="", encoding="utf-8") as fh:
+            reader = csv.DictReader(fh)
+            rows = [{(k or "").split("[")[0].strip(): v for k, v in r.items()}
+                    for r in reader if any((v or "").strip() for v in r.values())]
+        source = repr(str(p))
+    else:
+        rows = [dict(r) for r in observations]
+        source = "the observations"
+    if not rows:
+        raise InputError(f"{source} hold no rows")
+    out = []
+    names = set(OBSERVABLES)
+    for n, r in enumerate(rows, start=1):
+        controls, observed, sigma = {}, {}, {}
+        for key, value in r.items():
+            key = str(key)
+            v = _number(value, f"row {n}, column {key!r}")
+            if v is None:
+                continue
+            if not math.isfinite(v):
+                raise InputError(f"row {n}, column {key!r} = {value!r}: give a finite "
+                                 "number, or leave the cell empty")
+            if key in names:
+                observed[key] = v
+            elif key.startswith("sigma_"):
+                q = key[len("sigma_"):]
+                if q not in names:
+                    raise InputError(f"row {n}: column {key!r} is the sigma of {q!r}, which "
+                                     f"is not an observed quantity ({', '.join(names)})")
+                if not v > 0:
+                    raise InputError(f"row {n}, {key} = {v:g}: a standard deviation must "
+                                     "be > 0 (leave it empty for relative weights)")
+                sigma[q] = v
+            elif key == "phi":
+                controls["phi"] = v
+            else:
+                controls[CONTROL_ALIASES.get(key, key)] = v
+        if not observed:
+            raise InputError(f"row {n} of {source} has no observed quantity; give at least "
+                             f"one of {', '.join(OBSERVABLES)} (columns)")
+        for q in sigma:
+            if q not in observed:
+                raise InputError(f"row {n}: sigma_{q} is given but {q} is not")
+        if "beta" in observed:
+            if "phi" not in controls:
+                raise InputError(f"row {n}: a quasi-static row (beta) needs phi, the solid "
+                                 "volume fraction on the loading curve")
+            if len(observed) > 1:
+                raise InputError(f"row {n} mixes a quasi-static beta with wave observations "
+                                 f"({', '.join(q for q in observed if q != 'beta')}); give "
+                                 "them in separate rows")
+            if not 0 < controls["phi"] < 1:
+                raise InputError(f"row {n}: phi = {controls['phi']:g} must lie in (0, 1)")
+        elif "phi" in controls:
+            raise InputError(f"row {n}: phi is the control of a quasi-static (beta) row; a "
+                             "wave row is controlled by phi0 and up (or D)")
+        elif "wave.up" not in controls and "wave.D" not in controls:
+            raise InputError(f"row {n}: a wave row needs its piston speed up [m/s] (or the "
+                             "wave speed wave.D [m/s] when D is not what it observes)")
+        out.append(Observation(controls=controls, observed=observed, sigma=sigma, row=n))
+    return out
+
+
+# ------------------------------------------------------------------ the parameters
+def _field_of(config: RunConfig, name: str):
+    if name.count(".") != 1:
+        raise InputError(f"fit parameter {name!r} must be a dotted setting, section.key "
+                         "(e.g. compaction.sigma0)")
+    sec, key = name.split(".")
+    section = getattr(config, sec, None) if sec in {f.name for f in
+                                                   dataclasses.fields(config)} else None
+    if section is None or not dataclasses.is_dataclass(section):
+        raise InputError(f"fit parameter {name!r}: there is no section {sec!r} (sections: "
+                         f"{', '.join(f.name for f in dataclasses.fields(config))})")
+    fields = {f.name: f for f in dataclasses.fields(section)}
+    if key not in fields:
+        import difflib
+
+        near = difflib.get_close_matches(key, list(fields), n=1)
+        hint = f"; did you mean {sec}.{near[0]}?" if near else ""
+        raise InputError(f"fit parameter {name!r}: {sec} has no setting {key!r}{hint}")
+    return section, fields[key]
+
+
+def _parameters(fit: Any, config: RunConfig) -> list[tuple[str, float, float, float]]:
+    """[(name, start, lo, hi)] from a list of names or a mapping name -> (lo, hi)."""
+    if isinstance(fit, str):
+        fit = [s for s in (t.strip() for t in fit.split(",")) if s]
+    items = list(fit.items()) if isinstance(fit, Mapping) else [(n, None) for n in fit]
+    if not items:
+        raise InputError("fit: name at least one parameter (e.g. compaction.sigma0)")
+    out = []
+    seen = set()
+    for name, bounds in items:
+        if name in seen:
+            raise InputError(f"fit parameter {name!r} is named twice")
+        seen.add(name)
+        section, f = _field_of(config, name)
+        start = getattr(section, f.name)
+        if isinstance(start, bool) or not isinstance(start, (int, float)):
+            raise InputError(f"fit parameter {name!r} = {start!r} is not a number in the "
+                             f"base configuration; set a starting value (--set "
+                             f"{name}=VALUE) before fitting it")
+        rng = f.metadata.get("range")
+        lo, hi = (rng[0], rng[1]) if rng else (-math.inf, math.inf)
+        if bounds is not None:
+            try:
+                blo, bhi = (float(b) for b in bounds)
+            except (TypeError, ValueError):
+                raise InputError(f"fit bounds of {name!r} = {bounds!r}: give (lo, hi)"
+                                 ) from None
+            if not blo < bhi:
+                raise InputError(f"fit bounds of {name!r}: lo = {blo:g} must be < hi = "
+                                 f"{bhi:g}")
+            lo, hi = max(lo, blo), min(hi, bhi)
+        if not lo < float(start) < hi:
+            raise InputError(f"fit parameter {name!r}: the start {start:g} lies outside its "
+                             f"bounds ({lo:g}, {hi:g}); move the start (--set "
+                             f"{name}=VALUE) or widen the bounds")
+        out.append((name, float(start), float(lo), float(hi)))
+    return out
+
+
+def _configure(base: RunConfig, names: Sequence[str], values: Sequence[float],
+               controls: Mapping[str, float]) -> RunConfig:
+    sets = [f"{k}={v!r}" for k, v in controls.items() if k != "phi"]
+    sets += [f"{n}={float(v)!r}" for n, v in zip(names, values)]
+    return apply_overrides(base, sets)
+
+
+def _evaluate(cfg: RunConfig, obs: Observation) -> dict[str, float]:
+    """The model's values of what ``obs`` observes (a worker's task)."""
+    if obs.quasistatic:
+        from ..material import compaction as cmp
+
+        c = cfg.material.compaction
+        phi = obs.controls["phi"]
+        pe = (1.0 - c.cf) * (phi - c.fp)
+        if not 0 < pe < c.kap:
+            raise InputError(f"row {obs.row}: phi = {phi:g} is outside the loading curve "
+                             f"of fp = {c.fp:g}, kap = {c.kap:g}")
+        return {"beta": float(c.sigma0 * phi * cmp.h(pe, c.kap))}
+    w = cfg.wave
+    if "zone_length" not in obs.observed:
+        from ..steady.endstate import end_state
+
+        es = end_state(D=w.D, up=w.up, phi0=w.phi0, material=cfg.material)
+        return {"D": float(es.D), "phi_end": float(es.phi), "Ps_end": float(es.Ps)}
+    from ..steady.solve import solve
+
+    cfg = dataclasses.replace(cfg, hotspot=dataclasses.replace(cfg.hotspot, model="none"))
+    s = solve(cfg, _stacklevel=3).summary()
+    return {k: float(s[k]) for k in ("D", "phi_end", "Ps_end", "zone_length")}
+
+
+def _run(args):
+    cfg, obs = args
+    try:
+        return _evaluate(cfg, obs), None
+    except FemhotspotError as exc:
+        return None, f"row {obs.row}: {exc}"
+
+
+# ------------------------------------------------------------------ the result
+@dataclass(frozen=True)
+class CalibrationResult:
+    """A weighted least-squares fit of model parameters to observations.
+
+    Attributes
+    ----------
+    names : list of str
+        The fitted parameters (dotted names).
+    best : dict
+        Name -> fitted value (the parameter's unit).
+    stderr : dict
+        Name -> standard error (the parameter's unit); None where the data do not
+        determine the parameter (see ``undetermined``).
+    correlation : numpy.ndarray or None
+        Correlation matrix of the fitted parameters (in the fitted variables), shape
+        (p, p); None when some direction is undetermined.
+    residuals : list of dict
+        Per observed value: row, quantity, observed, model, sigma (None if not given),
+        the weighted residual and the model's 95 % band half-width (first order).
+    chi2 : float
+        Sum of the squared weighted residuals [-].
+    dof : int
+        n observations - p parameters.
+    absolute : bool
+        Whether every observation carried its sigma (absolute covariance) or the
+        covariance is scaled by the residual variance.
+    undetermined : list of str
+        Messages naming each combination of parameters the data do not determine, and
+        each parameter held at a bound.
+    interval95 : dict
+        Name -> [lo, hi], the first-order 95 % interval in the fitted variable (for a
+        positive parameter the log: ``value x exp(+-1.96 stderr(log))``, which stays
+        positive and is what a relative error bar of 100 % or more means); None where
+        there is no error bar.
+    config : RunConfig
+        The base configuration with the fitted values (what ``femhotspot run --config``
+        takes once saved).
+    nfev : int
+        Model evaluations (rows x parameter vectors).
+    seconds : float
+        Wall time [s].
+    info : dict
+        The optimizer's status and message, the start values and the bounds used, the
+        units of the observed quantities.
+    """
+
+    names: list
+    best: dict
+    stderr: dict
+    correlation: np.ndarray | None
+    residuals: list
+    chi2: float
+    dof: int
+    absolute: bool
+    undetermined: list
+    config: RunConfig
+    nfev: int
+    seconds: float
+    interval95: dict = field(default_factory=dict)
+    info: dict = field(default_factory=dict)
+
+    def summary(self) -> dict[str, Any]:
+        """Plain-JSON dict of the result (the calibrated configuration apart)."""
+        return {"best": self.best, "stderr": self.stderr, "interval95": self.interval95,
+                "correlation": (self.correlation.tolist() if self.correlation is not None
+                                else None),
+                "names": self.names, "chi2": self.chi2, "dof": self.dof,
+                "absolute": self.absolute, "undetermined": self.undetermined,
+                "residuals": self.residuals, "nfev": self.nfev, "seconds": self.seconds,
+                **self.info}
+
+    def __repr__(self) -> str:
+        lines = [f"CalibrationResult: {len(self.residuals)} observed values, "
+                 f"{len(self.names)} parameters, chi2 {self.chi2:.4g} ({self.dof} dof, "
+                 f"{'absolute sigmas' if self.absolute else 'scaled by the residuals'})"]
+        for n in self.names:
+            se, iv = self.stderr[n], self.interval95.get(n)
+            lines.append(f"  {n} = {self.best[n]:.6g}" + (
+                f" +- {se:.3g} (95 %: {iv[0]:.4g} to {iv[1]:.4g})" if se is not None
+                else " (no error bar)"))
+        lines += [f"  note: {u}" for u in self.undetermined]
+        return "\n".join(lines)
+
+    def save(self, folder: str | Path) -> list[str]:
+        """Write ``calibrated.toml`` (the fitted configuration), ``calibration.json``
+        (this result), ``residuals.csv`` and ``calibration.png`` (data against model
+        with the 95 % band) into an existing folder; each file whole or not at all."""
+        from ..config import save_config
+        from ..files import atomic_write_text
+
+        folder = Path(folder)
+        save_config(self.config, folder / "calibrated.toml")
+        atomic_write_text(folder / "calibration.json",
+                          json.dumps(self.summary(), indent=2, default=str) + "\n")
+        keys = ["row", "quantity", "observed", "model", "sigma", "weighted_residual",
+                "band95"]
+        lines = [",".join(keys)] + [",".join("" if r[k] is None else str(r[k])
+                                             for k in keys) for r in self.residuals]
+        atomic_write_text(folder / "residuals.csv", "\n".join(lines) + "\n")
+        from ..plot import calibration_figure
+
+        calibration_figure(self, folder / "calibration.png")
+        return ["calibrated.toml", "calibration.json", "residuals.csv", "calibration.png"]
+
+
+# ------------------------------------------------------------------ the fit
+def calibrate(observations: Any, fit: Any, base: RunConfig | None = None,
+              executor: Any = None, max_nfev: int = 100, progress: bool = False
+              ) -> CalibrationResult:
+    """Fit parameters to observations by weighted nonlinear least squares.
+
+    Parameters
+    ----------
+    observations : str, Path or iterable of dict
+        A CSV file or rows (module docstring: controls, observed quantities,
+        ``sigma_<name>``).
+    fit : list of str, str or dict
+        The parameters, by dotted name (``"compaction.sigma0,compaction.muc"`` or a
+        list), or a mapping name -> (lo, hi) bounds in the parameter's unit; default
+        bounds are the setting's allowed range.  The start is the base value.
+    base : RunConfig, optional
+        The configuration the rows modify (default: the built-in HMX defaults).
+    executor : None, int or concurrent.futures.Executor
+        Where the model runs go (None: here; an int: a process pool of that size; an
+        executor, e.g. a Dask client's ``get_executor()``).
+    max_nfev : int
+        Largest number of least-squares iterations' residual evaluations.
+    progress : bool
+        Print each iteration's cost to stderr.
+
+    Returns
+    -------
+    CalibrationResult
+
+    Raises
+    ------
+    InputError
+        Bad observations, names or bounds (nothing is run).
+    NumericalError
+        A model run failed at some parameters, or the fit did not converge (the
+        message holds the last parameters and cost).
+    """
+    from scipy.optimize import least_squares
+
+    from .sweep import make_executor, shutdown_executor
+
+    t0 = time.perf_counter()
+    base = base if base is not None else load_config(None)
+    if not isinstance(base, RunConfig):
+        raise InputError(f"base must be a RunConfig, got {type(base).__name__}")
+    obs = read_observations(observations)
+    params = _parameters(fit, base)
+    names = [p[0] for p in params]
+    start = np.array([p[1] for p in params])
+    lo = np.array([p[2] for p in params])
+    hi = np.array([p[3] for p in params])
+    logs = start > 0
+    logs &= lo >= 0
+    # the variables: log of positive parameters, the value otherwise
+    x0 = np.where(logs, np.log(np.where(logs, start, 1.0)), start)
+    with np.errstate(divide="ignore"):
+        xlo = np.where(logs, np.log(np.where(lo > 0, lo, 1.0)), lo)
+        xlo = np.where(logs & (lo <= 0), -np.inf, xlo)
+        xhi = np.where(logs, np.log(np.where(hi > 0, hi, 1.0)), hi)
+        xhi = np.where(logs & ~np.isfinite(hi), np.inf, xhi)
+
+    def values(x):
+        return np.where(logs, np.exp(x), x)
+
+    # the observed values, in a fixed order
+    items = [(o, q) for o in obs for q in o.observed]
+    y = np.array([o.observed[q] for o, q in items])
+    absolute = all(q in o.sigma for o, q in items)
+    s = np.array([o.sigma.get(q, abs(o.observed[q]) or 1.0) for o, q in items])
+    # every row checked, and run once at the start, before any pool is made: a bad
+    # control or a row the model cannot take (a two-wave speed without omega_speed)
+    # fails here, as the InputError it is
+    first = {}
+    for o in obs:
+        first[o.row] = _evaluate(_configure(base, names, values(x0), o.controls), o)
+    cache: dict[bytes, np.ndarray] = {
+        x0.tobytes(): np.array([first[o.row][q] for o, q in items])}
+    nfev = len(obs)
+    ex, owned = make_executor(executor)
+
+    def model(xs: list[np.ndarray]) -> list[np.ndarray]:
+        """The model's observed values at each parameter vector, all runs at once."""
+        nonlocal nfev
+        todo = [x for x in xs if x.tobytes() not in cache]
+        tasks = [(_configure(base, names, values(x), o.controls), o) for x in todo
+                 for o in obs]
+        outs = list(ex.map(_run, tasks)) if ex is not None else [_run(t) for t in tasks]
+        nfev += len(tasks)
+        k = 0
+        for x in todo:
+            got = {}
+            for o in obs:
+                res, err = outs[k]
+                k += 1
+                if err is not None:
+                    pv = ", ".join(f"{n} = {v:.6g}" for n, v in zip(names, values(x)))
+                    raise NumericalError(f"calibrate: the model failed at {pv}: {err}")
+                got[o.row] = res
+            cache[x.tobytes()] = np.array([got[o.row][q] for o, q in items])
+        return [cache[x.tobytes()] for x in xs]
+
+    def resid(x):
+        return (model([x])[0] - y) / s
+
+    kinks: list[str] = []
+
+    def jac(x, check=False):
+        h = JAC_STEP * np.maximum(1.0, np.abs(x))
+        pts = []
+        for j in range(x.size):
+            for sgn in (1.0, -1.0):
+                xp = x.copy()
+                xp[j] = np.clip(x[j] + sgn * h[j], xlo[j], xhi[j])
+                pts.append(xp)
+        ms = model(pts + ([x] if check else []))
+        J = np.empty((y.size, x.size))
+        for j in range(x.size):
+            dx = pts[2 * j][j] - pts[2 * j + 1][j]
+            J[:, j] = (ms[2 * j] - ms[2 * j + 1]) / (dx * s)
+            # (not where a bound clips the step: at a bound one side is missing)
+            if check and min(pts[2 * j][j] - x[j], x[j] - pts[2 * j + 1][j]) > 0.5 * h[j]:
+                # one-sided slopes that disagree: the model has a kink within the step
+                # (a wave crossing between the two-wave and single-wave regimes)
+                m0 = ms[-1]
+                fwd = (ms[2 * j] - m0) / ((pts[2 * j][j] - x[j]) * s)
+                bwd = (m0 - ms[2 * j + 1]) / ((x[j] - pts[2 * j + 1][j]) * s)
+                bad = np.abs(fwd - bwd) > 0.1 * np.maximum(np.abs(fwd), np.abs(bwd)) + 1e-3
+                if bad.any():
+                    which = ", ".join(f"row {items[i][0].row} {items[i][1]}"
+                                      for i in np.nonzero(bad)[0][:3])
+                    kinks.append(f"the model is not smooth in {names[j]} at the fit "
+                                 f"({which}: one-sided slopes differ, e.g. a wave on the "
+                                 "single-wave limit): the optimum sits on a kink, where "
+                                 "linear error bars mean nothing")
+        return J
+
+    clean = False
+    try:
+        it = [0]
+
+        def resid_logged(x):
+            r = resid(x)
+            it[0] += 1
+            if progress:
+                import sys
+
+                pv = ", ".join(f"{n} = {v:.6g}" for n, v in zip(names, values(x)))
+                print(f"calibrate: evaluation {it[0]}: cost {0.5 * float(r @ r):.6g} at "
+                      f"{pv}", file=sys.stderr)
+            return r
+
+        res = least_squares(resid_logged, x0, jac=jac, bounds=(xlo, xhi), method="trf",
+                            x_scale="jac", xtol=1e-8, ftol=1e-8, gtol=1e-8,
+                            max_nfev=max_nfev)
+        if res.status <= 0:
+            pv = ", ".join(f"{n} = {v:.6g}" for n, v in zip(names, values(res.x)))
+            raise NumericalError(f"calibrate: the fit did not converge ({res.message}); "
+                                 f"last state {pv}, cost {res.cost:.6g}; not a result: "
+                                 "try other starting values, bounds, or more data")
+        J = jac(res.x, check=True)
+        clean = True
+    finally:
+        if owned:
+            shutdown_executor(ex, kill=not clean)
+    r = res.fun
+    chi2 = float(r @ r)
+    n, p = y.size, len(names)
+    dof = n - p
+    best_v = values(res.x)
+    U, sv, Vt = np.linalg.svd(J, full_matrices=False)
+    tiny = sv <= SINGULAR_RTOL * (sv[0] if sv.size and sv[0] > 0 else 1.0)
+    undetermined = []
+    # at a kink the central slopes straddle two branches: their singular values say
+    # nothing about what the data determine, so only the kink is reported
+    for k in np.nonzero(tiny)[0] if not kinks else ():
+        v = Vt[k]
+        big = np.abs(v) > 0.1
+        combo = " and ".join(names[j] for j in np.nonzero(big)[0])
+        undetermined.append(f"the data do not determine {combo} (a direction with "
+                            f"singular value {sv[k]:.2g} against {sv[0]:.2g}): add "
+                            "observations that depend on it, or fix it")
+    scale = 1.0 if absolute else (chi2 / dof if dof > 0 else math.nan)
+    if not absolute and dof <= 0:
+        undetermined.append(f"{n} observed values for {p} parameters: no degrees of freedom "
+                            "left to estimate the scatter; give sigma_<name> columns or "
+                            "more observations for error bars")
+    # a parameter held at a bound is not estimated by the data (they push past it):
+    # it gets no error bar, and the others' are conditional on it
+    at_bound = np.asarray(res.active_mask) != 0
+    for j in np.nonzero(at_bound)[0]:
+        side = "upper" if res.active_mask[j] > 0 else "lower"
+        undetermined.append(f"{names[j]} = {best_v[j]:.6g} sits at its {side} bound: the "
+                            "data push past it (no error bar; the others' are conditional "
+                            "on it); widen the bound if the model allows, or fix it")
+    undetermined += kinks
+    stderr: dict[str, float | None] = {nm: None for nm in names}
+    interval: dict[str, list | None] = {nm: None for nm in names}
+    corr = None
+    cov_x = None
+    free_cols = ~at_bound
+    if not tiny.any() and not kinks and math.isfinite(scale) and free_cols.any():
+        Jf = J[:, free_cols]
+        _, svf, Vtf = np.linalg.svd(Jf, full_matrices=False)
+        cov_x = np.zeros((p, p))
+        cov_x[np.ix_(free_cols, free_cols)] = (Vtf.T / svf ** 2) @ Vtf * scale
+        sd = np.sqrt(np.diag(cov_x))
+        if not at_bound.any():
+            corr = cov_x / np.outer(sd, sd)
+        for j, name in enumerate(names):
+            if at_bound[j]:
+                continue
+            stderr[name] = float(sd[j] * (best_v[j] if logs[j] else 1.0))
+            lo95, hi95 = res.x[j] - 1.96 * sd[j], res.x[j] + 1.96 * sd[j]
+            interval[name] = ([float(np.exp(lo95)), float(np.exp(hi95))] if logs[j]
+                              else [float(lo95), float(hi95)])
+    # the model's first-order 95 % band at each observation
+    band = (np.sqrt(np.einsum("ij,jk,ik->i", J * s[:, None], cov_x, J * s[:, None])) * 1.96
+            if cov_x is not None else np.full(n, math.nan))
+    fitted = y + r * s
+    residuals = [{"row": o.row, "quantity": q, "observed": float(y[i]),
+                  "model": float(fitted[i]), "sigma": o.sigma.get(q),
+                  "weighted_residual": float(r[i]),
+                  "band95": float(band[i]) if math.isfinite(band[i]) else None,
+                  "controls": dict(o.controls)}
+                 for i, (o, q) in enumerate(items)]
+    config = apply_overrides(base, [f"{nm}={float(v)!r}" for nm, v in zip(names, best_v)])
+    return CalibrationResult(
+        names=names, best={nm: float(v) for nm, v in zip(names, best_v)}, stderr=stderr,
+        correlation=corr, residuals=residuals, chi2=chi2, dof=dof, absolute=absolute,
+        undetermined=undetermined, config=config, nfev=nfev,
+        seconds=time.perf_counter() - t0, interval95=interval,
+        info={"status": int(res.status), "message": str(res.message),
+              "singular_values": [float(v) for v in sv],
+              "start": {nm: float(v) for nm, v in zip(names, start)},
+              "bounds": {nm: [float(a), float(b)] for nm, a, b in zip(names, lo, hi)},
+              "units": {q: OBSERVABLES[q] for q in {q for _, q in items}}})
