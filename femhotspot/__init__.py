@@ -46,6 +46,7 @@ from .steady.hugoniot import hugoniot, shock_jump
 from .steady.result import Diagnostics, WaveResult
 from .steady.solve import solve, solve_wave
 from .studies.calibrate import CalibrationResult, calibrate
+from .studies.sensitivity import SensitivityResult, sensitivity
 from .transient import PistonResult, solve_piston, solve_piston_config
 
 __all__ = [
@@ -61,7 +62,7 @@ __all__ = [
     "solve", "solve_piston", "solve_piston_config", "PistonSettings", "PistonResult",
     "Kinetics", "KINETICS", "hotspot_ignition",
     "HotspotIgnition", "critical_hotspot", "CriticalHotspot", "calibrate",
-    "CalibrationResult", "__version__",
+    "CalibrationResult", "sensitivity", "SensitivityResult", "__version__",
 ]
 
 _install_compat()

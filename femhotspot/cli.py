@@ -533,6 +533,34 @@ def _cmd_calibrate(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _cmd_sensitivity(args: argparse.Namespace) -> int:
+    from .config import load_config
+    from .files import OutputFolder
+    from .studies.sensitivity import parse_distribution, sensitivity
+
+    dists = {}
+    for item in args.param:
+        name, sep, spec = item.partition("=")
+        if not sep:
+            raise InputError(f"--param {item!r} must look like NAME=KIND:A:B, e.g. "
+                             "compaction.sigma0=uniform:3e6:8e6")
+        dists[name.strip()] = parse_distribution(name.strip(), spec.strip())
+    base = load_config(args.config, list(args.overrides))
+    out = OutputFolder(args.out, force=args.force)
+    out.check()
+    executor = args.workers if args.workers and args.workers > 1 else None
+    res = sensitivity(base, dists, args.output, n=args.n, method=args.method,
+                      executor=executor, seed=args.seed, progress=not args.quiet)
+    with out as tmp:
+        names = res.save(tmp)
+    if args.json:
+        _print_json(res.summary())
+    elif not args.quiet:
+        print(repr(res))
+        print(f"  wrote {args.out}/: {', '.join(names)}")
+    return EXIT_OK
+
+
 def _cmd_fit_quasistatic(args: argparse.Namespace) -> int:
     import dataclasses
 
@@ -792,6 +820,31 @@ def build_parser() -> argparse.ArgumentParser:
     cb.add_argument("--json", action="store_true", help="print the result as JSON")
     cb.add_argument("--quiet", action="store_true", help="print nothing on success")
     cb.set_defaults(func=_cmd_calibrate)
+
+    sv = sub.add_parser("sensitivity",
+                        help="which parameter moves an output: Sobol indices, Morris "
+                             "effects or Monte Carlo spreads over parameter distributions")
+    sv.add_argument("--param", action="append", required=True, metavar="NAME=KIND:A:B",
+                    help="a parameter and its distribution (repeatable): uniform:LO:HI, "
+                         "normal:MEAN:SD, lognormal:MEDIAN:SIGMA_LOG")
+    sv.add_argument("--output", default="T_peak", metavar="KEY[,KEY...]",
+                    help="summary keys to analyse (T_peak, zone_length, D, ignited, ...)")
+    sv.add_argument("--n", type=int, default=64,
+                    help="base samples: Sobol n (a power of 2, n (d + 2) runs), Morris "
+                         "trajectories, or Monte Carlo runs")
+    sv.add_argument("--method", choices=("sobol", "morris", "mc"), default="sobol",
+                    help="estimator")
+    sv.add_argument("--seed", type=int, default=0, help="seed of the sampler")
+    sv.add_argument("--workers", type=int, default=1, help="local worker processes")
+    sv.add_argument("--config", metavar="FILE.toml", help="base configuration (TOML)")
+    sv.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE",
+                    dest="overrides", help="override one setting of the base (repeatable)")
+    sv.add_argument("--out", default="femhotspot-sensitivity", metavar="DIR",
+                    help="output folder")
+    sv.add_argument("--force", action="store_true", help="replace an existing output folder")
+    sv.add_argument("--json", action="store_true", help="print the result as JSON")
+    sv.add_argument("--quiet", action="store_true", help="print nothing on success")
+    sv.set_defaults(func=_cmd_sensitivity)
 
     it = sub.add_parser("ignition-threshold",
                         help="slowest piston whose steady wave (two waves below the "

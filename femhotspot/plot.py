@@ -16,7 +16,8 @@ from .files import atomic_write_bytes
 
 __all__ = ["save_figure", "hugoniot_figure", "convergence_figure", "bulk_figure",
            "heating_figure", "radii_figure", "grain_field_figure", "melting_figure",
-           "run_figures", "sweep_figures", "quasistatic_figure", "calibration_figure"]
+           "run_figures", "sweep_figures", "quasistatic_figure", "calibration_figure",
+           "sensitivity_figure"]
 
 
 def _plt():
@@ -733,5 +734,46 @@ def calibration_figure(result, path: str | Path) -> None:
                     + (f" +- {result.stderr[n]:.2g}" if result.stderr[n] is not None
                        else " (no error bar)") for n in result.names)
     fig.suptitle(f"calibration: {fit}", fontsize=9)
+    fig.tight_layout()
+    save_figure(fig, path)
+
+
+def sensitivity_figure(result, path: str | Path) -> None:
+    """Top row: per output, the indices of each parameter with their 95 % intervals
+    (Sobol S1 and ST side by side, Morris mu_star, Monte Carlo Spearman rho); bottom
+    row: each output's histogram over the runs."""
+    plt = _plt()
+    outs = result.outputs
+    fig, axes = plt.subplots(2, len(outs), figsize=(max(4.0, 3.8 * len(outs)), 6.4),
+                             squeeze=False)
+    names = result.names
+    short = [n.split(".")[-1] for n in names]
+    x = np.arange(len(names))
+    for k, o in enumerate(outs):
+        ax, hx = axes[0, k], axes[1, k]
+        ind = result.indices.get(o, {})
+        pairs = [("S1", "first order S1"), ("ST", "total ST")] if "S1" in ind else (
+            [("mu_star", "mu* (Morris)")] if "mu_star" in ind else
+            [("spearman", "Spearman rho")])
+        w = 0.8 / len(pairs)
+        for i, (key, lab) in enumerate(pairs):
+            vals = [ind[key][n] for n in names]
+            conf = [ind.get(f"{key}_conf", {}).get(n, 0.0) for n in names]
+            ax.bar(x + (i - (len(pairs) - 1) / 2) * w, vals, w, yerr=conf, capsize=3,
+                   label=lab)
+        ax.set_xticks(x)
+        ax.set_xticklabels(short, rotation=30, ha="right", fontsize=8)
+        ax.axhline(0.0, color="k", lw=0.6)
+        ax.set_title(o, fontsize=9)
+        ax.legend(fontsize=7)
+        ax.grid(alpha=0.3, axis="y")
+        y = np.asarray(result.Y[o], float)
+        y = y[np.isfinite(y)]
+        if y.size:
+            hx.hist(y, bins=min(40, max(5, y.size // 10)), color="C2", alpha=0.8)
+        hx.set_xlabel(o)
+        hx.set_ylabel("runs")
+        hx.grid(alpha=0.3)
+    fig.suptitle(f"sensitivity ({result.method}, {result.X.shape[0]} runs)", fontsize=9)
     fig.tight_layout()
     save_figure(fig, path)

@@ -27,7 +27,7 @@ LAYERS = [
     ["steady.result"],
     ["steady.solve", "studies.compare", "studies.quasistatic"],
     ["io", "plot"],
-    ["studies.sweep", "studies.threshold", "studies.calibrate"],
+    ["studies.sweep", "studies.threshold", "studies.calibrate", "studies.sensitivity"],
     ["cli", "_compat", "__init__"],
 ]
 LEVEL = {name: i for i, layer in enumerate(LAYERS) for name in layer}

@@ -1,0 +1,369 @@
+"""Uncertainty and sensitivity: which parameter moves an output, and by how much.
+
+``sensitivity(base, distributions, outputs, n, method)`` draws the parameters from their
+distributions with SALib, runs the model at every sample and analyses the outputs:
+
+* ``"sobol"``: Saltelli's scheme (``SALib.sample.sobol``, ``n (d + 2)`` runs for ``d``
+  parameters, ``n`` a power of 2), first-order ``S1`` and total ``ST`` Sobol indices with
+  their 95 % bootstrap confidence half-widths (``SALib.analyze.sobol``);
+* ``"morris"``: elementary effects (``n`` trajectories, ``n (d + 1)`` runs, uniform
+  parameters only), ``mu_star`` (the mean absolute effect, in the output's unit) with its
+  95 % interval and ``sigma`` (non-linearity and interactions);
+* ``"mc"``: plain Monte Carlo of ``n`` samples: the outputs' spread (mean, sd, 2.5 and
+  97.5 % quantiles, histograms) and the Spearman rank correlation of each parameter
+  with each output.
+
+Each run is a case of :func:`femhotspot.studies.sweep.sweep` (the samples are its zipped
+axes): on a process pool or Dask, resumable in a folder, a failed case recorded.  A
+user's own function can stand in for the model (``model=``), which is how the analytic
+Ishigami indices test the machinery.
+
+Distributions, by dotted setting name: ``("uniform", lo, hi)``, ``("normal", mean, sd)``,
+``("lognormal", median, sigma)`` (``sigma`` of the log; SALib's ``lognorm`` with
+``log(median)``).  Outputs: any numeric key of the run's ``summary()`` (``T_peak``,
+``zone_length``, ``D``, ``phi_end``, ``ignited`` as 0/1, ...).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import time
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..config import RunConfig, load_config
+from ..errors import InputError, NumericalError
+
+__all__ = ["SensitivityResult", "sensitivity", "parse_distribution", "METHODS"]
+
+METHODS = ("sobol", "morris", "mc")
+_DISTS = {"uniform": "unif", "normal": "norm", "lognormal": "lognorm"}
+
+
+def parse_distribution(name: str, spec: Any) -> tuple[str, float, float]:
+    """``(kind, a, b)`` from a tuple/list or a ``"kind:a:b"`` string, checked."""
+    if isinstance(spec, str):
+        parts = spec.split(":")
+        if len(parts) != 3:
+            raise InputError(f"distribution of {name!r} = {spec!r}: write KIND:A:B, e.g. "
+                             "uniform:3e6:8e6, normal:6e6:5e5, lognormal:6e6:0.2")
+        spec = parts
+    try:
+        kind, a, b = spec
+        a, b = float(a), float(b)
+    except (TypeError, ValueError):
+        raise InputError(f"distribution of {name!r} = {spec!r}: give (kind, a, b), e.g. "
+                         "('uniform', 3e6, 8e6)") from None
+    kind = str(kind).lower()
+    if kind not in _DISTS:
+        raise InputError(f"distribution of {name!r}: {kind!r} is not one of "
+                         f"{', '.join(_DISTS)}")
+    if not (math.isfinite(a) and math.isfinite(b)):
+        raise InputError(f"distribution of {name!r}: {a!r}, {b!r} must be finite")
+    if kind == "uniform" and not a < b:
+        raise InputError(f"distribution of {name!r}: uniform needs lo < hi, got {a:g}, {b:g}")
+    if kind == "normal" and not b > 0:
+        raise InputError(f"distribution of {name!r}: normal needs sd > 0, got {b:g}")
+    if kind == "lognormal" and not (a > 0 and b > 0):
+        raise InputError(f"distribution of {name!r}: lognormal needs median > 0 and "
+                         f"sigma > 0, got {a:g}, {b:g}")
+    return kind, a, b
+
+
+@dataclass(frozen=True)
+class SensitivityResult:
+    """Samples, outputs and indices of a sensitivity study.
+
+    Attributes
+    ----------
+    names : list of str
+        The parameters (dotted names).
+    outputs : list of str
+    method : str
+    X : numpy.ndarray
+        The samples, shape (runs, parameters), in the parameters' units.
+    Y : dict
+        Output -> values at the samples, shape (runs,) (NaN where a run failed).
+    indices : dict
+        Output -> index name -> parameter -> value: ``"S1"``, ``"S1_conf"``, ``"ST"``,
+        ``"ST_conf"`` (sobol), ``"mu_star"``, ``"mu_star_conf"``, ``"sigma"`` (morris),
+        ``"spearman"`` (mc); a ``_conf`` is the 95 % half-width.
+    stats : dict
+        Output -> mean, sd, q025, q975 over the runs.
+    failed : list of str
+        Messages of the runs that failed.
+    seconds : float
+        Wall time [s].
+    """
+
+    names: list
+    outputs: list
+    method: str
+    X: np.ndarray
+    Y: dict
+    indices: dict
+    stats: dict
+    failed: list = field(default_factory=list)
+    seconds: float = 0.0
+    distributions: dict = field(default_factory=dict)
+
+    def summary(self) -> dict[str, Any]:
+        """Plain-JSON dict (the samples apart)."""
+        return {"method": self.method, "names": self.names, "outputs": self.outputs,
+                "runs": int(self.X.shape[0]), "indices": self.indices, "stats": self.stats,
+                "failed": self.failed, "seconds": self.seconds,
+                "distributions": self.distributions}
+
+    def __repr__(self) -> str:
+        lines = [f"SensitivityResult ({self.method}, {self.X.shape[0]} runs, "
+                 f"{len(self.failed)} failed)"]
+        for out in self.outputs:
+            st = self.stats[out]
+            lines.append(f"  {out}: mean {st['mean']:.5g}, sd {st['sd']:.3g}, 95 % "
+                         f"{st['q025']:.5g} to {st['q975']:.5g}")
+            for key in ("S1", "ST", "mu_star", "spearman"):
+                if key in self.indices.get(out, {}):
+                    conf = self.indices[out].get(f"{key}_conf", {})
+                    vals = ", ".join(
+                        f"{n} {v:.3g}" + (f" +- {conf[n]:.2g}" if n in conf else "")
+                        for n, v in self.indices[out][key].items())
+                    lines.append(f"    {key}: {vals}")
+        return "\n".join(lines)
+
+    def save(self, folder: str | Path) -> list[str]:
+        """Write ``sensitivity.json``, ``samples.csv`` (parameters and outputs per run)
+        and ``sensitivity.png`` (indices with their intervals, output histograms) into
+        an existing folder, each file whole or not at all."""
+        from ..files import atomic_write_text
+        from ..plot import sensitivity_figure
+
+        folder = Path(folder)
+        atomic_write_text(folder / "sensitivity.json",
+                          json.dumps(self.summary(), indent=2, default=float) + "\n")
+        head = ",".join(self.names + self.outputs)
+        rows = [",".join([repr(float(v)) for v in self.X[i]]
+                         + [repr(float(self.Y[o][i])) for o in self.outputs])
+                for i in range(self.X.shape[0])]
+        atomic_write_text(folder / "samples.csv", "\n".join([head] + rows) + "\n")
+        sensitivity_figure(self, folder / "sensitivity.png")
+        return ["sensitivity.json", "samples.csv", "sensitivity.png"]
+
+
+def _salib(what: str):
+    """A SALib module, or the error that says how to get it."""
+    import importlib
+
+    try:
+        return importlib.import_module(f"SALib.{what}")
+    except ImportError:
+        raise InputError("methods 'sobol' and 'morris' need SALib: pip install "
+                         "'femhotspot[uq]' (or use method 'mc')") from None
+
+
+def _problem(dists: Mapping[str, tuple]) -> dict:
+    names = list(dists)
+    bounds, kinds = [], []
+    for n in names:
+        kind, a, b = dists[n]
+        kinds.append(_DISTS[kind])
+        bounds.append([math.log(a), b] if kind == "lognormal" else [a, b])
+    return {"num_vars": len(names), "names": names, "bounds": bounds, "dists": kinds}
+
+
+def _sample(problem: dict, dists: Mapping[str, tuple], n: int, method: str,
+            seed: int) -> np.ndarray:
+    if method == "sobol":
+        sampler = _salib("sample.sobol")
+        if n < 2 or n & (n - 1):
+            raise InputError(f"n = {n}: Saltelli's scheme needs a power of 2 (e.g. 64, "
+                             "256, 1024); it runs n (d + 2) cases")
+        return sampler.sample(problem, n, calc_second_order=False, seed=seed)
+    if method == "morris":
+        sampler = _salib("sample.morris")
+        if any(dists[k][0] != "uniform" for k in dists):
+            raise InputError("method 'morris' moves each parameter between the ends of "
+                             "its range: give uniform distributions, or use 'sobol'/'mc'")
+        return sampler.sample(problem, n, num_levels=4, seed=seed)
+    rng = np.random.default_rng(seed)
+    cols = []
+    for name in problem["names"]:
+        kind, a, b = dists[name]
+        if kind == "uniform":
+            cols.append(rng.uniform(a, b, n))
+        elif kind == "normal":
+            cols.append(rng.normal(a, b, n))
+        else:
+            cols.append(a * np.exp(b * rng.standard_normal(n)))
+    return np.column_stack(cols)
+
+
+def _as_float(v: Any) -> float:
+    if isinstance(v, (bool, np.bool_)):
+        return float(v)
+    try:
+        f = float(v)
+    except (TypeError, ValueError):
+        return math.nan
+    return f
+
+
+def _run_model(args):
+    fn, params = args
+    return fn(params)
+
+
+def sensitivity(base: RunConfig | None = None, distributions: Mapping[str, Any] | None = None,
+                outputs: Sequence[str] | str = ("T_peak",), n: int = 64,
+                method: str = "sobol", executor: Any = None,
+                model: Callable[[dict], Mapping[str, Any]] | None = None, seed: int = 0,
+                folder: str | Path | None = None, progress: bool = False
+                ) -> SensitivityResult:
+    """Sobol indices, Morris effects or Monte Carlo spreads of model outputs.
+
+    Parameters
+    ----------
+    base : RunConfig, optional
+        The configuration the samples modify (default: the HMX defaults).
+    distributions : mapping
+        Dotted setting name -> ``(kind, a, b)`` or ``"kind:a:b"`` (module docstring).
+    outputs : sequence of str or str
+        Keys of the run's ``summary()`` (comma-separated in a string).
+    n : int
+        Base sample size: Sobol ``n`` (a power of 2; ``n (d + 2)`` runs), Morris
+        trajectories (``n (d + 1)`` runs), or Monte Carlo runs.
+    method : {"sobol", "morris", "mc"}
+    executor : None, int or concurrent.futures.Executor
+        Where the runs go (as :func:`~femhotspot.studies.sweep.sweep`).
+    model : callable, optional
+        ``model(params) -> {output: value}`` instead of the solver (``params`` maps the
+        dotted names to values): a user's own model, or a test function.
+    seed : int
+        Seed of the sampler and of the bootstrap.
+    folder : str or Path, optional
+        Run the cases as a resumable sweep in this folder (solver runs only).
+    progress : bool
+
+    Returns
+    -------
+    SensitivityResult
+
+    Raises
+    ------
+    InputError
+        Bad names, distributions, n or method (before any run).
+    NumericalError
+        When runs failed, for Sobol and Morris (their estimators need every run); the
+        message counts them and quotes the first.
+    """
+    t0 = time.perf_counter()
+    if method not in METHODS:
+        raise InputError(f"method = {method!r}; use one of {', '.join(METHODS)}")
+    if not distributions:
+        raise InputError("distributions: give at least one parameter, e.g. "
+                         "{'compaction.sigma0': ('uniform', 3e6, 8e6)}")
+    dists = {str(k): parse_distribution(str(k), v) for k, v in distributions.items()}
+    if isinstance(outputs, str):
+        outputs = [s.strip() for s in outputs.split(",") if s.strip()]
+    outputs = list(outputs)
+    if not outputs:
+        raise InputError("outputs: name at least one summary key, e.g. T_peak")
+    if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 2:
+        raise InputError(f"n = {n!r}: give an integer >= 2")
+    n = int(n)
+    base = base if base is not None else load_config(None)
+    names = list(dists)
+    problem = _problem(dists)
+    X = _sample(problem, dists, n, method, seed)
+    failed: list[str] = []
+    Y = {o: np.full(X.shape[0], math.nan) for o in outputs}
+    if model is not None:
+        from .sweep import make_executor, shutdown_executor
+
+        params = [dict(zip(names, map(float, row))) for row in X]
+        ex, owned = make_executor(executor)
+        try:
+            got = (list(ex.map(_run_model, [(model, p) for p in params], chunksize=64))
+                   if ex is not None else [model(p) for p in params])
+        finally:
+            if owned:
+                shutdown_executor(ex, kill=False)
+        for i, g in enumerate(got):
+            for o in outputs:
+                Y[o][i] = _as_float(g.get(o, math.nan))
+    else:
+        from .sweep import make_cases, sweep
+
+        # Saltelli's matrices repeat samples (for one parameter AB = B): each distinct
+        # sample is one case, mapped back to every row that holds it
+        U, back = np.unique(X, axis=0, return_inverse=True)
+        back = np.asarray(back).reshape(-1)
+        axes = {name: [float(v) for v in U[:, j]] for j, name in enumerate(names)}
+        make_cases(axes, base, True)        # every sample valid before any run
+        res = sweep(axes, base, executor=executor, zip=True, folder=folder,
+                    progress=progress)
+        unique_rows = res.rows()
+        if len(unique_rows) != U.shape[0]:
+            raise NumericalError(f"the sweep returned {len(unique_rows)} cases for "
+                                 f"{U.shape[0]} distinct samples")
+        rows = [unique_rows[k] for k in back]
+        known = set(rows[0]) if rows else set()
+        keys = sorted(known - set(names) - {"case", "status", "error"})
+        for o in outputs:
+            if o not in known:
+                raise InputError(f"output {o!r} is not a summary key of these runs "
+                                 f"(they have {', '.join(keys)})")
+        for i, r in enumerate(rows):
+            if r["status"] != "ok":
+                failed.append(f"sample {i}: {r.get('error', r['status'])}")
+            for o in outputs:
+                Y[o][i] = _as_float(r.get(o, math.nan))
+    indices: dict[str, dict] = {}
+    stats: dict[str, dict] = {}
+    for o in outputs:
+        y = Y[o]
+        ok = np.isfinite(y)
+        stats[o] = ({"mean": float(np.mean(y[ok])), "sd": float(np.std(y[ok], ddof=1))
+                     if ok.sum() > 1 else math.nan,
+                     "q025": float(np.quantile(y[ok], 0.025)),
+                     "q975": float(np.quantile(y[ok], 0.975))}
+                    if ok.any() else {"mean": math.nan, "sd": math.nan, "q025": math.nan,
+                                      "q975": math.nan})
+        if method in ("sobol", "morris") and not ok.all():
+            first = failed[0] if failed else f"output {o!r} is not a number in some runs"
+            raise NumericalError(f"{int((~ok).sum())} of {y.size} runs have no {o}: the "
+                                 f"{method} estimator needs every run; first: {first}")
+        indices[o] = _analyse(problem, X, y, method, seed, names)
+    return SensitivityResult(names=names, outputs=outputs, method=method, X=X, Y=Y,
+                             indices=indices, stats=stats, failed=failed,
+                             seconds=time.perf_counter() - t0,
+                             distributions={k: list(v) for k, v in dists.items()})
+
+
+def _analyse(problem, X, y, method, seed, names) -> dict:
+    if method == "sobol":
+        sobol = _salib("analyze.sobol")
+        if np.ptp(y) == 0:
+            zero = {nm: 0.0 for nm in names}
+            return {"S1": zero, "S1_conf": dict(zero), "ST": dict(zero),
+                    "ST_conf": dict(zero)}
+        s = sobol.analyze(problem, y, calc_second_order=False, conf_level=0.95, seed=seed)
+        return {k: {nm: float(v) for nm, v in zip(names, s[k])}
+                for k in ("S1", "S1_conf", "ST", "ST_conf")}
+    if method == "morris":
+        morris = _salib("analyze.morris")
+        s = morris.analyze(problem, X, y, conf_level=0.95, seed=seed)
+        return {k: {nm: float(v) for nm, v in zip(names, s[k])}
+                for k in ("mu_star", "mu_star_conf", "sigma")}
+    from scipy.stats import spearmanr
+
+    ok = np.isfinite(y)
+    out = {}
+    for j, nm in enumerate(names):
+        rho = spearmanr(X[ok, j], y[ok]).statistic if ok.sum() > 2 else math.nan
+        out[nm] = float(rho) if np.isfinite(rho) else 0.0
+    return {"spearman": out}

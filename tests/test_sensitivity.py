@@ -1,0 +1,118 @@
+"""Sensitivity (issue 20 item 2): the machinery reproduces the Ishigami function's
+analytic Sobol indices; an input that cannot move an output gets zero indices; Morris
+and Monte Carlo give what they must on functions whose answer is known; bad input is
+one clear error before any run."""
+
+import math
+
+import numpy as np
+import pytest
+
+import femhotspot as fh
+from femhotspot.config import load_config
+from femhotspot.studies.sensitivity import sensitivity
+
+pytest.importorskip("SALib")
+
+
+def _ishigami(p, a=7.0, b=0.1):
+    x1, x2, x3 = p["x1"], p["x2"], p["x3"]
+    return {"y": math.sin(x1) + a * math.sin(x2) ** 2 + b * x3 ** 4 * math.sin(x1)}
+
+
+#: Ishigami (a = 7, b = 0.1): V = a^2/8 + b pi^4/5 + b^2 pi^8/18 + 1/2
+_A, _B = 7.0, 0.1
+_V = _A ** 2 / 8 + _B * math.pi ** 4 / 5 + _B ** 2 * math.pi ** 8 / 18 + 0.5
+_V1 = 0.5 * (1 + _B * math.pi ** 4 / 5) ** 2
+_V2 = _A ** 2 / 8
+_V13 = _B ** 2 * math.pi ** 8 * (1 / 18 - 1 / 50)
+ISHIGAMI = {"S1": {"x1": _V1 / _V, "x2": _V2 / _V, "x3": 0.0},
+            "ST": {"x1": (_V1 + _V13) / _V, "x2": _V2 / _V, "x3": _V13 / _V}}
+
+
+def test_ishigami_indices_through_the_same_machinery():
+    """n = 1024 (5120 runs): every S1 and ST within its own 95 % interval of the
+    analytic value (0.314, 0.442, 0; 0.558, 0.442, 0.244)."""
+    dists = {k: ("uniform", -math.pi, math.pi) for k in ("x1", "x2", "x3")}
+    r = sensitivity(distributions=dists, outputs=["y"], n=1024, model=_ishigami)
+    assert r.X.shape == (1024 * 5, 3)
+    for key in ("S1", "ST"):
+        for name, want in ISHIGAMI[key].items():
+            got, conf = r.indices["y"][key][name], r.indices["y"][f"{key}_conf"][name]
+            assert abs(got - want) <= conf, (key, name, got, want, conf)
+    assert abs(ISHIGAMI["S1"]["x1"] - 0.3139) < 1e-3     # the closed form itself
+
+
+def test_morris_and_monte_carlo_on_known_functions():
+    """y = 3 a + 0 b: Morris' mu* of a is 3 x its range [-1, 1] in SALib's normalised
+    step, that of b is 0; Monte Carlo's rank correlation is 1 for a, ~0 for b."""
+    lin = lambda p: {"y": 3.0 * p["a"]}  # noqa: E731
+    dists = {"a": ("uniform", -1.0, 1.0), "b": ("uniform", 0.0, 5.0)}
+    m = sensitivity(distributions=dists, outputs="y", n=20, method="morris", model=lin)
+    assert m.indices["y"]["mu_star"]["a"] == pytest.approx(6.0, rel=1e-9)
+    assert m.indices["y"]["mu_star"]["b"] == 0.0
+    mc = sensitivity(distributions=dists, outputs="y", n=400, method="mc", model=lin)
+    assert mc.indices["y"]["spearman"]["a"] == pytest.approx(1.0)
+    assert abs(mc.indices["y"]["spearman"]["b"]) < 3 / math.sqrt(400)
+    assert mc.stats["y"]["q025"] < 0 < mc.stats["y"]["q975"]
+
+
+def test_grain_conductivity_cannot_move_the_bulk_zone_length(tmp_path):
+    """The bulk does not see the grain: grain.k's indices on the zone length are 0
+    (exactly: the runs differ only in k, to the bit), muc's are not; every run is a
+    sweep case, resumable in its folder; the result saves its files."""
+    base = load_config(None, ["wave.up=300.0", "hotspot.model=none"])
+    dists = {"grain.k": ("uniform", 0.2, 0.8),
+             "compaction.muc": ("lognormal", 100.0, 0.3)}
+    r = sensitivity(base, dists, "zone_length", n=8, folder=tmp_path / "s")
+    ind = r.indices["zone_length"]
+    assert ind["S1"]["grain.k"] == 0.0 and ind["ST"]["grain.k"] == 0.0
+    assert ind["ST"]["compaction.muc"] > 0.5
+    assert np.all(r.X[:, 1] > 0)                       # lognormal: positive
+    again = sensitivity(base, dists, "zone_length", n=8, folder=tmp_path / "s")
+    assert np.array_equal(again.Y["zone_length"], r.Y["zone_length"])
+    names = r.save(tmp_path)
+    assert (tmp_path / "sensitivity.png").stat().st_size > 5000 and "samples.csv" in names
+
+
+@pytest.mark.parametrize("kw, match", [
+    (dict(distributions={"x": ("beta", 0, 1)}), "not one of"),
+    (dict(distributions={"x": ("uniform", 1, 0)}), "lo < hi"),
+    (dict(distributions={"x": ("lognormal", -1, 0.2)}), "median > 0"),
+    (dict(distributions={"x": "uniform:1"}), "KIND:A:B"),
+    (dict(distributions={"x": ("uniform", 0, 1)}, n=100), "power of 2"),
+    (dict(distributions={"x": ("normal", 0, 1)}, method="morris"), "uniform"),
+    (dict(distributions={"x": ("uniform", 0, 1)}, method="fast"), "one of"),
+    (dict(distributions={}), "at least one parameter"),
+])
+def test_bad_input_is_one_clear_error(kw, match):
+    with pytest.raises(fh.InputError, match=match):
+        sensitivity(outputs="y", model=lambda p: {"y": 1.0}, **kw)
+
+
+def test_bad_names_fail_before_any_run():
+    base = load_config(None, ["wave.up=300.0", "hotspot.model=none"])
+    with pytest.raises(fh.InputError, match="nosuch"):
+        sensitivity(base, {"compaction.nosuch": ("uniform", 0, 1)}, "D", n=2)
+    with pytest.raises(fh.InputError, match="not a summary key"):
+        sensitivity(base, {"compaction.muc": ("uniform", 90, 110)}, "Tpeak", n=2)
+
+
+def test_failed_runs_stop_sobol_and_say_how_many():
+    f = lambda p: {"y": math.nan if p["x"] > 0.9 else p["x"]}  # noqa: E731
+    with pytest.raises(fh.NumericalError, match="runs have no y"):
+        sensitivity(distributions={"x": ("uniform", 0, 1)}, outputs="y", n=64, model=f)
+
+
+def test_sensitivity_command(tmp_path, capsys):
+    from femhotspot.cli import main
+
+    out = tmp_path / "sa"
+    assert main(["sensitivity", "--param", "compaction.muc=uniform:80:120",
+                 "--output", "zone_length", "--n", "4", "--set", "wave.up=400",
+                 "--set", "hotspot.model=none", "--out", str(out), "--quiet"]) == 0
+    assert {"sensitivity.json", "samples.csv", "sensitivity.png"} <= {
+        p.name for p in out.iterdir()}
+    assert main(["sensitivity", "--param", "compaction.muc=gauss:1:2", "--out",
+                 str(tmp_path / "bad")]) == 2
+    assert "not one of" in capsys.readouterr().err and not (tmp_path / "bad").exists()
