@@ -1325,8 +1325,11 @@ def solve_piston(up: Any, t_end: float, phi0: float = 0.81, material: Material |
                 warnings.warn(RuntimeWarning(
                     f"this piston run will take about {elapsed * t_end / t / 60:.3g} min "
                     f"at its present pace ({steps} steps to t = {t:.3g} s of {t_end:.3g} "
-                    f"s, step {dt:.3g} s, {ncells} cells); interrupt it (Ctrl-C) and "
-                    "shorten t_end or use fewer cells if that is not what you meant"),
+                    f"s, step {dt:.3g} s, {ncells} cells)"
+                    + (", less if a parcel ignites first (stop_at_ignition)"
+                       if stop_at_ignition else "")
+                    + "; interrupt it (Ctrl-C) and shorten t_end or use fewer cells if "
+                    "that is not what you meant"),
                     stacklevel=2)
                 warned_long = True
     if bar is not None:
