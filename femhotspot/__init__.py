@@ -31,6 +31,8 @@ from .errors import (
 from .grain.ignition import CriticalHotspot, HotspotIgnition, critical_hotspot, hotspot_ignition
 from .material.kinetics import KINETICS, Kinetics
 from .material.params import HMX, MATERIALS, Compaction, GrainProperties, Material, SolidEOS
+from .material.sizes import GrainSizes
+from .steady.bed import BedResult
 from .steady.endstate import (
     EndState,
     end_state,
@@ -62,7 +64,8 @@ __all__ = [
     "solve", "solve_piston", "solve_piston_config", "PistonSettings", "PistonResult",
     "Kinetics", "KINETICS", "hotspot_ignition",
     "HotspotIgnition", "critical_hotspot", "CriticalHotspot", "calibrate",
-    "CalibrationResult", "sensitivity", "SensitivityResult", "__version__",
+    "CalibrationResult", "sensitivity", "SensitivityResult", "GrainSizes", "BedResult",
+    "__version__",
 ]
 
 _install_compat()

@@ -25,8 +25,13 @@ INF = math.inf
 
 def param(default: Any, unit: str, lo: float, hi: float, source: str, doc: str,
           lo_open: bool = True, hi_open: bool = True,
-          calibrated: tuple[float, float, str] | None = None) -> Any:
+          calibrated: tuple[float, float, str] | None = None,
+          distribution: bool = False) -> Any:
     """A numeric field with unit, range (lo, hi) and source metadata.
+
+    ``distribution``: the field may also hold a distribution of values (an object with
+    ``validate_field(name, check)``, e.g. :class:`femhotspot.GrainSizes`), each value
+    then checked against the range.
 
     ``calibrated`` (lo, hi, why): the range in which the model's other parameters were
     fitted or used; a value outside it is accepted (it is in the allowed range) with an
@@ -35,6 +40,8 @@ def param(default: Any, unit: str, lo: float, hi: float, source: str, doc: str,
     meta = {"unit": unit, "range": (lo, hi, lo_open, hi_open), "source": source, "doc": doc}
     if calibrated is not None:
         meta["calibrated"] = calibrated
+    if distribution:
+        meta["distribution"] = True
     return field(default=default, metadata=meta)
 
 
@@ -127,29 +134,41 @@ class Validated:
                 continue
             if value is None and f.metadata.get("optional"):
                 continue
-            unit = f.metadata["unit"]
-            if f.metadata.get("integer") or (isinstance(f.default, int)
-                                             and not isinstance(f.default, bool)):
-                value = as_int(name, value)
-            else:
-                value = as_real(name, value, unit)
+            if hasattr(value, "validate_field") and f.metadata.get("distribution"):
+                # a distribution of values (grain.R0 as GrainSizes): each is checked as
+                # the scalar field would be
+                value.validate_field(name, lambda v, f=f, name=name: self._check(f, name, v))
+                continue
+            value = self._check(f, name, value)
             object.__setattr__(self, f.name, value)
-            lo, hi, lo_open, hi_open = rng
-            ok = math.isfinite(value) and (value > lo if lo_open else value >= lo) and (
-                value < hi if hi_open else value <= hi)
-            if not ok:
-                u = f" [{unit}]" if unit else ""
-                raise InputError(
-                    f"{name} = {value!r}{u} is outside the allowed range "
-                    f"{range_text(*rng)}; set it inside that range "
-                    f"(default: {f.default!r})")
-            cal = f.metadata.get("calibrated")
-            if cal is not None and not cal[0] <= value <= cal[1]:
-                import warnings
 
-                from .errors import ExtrapolationWarning
+    @staticmethod
+    def _check(f: dataclasses.Field, name: str, value: Any) -> Any:
+        """``value`` of field ``f`` as a Python number, checked against its range."""
+        rng = f.metadata["range"]
+        unit = f.metadata["unit"]
+        if f.metadata.get("integer") or (isinstance(f.default, int)
+                                         and not isinstance(f.default, bool)):
+            value = as_int(name, value)
+        else:
+            value = as_real(name, value, unit)
+        lo, hi, lo_open, hi_open = rng
+        ok = math.isfinite(value) and (value > lo if lo_open else value >= lo) and (
+            value < hi if hi_open else value <= hi)
+        if not ok:
+            u = f" [{unit}]" if unit else ""
+            raise InputError(
+                f"{name} = {value!r}{u} is outside the allowed range "
+                f"{range_text(*rng)}; set it inside that range "
+                f"(default: {f.default!r})")
+        cal = f.metadata.get("calibrated")
+        if cal is not None and not cal[0] <= value <= cal[1]:
+            import warnings
 
-                u = f" {unit}" if unit else ""
-                warnings.warn(ExtrapolationWarning(
-                    f"{name} = {value:g}{u} is outside the range {cal[0]:g}-{cal[1]:g}{u} "
-                    f"({cal[2]}): the result extrapolates the model"), stacklevel=4)
+            from .errors import ExtrapolationWarning
+
+            u = f" {unit}" if unit else ""
+            warnings.warn(ExtrapolationWarning(
+                f"{name} = {value:g}{u} is outside the range {cal[0]:g}-{cal[1]:g}{u} "
+                f"({cal[2]}): the result extrapolates the model"), stacklevel=5)
+        return value

@@ -218,6 +218,28 @@ def _companion(result, args=None):
     return solve(dataclasses.replace(cfg, hotspot=hs))
 
 
+def _r0_label(R0) -> str:
+    """A grain radius [m] or a distribution, for a message."""
+    return R0.label() if hasattr(R0, "label") else f"{R0:g} m"
+
+
+def _rc_text(s: dict) -> str:
+    return f"rc_end {s['rc_end'] * 1e6:.4f} um, " if "rc_end" in s else ""
+
+
+def _print_classes(s: dict) -> None:
+    """One line per size class of a bed of several grain sizes."""
+    print(f"  {s['classes']} grain-size classes (partition {s['partition']}):")
+    for i, r in enumerate(s["class_R0"]):
+        line = (f"    R0 = {r * 1e6:8.4g} um, mass {s['class_mass_fraction'][i]:.4g}, "
+                f"energy x{s['class_energy_factor'][i]:.4g}")
+        if "class_T_peak" in s:
+            line += f", T_peak {s['class_T_peak'][i]:.2f} K"
+        if "class_ignited" in s:
+            line += ", ignited" if s["class_ignited"][i] else ", not ignited"
+        print(line)
+
+
 def _finish(args, result, names: list[str]) -> None:
     if args.json:
         from .steady.result import SUMMARY_UNITS
@@ -230,15 +252,14 @@ def _finish(args, result, names: list[str]) -> None:
                   f"{s['D_precursor']:.4f} m/s ({s['precursor_length'] * 1e3:.4f} mm) to the "
                   f"yield state (phi {s['phi_yield']:.5f}, u {s['u_yield']:.3f} m/s), then "
                   f"the plastic wave D = {s['D']:.4f} m/s, zone {s['zone_length'] * 1e3:.4f} "
-                  f"mm (from 1 % of its phi rise), rc_end {s['rc_end'] * 1e6:.4f} um, "
+                  f"mm (from 1 % of its phi rise), {_rc_text(s)}"
                   f"T_bulk_end {s['T_bulk_end']:.2f} K")
         else:
             print(f"femhotspot: D = {s['D']:.4f} m/s, up = {s['up']:.4f} m/s "
                   f"({'supersonic' if s['supersonic'] else 'subsonic'}"
                   f"{', elastic: no plastic work' if s.get('regime') == 'elastic' else ''}), "
                   f"zone {s['zone_length'] * 1e3:.4f} mm (from 1 % of the phi rise), "
-                  f"rc_end {s['rc_end'] * 1e6:.4f} um, "
-                  f"T_bulk_end {s['T_bulk_end']:.2f} K")
+                  f"{_rc_text(s)}T_bulk_end {s['T_bulk_end']:.2f} K")
         if "T_peak" in s:
             print(f"  hot spot: T_peak {s['T_peak']:.2f} K at xi = {s['xi_T_peak'] * 1e3:.4f} mm, "
                   f"liquid fraction {s['liquid_fraction_max']:.5f}, "
@@ -247,8 +268,15 @@ def _finish(args, result, names: list[str]) -> None:
             if s.get("plateau_spread") is not None:
                 print(f"  between the waves: a dwell on the plateau changes T_peak by at most "
                       f"{s['plateau_spread']:.2f} K (the grain's spread at the yield state)")
+        if "classes" in s:
+            _print_classes(s)
         if "ignited" in s:
-            if s["ignited"]:
+            if s["ignited"] and "classes" in s:
+                print(f"  ignition ({s['kinetics']}): first class R0 = "
+                      f"{s['R0_ignition'] * 1e6:.4g} um at t = {s['t_ignition']:.4g} s after "
+                      f"the wave's 1 % point; ignited mass fraction "
+                      f"{s['ignited_mass_fraction']:.3g}")
+            elif s["ignited"]:
                 print(f"  ignition ({s['kinetics']}): criterion "
                       f"{s['ignition_criterion']} >= {s['ignition_threshold']:g} met at t = "
                       f"{s['t_ignition']:.4g} s after the wave's 1 % point, xi = "
@@ -273,6 +301,14 @@ def _cmd_run(args: argparse.Namespace) -> int:
     out = OutputFolder(args.out, force=args.force)
     out.check()
     result = solve(cfg, progress=not args.quiet)
+    if cfg.grain.sizes is not None:
+        from .io import export_bed
+
+        # a bed of several grain sizes: a folder per class, no melting companion
+        with out as tmp:
+            names = export_bed(result, tmp, _formats(args), figures=not args.no_figures)
+        _finish(args, result, names)
+        return EXIT_OK
     companion = (_companion(result, args) if result.has_grain and not args.no_figures
                  else None)
     with out as tmp:
@@ -283,12 +319,17 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
 
 def _cmd_export(args: argparse.Namespace) -> int:
-    from .io import OutputFolder, export_result
-    from .steady.result import WaveResult
+    from .io import OutputFolder, export_bed, export_result
+    from .steady.bed import BedResult, load_steady
 
     out = OutputFolder(args.out, force=args.force)
-    result = WaveResult.load(args.result)
+    result = load_steady(args.result)
     out.check()
+    if isinstance(result, BedResult):
+        with out as tmp:
+            names = export_bed(result, tmp, _formats(args), figures=not args.no_figures)
+        _finish(args, result, names)
+        return EXIT_OK
     companion = (_companion(result, args) if result.has_grain and result.config is not None
                  and not args.no_figures else None)
     with out as tmp:
@@ -918,7 +959,7 @@ def _cmd_presets(args: argparse.Namespace) -> int:
     for name, m in MATERIALS.items():
         g = m.grain
         print(f"  {name}: {type(m.solid).__name__} (rhos0 {m.solid.rhos0:g} kg/m3), "
-              f"sigma0 {m.compaction.sigma0:g} Pa, R0 {g.R0:g} m, Tm {g.Tm:g} K; the "
+              f"sigma0 {m.compaction.sigma0:g} Pa, R0 {_r0_label(g.R0)}, Tm {g.Tm:g} K; the "
               "thesis' Table 4.1 and appendices")
     print("kinetics (--kinetics NAME, kinetics.preset = NAME):")
     for name, k in KINETICS.items():
@@ -1056,7 +1097,7 @@ def _cmd_ignition_threshold(args: argparse.Namespace) -> int:
                                                for g in res.grids)
                         + (f" ({'converged' if res.converged else 'NOT converged'} to "
                            "1 %)" if res.converged is not None else ""))
-                print(f"phi0 = {p:g}, R0 = {cfg.grain.R0:g} m: threshold {what}; grain "
+                print(f"phi0 = {p:g}, R0 = {_r0_label(cfg.grain.R0)}: threshold {what}; grain "
                       f"{grid}, {cfg.material.kinetics.name} kinetics, ignition "
                       f"criterion {hs.ignition}, Cv {hs.heat_capacity}, mut "
                       f"{res.mut:.3g} s{conv}", flush=True)

@@ -481,7 +481,7 @@ class RunConfig:
             if f.name == "piston" and not self.piston.transient:
                 continue    # steady runs keep the TOML (and sweep case ids) they had
             sec = getattr(self, f.name)
-            out[f.name] = {k: v for k, v in dataclasses.asdict(sec).items() if v is not None}
+            out[f.name] = _without_none(dataclasses.asdict(sec))
         return out
 
     @classmethod
@@ -491,6 +491,21 @@ class RunConfig:
 
 
 _SECTION_TYPES = {f.name: f for f in dataclasses.fields(RunConfig)}
+
+
+def _without_none(d: dict[str, Any]) -> dict[str, Any]:
+    """``d`` without None values, nested tables too (TOML has no None); tuples become
+    lists (a distribution's radii)."""
+    out: dict[str, Any] = {}
+    for k, v in d.items():
+        if v is None:
+            continue
+        if isinstance(v, dict):
+            v = _without_none(v)
+        elif isinstance(v, tuple):
+            v = list(v)
+        out[k] = v
+    return out
 
 
 def _solid_class(kv: dict[str, Any]) -> type:
@@ -582,7 +597,7 @@ def save_material(material: Material | str, path: str | Path) -> None:
     """Write a material (or the built-in one a name such as ``"HMX"`` names) as TOML,
     atomically."""
     material = resolve_material(material)
-    data = {f.name: dataclasses.asdict(getattr(material, f.name))
+    data = {f.name: _without_none(dataclasses.asdict(getattr(material, f.name)))
             for f in dataclasses.fields(material)}
     _dump_toml(data, path)
 

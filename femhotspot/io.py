@@ -200,6 +200,64 @@ def export_result(result, folder: Path, formats=("png",), companion=None,
     return names
 
 
+def export_bed(result, folder: Path, formats=("png",), figures: bool = True) -> list[str]:
+    """Write a bed of several grain sizes (:class:`~femhotspot.steady.bed.BedResult`).
+
+    Files: ``summary.json`` (the bed's summary), ``config.toml`` (the distribution in
+    ``[grain] R0``), ``result.npz`` (every class, lossless), ``classes.csv`` (one row per
+    class), ``grain_sizes.png`` and, per class, a folder ``class_<i>_<R0>um/`` with the
+    files of a single-size run (:func:`export_result`; its ``config.toml`` reruns that
+    class alone).  Returns the names written.
+    """
+    import csv
+    import io as _io
+    import json
+
+    from ._version import __version__
+    from .config import save_config
+    from .steady.bed import CLASS_KEYS
+    from .steady.result import SUMMARY_UNITS
+
+    folder = Path(folder)
+    head = result.summary()
+    units = {k: SUMMARY_UNITS.get(k, "") for k in head}
+    units.update({"class_R0": "m", "class_T_peak": "K", "class_t_ignition": "s",
+                  "R0_median": "m", "R0_T_peak": "m", "R0_ignition": "m",
+                  **{k: "-" for k in CLASS_KEYS if k not in ("class_R0", "class_T_peak",
+                                                            "class_t_ignition")},
+                  "ignited_mass_fraction": "-"})
+    atomic_write_text(folder / "summary.json", json.dumps(
+        {"summary": head, "units": units, "info": result.info, "femhotspot": __version__},
+        indent=2, default=json_default) + "\n")
+    names = ["summary.json"]
+    if result.config is not None:
+        save_config(result.config, folder / "config.toml")
+        names.append("config.toml")
+    result.save(folder / "result.npz")
+    rows = result.class_rows()
+    buf = _io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    cols = list(rows[0])
+    w.writerow([f"{c} [{u}]" if u else c for c, u in zip(cols, (
+        "m", "-", "-", "K", "-", "", "s"))])
+    for r in rows:
+        w.writerow(["" if r[c] is None else r[c] for c in cols])
+    atomic_write_text(folder / "classes.csv", buf.getvalue())
+    names += ["result.npz", "classes.csv"]
+    if figures:
+        from .plot import bed_figure
+
+        for fmt in formats:
+            bed_figure(result, folder / f"grain_sizes.{fmt}")
+            names.append(f"grain_sizes.{fmt}")
+    for i, r in enumerate(result.classes):
+        sub = folder / f"class_{i}_{1e6 * result.sizes.radii[i]:.4g}um"
+        sub.mkdir()
+        export_result(r, sub, formats, None, figures=figures)
+        names.append(sub.name + "/")
+    return names
+
+
 def export_piston(result, folder: Path, config=None, figures: bool = True,
                   netcdf: bool = False) -> list[str]:
     """Write the output files of one piston run into ``folder`` (which must exist).

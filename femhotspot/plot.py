@@ -17,7 +17,7 @@ from .files import atomic_write_bytes
 __all__ = ["save_figure", "hugoniot_figure", "convergence_figure", "bulk_figure",
            "heating_figure", "radii_figure", "grain_field_figure", "melting_figure",
            "run_figures", "sweep_figures", "quasistatic_figure", "calibration_figure",
-           "sensitivity_figure"]
+           "sensitivity_figure", "bed_figure"]
 
 
 def _plt():
@@ -775,5 +775,66 @@ def sensitivity_figure(result, path: str | Path) -> None:
         hx.set_ylabel("runs")
         hx.grid(alpha=0.3)
     fig.suptitle(f"sensitivity ({result.method}, {result.X.shape[0]} runs)", fontsize=9)
+    fig.tight_layout()
+    save_figure(fig, path)
+
+
+def bed_figure(result, path: str | Path) -> None:
+    """A bed of several grain sizes: each class's hottest grain node along the wave
+    (left, against the time since the head, one line per class, R0 in um) and, against
+    R0 with the mass fractions as grey bars (right), the classes' peak grain
+    temperature or, with reacting kinetics, their ignition times (a class that does not
+    ignite is a triangle at the top; the peak temperature of an ignited grain is its
+    runaway's, not a prediction)."""
+    plt = _plt()
+    fig, (a, b) = plt.subplots(1, 2, figsize=(11, 4))
+    rows = result.class_rows()
+    for i, (r, row) in enumerate(zip(result.classes, rows)):
+        if not r.has_grain:
+            continue
+        t = np.interp(-r.march_xi, -r.xi, r.t)
+        a.plot(t * 1e6, r.march_T_max, color=f"C{i % 10}",
+               label=f"R0 = {1e6 * row['R0']:.3g} um ({100 * row['mass_fraction']:.3g} %)")
+    a.set_xlabel(r"time since the wave head [$\mu$s]")
+    a.set_ylabel("hottest grain node T [K]")
+    if result.has_grain:
+        a.legend(fontsize=8)
+    R = np.array([row["R0"] for row in rows]) * 1e6
+    w = np.array([row["mass_fraction"] for row in rows])
+    b2 = b.twinx()
+    width = float(np.diff(np.log(R)).min()) * 0.6 if R.size > 1 else 0.3
+    b2.bar(R, w, width=R * width, color="0.85", zorder=0)
+    b2.set_ylabel("mass fraction [-] (bars)")
+    b2.set_ylim(0, max(1.0, float(w.max()) * 1.1))
+    b.set_zorder(b2.get_zorder() + 1)
+    b.patch.set_visible(False)
+    if result.reacting:
+        lit = [i for i, row in enumerate(rows) if row["ignited"]]
+        dark = [i for i, row in enumerate(rows) if not row["ignited"]]
+        if lit:
+            b.plot(R[lit], [rows[i]["t_ignition"] * 1e6 for i in lit], "o-", color="C1",
+                   label="ignition time")
+        top = max([rows[i]["t_ignition"] * 1e6 for i in lit], default=1.0) * 1.1
+        if dark:
+            b.plot(R[dark], [top] * len(dark), "^", color="0.3", label="not ignited")
+        b.set_ylabel(r"ignition time after the 1 % point [$\mu$s]")
+        b.legend(fontsize=8, loc="best")
+    elif result.has_grain:
+        b.plot(R, [row["T_peak"] for row in rows], "o-", color="C3", label="peak grain T")
+        b.set_ylabel("peak grain T [K]")
+        b.legend(fontsize=8, loc="best")
+    b.set_xscale("log")
+    from matplotlib.ticker import NullFormatter, ScalarFormatter
+
+    b.xaxis.set_major_formatter(ScalarFormatter())
+    b.xaxis.set_minor_formatter(NullFormatter())
+    b.set_xticks(R)
+    b.set_xticklabels([f"{v:.3g}" for v in R])
+    b.set_xlabel(r"grain radius R0 [$\mu$m]")
+    s = result.summary()
+    title = f"{_case(result.classes[0])}; {result.sizes.label()}, partition {s['partition']}"
+    if "ignited_mass_fraction" in s:
+        title += f"; ignited mass fraction {s['ignited_mass_fraction']:.3g}"
+    fig.suptitle(title)
     fig.tight_layout()
     save_figure(fig, path)

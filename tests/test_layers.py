@@ -16,7 +16,7 @@ SPLIT = ("material", "steady", "studies")
 LAYERS = [
     ["errors", "_version", "_jit", "material", "steady", "studies"],
     ["_fields", "files"],
-    ["eos", "material.kinetics"],
+    ["eos", "material.kinetics", "material.sizes"],
     ["material.params"],
     ["checks", "material.compaction", "material.scaling", "config"],
     ["steady.rayleigh", "material.localization", "grain"],
@@ -25,7 +25,7 @@ LAYERS = [
     ["steady.twowave"],
     ["steady.coupling", "transient"],
     ["steady.result"],
-    ["steady.solve", "studies.compare", "studies.quasistatic"],
+    ["steady.solve", "steady.bed", "studies.compare", "studies.quasistatic"],
     ["io", "plot"],
     ["studies.sweep", "studies.threshold", "studies.calibrate", "studies.sensitivity"],
     ["cli", "_compat", "__init__"],

@@ -23,6 +23,7 @@ from .._fields import param as _p
 from ..eos import EOS_KINDS, HayesEOS, MieGruneisenEOS, SolidEOSBase
 from ..errors import InputError
 from .kinetics import INERT, Kinetics, resolve_kinetics
+from .sizes import GrainSizes
 
 __all__ = [
     "SolidEOS",
@@ -75,8 +76,11 @@ class GrainProperties(_Validated):
 
     Attributes
     ----------
-    R0 : float
-        Initial grain radius [m].
+    R0 : float or GrainSizes
+        Initial grain radius [m], or a distribution of radii
+        (:class:`~femhotspot.material.sizes.GrainSizes`; a TOML table
+        ``{radii = [...], mass_fractions = [...]}`` is read as one): each size class then
+        has its own hot spot (:mod:`femhotspot.material.sizes`).
     gamma : float
         Contacts per grain [-].
     E : float
@@ -98,11 +102,12 @@ class GrainProperties(_Validated):
     """
 
     _section = "grain"
-    R0: float = _p(25e-6, "m", 0, _INF, "Table 4.1", "initial grain radius",
-                   calibrated=(1e-6, 500e-6, "the grain sizes of granular HMX beds in "
-                               "compaction and ignition studies, micron to sub-millimetre; "
-                               "larger grains are not a continuum on the compaction "
-                               "zone's scale"))
+    R0: float | GrainSizes = _p(
+        25e-6, "m", 0, _INF, "Table 4.1", "initial grain radius",
+        calibrated=(1e-6, 500e-6, "the grain sizes of granular HMX beds in "
+                    "compaction and ignition studies, micron to sub-millimetre; "
+                    "larger grains are not a continuum on the compaction "
+                    "zone's scale"), distribution=True)
     gamma: float = _p(12.0, "-", 2, _INF, "Table 4.1", "contacts per grain", lo_open=False)
     E: float = _p(24e9, "Pa", 0, _INF, "Table 4.1", "Young's modulus")
     nu: float = _p(0.2, "-", -1, 0.5, "Table 4.1", "Poisson's ratio")
@@ -113,6 +118,25 @@ class GrainProperties(_Validated):
     pc_factor: float = _p(1.6, "-", 0, _INF, "Section 3.3.2 (Hertz, onset of plasticity)",
                           "Pc / Y")
     flow_factor: float = _p(3.0, "-", 0, _INF, "Section 3.3.2", "PY / Y")
+
+    def __post_init__(self) -> None:
+        if isinstance(self.R0, dict):
+            object.__setattr__(self, "R0", GrainSizes.from_dict(self.R0))
+        super().__post_init__()
+
+    @property
+    def sizes(self) -> GrainSizes | None:
+        """The grain-size distribution, or None for one radius."""
+        return self.R0 if isinstance(self.R0, GrainSizes) else None
+
+    def size_class(self, i: int) -> GrainProperties:
+        """These properties with the single radius of size class ``i`` (the radius
+        itself, class 0, for one radius)."""
+        if self.sizes is None:
+            if i != 0:
+                raise IndexError(i)
+            return self
+        return dataclasses.replace(self, R0=self.sizes.radii[i])
 
 
 @dataclass(frozen=True)

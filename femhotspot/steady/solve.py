@@ -24,7 +24,7 @@ from .bulk import BulkSolution, integrate_bulk
 from .endstate import end_state
 from .result import WaveResult
 
-__all__ = ["solve_wave", "solve", "config_from_kwargs"]
+__all__ = ["solve_wave", "solve", "config_from_kwargs", "solve_bulk", "assemble", "Bulk"]
 
 
 def config_from_kwargs(*, up: float | None = None, D: float | None = None, phi0: float = 0.81,
@@ -177,6 +177,36 @@ def solve(config: RunConfig, progress: bool = False, grain_model: RadialModel | 
         (``config.hotspot.model`` is "custom" for a model of neither built-in kind).
     """
     t_start = time.perf_counter()
+    if config.hotspot.model == "custom" and grain_model is None:
+        raise InputError("hotspot.model = 'custom' names a radial model passed as an "
+                         "object: pass it (solve(config, grain_model=...) or "
+                         "solve_wave(grain=<RadialModel>)), or set hotspot.model to "
+                         "'fem' or 'fd'")
+    bulk = solve_bulk(config)
+    if config.grain.sizes is not None:
+        from .bed import solve_classes
+
+        return solve_classes(config, bulk, progress=progress, grain_model=grain_model,
+                             stacklevel=_stacklevel + 1, t_start=t_start)
+    return assemble(config, bulk, progress=progress, grain_model=grain_model,
+                    stacklevel=_stacklevel + 1, t_start=t_start)
+
+
+@dataclasses.dataclass
+class Bulk:
+    """The bulk part of a solve, shared by every grain-size class: the end state, the
+    integrated wave (one wave or both of a two-wave structure), Omega and its cost."""
+
+    end: Any
+    sol: Any
+    two: bool
+    omega: float
+    seconds: float
+
+
+def solve_bulk(config: RunConfig) -> Bulk:
+    """End state and bulk wave of ``config`` (nothing here depends on the grain radius)."""
+    t_start = time.perf_counter()
     material = config.material
     w = config.wave
     es = end_state(D=w.D, up=w.up, phi0=w.phi0, material=material)
@@ -202,16 +232,54 @@ def solve(config: RunConfig, progress: bool = False, grain_model: RadialModel | 
     else:
         sol = integrate_bulk(phi0=w.phi0, material=material, omega=omega,
                              numerics=config.bulk, end=es)
-    t_bulk = time.perf_counter() - t_start
-    fields = _bulk_arrays(sol)
+    return Bulk(end=es, sol=sol, two=two, omega=omega,
+                seconds=time.perf_counter() - t_start)
+
+
+class ClassBulk:
+    """The bulk wave as one grain-size class sees it: its own material (its radius) and
+    ``factor`` times the bed's compaction dissipation (the ``"surface"`` partition of
+    :mod:`femhotspot.material.sizes`; the extra heat is thermal energy of the class).
+
+    With ``factor == 1`` :meth:`thermal` returns the bulk's own arrays, so the class is
+    bit for bit the single-size run of its radius.
+    """
+
+    def __init__(self, sol: Any, material: Material, factor: float = 1.0):
+        self._sol, self.material, self.factor = sol, material, float(factor)
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(self._sol, name)
+
+    def thermal(self, xi: np.ndarray) -> dict[str, np.ndarray]:
+        th = self._sol.thermal(xi)
+        if self.factor != 1.0:
+            extra = (self.factor - 1.0) * th["E_c"]
+            th["T_bulk"] = th["T_bulk"] + extra / self.material.solid.Cv
+            th["E_c"] = th["E_c"] + extra
+        return th
+
+
+def assemble(config: RunConfig, bulk: Bulk, progress: bool = False,
+             grain_model: RadialModel | None = None, stacklevel: int = 2,
+             t_start: float | None = None, factor: float = 1.0) -> WaveResult:
+    """March the grains of ``config`` (one radius) through ``bulk`` and build the result.
+
+    ``factor``: the share of the bed's compaction dissipation per unit mass this grain
+    receives (1 but for a size class of the ``"surface"`` partition).
+    """
+    t_start = time.perf_counter() if t_start is None else t_start
+    _stacklevel = stacklevel     # the body's warnings point one frame up, at solve's caller
+    material = config.material
+    w = config.wave
+    es, two, omega = bulk.end, bulk.two, bulk.omega
+    sol = bulk.sol if factor == 1.0 and material == bulk.sol.material \
+        else ClassBulk(bulk.sol, material, factor)
+    t_bulk = bulk.seconds
+    fields = _bulk_arrays(sol, material, factor)
     grain_part: dict[str, Any] = {}
     info: dict[str, Any] = {"bulk_nfev": sol.nfev, "bulk_points": int(sol.xi.size),
                             "bulk_seconds": t_bulk, "bulk_backend": sol.backend}
-    if config.hotspot.model == "custom" and grain_model is None:
-        raise InputError("hotspot.model = 'custom' names a radial model passed as an "
-                         "object: pass it (solve(config, grain_model=...) or "
-                         "solve_wave(grain=<RadialModel>)), or set hotspot.model to "
-                         "'fem' or 'fd'")
     if config.hotspot.model != "none":
         from .coupling import march
 
@@ -295,10 +363,12 @@ def _clamp_record(fields: dict[str, Any], material: Any, stacklevel: int) -> dic
     return rec
 
 
-def _bulk_arrays(sol: BulkSolution) -> dict[str, np.ndarray]:
+def _bulk_arrays(sol: BulkSolution, material: Material | None = None,
+                 factor: float = 1.0) -> dict[str, np.ndarray]:
     f = sol.fields()
-    geo = geometry(sol.scales.phi0, sol.scales.D, f["rhos"], f["u"], f["E_c"], sol.material,
-                   phi=f["phi"])
+    E_c = f["E_c"] if factor == 1.0 else factor * f["E_c"]
+    geo = geometry(sol.scales.phi0, sol.scales.D, f["rhos"], f["u"], E_c,
+                   sol.material if material is None else material, phi=f["phi"])
     return {"_rc_uncapped": geo["rc_uncapped"],
         "xi": f["xi"], "phi": f["phi"], "phit": f["phit"], "rhos": f["rhos"], "Ps": f["Ps"],
         "P": f["P"], "u": f["u"], "T_bulk": f["T_bulk"], "B": f["B"],

@@ -740,7 +740,7 @@ def _finish_case(result: SweepResult, root: Path | None, case: Case, rec: dict,
                  write_case, keep_results: bool) -> None:
     import io
 
-    from ..steady.result import WaveResult
+    from ..steady.bed import load_steady
     from ..transient import PistonResult
 
     rec = dict(rec)
@@ -748,8 +748,8 @@ def _finish_case(result: SweepResult, root: Path | None, case: Case, rec: dict,
     rec["reused"] = False
     result.records[case.key] = rec
     if keep_results and packed is not None:
-        kind = PistonResult if case.config.piston.transient else WaveResult
-        result.results[case.key] = kind.load(io.BytesIO(packed))
+        kind = PistonResult.load if case.config.piston.transient else load_steady
+        result.results[case.key] = kind(io.BytesIO(packed))
     if root is None:
         return
     from ..files import OutputFolder
@@ -781,16 +781,19 @@ def _write_record(path: Path, case: Case, rec: dict) -> None:
 def _default_write(case: Case, packed: bytes, tmp: Path) -> None:
     import io
 
-    from ..io import export_piston, export_result
-    from ..steady.result import WaveResult
+    from ..io import export_bed, export_piston, export_result
+    from ..steady.bed import BedResult, load_steady
     from ..transient import PistonResult
 
     if case.config.piston.transient:
         export_piston(PistonResult.load(io.BytesIO(packed)), tmp, case.config,
                       figures=False)
         return
-    res = WaveResult.load(io.BytesIO(packed))
-    export_result(res, tmp, figures=False)
+    res = load_steady(io.BytesIO(packed))
+    if isinstance(res, BedResult):
+        export_bed(res, tmp, figures=False)
+    else:
+        export_result(res, tmp, figures=False)
 
 
 def _load_case(root: Path, case: Case) -> dict | None:

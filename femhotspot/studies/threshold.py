@@ -47,6 +47,7 @@ import numpy as np
 
 from ..config import RunConfig, apply_overrides
 from ..errors import InputError, NumericalError
+from ..material.sizes import GrainSizes, representative_radius
 from ..steady.endstate import single_wave_limit
 from .sweep import (
     children_ignore_sigint,
@@ -110,7 +111,7 @@ class ThresholdResult:
     width: float | None
     below_steady_range: bool
     phi0: float
-    R0: float
+    R0: float               # [m]; a distribution's mass-median radius
     probes: list = field(default_factory=list)
     seconds: float = 0.0
     nr: int | None = None
@@ -237,7 +238,7 @@ def ignition_threshold(base: RunConfig, up_lo: float | None = None, up_hi: float
         rounds = max(0, math.ceil(math.log(max((hi - lo) / (rtol * lo), 1.0))
                                   / math.log(width + 1)))
         bar = tqdm(total=2 + width * rounds, unit="probe", file=sys.stderr,
-                   desc=f"threshold phi0 = {phi0:g}, R0 = {1e6 * base.grain.R0:g} um")
+                   desc=f"threshold phi0 = {phi0:g}, R0 = {_r0_text(base.grain.R0)}")
 
     def run(speeds, cfg_base):
         cfgs = [_probe_config(cfg_base, u) for u in speeds]
@@ -304,7 +305,8 @@ def ignition_threshold(base: RunConfig, up_lo: float | None = None, up_hi: float
                 up_threshold=None, up_lo=None if below else hi,
                 up_hi=lo if below else None, width=None,
                 below_steady_range=bool(below) and up_lo is None, phi0=phi0,
-                R0=base.grain.R0, probes=probes, seconds=time.perf_counter() - t0,
+                R0=representative_radius(base.grain.R0), probes=probes,
+                seconds=time.perf_counter() - t0,
                 nr=nr, mut=mut)
         lo, hi = narrow(lo, hi, base)
         grids.append({"nr": nr, "up_lo": lo, "up_hi": hi})
@@ -336,9 +338,14 @@ def ignition_threshold(base: RunConfig, up_lo: float | None = None, up_hi: float
         if owned:
             shutdown_executor(ex, kill=not clean)
     return ThresholdResult(up_threshold=hi, up_lo=lo, up_hi=hi, width=hi - lo,
-                           below_steady_range=False, phi0=phi0, R0=base.grain.R0,
+                           below_steady_range=False, phi0=phi0,
+                           R0=representative_radius(base.grain.R0),
                            probes=probes, seconds=time.perf_counter() - t0, nr=nr,
                            converged=converged, grids=grids, regime=regime_at(hi), mut=mut)
+
+
+def _r0_text(R0: Any) -> str:
+    return R0.label() if isinstance(R0, GrainSizes) else f"{1e6 * R0:g} um"
 
 
 def threshold_map(base: RunConfig, R0: list[float], phi0: list[float],

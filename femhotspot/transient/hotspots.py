@@ -38,7 +38,7 @@ from ..grain.reaction import Reaction, march_threshold, react
 from ..material.localization import flow_stress, hertz_radius
 from ..material.params import Material
 
-__all__ = ["CellHotspots", "E_FLOOR"]
+__all__ = ["CellHotspots", "ClassHotspots", "bed_ignition_times", "E_FLOOR"]
 
 #: Compaction energy [J/kg] below which a cell counts as never compacted (1e-6 J/kg is
 #: a temperature of 7e-10 K in HMX); its accumulated dissipation waits, in the ledger,
@@ -157,6 +157,10 @@ class CellHotspots:
             self.T_max = np.where(self.flat, self.law.temperature(self.uval), T)
             self.T_peak = np.maximum(self.T_peak, self.T_max)
 
+    def reacted_max(self) -> np.ndarray:
+        """Largest reacted fraction in each cell's sphere [-]."""
+        return self.lam.max(axis=1)
+
     def fields(self) -> np.ndarray:
         """The enthalpy fields of all cells, (ncells, nodes) [K] (uniform rows written)."""
         u = self.u.copy()
@@ -221,3 +225,98 @@ class CellHotspots:
             eg = eg - self.rx.q * self.model.energy(self.lam)
         scale = max(float(np.max(np.abs(eb))), 1e-300)
         return float(np.max(np.abs(eg - eb)) / scale)
+
+
+def bed_ignition_times(t_class: np.ndarray, mass_fractions: np.ndarray,
+                       fraction: float | None) -> np.ndarray:
+    """Each parcel's ignition time [s] as a bed of size classes (NaN if it did not).
+
+    ``t_class`` (classes, ncells): the classes' ignition times.  With ``fraction`` None
+    the parcel ignites with its first class; else when the mass fraction of its ignited
+    classes (in the order they ignite) first reaches ``fraction``.
+    """
+    if fraction is None:
+        with np.errstate(all="ignore"):
+            out = np.full(t_class.shape[1], np.nan)
+            lit = np.isfinite(t_class).any(axis=0)
+            out[lit] = np.nanmin(t_class[:, lit], axis=0)
+        return out
+    order = np.argsort(np.where(np.isfinite(t_class), t_class, np.inf), axis=0)
+    ts = np.take_along_axis(t_class, order, axis=0)
+    w = np.asarray(mass_fractions)[order]
+    cum = np.cumsum(np.where(np.isfinite(ts), w, 0.0), axis=0)
+    reach = cum >= fraction * (1.0 - 1e-12)
+    first = np.argmax(reach, axis=0)
+    out = np.take_along_axis(ts, first[None, :], axis=0)[0]
+    return np.where(reach.any(axis=0), out, np.nan)
+
+
+class ClassHotspots:
+    """The grain spheres of a bed of several grain sizes: one :class:`CellHotspots` per
+    size class (``material.grain.R0`` a :class:`~femhotspot.material.sizes.GrainSizes`).
+
+    Every class sees its parcel's history; class i receives f_i times the parcel's
+    compaction dissipation (the partition's factors,
+    :meth:`GrainSizes.energy_factors`; the rest of the parcel's thermal energy change
+    is shared equally), so a class with f_i = 1 is bit for bit the single-size run of
+    its radius.  The bed's view of a parcel: ``T_max`` and ``T_peak`` of its hottest
+    class, ``t_ignition`` by the distribution's ignition rule
+    (:func:`bed_ignition_times`).
+    """
+
+    def __init__(self, ncells: int, material: Material, *args, **kwargs):
+        sizes = material.grain.sizes
+        self.sizes = sizes
+        self.factors = sizes.energy_factors()
+        self.parts = [CellHotspots(ncells, material.replace(grain=material.grain.size_class(i)),
+                                   *args, **kwargs) for i in range(sizes.classes)]
+        first = self.parts[0]
+        self.model, self.reacting, self.s = first.model, first.reacting, first.s
+        if self.reacting:
+            self.rx = first.rx
+
+    def add(self, dt: float, dEc: np.ndarray, dTb: np.ndarray, rhos: np.ndarray,
+            force: bool = False, t_now: float = 0.0) -> None:
+        """:meth:`CellHotspots.add` for every class, with its share of dEc [J/kg]."""
+        Cv = self.s.Cv
+        for f, part in zip(self.factors, self.parts):
+            if f == 1.0:
+                part.add(dt, dEc, dTb, rhos, force, t_now)
+            else:
+                part.add(dt, f * dEc, dTb + (f - 1.0) * dEc / Cv, rhos, force, t_now)
+
+    @property
+    def T_max(self) -> np.ndarray:
+        return np.max([p.T_max for p in self.parts], axis=0)
+
+    @property
+    def T_peak(self) -> np.ndarray:
+        return np.max([p.T_peak for p in self.parts], axis=0)
+
+    @property
+    def steps(self) -> int:
+        return sum(p.steps for p in self.parts)
+
+    @property
+    def class_t_ignition(self) -> np.ndarray:
+        return np.array([p.t_ignition for p in self.parts])
+
+    @property
+    def t_ignition(self) -> np.ndarray:
+        return bed_ignition_times(self.class_t_ignition, np.asarray(self.sizes.mass_fractions),
+                                  self.sizes.ignition_fraction)
+
+    def reacted_max(self) -> np.ndarray:
+        """Largest reacted fraction in each parcel's spheres, over the classes [-]."""
+        return np.max([p.reacted_max() for p in self.parts], axis=0)
+
+    def ledger_error(self, T_bulk: np.ndarray) -> float:
+        """The largest class ledger (:meth:`CellHotspots.ledger_error`), each against
+        its own thermal energy (the bulk's plus (f_i - 1) times the parcel's compaction
+        dissipation)."""
+        Cv = self.s.Cv
+        errs = []
+        for f, p in zip(self.factors, self.parts):
+            extra = 0.0 if f == 1.0 else (f - 1.0) / f * (p.E_c / Cv + p.acc_c)
+            errs.append(p.ledger_error(T_bulk + extra))
+        return max(errs)

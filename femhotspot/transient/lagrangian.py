@@ -133,7 +133,16 @@ class PistonResult:
         shape (nt, nc).
     t_ignition : numpy.ndarray or None
         With reacting kinetics: the time each cell first reached reacted >= 0.5 [s]
-        (NaN if it did not), shape (nc,).
+        (NaN if it did not), shape (nc,).  For a bed of several grain sizes, the
+        parcel's ignition by the distribution's rule (``GrainSizes.ignition_fraction``;
+        by default its first class to ignite), and ``T_grain_max``,
+        ``T_peak_history`` are the hottest class's.
+    class_R0, class_mass_fraction : numpy.ndarray or None
+        For a bed of several grain sizes (``grain.R0`` a GrainSizes): the class radii
+        [m] and mass fractions [-], shape (ncl,).
+    class_T_peak, class_t_ignition : numpy.ndarray or None
+        Each class's peak grain temperature [K] and (reacting) ignition time [s] in
+        every parcel, shape (ncl, nc).
     """
 
     t: np.ndarray
@@ -157,6 +166,10 @@ class PistonResult:
     T_peak_history: np.ndarray | None = None
     reacted_max: np.ndarray | None = None
     t_ignition: np.ndarray | None = None
+    class_R0: np.ndarray | None = None
+    class_mass_fraction: np.ndarray | None = None
+    class_T_peak: np.ndarray | None = None
+    class_t_ignition: np.ndarray | None = None
     info: dict = field(default_factory=dict, repr=False)
 
     def save(self, path) -> None:
@@ -455,9 +468,26 @@ class PistonResult:
             outer = idx[idx.size // 2:]
             peak, n = float(np.median(last[outer])), int(outer.size)
         else:
+            outer = np.nonzero(keep)[0]
             peak, n = float(np.max(last[keep])), 0
         start = ~keep
-        return {"T_peak": peak, "T_peak_parcels": n,
+        classes = {}
+        if self.class_T_peak is not None:
+            # each class over the same parcels as the bed's T_peak
+            ct = self.class_T_peak[:, outer]
+            classes = {"classes": int(self.class_R0.size),
+                       "class_R0": [float(r) for r in self.class_R0],
+                       "class_mass_fraction": [float(w) for w in self.class_mass_fraction],
+                       "class_T_peak": [float(v) for v in (np.median(ct, axis=1) if n
+                                                           else np.max(ct, axis=1))]}
+            if self.class_t_ignition is not None:
+                # the settled parcels' grain mass that ignited, each class by its share
+                lit = np.isfinite(self.class_t_ignition[:, keep])
+                dm = np.gradient(self.m)[keep]
+                classes["ignited_mass_fraction"] = float(
+                    np.sum(self.class_mass_fraction[:, None] * lit * dm) / np.sum(dm))
+                classes["class_ignited"] = [bool(v) for v in lit.any(axis=1)]
+        return {"T_peak": peak, "T_peak_parcels": n, **classes,
                 "T_peak_startup": float(np.max(last[start])) if start.any() else None,
                 "T_peak_all": float(np.max(last)),
                 "start_length": self.info.get("start_length"),
@@ -1211,12 +1241,14 @@ def solve_piston(up: Any, t_end: float, phi0: float = 0.81, material: Material |
     if grain is not None:
         start_length = _start_length(es_max, phi0, mut, material)
         from ..grain import RadialModel
-        from .hotspots import CellHotspots
+        from .hotspots import CellHotspots, ClassHotspots
 
         if not isinstance(grain, RadialModel) and grain not in ("fem", "fd"):
             raise InputError(f"grain = {grain!r}; use None, 'fem', 'fd' or a radial model "
                              "object (femhotspot.grain.RadialModel)")
-        hs = CellHotspots(ncells, material, grain, element, as_int("nr", nr), bool(melting),
+        # a bed of several grain sizes: one sphere per class in every cell
+        kind = CellHotspots if material.grain.sizes is None else ClassHotspots
+        hs = kind(ncells, material, grain, element, as_int("nr", nr), bool(melting),
                           check_positive("grain_dT", grain_dT, "K"),
                           dtau_step=check_positive("grain_dtau", grain_dtau, "-"),
                           ignition=ignition, ignition_threshold=ignition_threshold,
@@ -1265,7 +1297,7 @@ def solve_piston(up: Any, t_end: float, phi0: float = 0.81, material: Material |
             store["T_grain_max"].append(hs.T_max.copy())
             store["T_peak_history"].append(hs.T_peak.copy())
             if hs.reacting:
-                store["reacted_max"].append(hs.lam.max(axis=1))
+                store["reacted_max"].append(hs.reacted_max())
 
     bed.u[0] = history(0.0)
     T_prev = np.full(ncells, material.solid.Ts0)
@@ -1346,6 +1378,12 @@ def solve_piston(up: Any, t_end: float, phi0: float = 0.81, material: Material |
     arrays = {k: (np.array(v) if v else None) for k, v in store.items()}
     if hs is not None and hs.reacting:
         arrays["t_ignition"] = hs.t_ignition.copy()
+    if hs is not None and material.grain.sizes is not None:
+        arrays["class_R0"] = np.array(material.grain.sizes.radii)
+        arrays["class_mass_fraction"] = np.array(material.grain.sizes.mass_fractions)
+        arrays["class_T_peak"] = np.array([p.T_peak for p in hs.parts])
+        if hs.reacting:
+            arrays["class_t_ignition"] = hs.class_t_ignition
     info_extra = {}
     if hs is not None:
         _, _, _, Tfin, _ = bed.thermo(bed.v, bed.e, bed.phi, bed.phit)
