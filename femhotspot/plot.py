@@ -31,7 +31,14 @@ def _plt():
 
 def save_figure(fig, path: str | Path) -> None:
     """Save a figure whole or not at all; the format follows the suffix."""
+    import warnings
+
     path = Path(path)
+    # every figure gets a layout pass: without it a panel's y-label runs into its
+    # neighbour's ticks (2 x 3 sweep panels, the x-t diagrams)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", UserWarning)
+        fig.tight_layout()
     buf = _io.BytesIO()
     fig.savefig(buf, format=path.suffix.lstrip(".") or "png", dpi=150, bbox_inches="tight")
     atomic_write_bytes(path, buf.getvalue())
@@ -125,33 +132,77 @@ def _mark_waves(axes, r, label: bool = True) -> None:
                        bbox={"boxstyle": "round", "fc": "white", "ec": "none", "alpha": 0.8})
 
 
+def _upstream(r) -> dict | None:
+    """The ambient bed ahead of a supersonic wave's shock (the head is the post-shock
+    state): phi0, no load, at rest; rhos0 and n0 from mass conservation through the
+    head, phi rhos (D - u) and n (D - u) constant; Ts0 from the configuration (None
+    without one)."""
+    if not getattr(r, "supersonic", False):
+        return None
+    D, u0 = float(r.D), float(r.u[0])
+    ratio = (D - u0) / D
+    Ts0 = r.config.solid.Ts0 if getattr(r, "config", None) is not None else None
+    return {"phi": r.phi0, "phit": r.phi0, "Ps": 0.0,
+            "rhos": float(r.phi[0] * r.rhos[0] * ratio / r.phi0), "u": 0.0,
+            "nc": float(r.nc[0] * ratio), "T_bulk": Ts0}
+
+
+def _sci_scale(values) -> tuple[float, str]:
+    """A power of ten for an axis whose values need one, and its label text (the
+    offset text matplotlib would print collides with the panel title above)."""
+    top = float(np.nanmax(np.abs(values)))
+    if not np.isfinite(top) or top == 0.0 or 1e-2 <= top < 1e4:
+        return 1.0, ""
+    k = int(math.floor(math.log10(top)))
+    return 10.0 ** -k, f"$10^{{{k}}}$ "
+
+
 def bulk_figure(r, path: str | Path) -> None:
-    """Figures 4.7 / 4.10: (a) phi and phit, (b) Ps, (c) rhos, (d) u, (e) nc, (f) T_bulk."""
+    """Figures 4.7 / 4.10: (a) phi and phit, (b) Ps, (c) rhos, (d) u, (e) nc, (f) T_bulk.
+
+    A supersonic wave starts with a shock: the ambient bed ahead of it is drawn to the
+    right of the head and the jump is marked (the profile behind is the relaxation)."""
     plt = _plt()
     fig, ax = plt.subplots(3, 2, figsize=(10, 10), sharex=True)
     x = _xi_mm(r)
     a = ax.ravel()
-    a[0].plot(x, r.phi, "k-", label="phi")
-    a[0].plot(x, r.phit, "r--", label="phit (no-load)")
-    a[0].set_ylabel("volume fraction [-]")
+    up = _upstream(r)
+    ahead = np.array([0.0, 0.06 * max(float(-x.min()), 1e-12)])
+    sc, sc_text = _sci_scale(r.nc)
+    panels = [("phi", 1.0), ("Ps", 1e-6), ("rhos", 1.0), ("u", 1.0), ("nc", sc),
+              ("T_bulk", 1.0)]
+    a[0].plot(x, r.phi, "k-", label=r"$\phi$")
+    a[0].plot(x, r.phit, "r--", label=r"$\phi_t$ (no-load)")
+    for k, (name, f) in enumerate(panels):
+        if k:
+            a[k].plot(x, getattr(r, name) * f, "k-")
+        if up is not None and up[name] is not None:
+            # the shock: the ambient state ahead, a jump at the head
+            a[k].plot(ahead, [up[name] * f] * 2, "k-")
+            a[k].plot([0.0, 0.0], [up[name] * f, getattr(r, name)[0] * f], "k:", lw=1.0)
+            if name == "phi":
+                a[k].plot(ahead, [up["phit"]] * 2, "r--")
+    if up is not None:
+        a[1].annotate("shock", (0.0, 0.5 * r.Ps[0] * 1e-6), xytext=(-40, 0),
+                      textcoords="offset points", fontsize=8, va="center",
+                      arrowprops={"arrowstyle": "->", "color": "0.3"})
+    a[0].set_ylabel(r"volume fraction [-]")
     a[0].legend()
-    a[1].plot(x, r.Ps * 1e-6, "k-")
-    a[1].set_ylabel("solid pressure Ps [MPa]")
-    a[2].plot(x, r.rhos, "k-")
-    a[2].set_ylabel("solid density [kg/m$^3$]")
-    a[3].plot(x, r.u, "k-")
-    a[3].set_ylabel("particle velocity u [m/s]")
-    a[4].plot(x, r.nc, "k-")
-    a[4].set_ylabel("localization centres nc [1/m$^3$]")
-    a[5].plot(x, r.T_bulk, "k-")
-    a[5].set_ylabel("bulk temperature [K]")
+    a[1].set_ylabel(r"solid pressure $P_s$ [MPa]")
+    a[2].set_ylabel(r"solid density $\rho_s$ [kg/m$^3$]")
+    a[3].set_ylabel(r"particle velocity $u$ [m/s]")
+    a[4].set_ylabel(f"localization centres $n_c$ [{sc_text}1/m$^3$]")
+    a[5].set_ylabel(r"bulk temperature $T$ [K]")
     for k, axk in enumerate(a):
         axk.set_title(f"({'abcdef'[k]})", loc="left")
         axk.grid(alpha=0.3)
     for axk in ax[-1]:
-        axk.set_xlabel("xi [mm]")
+        axk.set_xlabel(r"$\xi$ [mm]")
     _mark_waves(a, r)
-    fig.suptitle(f"bulk wave structure: {_case(r)}")
+    fig.suptitle(f"bulk wave structure: {_case(r)}"
+                 + (" (supersonic: a shock, then relaxation)" if up is not None else ""))
+    fig.align_ylabels(ax)
+    fig.tight_layout()
     save_figure(fig, path)
 
 
@@ -166,7 +217,7 @@ def heating_figure(r, path: str | Path) -> None:
                label="compression (thermal part)")
     a.semilogy(x, np.maximum(np.abs(r.S_compression_work), floor), "b:",
                label="compressive work (listing)")
-    a.set_xlabel("xi [mm]")
+    a.set_xlabel(r"$\xi$ [mm]")
     a.set_ylabel("heating rate [W/m$^3$]")
     a.set_ylim(bottom=max(floor, 1e-6 * r.S_compaction.max()))
     a.legend()
@@ -220,8 +271,8 @@ def _grain_panel(a, r, fig, vmax=None):
     pc = a.pcolormesh(r.grain_xi * 1e3, rr * 1e6, T.T, shading="gouraud",
                       cmap="inferno", vmin=min(r.T.min(), r.T_bulk[0]), vmax=vmax)
     fig.colorbar(pc, ax=a, label="grain temperature [K]")
-    a.set_xlabel("xi [mm]")
-    a.set_ylabel("r (0 = contact) [um]")
+    a.set_xlabel(r"$\xi$ [mm]")
+    a.set_ylabel(r"$r$ (0 = contact) [$\mu$m]")
     i = int(np.argmax(r.march_T_max))
     a.annotate(f"peak {r.march_T_max[i]:.1f} K", (r.march_xi[i] * 1e3, 0),
                xytext=(0.02, 0.9), textcoords="axes fraction", color="w",
@@ -233,17 +284,31 @@ def _grain_panel(a, r, fig, vmax=None):
 
 
 def melting_figure(without, with_, path: str | Path) -> None:
-    """Figure 4.13: grain temperature (a) without and (b) with melting."""
+    """Figure 4.13: grain temperature (a) without and (b) with melting, on one colour
+    scale and one xi axis.  With reacting kinetics a march stops where its grain
+    ignites, so the two may end at different xi: the title says where each stopped, and
+    that an ignited grain's peak is its runaway's."""
     plt = _plt()
     fig, (a, b) = plt.subplots(2, 1, figsize=(8, 8), sharex=True)
     vmax = max(without.T.max(), with_.T.max())
     _grain_panel(a, without, fig, vmax)
+    a.set_xlabel("")
     a.set_title("(a) without melting", loc="left")
     _grain_panel(b, with_, fig, vmax)
     b.set_title(f"(b) with melting (Tm = {with_.config.grain.Tm:g} K)"
                 if with_.config is not None else "(b) with melting", loc="left")
-    fig.suptitle(f"{_case(with_)}; peak drop "
-                 f"{without.march_T_max.max() - with_.march_T_max.max():.1f} K")
+    lo = min(float(without.xi.min()), float(with_.xi.min())) * 1e3
+    b.set_xlim(lo, 0.0)
+    title = f"{_case(with_)}\npeak drop from melting " \
+        f"{without.march_T_max.max() - with_.march_T_max.max():.1f} K"
+    stops = [(n, r) for n, r in (("a", without), ("b", with_))
+             if r.info.get("ignited")]
+    if stops:
+        where = ", ".join(f"({n}) at {r.march_xi[-1] * 1e3:.3g} mm" for n, r in stops)
+        title = (f"{_case(with_)}\nreacting: the march stops at ignition {where}; an "
+                 "ignited grain's peak is its runaway's")
+    fig.suptitle(title, fontsize=10)
+    fig.tight_layout()
     save_figure(fig, path)
 
 
@@ -403,11 +468,11 @@ def sweep_figures(rows, axes, folder: Path, results: dict | None = None,
         # unit their size asks for (a 60 m/s bed's 0.06 GPa reads better as 61 MPa)
         logx = min(vals) > 0 and max(vals) / min(vals) > 100
         gpa = max((abs(r.get("Ps_end") or 0.0) for r in ok), default=0.0) >= 1e9
-        panels = [("D", "wave speed D [m/s]", 1.0, False),
+        panels = [("D", "wave speed $D$ [m/s]", 1.0, False),
                   ("phi_end", r"final $\phi$ [-]", 1.0, False),
-                  ("Ps_end", "final Ps [GPa]" if gpa else "final Ps [MPa]",
+                  ("Ps_end", "final $P_s$ [GPa]" if gpa else "final $P_s$ [MPa]",
                    1e-9 if gpa else 1e-6, False),
-                  ("rhos_end", "final rhos [kg/m$^3$]", 1.0, False),
+                  ("rhos_end", r"final $\rho_s$ [kg/m$^3$]", 1.0, False),
                   ("zone_length", "zone length [mm]", 1e3, True)]
         fig, ax = plt.subplots(2, 3, figsize=(13, 7))
         for k, (key, lab, scale, log) in enumerate(panels):
@@ -431,7 +496,7 @@ def sweep_figures(rows, axes, folder: Path, results: dict | None = None,
         save_figure(fig, folder / name)
         written.append(name)
         hot = [("S_compaction_max", "peak compaction heating [W/m$^3$]", True),
-               ("plastic_strain_end", "(rc/r0)$^3$ at the end [-]", False),
+               ("plastic_strain_end", "$(r_c/r_0)^3$ at the end [-]", False),
                ("liquid_fraction_max", "liquid volume fraction [-]", False),
                ("T_ratio", "T_peak / T_bulk_end [-]", False)]
         fig, ax = plt.subplots(2, 2, figsize=(10, 7))
@@ -470,9 +535,9 @@ def sweep_figures(rows, axes, folder: Path, results: dict | None = None,
             ax[1, 0].plot(x, res.rc * 1e6, label=lab)
             if res.has_grain:
                 ax[1, 1].plot(res.march_xi * 1e3, res.march_T_max, label=lab)
-        for a, lab in zip(ax.ravel(), ("phi [-]", "compaction heating [W/m$^3$]",
-                                        "rc [um]", "peak grain temperature [K]")):
-            a.set_xlabel("xi [mm]")
+        for a, lab in zip(ax.ravel(), (r"$\phi$ [-]", "compaction heating [W/m$^3$]",
+                                        r"$r_c$ [$\mu$m]", "peak grain temperature [K]")):
+            a.set_xlabel(r"$\xi$ [mm]")
             a.set_ylabel(lab)
             a.grid(alpha=0.3)
             a.legend(fontsize=7)
@@ -577,13 +642,13 @@ def piston_figures(r, folder: Path, times: int = 4, material=None) -> list[str]:
     n = 4 if r.T_peak_history is not None else 3
     fig, ax = plt.subplots(n, 1, figsize=(8, 2.6 * n), sharex=True)
     for k in ks:
-        lab = f"t = {r.t[k] * 1e6:.3g} us"
+        lab = rf"t = {r.t[k] * 1e6:.3g} $\mu$s"
         ax[0].plot(r.x[k] * 1e3, r.phi[k], label=lab)
         ax[1].plot(r.x[k] * 1e3, r.Ps[k] * p_scale, label=lab)
         ax[2].plot(r.x[k] * 1e3, r.T_bulk[k], label=lab)
         if n == 4:
             ax[3].plot(r.x[k] * 1e3, r.T_peak_history[k], label=lab)
-    labels = [r"$\phi$ [-]", f"Ps [{p_lab}]", "T_bulk [K]", "parcel peak grain T [K]"]
+    labels = [r"$\phi$ [-]", f"$P_s$ [{p_lab}]", "bulk $T$ [K]", "parcel peak grain $T$ [K]"]
     for a, lab in zip(ax, labels):
         a.set_ylabel(lab)
         a.grid(alpha=0.3)

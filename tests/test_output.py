@@ -345,3 +345,55 @@ def test_piston_diagrams_name_the_speed_and_draw_the_steady_fronts(tmp_path, mon
     assert "MPa" in figs[1].axes[1].get_ylabel()                 # the Ps colour bar
     mesh = figs[2].axes[0].collections[0]                        # T_bulk
     assert mesh.norm.vmax < float(np.max(r.T_bulk))
+
+
+def test_supersonic_bulk_figure_draws_the_shock(tmp_path, monkeypatch):
+    """issue 22 item 7: a supersonic wave's bulk figure draws the ambient bed ahead of
+    the head and the jump at it (from the ambient state to the post-shock head)."""
+    from femhotspot import plot
+
+    figs = []
+    monkeypatch.setattr(plot, "save_figure", lambda fig, path: figs.append(fig))
+    r = fh.solve_wave(up=900.0)
+    assert r.supersonic
+    plot.bulk_figure(r, tmp_path / "b.png")
+    ax_ps = figs[0].axes[1]
+    jumps = [ln for ln in ax_ps.lines if list(ln.get_xdata()) == [0.0, 0.0]]
+    assert len(jumps) == 1
+    lo, hi = sorted(jumps[0].get_ydata())
+    assert lo == 0.0 and hi == pytest.approx(r.Ps[0] * 1e-6, rel=1e-12)
+    ax_rho = figs[0].axes[2]
+    ahead = [ln for ln in ax_rho.lines if min(ln.get_xdata()) >= 0.0 and
+             max(ln.get_xdata()) > 0.0]
+    # mass through the shock: phi rhos (D - u) is the ambient phi0 rhos0 D
+    assert ahead[0].get_ydata()[0] == pytest.approx(fh.HMX.solid.rhos0, rel=1e-6)
+    subsonic = fh.solve_wave(up=200.0)
+    plot.bulk_figure(subsonic, tmp_path / "s.png")
+    assert not [ln for ln in figs[1].axes[1].lines if list(ln.get_xdata()) == [0.0, 0.0]]
+
+
+def test_figure_panels_do_not_overlap(tmp_path):
+    """issue 22 item 7: the y-label of a panel stays clear of its left neighbour (the
+    layout pass in save_figure)."""
+    import matplotlib
+
+    matplotlib.use("Agg", force=True)
+    import matplotlib.pyplot as plt
+
+    from femhotspot import plot
+
+    fig, ax = plt.subplots(2, 3, figsize=(13, 7))
+    for a in ax.ravel():
+        a.plot([0, 1e5], [0, 1e5])
+        a.set_ylabel("a long label with units [kg/m$^3$]")
+    plot.save_figure(fig, tmp_path / "f.png")
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    canvas = FigureCanvasAgg(fig)
+    canvas.draw()
+    r = canvas.get_renderer()
+    for row in ax:
+        for left, right in zip(row[:-1], row[1:]):
+            lab = right.yaxis.label.get_window_extent(r)
+            ticks = left.get_tightbbox(r)
+            assert lab.x0 > ticks.x1 - 1.0
