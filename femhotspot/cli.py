@@ -409,6 +409,8 @@ def _cmd_piston(args: argparse.Namespace) -> int:
         _print_json(s, PISTON_UNITS)
     elif not args.quiet:
         tp = f", T_peak {s['T_peak']:.1f} K" if s["T_peak"] is not None else ""
+        if s.get("T_peak_note"):
+            tp = ", no settled hot spot yet (see T_peak_note)"
         ws = (f"wave speed {s['wave_speed']:.2f} m/s" if s["wave_speed"] is not None
               else "no driven wave (the piston is at rest at the end)")
         if s["precursor_speed"] is not None:

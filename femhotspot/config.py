@@ -482,6 +482,10 @@ class RunConfig:
                 continue    # steady runs keep the TOML (and sweep case ids) they had
             sec = getattr(self, f.name)
             out[f.name] = _without_none(dataclasses.asdict(sec))
+        if self.piston.transient and self.hotspot.nr == HotspotNumerics().nr:
+            # a piston run's grid is piston.nr: one nr in its TOML, not two
+            # (solve_piston_config refuses a hotspot.nr set beside it)
+            out["hotspot"].pop("nr", None)
         return out
 
     @classmethod

@@ -151,3 +151,23 @@ def test_rise_and_stop_at_ignition_settings():
     with pytest.raises(fh.InputError, match="needs reacting grains"):
         fh.solve_piston_config(load_config(None, [*SHORT, "wave.up=500",
                                                   "piston.stop_at_ignition=true"]))
+
+
+def test_piston_toml_has_one_nr_and_refuses_the_steady_one(tmp_path):
+    """issue 22 item 9: a piston configuration writes one radial grid (piston.nr), and a
+    hotspot.nr set for a piston run (which it would not use) is refused, naming
+    piston.nr."""
+    from femhotspot.config import load_config, save_config
+    from femhotspot.transient import solve_piston_config
+
+    cfg = load_config(None, ["piston.t_end=2e-7", "wave.up=300", "piston.grain=fem",
+                             "piston.nr=12"])
+    save_config(cfg, tmp_path / "p.toml")
+    text = (tmp_path / "p.toml").read_text()
+    hot = text.split("[hotspot]")[1].split("[")[0]
+    assert "nr =" not in hot and "nr = 12" in text.split("[piston]")[1]
+    assert load_config(tmp_path / "p.toml") == cfg
+    bad = load_config(None, ["piston.t_end=2e-7", "wave.up=300", "piston.grain=fem",
+                             "hotspot.nr=30"])
+    with pytest.raises(fh.InputError, match="piston.nr"):
+        solve_piston_config(bad)

@@ -85,7 +85,8 @@ PISTON_UNITS = {"wave_speed": "m/s", "precursor_speed": "m/s", "phi_between": "-
                 "phi_plateau": "-", "Ps_plateau": "Pa", "energy_error": "-",
                 "mass_error": "-", "ncells": "-", "steps": "-", "seconds": "s",
                 "reached_right": "", "T_peak": "K", "T_peak_all": "K", "start_length": "m",
-                "T_peak_startup": "K", "T_peak_parcels": "-",
+                "T_peak_startup": "K", "T_peak_parcels": "-", "T_peak_unsettled_max": "K",
+                "T_peak_note": "",
                 "heat_capacity": "",
                 "ignited": "", "t_ignition": "s", "t_ignition_all": "s",
                 "ignition_delay": "s",
@@ -450,11 +451,12 @@ class PistonResult:
         (:func:`_start_length`) and sit on the final plateau (phi past 99.9 % of its
         rise), the median over the outer half of them (the start-up's mark decays with
         distance: at 60 m/s, two waves, the parcels at 13 mm are 1.4 % above the steady
-        peak, those at 20 mm 0.5 %); without such parcels (a run too short) the largest
-        over the parcels beyond start_length.  ``T_peak_startup`` [K]: the largest over
+        peak, those at 20 mm 0.5 %).  ``T_peak_startup`` [K]: the largest over
         the parcels within start_length (the "wall heating" of the impulsive start);
         ``T_peak_all`` [K]: over all.  ``T_peak_parcels`` [-]: how many parcels the
-        median is over (0 for the fallback).
+        median is over.  Without two settled parcels past start_length (a run too short
+        for its start) ``T_peak`` is None, ``T_peak_note`` says why and
+        ``T_peak_unsettled_max`` [K] is the largest over the parcels past start_length.
         """
         if self.T_peak_history is None:
             return {"T_peak": None, **self._ignition()}
@@ -464,12 +466,21 @@ class PistonResult:
         settled = keep & (phi >= self.phi0 + 0.999 * (self._plateau(self.t.size - 1)
                                                         - self.phi0))
         idx = np.nonzero(settled)[0]
+        note = None
         if idx.size >= 2:
             outer = idx[idx.size // 2:]
             peak, n = float(np.median(last[outer])), int(outer.size)
         else:
-            outer = np.nonzero(keep)[0]
-            peak, n = float(np.max(last[keep])), 0
+            # no parcel past start_length has settled: the largest over them would be
+            # a precursor's or a half-compacted parcel's, not the steady hot spot
+            outer = np.zeros(0, int)
+            peak, n = None, 0
+            L0 = self.info.get("start_length")
+            note = ("no parcel that started beyond start_length"
+                    + (f" = {1e3 * L0:.3g} mm" if L0 is not None else "")
+                    + " has settled on the plateau: the run is too short for a developed "
+                    "hot spot; run longer (t_end) or a longer bed (T_peak_unsettled_max "
+                    "is the largest over those parcels so far)")
         start = ~keep
         classes = {}
         if self.class_T_peak is not None:
@@ -478,8 +489,8 @@ class PistonResult:
             classes = {"classes": int(self.class_R0.size),
                        "class_R0": [float(r) for r in self.class_R0],
                        "class_mass_fraction": [float(w) for w in self.class_mass_fraction],
-                       "class_T_peak": [float(v) for v in (np.median(ct, axis=1) if n
-                                                           else np.max(ct, axis=1))]}
+                       "class_T_peak": ([float(v) for v in np.median(ct, axis=1)] if n
+                                        else [None] * int(self.class_R0.size))}
             if self.class_t_ignition is not None:
                 # the settled parcels' grain mass that ignited, each class by its share
                 lit = np.isfinite(self.class_t_ignition[:, keep])
@@ -487,6 +498,9 @@ class PistonResult:
                 classes["ignited_mass_fraction"] = float(
                     np.sum(self.class_mass_fraction[:, None] * lit * dm) / np.sum(dm))
                 classes["class_ignited"] = [bool(v) for v in lit.any(axis=1)]
+        if note is not None:
+            classes["T_peak_note"] = note
+            classes["T_peak_unsettled_max"] = float(np.max(last[keep]))
         return {"T_peak": peak, "T_peak_parcels": n, **classes,
                 "T_peak_startup": float(np.max(last[start])) if start.any() else None,
                 "T_peak_all": float(np.max(last)),
@@ -1440,7 +1454,7 @@ def solve_piston_config(config: Any, up: Any = None, progress: bool = False) -> 
     progress : bool
         A tqdm bar over time.
     """
-    from ..config import RunConfig
+    from ..config import HotspotNumerics, RunConfig
 
     if not isinstance(config, RunConfig):
         raise InputError(f"config must be a RunConfig, got {type(config).__name__}")
@@ -1456,6 +1470,10 @@ def solve_piston_config(config: Any, up: Any = None, progress: bool = False) -> 
         raise InputError(f"hotspot.melting_law = {config.hotspot.melting_law!r} is not in "
                          "the piston solver yet (its grains melt at grain.Tm); use it with "
                          "the steady wave, or set hotspot.melting_law = 'constant'")
+    if config.hotspot.nr != HotspotNumerics().nr and pc.grain != "none":
+        raise InputError(f"hotspot.nr = {config.hotspot.nr} is the steady wave's radial "
+                         f"grid; a piston run's grains use piston.nr (now {pc.nr}): set "
+                         f"piston.nr={config.hotspot.nr} (CLI: --nr) instead")
     if up is None:
         if pc.up_table is not None:
             up = np.array(pc.up_table, dtype=float)
