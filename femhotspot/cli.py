@@ -871,7 +871,9 @@ def build_parser() -> argparse.ArgumentParser:
                     help="a parameter and its distribution (repeatable): uniform:LO:HI, "
                          "normal:MEAN:SD, lognormal:MEDIAN:SIGMA_LOG")
     sv.add_argument("--output", default="T_peak", metavar="KEY[,KEY...]",
-                    help="summary keys to analyse (T_peak, zone_length, D, ignited, ...)")
+                    help="summary keys to analyse (T_peak, zone_length, D, ignited, ...), "
+                         "or up_threshold: the critical piston speed of each sample (a "
+                         "threshold search per sample; needs --set kinetics.preset=...)")
     sv.add_argument("--n", type=int, default=64,
                     help="base samples: Sobol n (a power of 2, n (d + 2) runs), Morris "
                          "trajectories, or Monte Carlo runs")

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 import femhotspot as fh
-from femhotspot.config import load_config
+from femhotspot.config import apply_overrides, load_config
 from femhotspot.studies.sensitivity import sensitivity
 
 pytest.importorskip("SALib")
@@ -116,3 +116,26 @@ def test_sensitivity_command(tmp_path, capsys):
     assert main(["sensitivity", "--param", "compaction.muc=gauss:1:2", "--out",
                  str(tmp_path / "bad")]) == 2
     assert "not one of" in capsys.readouterr().err and not (tmp_path / "bad").exists()
+
+
+def test_critical_piston_speed_as_an_output():
+    """issue 20 item 2: up_threshold is each sample's ignition threshold, the very number
+    ignition_threshold gives for that sample's configuration."""
+    from femhotspot.studies.threshold import ignition_threshold
+
+    base = load_config(None, ["hotspot.model=fem", "hotspot.nr=8", "kinetics.preset=henson",
+                              "wave.mut=9.4e-12", "wave.up=100", "grain.R0=100e-6"])
+    opts = {"up_lo": 45.0, "up_hi": 80.0, "rtol": 0.05}
+    res = sensitivity(base, {"compaction.muc": ("uniform", 80.0, 120.0)},
+                      ["up_threshold", "D"], n=2, method="mc", seed=3, threshold=opts)
+    thr = res.Y["up_threshold"]
+    assert np.all(np.isfinite(thr)) and res.failed == []
+    for muc, got in zip(res.X[:, 0], thr):
+        cfg = apply_overrides(base, [f"compaction.muc={float(muc)!r}"])
+        want = ignition_threshold(cfg, grid_check=False, **opts).up_threshold
+        assert got == want
+    assert np.all(np.isfinite(res.Y["D"]))
+    inert = load_config(None, ["hotspot.model=fem"])
+    with pytest.raises(fh.InputError, match="reacting kinetics"):
+        sensitivity(inert, {"compaction.muc": ("uniform", 80.0, 120.0)}, "up_threshold",
+                    n=2, method="mc")

@@ -36,7 +36,7 @@ from typing import Any
 
 import numpy as np
 
-from ..config import RunConfig, load_config
+from ..config import RunConfig, apply_overrides, load_config
 from ..errors import InputError, NumericalError
 
 __all__ = ["SensitivityResult", "sensitivity", "parse_distribution", "METHODS"]
@@ -217,12 +217,50 @@ def _run_model(args):
     return fn(params)
 
 
+#: The output that is not a summary key: the critical piston speed of each sample.
+THRESHOLD_OUTPUT = "up_threshold"
+
+
+class ThresholdModel:
+    """``model(params) -> {"up_threshold": ...}``: the ignition threshold [m/s] of the
+    base configuration with ``params`` set (:func:`~femhotspot.studies.threshold.
+    ignition_threshold`, serial in the worker that runs it, with ``options``); NaN when
+    the search brackets no threshold (the bed ignites at its slowest plastic wave, or
+    not up to ``up_hi``)."""
+
+    def __init__(self, base: RunConfig, options: Mapping[str, Any] | None = None):
+        self.base = base.to_dict()
+        self.options = {"grid_check": False, **dict(options or {})}
+
+    def __call__(self, params: Mapping[str, float]) -> dict[str, float]:
+        from .threshold import ignition_threshold
+
+        cfg = apply_overrides(RunConfig.from_dict(self.base),
+                              [f"{k}={float(v)!r}" for k, v in params.items()])
+        r = ignition_threshold(cfg, executor=None, progress=False, **self.options)
+        return {THRESHOLD_OUTPUT: math.nan if r.up_threshold is None
+                else float(r.up_threshold)}
+
+
+def _run_models(model, X, names, executor) -> list:
+    from .sweep import make_executor, shutdown_executor
+
+    params = [dict(zip(names, map(float, row))) for row in X]
+    ex, owned = make_executor(executor)
+    try:
+        return (list(ex.map(_run_model, [(model, p) for p in params], chunksize=64))
+                if ex is not None else [model(p) for p in params])
+    finally:
+        if owned:
+            shutdown_executor(ex, kill=False)
+
+
 def sensitivity(base: RunConfig | None = None, distributions: Mapping[str, Any] | None = None,
                 outputs: Sequence[str] | str = ("T_peak",), n: int = 64,
                 method: str = "sobol", executor: Any = None,
                 model: Callable[[dict], Mapping[str, Any]] | None = None, seed: int = 0,
-                folder: str | Path | None = None, progress: bool = False
-                ) -> SensitivityResult:
+                folder: str | Path | None = None, progress: bool = False,
+                threshold: Mapping[str, Any] | None = None) -> SensitivityResult:
     """Sobol indices, Morris effects or Monte Carlo spreads of model outputs.
 
     Parameters
@@ -232,7 +270,11 @@ def sensitivity(base: RunConfig | None = None, distributions: Mapping[str, Any] 
     distributions : mapping
         Dotted setting name -> ``(kind, a, b)`` or ``"kind:a:b"`` (module docstring).
     outputs : sequence of str or str
-        Keys of the run's ``summary()`` (comma-separated in a string).
+        Keys of the run's ``summary()`` (comma-separated in a string), or
+        ``"up_threshold"``: the critical piston speed [m/s] of each sample, a whole
+        :func:`~femhotspot.studies.threshold.ignition_threshold` search per sample
+        (reacting kinetics; one search per worker; NaN, and for Sobol/Morris a
+        failure, where no threshold is bracketed).
     n : int
         Base sample size: Sobol ``n`` (a power of 2; ``n (d + 2)`` runs), Morris
         trajectories (``n (d + 1)`` runs), or Monte Carlo runs.
@@ -247,6 +289,10 @@ def sensitivity(base: RunConfig | None = None, distributions: Mapping[str, Any] 
     folder : str or Path, optional
         Run the cases as a resumable sweep in this folder (solver runs only).
     progress : bool
+    threshold : mapping, optional
+        Options of each sample's threshold search (``up_hi``, ``up_lo``, ``rtol``,
+        ``grid_check``; default no grid check, as in
+        :func:`~femhotspot.studies.threshold.ignition_threshold` otherwise).
 
     Returns
     -------
@@ -281,21 +327,24 @@ def sensitivity(base: RunConfig | None = None, distributions: Mapping[str, Any] 
     X = _sample(problem, dists, n, method, seed)
     failed: list[str] = []
     Y = {o: np.full(X.shape[0], math.nan) for o in outputs}
+    solver_outputs = outputs
+    if model is None and THRESHOLD_OUTPUT in outputs:
+        # the critical piston speed: a threshold search per sample (each in one worker)
+        if base.kinetics.inert:
+            raise InputError("output up_threshold needs reacting kinetics: set "
+                             "kinetics.preset (e.g. 'henson') in the base configuration")
+        got = _run_models(ThresholdModel(base, threshold), X, names, executor)
+        for i, g in enumerate(got):
+            Y[THRESHOLD_OUTPUT][i] = _as_float(g.get(THRESHOLD_OUTPUT, math.nan))
+            if not math.isfinite(Y[THRESHOLD_OUTPUT][i]):
+                failed.append(f"sample {i}: no threshold bracketed")
+        solver_outputs = [o for o in outputs if o != THRESHOLD_OUTPUT]
     if model is not None:
-        from .sweep import make_executor, shutdown_executor
-
-        params = [dict(zip(names, map(float, row))) for row in X]
-        ex, owned = make_executor(executor)
-        try:
-            got = (list(ex.map(_run_model, [(model, p) for p in params], chunksize=64))
-                   if ex is not None else [model(p) for p in params])
-        finally:
-            if owned:
-                shutdown_executor(ex, kill=False)
+        got = _run_models(model, X, names, executor)
         for i, g in enumerate(got):
             for o in outputs:
                 Y[o][i] = _as_float(g.get(o, math.nan))
-    else:
+    elif solver_outputs:
         from .sweep import make_cases, sweep
 
         # Saltelli's matrices repeat samples (for one parameter AB = B): each distinct
@@ -313,14 +362,15 @@ def sensitivity(base: RunConfig | None = None, distributions: Mapping[str, Any] 
         rows = [unique_rows[k] for k in back]
         known = set(rows[0]) if rows else set()
         keys = sorted(known - set(names) - {"case", "status", "error"})
-        for o in outputs:
+        for o in solver_outputs:
             if o not in known:
                 raise InputError(f"output {o!r} is not a summary key of these runs "
-                                 f"(they have {', '.join(keys)})")
+                                 f"(they have {', '.join(keys)}; and {THRESHOLD_OUTPUT}, "
+                                 "the critical piston speed)")
         for i, r in enumerate(rows):
             if r["status"] != "ok":
                 failed.append(f"sample {i}: {r.get('error', r['status'])}")
-            for o in outputs:
+            for o in solver_outputs:
                 Y[o][i] = _as_float(r.get(o, math.nan))
     indices: dict[str, dict] = {}
     stats: dict[str, dict] = {}
