@@ -562,9 +562,15 @@ def _cmd_calibrate(args: argparse.Namespace) -> int:
     base = load_config(args.config, list(args.overrides))
     out = OutputFolder(args.out, force=args.force)
     out.check()
-    executor = args.workers if args.workers and args.workers > 1 else None
-    res = calibrate(args.data, fit, base=base, executor=executor,
-                    progress=not args.quiet and not args.json)
+    executor, client = _executor_from_args(args)
+    try:
+        res = calibrate(args.data, fit, base=base, executor=executor,
+                        progress=not args.quiet and not args.json,
+                        posterior=args.posterior or 0, walkers=args.walkers_mcmc,
+                        burn=args.burn, seed=args.seed)
+    finally:
+        if client is not None:
+            client.close()
     with out as tmp:
         names = res.save(tmp)
     if args.json:
@@ -591,9 +597,14 @@ def _cmd_sensitivity(args: argparse.Namespace) -> int:
     base = load_config(args.config, list(args.overrides))
     out = OutputFolder(args.out, force=args.force)
     out.check()
-    executor = args.workers if args.workers and args.workers > 1 else None
-    res = sensitivity(base, dists, args.output, n=args.n, method=args.method,
-                      executor=executor, seed=args.seed, progress=not args.quiet)
+    executor, client = _executor_from_args(args)
+    try:
+        res = sensitivity(base, dists, args.output, n=args.n, method=args.method,
+                          samples=args.samples, executor=executor, seed=args.seed,
+                          progress=not args.quiet)
+    finally:
+        if client is not None:
+            client.close()
     with out as tmp:
         names = res.save(tmp)
     if args.json:
@@ -852,13 +863,23 @@ def build_parser() -> argparse.ArgumentParser:
     cb.add_argument("--fit", action="append", required=True, metavar="NAME[=LO:HI],...",
                     help="parameters to fit, e.g. compaction.sigma0,compaction.muc "
                          "(default bounds: the setting's allowed range)")
-    cb.add_argument("--workers", type=int, default=1,
-                    help="local worker processes for the model runs")
+    gcb = cb.add_mutually_exclusive_group()
+    gcb.add_argument("--workers", type=int, default=1,
+                     help="local worker processes for the model runs of each Jacobian and "
+                          "posterior step")
+    gcb.add_argument("--scheduler", metavar="tcp://HOST:PORT", help="a Dask scheduler")
     cb.add_argument("--config", metavar="FILE.toml", help="base configuration (TOML)")
     cb.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE",
                     dest="overrides", help="override one setting of the base (repeatable)")
     cb.add_argument("--out", default="femhotspot-calibration", metavar="DIR",
                     help="output folder")
+    cb.add_argument("--posterior", type=int, metavar="N",
+                    help="also sample the Bayesian posterior (emcee, the uq extra): N "
+                         "samples, written to posterior.csv (sensitivity --samples takes it)")
+    cb.add_argument("--walkers", dest="walkers_mcmc", type=int, metavar="W",
+                    help="emcee ensemble size (default max(8, 4 x parameters))")
+    cb.add_argument("--burn", type=int, default=200, help="posterior steps discarded first")
+    cb.add_argument("--seed", type=int, default=0, help="seed of the posterior sampler")
     cb.add_argument("--force", action="store_true", help="replace an existing output folder")
     cb.add_argument("--json", action="store_true", help="print the result as JSON")
     cb.add_argument("--quiet", action="store_true", help="print nothing on success")
@@ -867,7 +888,10 @@ def build_parser() -> argparse.ArgumentParser:
     sv = sub.add_parser("sensitivity",
                         help="which parameter moves an output: Sobol indices, Morris "
                              "effects or Monte Carlo spreads over parameter distributions")
-    sv.add_argument("--param", action="append", required=True, metavar="NAME=KIND:A:B",
+    sv.add_argument("--samples", metavar="FILE.csv",
+                    help="joint samples of some parameters, one column each (a calibration's "
+                         "posterior.csv); with --method mc")
+    sv.add_argument("--param", action="append", default=[], metavar="NAME=KIND:A:B",
                     help="a parameter and its distribution (repeatable): uniform:LO:HI, "
                          "normal:MEAN:SD, lognormal:MEDIAN:SIGMA_LOG")
     sv.add_argument("--output", default="T_peak", metavar="KEY[,KEY...]",
@@ -880,7 +904,9 @@ def build_parser() -> argparse.ArgumentParser:
     sv.add_argument("--method", choices=("sobol", "morris", "mc"), default="sobol",
                     help="estimator")
     sv.add_argument("--seed", type=int, default=0, help="seed of the sampler")
-    sv.add_argument("--workers", type=int, default=1, help="local worker processes")
+    gsv = sv.add_mutually_exclusive_group()
+    gsv.add_argument("--workers", type=int, default=1, help="local worker processes")
+    gsv.add_argument("--scheduler", metavar="tcp://HOST:PORT", help="a Dask scheduler")
     sv.add_argument("--config", metavar="FILE.toml", help="base configuration (TOML)")
     sv.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE",
                     dest="overrides", help="override one setting of the base (repeatable)")

@@ -192,3 +192,34 @@ def test_an_optimum_on_a_kink_gets_no_error_bar(monkeypatch):
     assert res.best["compaction.sigma0"] == pytest.approx(5e6, rel=1e-3)
     assert res.stderr["compaction.sigma0"] is None
     assert any("not smooth in compaction.sigma0" in u for u in res.undetermined)
+
+
+def test_posterior_matches_the_error_bars_of_a_linear_model():
+    """beta is proportional to sigma0, so in log sigma0 the posterior (flat prior, known
+    sigmas) is exactly the Gaussian of the least-squares error bar: emcee's samples
+    (1000 kept, 8 walkers, autocorrelation ~25 steps: ~40 independent draws, so the sd
+    is good to ~11 % and the mean to ~0.16 sd) agree within 3 of those errors."""
+    rows = _qs_rows(np.random.default_rng(4), 5e6, 0.03, 0.01, n=5)
+    res = calibrate(rows, ["compaction.sigma0"], base=BASE, posterior=1000, burn=100,
+                    walkers=8, seed=1)
+    post = res.posterior_samples()["compaction.sigma0"]
+    assert post.shape == (1000,) and res.posterior.shape == (1000, 1)
+    best, se = res.best["compaction.sigma0"], res.stderr["compaction.sigma0"]
+    lp = np.log(post)
+    se_log = se / best
+    assert abs(lp.mean() - math.log(best)) < 0.5 * se_log
+    assert 0.65 < lp.std(ddof=1) / se_log < 1.35
+    info = res.info["posterior"]
+    assert 0.2 < info["acceptance"] < 0.9 and info["walkers"] == 8
+    again = calibrate(rows, ["compaction.sigma0"], base=BASE, posterior=1000, burn=100,
+                      walkers=8, seed=1)
+    assert np.array_equal(again.posterior, res.posterior)       # seeded
+
+
+def test_posterior_bad_arguments():
+    rows = _qs_rows(np.random.default_rng(4), 5e6, 0.03, 0.01, n=5)
+    with pytest.raises(fh.InputError, match="walkers"):
+        calibrate(rows, ["compaction.sigma0", "compaction.kap"], base=BASE, posterior=10,
+                  walkers=3)
+    with pytest.raises(fh.InputError, match="posterior"):
+        calibrate(rows, ["compaction.sigma0"], base=BASE, posterior=-1)

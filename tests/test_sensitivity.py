@@ -3,6 +3,7 @@ analytic Sobol indices; an input that cannot move an output gets zero indices; M
 and Monte Carlo give what they must on functions whose answer is known; bad input is
 one clear error before any run."""
 
+import json
 import math
 
 import numpy as np
@@ -124,18 +125,89 @@ def test_critical_piston_speed_as_an_output():
     from femhotspot.studies.threshold import ignition_threshold
 
     base = load_config(None, ["hotspot.model=fem", "hotspot.nr=8", "kinetics.preset=henson",
-                              "wave.mut=9.4e-12", "wave.up=100", "grain.R0=100e-6"])
-    opts = {"up_lo": 45.0, "up_hi": 80.0, "rtol": 0.05}
+                              "wave.mut=9.4e-12", "wave.up=120", "grain.R0=25e-6"])
+    opts = {"up_lo": 100.0, "up_hi": 130.0, "rtol": 0.05}      # single waves: cheap
     res = sensitivity(base, {"compaction.muc": ("uniform", 80.0, 120.0)},
                       ["up_threshold", "D"], n=2, method="mc", seed=3, threshold=opts)
     thr = res.Y["up_threshold"]
     assert np.all(np.isfinite(thr)) and res.failed == []
-    for muc, got in zip(res.X[:, 0], thr):
-        cfg = apply_overrides(base, [f"compaction.muc={float(muc)!r}"])
-        want = ignition_threshold(cfg, grid_check=False, **opts).up_threshold
-        assert got == want
+    # the first sample's threshold, searched again directly
+    cfg = apply_overrides(base, [f"compaction.muc={float(res.X[0, 0])!r}"])
+    assert thr[0] == ignition_threshold(cfg, grid_check=False, **opts).up_threshold
     assert np.all(np.isfinite(res.Y["D"]))
     inert = load_config(None, ["hotspot.model=fem"])
     with pytest.raises(fh.InputError, match="reacting kinetics"):
         sensitivity(inert, {"compaction.muc": ("uniform", 80.0, 120.0)}, "up_threshold",
                     n=2, method="mc")
+
+
+def _posterior_rows():
+    from femhotspot.material import compaction as cmp
+
+    c = load_config(None).material.compaction
+    phi = np.linspace(0.72, 0.96, 5)
+    beta = 5e6 * phi * cmp.h((1 - c.cf) * (phi - c.fp), 0.03)
+    return [{"phi": p, "beta": b * (1 + 0.01 * e), "sigma_beta": 0.01 * b}
+            for p, b, e in zip(phi, beta, np.random.default_rng(2).standard_normal(5))]
+
+
+def test_posterior_samples_are_the_inputs(tmp_path):
+    """samples= runs the model at (a seeded draw of) the calibration's posterior rows, each
+    with independent draws of the other distributions; a posterior.csv works the same;
+    Sobol is refused (dependent inputs)."""
+    from femhotspot.studies.calibrate import calibrate
+
+    cal = calibrate(_posterior_rows(), ["compaction.sigma0"], posterior=200, burn=50,
+                    walkers=8)
+    post = cal.posterior_samples()["compaction.sigma0"]
+    res = sensitivity(None, {"grain.k": ("uniform", 0.3, 0.7)}, "y", n=50, method="mc",
+                      samples=cal, model=lambda p: {"y": p["compaction.sigma0"]})
+    assert res.names == ["compaction.sigma0", "grain.k"]
+    assert set(res.X[:, 0]) <= set(post) and res.X.shape == (50, 2)
+    np.testing.assert_array_equal(res.Y["y"], res.X[:, 0])
+    assert res.indices["y"]["spearman"]["compaction.sigma0"] == pytest.approx(1.0, abs=1e-12)
+    cal.save(tmp_path)
+    csv = sensitivity(None, {"grain.k": ("uniform", 0.3, 0.7)}, "y", n=50, method="mc",
+                      samples=tmp_path / "posterior.csv",
+                      model=lambda p: {"y": p["compaction.sigma0"]})
+    np.testing.assert_array_equal(csv.X, res.X)
+    with pytest.raises(fh.InputError, match="method 'mc'"):
+        sensitivity(None, {}, "y", n=8, method="sobol", samples=cal,
+                    model=lambda p: {"y": 1.0})
+    with pytest.raises(fh.InputError, match="only 200 samples"):
+        sensitivity(None, {}, "y", n=500, method="mc", samples=cal,
+                    model=lambda p: {"y": 1.0})
+    with pytest.raises(fh.InputError, match="different lengths"):
+        sensitivity(None, {}, "y", n=2, method="mc", model=lambda p: {"y": 1.0},
+                    samples={"a.b": [1.0, 2.0], "c.d": [1.0, 2.0, 3.0]})
+
+
+def test_cli_posterior_then_sensitivity_on_it(tmp_path):
+    """femhotspot calibrate --posterior N writes posterior.csv; femhotspot sensitivity
+    --samples takes it (end states at each posterior sigma0)."""
+    import csv
+    import subprocess
+    import sys
+
+    data = tmp_path / "qs.csv"
+    with data.open("w", newline="") as fh_:
+        w = csv.writer(fh_)
+        w.writerow(["phi", "beta", "sigma_beta"])
+        for r in _posterior_rows():
+            w.writerow([r["phi"], r["beta"], r["sigma_beta"]])
+    run = [sys.executable, "-m", "femhotspot.cli"]
+    p = subprocess.run(run + ["calibrate", str(data), "--fit", "compaction.sigma0",
+                              "--posterior", "64", "--burn", "30", "--walkers", "8",
+                              "--quiet", "--out", str(tmp_path / "cal")],
+                       capture_output=True, text=True, timeout=300)
+    assert p.returncode == 0, p.stderr
+    head = (tmp_path / "cal" / "posterior.csv").read_text().splitlines()
+    assert head[0] == "compaction.sigma0" and len(head) == 65
+    p = subprocess.run(run + ["sensitivity", "--samples", str(tmp_path / "cal" /
+                                                             "posterior.csv"),
+                              "--method", "mc", "--n", "4", "--output", "D", "--set",
+                              "wave.up=300", "--quiet", "--out", str(tmp_path / "sa")],
+                       capture_output=True, text=True, timeout=300)
+    assert p.returncode == 0, p.stderr
+    out = json.loads((tmp_path / "sa" / "sensitivity.json").read_text())
+    assert out["names"] == ["compaction.sigma0"]

@@ -304,6 +304,89 @@ def _run(args):
         return None, f"row {obs.row}: {exc}"
 
 
+def _check_posterior_args(posterior: Any, walkers: Any, burn: Any, p: int) -> None:
+    for name, v, least in (("posterior", posterior, 0), ("burn", burn, 0)):
+        if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < least:
+            raise InputError(f"{name} = {v!r} must be an integer >= {least}")
+    if walkers is not None and (isinstance(walkers, bool) or
+                                not isinstance(walkers, (int, np.integer)) or
+                                walkers < 2 * p):
+        raise InputError(f"walkers = {walkers!r} must be an integer >= {2 * p} (twice the "
+                         "fitted parameters: emcee's ensemble needs it)")
+    if posterior:
+        try:
+            import emcee  # noqa: F401
+        except ImportError:
+            raise InputError("posterior sampling needs emcee: pip install "
+                             "'femhotspot[uq]' (or pip install emcee)") from None
+
+
+def _sample_posterior(model, x_best, cov_x, xlo, xhi, y, s, scale, n, walkers, burn,
+                      seed, names, values):
+    """emcee samples of the posterior in the fitted variables -> (n, p) values, info."""
+    import emcee
+
+    p = x_best.size
+    nw = walkers if walkers is not None else max(8, 4 * p)
+    nw += nw % 2
+    rng = np.random.default_rng(seed)
+    if cov_x is not None and np.all(np.isfinite(cov_x)) and np.all(np.diag(cov_x) > 0):
+        # a ball a tenth of the error bars wide: inside the posterior's bulk
+        L = np.linalg.cholesky(cov_x + 1e-300 * np.eye(p))
+        start = x_best + 0.1 * rng.standard_normal((nw, p)) @ L.T
+    else:
+        start = x_best + 1e-3 * np.maximum(1.0, np.abs(x_best)) * rng.standard_normal((nw, p))
+    start = np.clip(start, xlo, xhi)
+    failures = [0]
+
+    def log_prob(X):
+        X = np.atleast_2d(X)
+        inside = np.all((X >= xlo) & (X <= xhi), axis=1)
+        out = np.full(X.shape[0], -np.inf)
+        idx = np.nonzero(inside)[0]
+        if idx.size:
+            ms = model([X[i].copy() for i in idx], tolerate=True)
+            for i, m in zip(idx, ms):
+                r = (m - y) / s
+                if np.all(np.isfinite(r)):
+                    out[i] = -0.5 * float(r @ r) / scale
+                else:
+                    failures[0] += 1
+        return out
+
+    sampler = emcee.EnsembleSampler(nw, p, log_prob, vectorize=True)
+    sampler.random_state = np.random.RandomState(seed).get_state()
+    steps = burn + math.ceil(n / nw)
+    sampler.run_mcmc(start, steps, progress=False)
+    chain = sampler.get_chain(discard=burn, flat=True)[:n]
+    import logging
+
+    log = logging.getLogger("emcee")
+    level = log.level
+    # a short chain makes emcee log a warning; it is said in info["note"] instead
+    log.setLevel(logging.ERROR)
+    try:
+        tau = [float(t) for t in sampler.get_autocorr_time(discard=burn, quiet=True)]
+    except Exception:  # noqa: BLE001 - a short chain: no estimate, said as None
+        tau = None
+    finally:
+        log.setLevel(level)
+    vals = np.where(np.isfinite(chain), chain, np.nan)
+    vals = np.array([values(row) for row in vals])
+    info = {"samples": int(vals.shape[0]), "walkers": nw, "steps": steps, "burn": burn,
+            "acceptance": float(np.mean(sampler.acceptance_fraction)),
+            "autocorr_steps": tau, "model_failures": failures[0], "seed": seed,
+            "mean": {nm: float(np.mean(vals[:, j])) for j, nm in enumerate(names)},
+            "sd": {nm: float(np.std(vals[:, j], ddof=1)) for j, nm in enumerate(names)},
+            "q025": {nm: float(np.quantile(vals[:, j], 0.025)) for j, nm in enumerate(names)},
+            "q975": {nm: float(np.quantile(vals[:, j], 0.975)) for j, nm in enumerate(names)}}
+    if tau is not None and steps - burn < 10 * max(tau):
+        info["note"] = (f"the kept chain ({steps - burn} steps) is shorter than 10 "
+                        f"autocorrelation times ({max(tau):.3g} steps): the samples are "
+                        "correlated; ask for more (posterior=...) or a longer burn")
+    return vals, info
+
+
 # ------------------------------------------------------------------ the result
 @dataclass(frozen=True)
 class CalibrationResult:
@@ -365,6 +448,14 @@ class CalibrationResult:
     seconds: float
     interval95: dict = field(default_factory=dict)
     info: dict = field(default_factory=dict)
+    posterior: np.ndarray | None = None
+
+    def posterior_samples(self) -> dict[str, np.ndarray]:
+        """Name -> the posterior samples of that parameter (its unit); empty without a
+        posterior.  What :func:`femhotspot.sensitivity` takes as ``samples``."""
+        if self.posterior is None:
+            return {}
+        return {n: self.posterior[:, j].copy() for j, n in enumerate(self.names)}
 
     def summary(self) -> dict[str, Any]:
         """Plain-JSON dict of the result (the calibrated configuration apart)."""
@@ -407,13 +498,20 @@ class CalibrationResult:
         from ..plot import calibration_figure
 
         calibration_figure(self, folder / "calibration.png")
-        return ["calibrated.toml", "calibration.json", "residuals.csv", "calibration.png"]
+        names = ["calibrated.toml", "calibration.json", "residuals.csv", "calibration.png"]
+        if self.posterior is not None:
+            rows = [",".join(self.names)] + [",".join(repr(float(v)) for v in row)
+                                             for row in self.posterior]
+            atomic_write_text(folder / "posterior.csv", "\n".join(rows) + "\n")
+            names.append("posterior.csv")
+        return names
 
 
 # ------------------------------------------------------------------ the fit
 def calibrate(observations: Any, fit: Any, base: RunConfig | None = None,
-              executor: Any = None, max_nfev: int = 100, progress: bool = False
-              ) -> CalibrationResult:
+              executor: Any = None, max_nfev: int = 100, progress: bool = False,
+              posterior: int = 0, walkers: int | None = None, burn: int = 200,
+              seed: int = 0) -> CalibrationResult:
     """Fit parameters to observations by weighted nonlinear least squares.
 
     Parameters
@@ -434,6 +532,21 @@ def calibrate(observations: Any, fit: Any, base: RunConfig | None = None,
         Largest number of least-squares iterations' residual evaluations.
     progress : bool
         Print each iteration's cost to stderr.
+    posterior : int
+        With N > 0, also sample the Bayesian posterior with emcee's affine-invariant
+        ensemble (the ``uq`` extra): N samples kept after ``burn`` steps, in the fitted
+        variables (the log of a positive parameter) with a flat prior there within the
+        bounds, the Gaussian likelihood of the weighted residuals (scaled by chi2/dof
+        when the rows give no sigma, as the error bars are).  The walkers start in a
+        ball from the least-squares covariance around the optimum; every step's model
+        runs go to ``executor`` at once.  A parameter vector at which the model fails
+        has zero posterior.  :attr:`CalibrationResult.posterior` holds the samples.
+    walkers : int, optional
+        Ensemble size (default max(8, 4 p), made even).
+    burn : int
+        Steps discarded before the kept ones.
+    seed : int
+        Seed of the walkers' start and moves.
 
     Returns
     -------
@@ -457,6 +570,7 @@ def calibrate(observations: Any, fit: Any, base: RunConfig | None = None,
         raise InputError(f"base must be a RunConfig, got {type(base).__name__}")
     obs = read_observations(observations)
     params = _parameters(fit, base)
+    _check_posterior_args(posterior, walkers, burn, len(params))
     names = [p[0] for p in params]
     start = np.array([p[1] for p in params])
     lo = np.array([p[2] for p in params])
@@ -490,8 +604,9 @@ def calibrate(observations: Any, fit: Any, base: RunConfig | None = None,
     nfev = len(obs)
     ex, owned = make_executor(executor)
 
-    def model(xs: list[np.ndarray]) -> list[np.ndarray]:
-        """The model's observed values at each parameter vector, all runs at once."""
+    def model(xs: list[np.ndarray], tolerate: bool = False) -> list[np.ndarray]:
+        """The model's observed values at each parameter vector, all runs at once
+        (``tolerate``: NaN where the model fails, instead of raising)."""
         nonlocal nfev
         todo = [x for x in xs if x.tobytes() not in cache]
         tasks = [(_configure(base, names, values(x), o.controls), o) for x in todo
@@ -499,6 +614,7 @@ def calibrate(observations: Any, fit: Any, base: RunConfig | None = None,
         outs = list(ex.map(_run, tasks)) if ex is not None else [_run(t) for t in tasks]
         nfev += len(tasks)
         k = 0
+        failed = {}
         for x in todo:
             got = {}
             for o in obs:
@@ -506,10 +622,14 @@ def calibrate(observations: Any, fit: Any, base: RunConfig | None = None,
                 k += 1
                 if err is not None:
                     pv = ", ".join(f"{n} = {v:.6g}" for n, v in zip(names, values(x)))
-                    raise NumericalError(f"calibrate: the model failed at {pv}: {err}")
+                    if not tolerate:
+                        raise NumericalError(f"calibrate: the model failed at {pv}: {err}")
+                    failed[x.tobytes()] = np.full(y.size, math.nan)
+                    break
                 got[o.row] = res
-            cache[x.tobytes()] = np.array([got[o.row][q] for o, q in items])
-        return [cache[x.tobytes()] for x in xs]
+            else:
+                cache[x.tobytes()] = np.array([got[o.row][q] for o, q in items])
+        return [cache.get(x.tobytes(), failed.get(x.tobytes())) for x in xs]
 
     def resid(x):
         return (model([x])[0] - y) / s
@@ -635,7 +755,21 @@ def calibrate(observations: Any, fit: Any, base: RunConfig | None = None,
                   "band95": float(band[i]) if math.isfinite(band[i]) else None,
                   "controls": dict(o.controls)}
                  for i, (o, q) in enumerate(items)]
+    post, post_info = None, None
+    if posterior:
+        clean = False
+        ex, owned = make_executor(executor)
+        try:
+            post, post_info = _sample_posterior(
+                model, res.x, cov_x, xlo, xhi, y, s, 1.0 if absolute else scale, posterior,
+                walkers, burn, seed, names, values)
+            clean = True
+        finally:
+            if owned:
+                shutdown_executor(ex, kill=not clean)
     config = apply_overrides(base, [f"{nm}={float(v)!r}" for nm, v in zip(names, best_v)])
+    if post_info is not None:
+        post_info = {"posterior": post_info}
     return CalibrationResult(
         names=names, best={nm: float(v) for nm, v in zip(names, best_v)}, stderr=stderr,
         correlation=corr, residuals=residuals, chi2=chi2, dof=dof, absolute=absolute,
@@ -645,4 +779,6 @@ def calibrate(observations: Any, fit: Any, base: RunConfig | None = None,
               "singular_values": [float(v) for v in sv],
               "start": {nm: float(v) for nm, v in zip(names, start)},
               "bounds": {nm: [float(a), float(b)] for nm, a, b in zip(names, lo, hi)},
-              "units": {q: OBSERVABLES[q] for q in {q for _, q in items}}})
+              "units": {q: OBSERVABLES[q] for q in {q for _, q in items}},
+              **(post_info or {})},
+        posterior=post)

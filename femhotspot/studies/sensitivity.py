@@ -202,6 +202,67 @@ def _sample(problem: dict, dists: Mapping[str, tuple], n: int, method: str,
     return np.column_stack(cols)
 
 
+def _read_samples_csv(path: Path) -> dict[str, list]:
+    """Columns of a samples CSV (a header of dotted names, as written; then numbers)."""
+    import csv
+
+    try:
+        text = path.read_text()
+    except FileNotFoundError:
+        raise InputError(f"samples file {str(path)!r} does not exist") from None
+    except (IsADirectoryError, UnicodeDecodeError) as exc:
+        raise InputError(f"samples file {str(path)!r} is not a CSV text file "
+                         f"({type(exc).__name__})") from None
+    rows = [r for r in csv.reader(text.splitlines()) if r]
+    if len(rows) < 3:
+        raise InputError(f"samples file {str(path)!r} needs a header and at least 2 rows")
+    head = [h.strip() for h in rows[0]]
+    cols: dict[str, list] = {h: [] for h in head}
+    for i, r in enumerate(rows[1:], 2):
+        if len(r) != len(head):
+            raise InputError(f"{str(path)!r} line {i}: {len(r)} values for {len(head)} "
+                             "columns")
+        for h, v in zip(head, r):
+            try:
+                cols[h].append(float(v))
+            except ValueError:
+                raise InputError(f"{str(path)!r} line {i}: {v!r} in column {h!r} is not "
+                                 "a number") from None
+    return cols
+
+
+def _joint_samples(samples: Any) -> dict[str, np.ndarray]:
+    """Name -> 1-D array of joint samples, from a CalibrationResult, a mapping or a CSV."""
+    if hasattr(samples, "posterior_samples"):
+        data = samples.posterior_samples()
+        if not data:
+            raise InputError("samples: this calibration has no posterior; run calibrate("
+                             "..., posterior=N) (CLI: --posterior N)")
+    elif isinstance(samples, (str, Path)):
+        data = _read_samples_csv(Path(samples))
+    elif isinstance(samples, Mapping):
+        data = dict(samples)
+    else:
+        raise InputError(f"samples must be a CalibrationResult, a mapping name -> array or "
+                         f"a CSV path, got {type(samples).__name__}")
+    out: dict[str, np.ndarray] = {}
+    for k, v in data.items():
+        try:
+            a = np.asarray(v, dtype=float).reshape(-1)
+        except (TypeError, ValueError):
+            raise InputError(f"samples[{k!r}] must be numbers") from None
+        if a.size < 2 or not np.all(np.isfinite(a)):
+            raise InputError(f"samples[{k!r}] must hold at least 2 finite numbers")
+        out[str(k)] = a
+    if not out:
+        raise InputError("samples: no columns")
+    sizes = {a.size for a in out.values()}
+    if len(sizes) != 1:
+        raise InputError(f"samples: the columns have different lengths {sorted(sizes)}; "
+                         "joint samples come in rows")
+    return out
+
+
 def _as_float(v: Any) -> float:
     if isinstance(v, (bool, np.bool_)):
         return float(v)
@@ -260,7 +321,8 @@ def sensitivity(base: RunConfig | None = None, distributions: Mapping[str, Any] 
                 method: str = "sobol", executor: Any = None,
                 model: Callable[[dict], Mapping[str, Any]] | None = None, seed: int = 0,
                 folder: str | Path | None = None, progress: bool = False,
-                threshold: Mapping[str, Any] | None = None) -> SensitivityResult:
+                threshold: Mapping[str, Any] | None = None,
+                samples: Any = None) -> SensitivityResult:
     """Sobol indices, Morris effects or Monte Carlo spreads of model outputs.
 
     Parameters
@@ -293,6 +355,14 @@ def sensitivity(base: RunConfig | None = None, distributions: Mapping[str, Any] 
         Options of each sample's threshold search (``up_hi``, ``up_lo``, ``rtol``,
         ``grid_check``; default no grid check, as in
         :func:`~femhotspot.studies.threshold.ignition_threshold` otherwise).
+    samples : CalibrationResult, mapping or str, optional
+        Joint samples of some parameters: a calibration's posterior
+        (:meth:`CalibrationResult.posterior_samples`, ``calibrate(..., posterior=N)``),
+        a mapping name -> array, or the path of a CSV with one column per name (its
+        ``posterior.csv``).  ``n`` of them (a seeded draw without replacement) are run,
+        each with independent draws of ``distributions`` (which may then be empty).
+        Method ``"mc"`` only: the samples are dependent (correlated posteriors), and
+        Sobol and Morris indices assume independent inputs.
 
     Returns
     -------
@@ -309,10 +379,19 @@ def sensitivity(base: RunConfig | None = None, distributions: Mapping[str, Any] 
     t0 = time.perf_counter()
     if method not in METHODS:
         raise InputError(f"method = {method!r}; use one of {', '.join(METHODS)}")
-    if not distributions:
+    joint = _joint_samples(samples) if samples is not None else {}
+    if joint and method != "mc":
+        raise InputError(f"samples (a posterior) are dependent draws: method {method!r} "
+                         "assumes independent inputs; use method 'mc'")
+    if not distributions and not joint:
         raise InputError("distributions: give at least one parameter, e.g. "
                          "{'compaction.sigma0': ('uniform', 3e6, 8e6)}")
-    dists = {str(k): parse_distribution(str(k), v) for k, v in distributions.items()}
+    dists = {str(k): parse_distribution(str(k), v)
+             for k, v in (distributions or {}).items()}
+    both = sorted(set(dists) & set(joint))
+    if both:
+        raise InputError(f"{', '.join(both)}: given both a distribution and samples; "
+                         "give one")
     if isinstance(outputs, str):
         outputs = [s.strip() for s in outputs.split(",") if s.strip()]
     outputs = list(outputs)
@@ -322,9 +401,18 @@ def sensitivity(base: RunConfig | None = None, distributions: Mapping[str, Any] 
         raise InputError(f"n = {n!r}: give an integer >= 2")
     n = int(n)
     base = base if base is not None else load_config(None)
-    names = list(dists)
     problem = _problem(dists)
-    X = _sample(problem, dists, n, method, seed)
+    X = _sample(problem, dists, n, method, seed) if dists else np.zeros((n, 0))
+    if joint:
+        m = len(next(iter(joint.values())))
+        if n > m:
+            raise InputError(f"n = {n} runs but only {m} samples: give n <= {m} (or "
+                             "draw more posterior samples)")
+        pick = np.random.default_rng(seed + 1).choice(m, size=n, replace=False)
+        X = np.column_stack([np.column_stack([joint[k][pick] for k in joint]), X])
+        problem = {**problem, "names": list(joint) + problem["names"],
+                   "num_vars": len(joint) + problem["num_vars"]}
+    names = list(joint) + list(dists)
     failed: list[str] = []
     Y = {o: np.full(X.shape[0], math.nan) for o in outputs}
     solver_outputs = outputs
@@ -391,7 +479,8 @@ def sensitivity(base: RunConfig | None = None, distributions: Mapping[str, Any] 
     return SensitivityResult(names=names, outputs=outputs, method=method, X=X, Y=Y,
                              indices=indices, stats=stats, failed=failed,
                              seconds=time.perf_counter() - t0,
-                             distributions={k: list(v) for k, v in dists.items()})
+                             distributions={**{k: list(v) for k, v in dists.items()},
+                                            **{k: ["samples", len(joint[k])] for k in joint}})
 
 
 def _analyse(problem, X, y, method, seed, names) -> dict:
