@@ -36,3 +36,15 @@ def test_cli_page_is_current():
     assert page == markdown_reference(), (
         "docs/cli.md is stale: regenerate it with python -c \"from femhotspot.cli import "
         "markdown_reference as m; print(m(), end='')\" > docs/cli.md")
+
+
+def test_docs_carry_no_internal_issue_numbers():
+    """The docs speak to users: no tracker numbers ("issue 19"), no "in progress"."""
+    import re
+
+    pages = [*sorted((ROOT / "docs").glob("*.md")), *sorted((ROOT / "docs").glob("*.rst")),
+             ROOT / "README.md"]
+    bad = [f"{p.name}:{i}: {line.strip()}" for p in pages
+           for i, line in enumerate(p.read_text().splitlines(), 1)
+           if re.search(r"\bissue \d+|in progress", line, re.IGNORECASE)]
+    assert not bad, "\n".join(bad)

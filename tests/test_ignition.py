@@ -137,17 +137,15 @@ def _runaway(model, delta, tau_end=40.0):
 
 @pytest.mark.parametrize("geometry, exact", [("sphere", 3.3220), ("slab", 0.8785)])
 def test_frank_kamenetskii_critical_parameter(geometry, exact):
+    """The discrete critical parameter lies within 1 % of Frank-Kamenetskii's: 1 % below
+    it the held sphere (slab) settles, 1 % above it runs away (a subcritical run never
+    runs away, so the tau_end cut can only err on the supercritical side, which it
+    does not).  Two runs bracket it as tightly as the bisection to 1 % did, in a sixth
+    of the time."""
     model = FiniteElement(np.linspace(0, 1, 17), "P1", geometry=geometry).lumped()
     model = model.held_outer()
-    lo, hi = 0.9 * exact, 1.1 * exact
-    assert not _runaway(model, lo) and _runaway(model, hi)
-    while hi - lo > 4e-3 * hi:
-        mid = 0.5 * (lo + hi)
-        if _runaway(model, mid):
-            hi = mid
-        else:
-            lo = mid
-    assert abs(0.5 * (lo + hi) / exact - 1) < 0.01
+    assert not _runaway(model, 0.99 * exact)
+    assert _runaway(model, 1.01 * exact)
 
 
 # ------------------------------------------------ models agree and converge

@@ -106,11 +106,11 @@ def test_cli_sweep_writes_table_and_figures(tmp_path, capsys):
 
 
 def test_killed_sweep_resumes(tmp_path):
-    # No race with the clock: the third case (nr = 6000) takes seconds, the first two a
+    # No race with the clock: the third case (nr = 800) takes seconds, the first two a
     # fraction of one, so the kill lands while the third is running.
     out = tmp_path / "killed"
     args = [sys.executable, "-m", "femhotspot.cli", "sweep", "--up", "150,300,450,600",
-            "--axis", "hotspot.nr=20,20,6000,20", "--zip", "--out", str(out), "--quiet"]
+            "--axis", "hotspot.nr=20,20,800,20", "--zip", "--out", str(out), "--quiet"]
     proc = subprocess.Popen(args)
     deadline = time.time() + 300
     while time.time() < deadline:

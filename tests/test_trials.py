@@ -170,7 +170,7 @@ def test_a_wave_speed_far_above_the_range_is_not_called_too_slow():        # E05
 
 def test_quiet_means_quiet_and_a_warning_is_one_line(tmp_path):             # NP06
     args = ("run", "--set", 'hotspot.model="fd"', "--set", 'hotspot.variant="listing"',
-            "--no-figures")
+            "--set", "hotspot.nr=30", "--no-figures")
     r = cli(*args, "--quiet", "--out", "q", cwd=tmp_path)
     assert r.returncode == 0 and r.stderr == "", r.stderr
     r = cli(*args, "--out", "v", cwd=tmp_path)
