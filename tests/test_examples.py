@@ -39,10 +39,40 @@ CHECKS = {
                       lambda: _fe40(), 5e-4)],
     "calibrate_thesis": [(r"fit b: .*model D = (\S+) m/s", lambda out: _calibrated_D(out),
                           5e-4)],
+    "grain_size_distribution": [
+        (r"R0 = (\S+) um \(33 % of the mass\): T_peak", lambda: _class_radius(0), 5e-4),
+        (r"R0 = 30\.\S+ um \(33 % of the mass\): T_peak (\S+) K",
+         lambda: _single_size_T(0), 5e-3),
+        (r"ignited mass fraction (\S+)", lambda: _ignited_fraction(), 5e-4)],
+    "weak_impact_two_wave": [
+        (r"precursor D = (\S+) m/s", lambda: fh.end_state(up=60.0).precursor.D, 5e-4),
+        (r"plastic wave D = (\S+) m/s", lambda: fh.end_state(up=60.0).D, 5e-4),
+        (r"single-wave limit (\S+) m/s", lambda: fh.single_wave_limit(phi0=0.81), 5e-5)],
     "piston_steady_limit": [(r"500 m/s: wave speed (\S+) m/s", lambda: _piston500(), 0.05),
                             (r"steady D (\S+) m/s", lambda: fh.end_state(up=500.0).D,
                              0.05)],
 }
+
+
+def _class_radius(i):
+    return fh.GrainSizes.lognormal(50e-6, 0.5, 3).radii[i] * 1e6
+
+
+def _single_size_T(i):
+    """The --small run's class i equals the single-size run of its radius."""
+    r0 = fh.GrainSizes.lognormal(50e-6, 0.5, 3).radii[i]
+    return fh.solve_wave(up=300.0, grain="fem", nr=20,
+                         material=fh.HMX.replace(grain__R0=r0)).summary()["T_peak"]
+
+
+def _ignited_fraction():
+    """The mass of the classes whose single-size runs ignite (median 25 um, 110 m/s)."""
+    g = fh.GrainSizes.lognormal(25e-6, 0.5, 3)
+    lit = [fh.solve_wave(up=110.0, grain="fem", nr=20, kinetics="henson",
+                         material=fh.HMX.replace(grain__R0=r)).summary()["ignited"]
+           for r in g.radii]
+    assert any(lit) and not all(lit)        # the example's point: a partial ignition
+    return g.ignited_mass_fraction(lit)
 
 
 def _calibrated_D(stdout):
