@@ -44,6 +44,10 @@ CHECKS = {
         (r"R0 = 30\.\S+ um \(33 % of the mass\): T_peak (\S+) K",
          lambda: _single_size_T(0), 5e-3),
         (r"ignited mass fraction (\S+)", lambda: _ignited_fraction(), 5e-4)],
+    "mie_gruneisen_solid": [
+        (r"Mie-Grueneisen: D = (\S+) m/s", lambda: _mg_end().D, 5e-4),
+        (r"Mie-Grueneisen: .*Ps_end (\S+) MPa", lambda: _mg_end().Ps * 1e-6, 5e-3),
+        (r"Hayes: D = (\S+) m/s", lambda: fh.end_state(up=300.0).D, 5e-4)],
     "weak_impact_two_wave": [
         (r"precursor D = (\S+) m/s", lambda: fh.end_state(up=60.0).precursor.D, 5e-4),
         (r"plastic wave D = (\S+) m/s", lambda: fh.end_state(up=60.0).D, 5e-4),
@@ -52,6 +56,15 @@ CHECKS = {
                             (r"steady D (\S+) m/s", lambda: fh.end_state(up=500.0).D,
                              0.05)],
 }
+
+
+def _mg_end():
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", fh.ExtrapolationWarning)
+        mat = fh.HMX.replace(solid=fh.MieGruneisenEOS())
+    return fh.end_state(up=300.0, material=mat)
 
 
 def _class_radius(i):
