@@ -272,3 +272,18 @@ def test_cli_run_and_export_a_bed(tmp_path):
                          capture_output=True, text=True, timeout=300)
     assert bad.returncode == 2 and "sum to 0.5" in bad.stderr
     assert not (tmp_path / "no").exists()
+
+
+def test_piston_surface_partition_keeps_each_class_ledger():
+    """The piston solver's surface partition: each class's spheres hold its share of the
+    parcel's dissipation (the per-class ledger closes to round-off), and the fine class
+    runs hotter than with equal shares, the coarse one colder."""
+    kw = dict(t_end=0.4e-6, length=1.0e-3, ncells=120, grain="fem", nr=8)
+    eq = fh.solve_piston(300.0, material=fh.HMX.replace(
+        grain__R0=GrainSizes.table([10e-6, 100e-6], [0.4, 0.6])), **kw)
+    su = fh.solve_piston(300.0, material=fh.HMX.replace(
+        grain__R0=GrainSizes.table([10e-6, 100e-6], [0.4, 0.6], partition="surface")), **kw)
+    assert su.info["grain_ledger_error"] < 1e-9
+    hot = su.class_T_peak.max(axis=1), eq.class_T_peak.max(axis=1)
+    assert hot[0][0] > hot[1][0] and hot[0][1] < hot[1][1]
+    np.testing.assert_array_equal(su.phi, eq.phi)              # the bulk is shared
