@@ -264,11 +264,30 @@ def _parameters(fit: Any, config: RunConfig) -> list[tuple[str, float, float, fl
     return out
 
 
+#: Settings that apply_overrides treats specially (one clears another, or selects a
+#: class): never set by the direct path of _configure.
+_SPECIAL = {"wave.D", "wave.up", "solid.eos", "kinetics.preset"}
+
+
 def _configure(base: RunConfig, names: Sequence[str], values: Sequence[float],
                controls: Mapping[str, float]) -> RunConfig:
-    sets = [f"{k}={v!r}" for k, v in controls.items() if k != "phi"]
-    sets += [f"{n}={float(v)!r}" for n, v in zip(names, values)]
-    return apply_overrides(base, sets)
+    sets = [(k, v) for k, v in controls.items() if k != "phi"]
+    sets += [(n, float(v)) for n, v in zip(names, values)]
+    if not any(k in _SPECIAL or "." not in k for k, _ in sets):
+        # plain numbers: replace the sections directly (each re-validated by its own
+        # dataclass), the same configuration as apply_overrides builds at a tenth of
+        # its cost (a posterior evaluates this ~1e5 times)
+        by_sec: dict[str, dict[str, float]] = {}
+        for k, v in sets:
+            sec, key = k.split(".", 1)
+            by_sec.setdefault(sec, {})[key] = v
+        try:
+            return dataclasses.replace(base, **{
+                sec: dataclasses.replace(getattr(base, sec), **kv)
+                for sec, kv in by_sec.items()})
+        except (TypeError, AttributeError):
+            pass        # an unknown name: apply_overrides says which
+    return apply_overrides(base, [f"{k}={v!r}" for k, v in sets])
 
 
 def _evaluate(cfg: RunConfig, obs: Observation) -> dict[str, float]:
