@@ -12,8 +12,8 @@ hot spot's own conduction time (r0^2 scales with R^2, see
 :mod:`femhotspot.steady.coupling`), so a shared step grid would either over-resolve
 the coarse grains or under-resolve the fine ones and lose the exact single-size
 equivalence; a bed has a handful of classes, so the cost is a handful of marches.
-(The transient solver does batch its classes: there every parcel's grain already
-sub-cycles on its own steps.)
+(The transient solver keeps one set of spheres per class, each batched over the
+parcels, which already sub-cycle on their own steps.)
 """
 
 from __future__ import annotations
