@@ -18,8 +18,8 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["HAVE_NUMBA", "jitable", "missing_numba_note", "njit", "numba_status",
-           "numba_threads", "refresh_cache", "use_numba"]
+__all__ = ["HAVE_NUMBA", "clip", "jitable", "missing_numba_note", "njit", "numba_status",
+           "numba_threads", "refresh_cache", "select", "use_numba"]
 
 _reason = ""
 try:
@@ -81,6 +81,37 @@ if HAVE_NUMBA:
 def jitable(func: Callable) -> Callable:
     """Mark a formula as usable both from Python and from compiled kernels."""
     return _register_jitable(func) if _register_jitable is not None else func
+
+
+def select(cond: Any, a: Any, b: Any) -> Any:
+    """``np.where(cond, a, b)`` for a formula written once: on arrays it is np.where;
+    compiled on floats it is a branch returning a float (numba's own np.where would
+    return a 0-d array, allocated per call)."""
+    return np.where(cond, a, b)
+
+
+def clip(x: Any, lo: float, hi: float) -> Any:
+    """``min(max(x, lo), hi)`` on floats or arrays (numba has no np.clip of floats);
+    the same values as np.clip where x is not NaN."""
+    return np.minimum(np.maximum(x, lo), hi)
+
+
+if _numba is not None:
+    from numba.core import types as _types
+    from numba.extending import overload as _overload
+
+    @_overload(select)
+    def _select_compiled(cond, a, b):  # noqa: ANN001, ANN202 (numba's typing hook)
+        if isinstance(cond, _types.Boolean):
+            def branch(cond, a, b):  # noqa: ANN001, ANN202
+                return a if cond else b
+            return branch
+
+        def where(cond, a, b):  # noqa: ANN001, ANN202
+            return np.where(cond, a, b)
+        return where
+
+    clip = _register_jitable(clip)
 
 
 def njit(*args: Any, **kwargs: Any) -> Callable:

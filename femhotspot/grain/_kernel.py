@@ -10,7 +10,8 @@ finite differences, tridiagonal; FE P2, bandwidth 2) in one compiled call: the s
 deposit, the TR-BDF2 or backward Euler step with its semismooth Newton, backtracking
 and Chernoff relaxation
 (:meth:`femhotspot.grain.base.RadialModel._solve_stage`), and the per-step diagnostics.
-The operations are those of the numpy path in the same order, so the two agree to
+The operations are those of the numpy path in the same order, on the same per-node
+formulas (the melting law's ``melt_*`` of :mod:`.enthalpy`), so the two agree to
 round-off; only the residual norms are summed in a different order (they decide
 convergence, never a value).  The band solves are the algorithms of the LAPACK
 routines the numpy path calls, ``dgtsv`` (tridiagonal) and ``dgbsv`` (``dgbtf2`` +
@@ -31,6 +32,7 @@ import numpy as np
 
 from .._jit import njit
 from .base import GAMMA
+from .enthalpy import melt_excess, melt_linearization, melt_piece, melt_temperature
 from .reaction import (
     HMIN,
     first_order_root,
@@ -170,7 +172,7 @@ def _excess(u, out, melting, Ts0, um, lat):
     """out = T(u) - Ts0, formed as the numpy path forms it (through T)."""
     for i in range(u.size):
         if melting:
-            out[i] = (Ts0 + min(u[i], um) + max(u[i] - um - lat, 0.0)) - Ts0
+            out[i] = melt_temperature(u[i], Ts0, um, lat) - Ts0
         else:
             out[i] = (Ts0 + u[i]) - Ts0
 
@@ -178,10 +180,7 @@ def _excess(u, out, melting, Ts0, um, lat):
 @njit
 def _piece(u, out, melting, um, lat):
     for i in range(u.size):
-        if not melting:
-            out[i] = 0
-        else:
-            out[i] = (1 if u[i] > um else 0) + (1 if u[i] >= um + lat else 0)
+        out[i] = melt_piece(u[i], um, lat) if melting else 0
 
 
 @njit
@@ -288,9 +287,7 @@ def _stage(Mab, Kab, c, b, u0, out, melting, Ts0, um, lat, tol):
         iters = it
         anyoff = False
         for i in range(n):
-            p = piece[i]
-            d[i] = 0.0 if p == 1 else 1.0
-            off[i] = um if p == 1 else (-lat if p == 2 else 0.0)
+            d[i], off[i] = melt_linearization(piece[i], um, lat)
             anyoff = anyoff or off[i] != 0.0
         if anyoff:
             _matvec(Kab, off, Koff)
@@ -481,20 +478,14 @@ def _reacted(a, hk, n, m, seed):
 def _excess_direct(u, out, melting, um, lat):
     """out = T(u) - Ts0 as Enthalpy.excess forms it (never through T)."""
     for i in range(u.size):
-        if melting:
-            out[i] = min(u[i], um) + max(u[i] - um - lat, 0.0)
-        else:
-            out[i] = u[i]
+        out[i] = melt_excess(u[i], um, lat) if melting else u[i]
 
 
 @njit
 def _temperature(u, out, melting, Ts0, um, lat):
     """out = T(u) as Enthalpy.temperature forms it."""
     for i in range(u.size):
-        if melting:
-            out[i] = Ts0 + min(u[i], um) + max(u[i] - um - lat, 0.0)
-        else:
-            out[i] = Ts0 + u[i]
+        out[i] = melt_temperature(u[i], Ts0, um, lat) if melting else Ts0 + u[i]
 
 
 @njit

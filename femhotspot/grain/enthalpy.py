@@ -47,10 +47,42 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike
 
+from .._jit import jitable, select
 from ..errors import InputError
 
 __all__ = ["Enthalpy", "HeatCapacity", "HEAT_CAPACITIES", "heat_capacity_law",
-           "lindemann_tm"]
+           "lindemann_tm", "melt_temperature", "melt_excess", "melt_piece",
+           "melt_linearization"]
+
+
+# The constant-Cv melting law's formulas, once: Enthalpy calls them on arrays, the
+# compiled grain kernels (grain/_kernel.py) node by node.  um = Tm - Ts0 is the onset
+# of melting and lat = L = qm / Cv the plateau's width [K].
+
+@jitable
+def melt_temperature(u, Ts0, um, lat):
+    """T(u) [K]: Ts0 + u on the solid, Tm on the plateau, Ts0 + u - L on the liquid."""
+    return Ts0 + np.minimum(u, um) + np.maximum(u - um - lat, 0.0)
+
+
+@jitable
+def melt_excess(u, um, lat):
+    """T(u) - Ts0 [K], formed without Ts0 (no round-off of Ts0 where u is tiny)."""
+    return np.minimum(u, um) + np.maximum(u - um - lat, 0.0)
+
+
+@jitable
+def melt_piece(u, um, lat):
+    """The linear piece of T(u): 0 solid, 1 plateau, 2 liquid (u exactly at the onset
+    counts as solid, exactly at the plateau's end as liquid: T is continuous there)."""
+    return select(u > um, select(u >= um + lat, 2, 1), 0)
+
+
+@jitable
+def melt_linearization(piece, um, lat):
+    """(d, off) with T(u) - Ts0 = d u + off on the given piece [-, K]."""
+    return (select(piece == 1, 0.0, 1.0),
+            select(piece == 1, um, select(piece == 2, -lat, 0.0)))
 
 
 @dataclass(frozen=True)
@@ -286,8 +318,7 @@ class Enthalpy:
             return self.Ts0 + self.excess(u)
         if not self.melting:
             return self.Ts0 + u
-        um, lat = self.u_melt, self.latent
-        return self.Ts0 + np.minimum(u, um) + np.maximum(u - um - lat, 0.0)
+        return melt_temperature(u, self.Ts0, self.u_melt, self.latent)
 
     def excess(self, u: ArrayLike) -> np.ndarray:
         """T(u) - Ts0 [K], computed without forming T (no round-off of Ts0 when u is
@@ -302,8 +333,7 @@ class Enthalpy:
                             np.where(u < um + lat, em, self._es(u - lat)))
         if not self.melting:
             return u.copy()
-        um, lat = self.u_melt, self.latent
-        return np.minimum(u, um) + np.maximum(u - um - lat, 0.0)
+        return melt_excess(u, self.u_melt, self.latent)
 
     def slope(self, u: ArrayLike) -> np.ndarray:
         """dT/du: 0 strictly inside the melting plateau, Cv_ref / Cv(T) elsewhere (1 for
@@ -338,8 +368,7 @@ class Enthalpy:
             return np.where(phase == 1, 1, phase + 3 * self._segment(x)[1])
         if not self.melting:
             return np.zeros(u.shape, dtype=np.int8)
-        um = self.u_melt
-        return ((u > um).astype(np.int8) + (u >= um + self.latent)).astype(np.int8)
+        return melt_piece(u, self.u_melt, self.latent).astype(np.int8)
 
     def linearization(self, piece: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(d, off) with T(u) - Ts0 = d u + off on the given pieces."""
@@ -351,9 +380,7 @@ class Enthalpy:
             em = np.asarray(self.Tm, dtype=float) - self.Ts0
             return (np.where(phase == 1, 0.0, sl),
                     np.where(phase == 1, em, y[i] - sl * start))
-        d = np.where(piece == 1, 0.0, 1.0)
-        off = np.where(piece == 1, self.u_melt, np.where(piece == 2, -self.latent, 0.0))
-        return d, off
+        return melt_linearization(piece, self.u_melt, self.latent)
 
     def liquid_fraction(self, u: ArrayLike) -> np.ndarray:
         """Liquid mass fraction lambda(u) [-]."""

@@ -3,10 +3,11 @@
 The same scheme as the numpy path of :mod:`.lagrangian` (``_Bed``), cell by cell in one
 pass instead of one numpy call per operation: at 4000 cells a step there costs ~150
 array calls (~2.5 ms); here the cells stream through the cache once.  Every formula is
-the jitable one the numpy path calls (:func:`femhotspot.material.compaction.h_scalar`,
-:func:`femhotspot.eos.hayes.hayes_pc`, :func:`femhotspot.eos.base.ps_from_es`, ...); what
-is written here is only the order of the operations, which is the numpy path's, and the
-test ``test_kernel_matches_numpy`` holds the two to round-off.
+the jitable one the numpy path calls (the scheme's, :mod:`.scheme`; the solid's,
+:func:`femhotspot.eos.hayes.hayes_pc`, :func:`femhotspot.eos.base.ps_from_es`, ...; the
+compaction law's, :func:`femhotspot.material.compaction.h_scalar`); what is written
+here is only the order of the operations, which is the numpy path's, and the test
+``test_kernel_matches_numpy`` holds the two to round-off.
 
 What the compiled step does beyond the numpy path's order, none of it a change of the
 scheme (each is tested):
@@ -43,6 +44,17 @@ from ._contact import (
     SEPARATION_ULPS,
     illinois_step,
     piston_face,
+)
+from .scheme import (
+    cfl_bound,
+    compaction_rate,
+    dissipation,
+    elastic_fraction,
+    intergranular_stress,
+    limiter,
+    newton_update,
+    viscosity,
+    yield_end,
 )
 
 # kernel error codes (the Python side turns them into NumericalError)
@@ -110,19 +122,8 @@ def _cs(eos, rhos, T, dpc):
 
 @njit(fastmath=FAST)
 def _beta(eos, cmp, v, phi, phit):
-    sigma0, kap, kap_cap = cmp[0], cmp[1], cmp[2]
-    pe = min(max(phi - phit, 0.0), kap_cap)
-    return sigma0 * h_scalar(pe, kap)[0] / (eos[0] * v)
-
-
-@njit(fastmath=FAST)
-def _psi3(dl, d, dr):
-    """The monotonic limiter of ``_Bed.viscosity`` of a cell with velocity jump d and
-    neighbours' jumps dl, dr."""
-    rL = dl / d
-    rR = dr / d
-    psi = min(min(0.5 * (rL + rR), 2.0 * rL), 2.0 * rR)
-    return min(max(psi, 0.0), 1.0)
+    pe = min(max(phi - phit, 0.0), cmp[2])
+    return intergranular_stress(cmp[0], eos[0], h_scalar(pe, cmp[1])[0], v)
 
 
 @njit(fastmath=FAST)
@@ -135,7 +136,7 @@ def _lim_u(visc, u, i, n):
         return d, 1.0
     dl = u[i] - u[i - 1] if i > 0 else u[i + 2] - u[i + 1]
     dr = u[i + 2] - u[i + 1] if i < n - 1 else u[i] - u[i - 1]
-    return d, 1.0 - _psi3(dl, d, dr)
+    return d, 1.0 - limiter(dl, d, dr)
 
 
 @njit(fastmath=FAST)
@@ -144,16 +145,14 @@ def _psi(du, i):
     n = du.size
     dl = du[i - 1] if i > 0 else du[i + 1]
     dr = du[i + 1] if i < n - 1 else du[i - 1]
-    return _psi3(dl, du[i], dr)
+    return limiter(dl, du[i], dr)
 
 
 @njit(fastmath=FAST)
 def _q_cs(visc, v, d, lim, cs):
     """von Neumann-Richtmyer q of a cell with velocity jump d, limiter factor lim
     (1 - psi) and sound speed cs, as ``_Bed.viscosity``."""
-    q_quad, q_lin = visc[0], visc[1]
-    comp = min(d, 0.0)
-    return (1.0 / v) * (q_quad * comp * comp - q_lin * cs * comp) * lim
+    return viscosity(visc[0], visc[1], v, d, lim, cs)
 
 
 @njit(fastmath=FAST)
@@ -164,45 +163,25 @@ def _q(eos, visc, v, d, lim, rhos, T, dpc):
 
 @njit(fastmath=FAST)
 def _phit_end(cmp, dt, mut, p, p_n, phit_n, E, trap):
-    fp, cf = cmp[4], cmp[5]
-    f1 = fp + cf * (p - fp)
-    if trap:
-        f0 = fp + cf * (p_n - fp)
-        a_mut = (f1 - f0) * (mut / dt)
-        ph = f1 - a_mut + (phit_n - f0 + a_mut) * E
-        d = cf * (1.0 - (mut / dt) * (1.0 - E))
-    else:
-        ph = f1 - (f1 - phit_n) * E
-        d = cf * (1.0 - E)
-    if f1 <= phit_n or ph < phit_n:
-        return phit_n, 0.0
-    return ph, d
+    return yield_end(cmp[4], cmp[5], mut, dt, p, p_n, phit_n, E, trap)
 
 
 @njit(fastmath=FAST)
 def _pe(cmp, p, phit, dphit):
     """(phie, dphie/dphi) of a Newton iterate, phie clipped to [0, kap_cap]."""
-    kap_cap = cmp[2]
-    pe_raw = p - phit
-    pe = min(max(pe_raw, 0.0), kap_cap)
-    dpe = 1.0 - dphit if (pe_raw > 0.0 and pe_raw < kap_cap) else 0.0
-    return pe, dpe
+    return elastic_fraction(p, phit, dphit, cmp[2])
 
 
 @njit(fastmath=FAST)
 def _rate_tail(eos, cmp, p, pe, dpe, v, rhos, pc, dpc, ec, es):
     """(g, dg/dphi, Ps, dPs/dphi, h) of :func:`_rate` from its thermodynamic parts."""
-    rhos0, gov, Cv, Ts0 = eos[0], eos[5], eos[6], eos[7]
-    sigma0, kap, muc = cmp[0], cmp[1], cmp[3]
-    k_over = sigma0 / rhos0
-    h, dh = h_scalar(pe, kap)
+    gov = eos[5]
+    h, dh = h_scalar(pe, cmp[1])
     Ps = ps_from_es(pc, ec, es, gov)
-    dPr = dps_drhos(pc, dpc, rhos, gov, Cv, Ts0)
-    beta = sigma0 * h / (rhos0 * v)
-    dPs = dPr * (-rhos / p) + gov * (-k_over * h * dpe)
-    dbeta = sigma0 * dh * dpe / (rhos0 * v)
-    g = p * (1.0 - p) * (Ps - beta) / muc
-    dg = ((1.0 - 2.0 * p) * (Ps - beta) + p * (1.0 - p) * (dPs - dbeta)) / muc
+    dPr = dps_drhos(pc, dpc, rhos, gov, eos[6], eos[7])
+    # the Hayes solid's dPs/des is gov, a constant
+    g, dg, dPs = compaction_rate(p, Ps, dPr, gov, rhos, v, h, dh, dpe, cmp[0], eos[0],
+                                 cmp[3])
     return g, dg, Ps, dPs, h
 
 
@@ -344,15 +323,7 @@ def _relax_cell_bound(eos, cmp, dt, mut, E, trap, v, e, pn, pt, pc_n, dpc_n, ec_
                 g_n = _rate_tail(eos, cmp, pn, pe0, dpe0, v, rhos_n, pc_n, dpc_n, ec_n,
                                  es0)[0]
         last, last_plain = p, plain
-        if trap:
-            new = p - (p - pn - 0.5 * dt * (g_n + g)) / (1.0 - 0.5 * dt * dg)
-        else:
-            new = p - (p - pn - dt * g) / (1.0 - dt * dg)
-        raw = new
-        hi = phit + kap_cap
-        if new >= hi:
-            new = 0.5 * (p + hi)
-        new = min(max(new, 1e-6), 1.0 - 1e-12)
+        new, raw = newton_update(p, pn, g, g_n, dg, dt, trap, phit, kap_cap)
         d = new - p
         if taylor and abs(d) < TAYLOR_DPHI and d != 0.0 and new == raw:
             phit2, dphit2 = _phit_end(cmp, dt, mut, new, pn, pt, E, trap)
@@ -385,10 +356,8 @@ def _relax_cell_bound(eos, cmp, dt, mut, E, trap, v, e, pn, pt, pc_n, dpc_n, ec_
 def _dissipation(eos, cmp, v, pa, pta, pb, ptb, ra, Pa, rb, Pb):
     """Compaction dissipation [J/kg] of a relaxation from (pa, pta) to (pb, ptb), with
     the two states' rhos and Ps, as ``_Bed.dissipation``."""
-    ba, bb = _beta(eos, cmp, v, pa, pta), _beta(eos, cmp, v, pb, ptb)
-    Psm, bm = 0.5 * (Pa + Pb), 0.5 * (ba + bb)
-    rm, pm = 0.5 * (ra + rb), 0.5 * (pa + pb)
-    return ((Psm - bm) * (pb - pa) + bm * (ptb - pta)) / (rm * pm)
+    return dissipation(Pa, Pb, _beta(eos, cmp, v, pa, pta), _beta(eos, cmp, v, pb, ptb),
+                       ra, rb, pa, pb, pta, ptb)
 
 
 @njit(parallel=True, fastmath=FAST)
@@ -446,7 +415,7 @@ def cfl_dt(eos, cmp, visc, act, x, u, v, e, phi, phit, du, lim, Pq, rest_cfl, ca
         cache[0, i], cache[1, i], cache[2, i], cache[3, i] = pc, dpc, ec, kB
         cs = _cs(eos, rhos, T, dpc)
         Pq[i] = phi[i] * Ps + _q_cs(visc, v[i], du[i], lim[i], cs)
-        best = min(best, (x[i + 1] - x[i]) / (cs + 4.0 * q_quad * abs(min(du[i], 0.0)) + 1e-30))
+        best = min(best, cfl_bound(x[i + 1] - x[i], cs, q_quad, du[i]))
     return best
 
 
@@ -599,8 +568,7 @@ def step(eos, cmp, visc, mut, dt, pending, strang, relax_after, trap_after, u_pi
                 lim[i] = li
                 cs = _cs(eos, rhos, T, dpc)
                 Pq[i] = p * Ps + _q_cs(visc, vn, d, li, cs)
-                best = min(best, (x[i + 1] - x[i]) / (cs + 4.0 * q_quad * abs(min(d, 0.0))
-                                                      + 1e-30))
+                best = min(best, cfl_bound(x[i + 1] - x[i], cs, q_quad, d))
             esum[0, b], esum[1, b] = Eb, Kb
     act[0] = mm
     if bad:

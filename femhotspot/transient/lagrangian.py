@@ -45,7 +45,8 @@ phit either: where the solid is in tension it relaxes below phit by the same law
 
 Backends: the step runs compiled (:mod:`._kernel`, numba, when installed; the Hayes
 solid) or on whole arrays (``backend="numpy"``), the same operations in the same order
-on the same formulas, so the two agree to round-off (tests/test_kernel.py).  The
+on the same formulas (:mod:`.scheme`, written once), so the two agree to round-off
+(tests/test_kernel.py).  The
 compiled step computes only the cells the disturbance has reached (a step carries it
 one node further); the cells beyond stay exactly at rest.
 
@@ -74,6 +75,7 @@ from ..material.kinetics import resolve_kinetics
 from ..material.params import HMX, Material, resolve_material
 from ..material.scaling import relaxation_time
 from ..steady.endstate import end_state, yield_state
+from . import scheme
 from ._contact import SEPARATION_ITERATIONS, SEPARATION_RESIDUAL, SEPARATION_ULPS, piston_face
 from .piston import peak_speed, piston_history
 
@@ -585,7 +587,7 @@ class _Bed:
         """Intergranular stress sigma0 h(phie) / (rhos0 v) [Pa] (rhos phi = 1/v)."""
         c = self.c
         pe = np.clip(phi - phit, 0.0, self.kap_cap)
-        return c.sigma0 * cmp.h(pe, c.kap) / (self.s.rhos0 * v)
+        return scheme.intergranular_stress(c.sigma0, self.s.rhos0, cmp.h(pe, c.kap), v)
 
     def thermo(self, v, e, phi, phit):
         """(rhos, es, Ps, T, P) of cell states (vectorised)."""
@@ -605,20 +607,20 @@ class _Bed:
         the grid, so the O(h) viscous pressure of the linear term vanishes from a
         dispersed compaction wave, and psi -> 0 at a shock, which keeps its capture.
         """
-        rho = 1.0 / v
         cs = self.s.sound_speed(rhos, np.maximum(T, 1.0))
-        comp = np.minimum(du, 0.0)
-        q = rho * (self.q_quad * comp * comp - self.q_lin * cs * comp)
-        if not self.q_limiter:
-            return q
+        lim = self.limiter(du) if self.q_limiter else 1.0
+        return scheme.viscosity(self.q_quad, self.q_lin, v, du, lim, cs)
+
+    @staticmethod
+    def limiter(du):
+        """The viscosity's factor 1 - psi per cell from the cells' velocity jumps du
+        (:func:`.scheme.limiter`, one-sided at the two ends; 1 where du = 0)."""
         nonzero = du != 0.0
         safe = np.where(nonzero, du, 1.0)
-        rL, rR = np.empty_like(du), np.empty_like(du)
-        rL[1:] = du[:-1] / safe[1:]
-        rR[:-1] = du[1:] / safe[:-1]
-        rL[0], rR[-1] = rR[0], rL[-1]          # one-sided at the two ends
-        psi = np.clip(np.minimum(np.minimum(0.5 * (rL + rR), 2.0 * rL), 2.0 * rR), 0.0, 1.0)
-        return q * (1.0 - np.where(nonzero, psi, 0.0))
+        dl, dr = np.empty_like(du), np.empty_like(du)
+        dl[1:], dr[:-1] = du[:-1], du[1:]
+        dl[0], dr[-1] = du[1], du[-2]          # one-sided at the two ends
+        return 1.0 - np.where(nonzero, scheme.limiter(dl, safe, dr), 0.0)
 
     def dissipation(self, v, e, phi_a, phit_a, phi_b, phit_b):
         """Compaction dissipation [J/kg] of a relaxation from (phi_a, phit_a) to
@@ -627,54 +629,29 @@ class _Bed:
         ra, _, Pa, _, _ = self.thermo(v, e, phi_a, phit_a)
         rb, _, Pb, _, _ = self.thermo(v, e, phi_b, phit_b)
         ba, bb = self.beta(v, phi_a, phit_a), self.beta(v, phi_b, phit_b)
-        Psm, bm = 0.5 * (Pa + Pb), 0.5 * (ba + bb)
-        rm, pm = 0.5 * (ra + rb), 0.5 * (phi_a + phi_b)
-        return ((Psm - bm) * (phi_b - phi_a) + bm * (phit_b - phit_a)) / (rm * pm)
+        return scheme.dissipation(Pa, Pb, ba, bb, ra, rb, phi_a, phi_b, phit_a, phit_b)
 
     def _rate(self, p, phit, dphit, v, e):
         """g = dphi/dt = phi (1 - phi) (Ps - beta) / muc at fixed (v, e) [1/s] and its
         derivative dg/dphi, with phit(phi) of slope ``dphit`` (vectorised)."""
         s, c = self.s, self.c
-        k_over = c.sigma0 / s.rhos0
-        pe_raw = p - phit
-        pe = np.clip(pe_raw, 0.0, self.kap_cap)
-        dpe = np.where((pe_raw > 0.0) & (pe_raw < self.kap_cap), 1.0 - dphit, 0.0)
-        h = cmp.h(pe, c.kap)
-        dh = cmp.dh(pe, c.kap)
+        pe, dpe = scheme.elastic_fraction(p, phit, dphit, self.kap_cap)
         rhos = 1.0 / (v * p)
-        es = e - k_over * cmp.h_integral(pe, c.kap)
+        es = e - (c.sigma0 / s.rhos0) * cmp.h_integral(pe, c.kap)
         Ps = s.pressure_from_energy(rhos, es)
         dPr, dPe = s.pressure_derivatives(rhos, es)
-        beta = c.sigma0 * h / (s.rhos0 * v)
-        dPs = dPr * (-rhos / p) + dPe * (-k_over * h * dpe)
-        dbeta = c.sigma0 * dh * dpe / (s.rhos0 * v)
-        g = p * (1.0 - p) * (Ps - beta) / c.muc
-        dg = ((1.0 - 2.0 * p) * (Ps - beta) + p * (1.0 - p) * (dPs - dbeta)) / c.muc
+        g, dg, _ = scheme.compaction_rate(p, Ps, dPr, dPe, rhos, v, cmp.h(pe, c.kap),
+                                          cmp.dh(pe, c.kap), dpe, c.sigma0, s.rhos0, c.muc)
         return g, dg
 
-    def _phit_end(self, dt, p, p_n, phit_n, E, scheme):
-        """phit at the end of the step and d phit / d phi (end value), vectorised.
-
-        While the cell yields (f(phi) > phit) phit relaxes toward f(phi) with time
-        constant mut, exactly: for ``"euler"`` with phi held at its end value,
-        phit = f - (f - phit_n) E; for ``"trapezoid"`` with phi linear over the step
-        (f = f_n + a t), phit = f - a mut + (phit_n - f_n + a mut) E, exact to second
-        order in dt.  phit never decreases (irreversible compaction).
-        """
+    def _phit_end(self, dt, p, p_n, phit_n, E, kind):
+        """phit at the end of the step and d phit / d phi (end value), vectorised
+        (:func:`.scheme.yield_end`; ``kind`` "trapezoid" or "euler")."""
         c = self.c
-        f1 = c.fp + c.cf * (p - c.fp)
-        if scheme == "euler":
-            ph = f1 - (f1 - phit_n) * E
-            d = np.full_like(p, c.cf * (1.0 - E))
-        else:
-            f0 = c.fp + c.cf * (p_n - c.fp)
-            a_mut = (f1 - f0) * (self.mut / dt)
-            ph = f1 - a_mut + (phit_n - f0 + a_mut) * E
-            d = np.full_like(p, c.cf * (1.0 - (self.mut / dt) * (1.0 - E)))
-        keep = (f1 <= phit_n) | (ph < phit_n)
-        return np.where(keep, phit_n, ph), np.where(keep, 0.0, d)
+        return scheme.yield_end(c.fp, c.cf, self.mut, dt, p, p_n, phit_n, E,
+                                kind != "euler")
 
-    def relax(self, dt: float, v, e, phi_n, phit_n, scheme: str = "trapezoid"):
+    def relax(self, dt: float, v, e, phi_n, phit_n, kind: str = "trapezoid"):
         """phi, phit at the end of a relaxation step of dt at fixed (v, e).
 
         ``"trapezoid"``: phi by the trapezoidal rule (second order, A-stable; phi's own
@@ -685,24 +662,17 @@ class _Bed:
         only on the cells that have not converged.
         """
         E = math.exp(-dt / self.mut) if self.mut > 0 else 0.0
-        trap = scheme == "trapezoid"
+        trap = kind == "trapezoid"
         if trap:
             g_n, _ = self._rate(phi_n, phit_n, np.zeros_like(phi_n), v, e)
         phi = phi_n.copy()
         idx = np.arange(phi.size)
         for _ in range(60):
             p, pn, pt, vv, ee = phi[idx], phi_n[idx], phit_n[idx], v[idx], e[idx]
-            phit, dphit = self._phit_end(dt, p, pn, pt, E, scheme)
+            phit, dphit = self._phit_end(dt, p, pn, pt, E, kind)
             g, dg = self._rate(p, phit, dphit, vv, ee)
-            if trap:
-                new = p - (p - pn - 0.5 * dt * (g_n[idx] + g)) / (1.0 - 0.5 * dt * dg)
-            else:
-                new = p - (p - pn - dt * g) / (1.0 - dt * dg)
-            hi = phit + self.kap_cap       # beyond the elastic limit h is singular
-            new = np.where(new >= hi, 0.5 * (p + hi), new)
-            # no floor at phit: a solid in tension relaxes below phit (the grains
-            # part); what the rate leaves below the cut-off, separate() removes
-            new = np.clip(new, 1e-6, 1.0 - 1e-12)
+            new, _ = scheme.newton_update(p, pn, g, g_n[idx] if trap else 0.0, dg, dt,
+                                          trap, phit, self.kap_cap)
             moved = np.abs(new - p) > 1e-15
             phi[idx] = new
             idx = idx[moved]
@@ -712,7 +682,7 @@ class _Bed:
             raise NumericalError("the compaction relaxation did not converge in 60 Newton "
                                  "iterations (a time step far above the relaxation time "
                                  "of a cell near the elastic limit?)")
-        phit, _ = self._phit_end(dt, phi, phi_n, phit_n, E, scheme)
+        phit, _ = self._phit_end(dt, phi, phi_n, phit_n, E, kind)
         return self.separate(v, e, phi, phit), phit
 
     def separate(self, v, e, phi, phit):
@@ -784,8 +754,7 @@ class _NumpyStepper:
         cs = bed.s.sound_speed(rhos, np.maximum(T, 1.0))
         dx = np.diff(bed.x)
         self._start = P, q, du
-        return self.cfl * float(np.min(dx / (cs + 4.0 * bed.q_quad
-                                             * np.abs(np.minimum(du, 0.0)) + 1e-30)))
+        return self.cfl * float(np.min(scheme.cfl_bound(dx, cs, bed.q_quad, du)))
 
     def step(self, dt: float, pending: float, relax_after: bool, u_piston: float):
         """Advance by dt; returns (piston work [J/m2], dEc [J/kg], rhos, T_bulk) with the

@@ -1,0 +1,83 @@
+"""The per-cell formulas written once (femhotspot.transient.scheme, the melting law of
+femhotspot.grain.enthalpy): the numpy path calls them on arrays, the compiled kernels
+on floats.  Here each is run both ways on the same random cells, and the two must be
+equal to the bit (no fast-math in the wrapper), so that a branch written for arrays
+only (np.where returning a 0-d array, np.clip of a float) or a float-only construct
+fails here and not as a silent difference between the backends."""
+
+import numpy as np
+import pytest
+
+from femhotspot._jit import HAVE_NUMBA
+from femhotspot.grain import enthalpy
+from femhotspot.transient import scheme
+
+pytestmark = pytest.mark.skipif(not HAVE_NUMBA, reason="numba not installed")
+
+RNG = np.random.default_rng(7)
+N = 400
+
+
+def _cells():
+    p = RNG.uniform(0.6, 1.0, N)
+    return dict(
+        p=p, p_n=p - RNG.uniform(-1e-3, 2e-3, N), phit=p - RNG.uniform(-0.01, 0.04, N),
+        dphit=RNG.uniform(0, 1, N), Ps=RNG.normal(0, 1e9, N), dPr=RNG.uniform(1e6, 1e8, N),
+        dPe=RNG.uniform(1e3, 3e3, N), rhos=RNG.uniform(1800, 2200, N),
+        v=RNG.uniform(4.5e-4, 7e-4, N), h=RNG.uniform(0, 2, N), dh=RNG.uniform(0, 50, N),
+        dpe=RNG.uniform(0, 1, N), g=RNG.normal(0, 1e9, N), g_n=RNG.normal(0, 1e9, N),
+        dg=RNG.normal(0, 1e12, N), d=RNG.normal(0, 10, N), dl=RNG.normal(0, 10, N),
+        dr=RNG.normal(0, 10, N), lim=RNG.uniform(0, 1, N), cs=RNG.uniform(2e3, 4e3, N),
+        dx=RNG.uniform(1e-6, 3e-6, N))
+
+
+def _compiled(f):
+    import numba
+
+    return numba.njit(lambda *a: f(*a))
+
+
+def _both(f, arrays, scalars):
+    """f on whole arrays, and compiled on each cell's floats."""
+    want = f(*[arrays[k] if isinstance(k, str) else k for k in scalars])
+    want = want if isinstance(want, tuple) else (want,)
+    cf = _compiled(f)
+    for i in range(N):
+        got = cf(*[float(arrays[k][i]) if isinstance(k, str) else k for k in scalars])
+        got = got if isinstance(got, tuple) else (got,)
+        for w, g in zip(want, got, strict=True):
+            assert isinstance(g, (float, int)), type(g)      # a float, not a 0-d array
+            assert np.asarray(w)[i] == g or (np.isnan(np.asarray(w)[i]) and np.isnan(g))
+
+
+@pytest.mark.parametrize("trap", [True, False])
+def test_yield_end_and_newton_update(trap):
+    c = _cells()
+    _both(scheme.yield_end, c, (0.655, 0.913, 1e-11, 2e-11, "p", "p_n", "phit", 0.135, trap))
+    _both(scheme.newton_update, c, ("p", "p_n", "g", "g_n", "dg", 2e-11, trap, "phit",
+                                    0.03 * (1 - 1e-6)))
+
+
+def test_rate_limiter_viscosity_cfl_dissipation():
+    c = _cells()
+    _both(scheme.elastic_fraction, c, ("p", "phit", "dphit", 0.03 * (1 - 1e-6)))
+    _both(scheme.compaction_rate, c, ("p", "Ps", "dPr", "dPe", "rhos", "v", "h", "dh",
+                                      "dpe", 6e6, 1900.0, 100.0))
+    c["d"] = np.where(c["d"] == 0.0, 1.0, c["d"])
+    _both(scheme.limiter, c, ("dl", "d", "dr"))
+    _both(scheme.viscosity, c, (2.0, 0.1, "v", "d", "lim", "cs"))
+    _both(scheme.cfl_bound, c, ("dx", "cs", 2.0, "d"))
+    _both(scheme.dissipation, c, ("Ps", "g", "h", "dh", "rhos", "dPr", "p", "p_n", "phit",
+                                  "dphit"))
+
+
+def test_melting_law_formulas():
+    um, lat = 220.0, 146.7
+    u = np.concatenate([RNG.uniform(-50, 600, N - 4), [um, um + lat, 0.0, 1e-300]])
+    c = {"u": u, "piece": enthalpy.melt_piece(u, um, lat)}
+    _both(enthalpy.melt_temperature, c, ("u", 300.0, um, lat))
+    _both(enthalpy.melt_excess, c, ("u", um, lat))
+    _both(enthalpy.melt_piece, c, ("u", um, lat))
+    _both(enthalpy.melt_linearization, c, ("piece", um, lat))
+    # the pieces at the two switches: the onset is solid, the plateau's end liquid
+    assert c["piece"][-4:].tolist() == [0, 2, 0, 0]
