@@ -173,14 +173,14 @@ def _captured_bed(monkeypatch, at_step, **kw):
     seen = {}
     real = lagrangian._JitStepper.step
 
-    def spy(self, dt, pending, relax_after, u_piston):
+    def spy(self, dt, pending, relax_after, u_piston, right_value):
         self.calls = getattr(self, "calls", 0) + 1
         if self.calls == at_step:
             b = self.bed
             seen.update(st=self, dt1=pending + 0.5 * dt, mut=float(b.mut),
                         m=int(self.act[0]), cache=self.cache.copy(),
                         **{k: getattr(b, k).copy() for k in ("v", "e", "phi", "phit")})
-        return real(self, dt, pending, relax_after, u_piston)
+        return real(self, dt, pending, relax_after, u_piston, right_value)
 
     monkeypatch.setattr(lagrangian._JitStepper, "step", spy)
     solve_piston(**kw, snapshots=2, backend="numba")

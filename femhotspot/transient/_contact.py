@@ -1,8 +1,7 @@
-"""The bed's one-sided limits: the piston pushes but cannot pull, and the bed carries
-no more tension than its cut-off.
+"""The bed's tension cut-off: it carries no more tension than its cut-off (the piston's
+one-sided contact is :func:`.boundary.piston_face`).
 
-Both backends of :mod:`.lagrangian` call :func:`piston_face` (jitted in the compiled
-step, plain Python on the numpy path).  The grains' separation is one root, found the
+The grains' separation is one root, found the
 same way on each backend's own cell thermodynamics (``_Bed.separate``,
 ``_kernel._separate``): f(phi) = phi Ps + tension at fixed (v, e), which rises as phi
 falls (the solid is compressed back and the stored energy released), is bracketed by
@@ -17,7 +16,7 @@ from __future__ import annotations
 
 from .._jit import jitable
 
-__all__ = ["piston_face", "illinois_step", "SEPARATION_ITERATIONS", "SEPARATION_ULPS",
+__all__ = ["illinois_step", "SEPARATION_ITERATIONS", "SEPARATION_ULPS",
            "SEPARATION_RESIDUAL"]
 
 #: Largest number of regula-falsi iterations of the grains' separation: bisection
@@ -42,49 +41,3 @@ def illinois_step(lo: float, flo: float, hi: float, fhi: float) -> float:
     if not (lo < m < hi):
         m = 0.5 * (lo + hi)
     return m
-
-
-@jitable
-def piston_face(u0: float, x0: float, Pi0: float, m0: float, dt: float, xp: float,
-                up_old: float, up_new: float) -> tuple[float, float, float, float]:
-    """The bed's first node against the piston: a unilateral contact.
-
-    The piston can push the bed but not pull it.  The node is first advanced as a free
-    surface (no stress outside: m0 du = -dt Pi0); if that leaves it ahead of the
-    piston's new position (the face would be in tension against the piston, or is
-    flying ahead of it), it is free; otherwise it is in contact and moves with the
-    piston, placed exactly at the piston's face.  The piston's own position advances by
-    the trapezoidal rule on its speed, as the node did when it was glued, so that a face
-    in contact all along is the earlier prescribed-velocity boundary to the bit.
-
-    Parameters
-    ----------
-    u0, x0 : float
-        Node velocity [m/s] and position [m] at the start of the step.
-    Pi0 : float
-        Pressure plus viscosity of the first cell in the step [Pa].
-    m0 : float
-        Mass of the node [kg/m2].
-    dt : float
-        Step [s].
-    xp, up_old, up_new : float
-        Piston position [m] at the start and its speed at the start and end [m/s].
-
-    Returns
-    -------
-    u1, ubar, x1, xp1 : float
-        The node's end velocity, its mean velocity over the step (x1 = x0 + dt ubar;
-        the first cell's volume and energy use it), its end position, and the piston's
-        end position.  The piston's work on the bed is dt Pi0 ubar + m0 (u1^2 - u0^2) / 2
-        in both cases (zero when free).
-    """
-    xp1 = xp + dt * 0.5 * (up_old + up_new)
-    uf = u0 - dt * Pi0 / m0
-    xf = x0 + dt * 0.5 * (u0 + uf)
-    if xf > xp1:
-        return uf, 0.5 * (u0 + uf), xf, xp1
-    if x0 == xp:
-        ub = 0.5 * (u0 + up_new)
-        return up_new, ub, x0 + dt * ub, xp1
-    # the piston catches up with a face that had separated: it lands on the piston
-    return up_new, (xp1 - x0) / dt, xp1, xp1

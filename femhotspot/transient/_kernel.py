@@ -43,8 +43,8 @@ from ._contact import (
     SEPARATION_RESIDUAL,
     SEPARATION_ULPS,
     illinois_step,
-    piston_face,
 )
+from .boundary import end_node, end_work, piston_face
 from .scheme import (
     cfl_bound,
     compaction_rate,
@@ -446,11 +446,12 @@ def step(eos, cmp, visc, mut, dt, pending, strang, relax_after, trap_after, u_pi
     Pass 1 is the numpy path's relax, pressure and predictor cell by cell, pass 3 its
     volumes, relax and next :meth:`cfl_dt`: per cell the same operations in the same
     order, so the same bits as running them as separate sweeps.
-    ``right``: 0 open, 1 wall, 2 free; ``piston`` the piston's (position [m], speed
-    [m/s]), updated in place (the first node is a unilateral contact,
-    :func:`femhotspot.transient._contact.piston_face`).  Returns (code, piston work
-    [J/m2], E [J/m2], the next step's dt / cfl [s]) with E the bed's internal plus
-    kinetic energy after the step.
+    ``right`` the right end's (kind, value, impedance) of this step
+    (:func:`femhotspot.transient.boundary.end_node`); ``piston`` the piston's
+    (position [m], speed [m/s]), updated in place (the first node is a unilateral
+    contact, :func:`femhotspot.transient.boundary.piston_face`).  Returns (code, piston
+    work [J/m2], work through the right end [J/m2], E [J/m2], the next step's dt / cfl
+    [s]) with E the bed's internal plus kinetic energy after the step.
     """
     n = v.size
     m = act[0]
@@ -490,26 +491,27 @@ def step(eos, cmp, visc, mut, dt, pending, strang, relax_after, trap_after, u_pi
                     rh, Ph, Th, dpch = _thermo(eos, cmp, vh, eh, p, pt)
                 Pi[i] = p * Ph + _q(eos, visc, vh, du[i], lim[i], rh, Th, dpch)
     if nbad1:
-        return NO_CONVERGENCE, 0.0, 0.0, 0.0
+        return NO_CONVERGENCE, 0.0, 0.0, 0.0, 0.0
     if m < n:
         Pi[m] = Prest[m]
     # corrector: forces and work with the same Pi, on the nodes of the moving cells and
     # the first node at rest
     u0 = u[0]
+    rkind, rvalue, rZ = int(right[0]), right[1], right[2]
+    un_end0 = u[n]
     for k in prange(1, m + 1):
         if k < n:
-            F = Pi[k - 1] - Pi[k]
-        elif right == 2:
-            F = Pi[n - 1]
+            un = u[k] + dt * (Pi[k - 1] - Pi[k]) / mnode[k]
+            ub = 0.5 * (u[k] + un)
         else:
-            F = 0.0
-        un = u[k] + dt * F / mnode[k]
-        if k == n and right != 2:
-            un = 0.0
-        ub = 0.5 * (u[k] + un)
+            un, ub = end_node(rkind, u[k], Pi[n - 1], mnode[k], dt, rvalue, rZ)
         ubar[k] = ub
         u[k] = un
         x[k] = x[k] + dt * ub
+    work_right = 0.0
+    if m == n:
+        work_right = end_work(rkind, un_end0, u[n], ubar[n], Pi[n - 1], mnode[n], dt,
+                              rvalue, rZ)
     u1, ub0, x1, xp1 = piston_face(u0, x[0], Pi[0], mnode[0], dt, piston[0], piston[1],
                                    u_piston)
     ubar[0] = ub0
@@ -572,9 +574,9 @@ def step(eos, cmp, visc, mut, dt, pending, strang, relax_after, trap_after, u_pi
             esum[0, b], esum[1, b] = Eb, Kb
     act[0] = mm
     if bad:
-        return INVERTED, 0.0, 0.0, 0.0
+        return INVERTED, 0.0, 0.0, 0.0, 0.0
     if nbad2:
-        return NO_CONVERGENCE, 0.0, 0.0, 0.0
+        return NO_CONVERGENCE, 0.0, 0.0, 0.0, 0.0
     # the bed's energy from the blocks' sums, in block order: the same sum whatever the
     # number of threads
     Eint, K = 0.0, mnode[mm] * (u[mm] * u[mm])
@@ -582,4 +584,4 @@ def step(eos, cmp, visc, mut, dt, pending, strang, relax_after, trap_after, u_pi
         Eint += esum[0, b]
         K += esum[1, b]
     work = dt * Pi[0] * ubar[0] + 0.5 * mnode[0] * (u[0] ** 2 - u0 ** 2)
-    return OK, work, Eint + 0.5 * K, best
+    return OK, work, work_right, Eint + 0.5 * K, best

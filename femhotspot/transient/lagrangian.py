@@ -50,12 +50,16 @@ on the same formulas (:mod:`.scheme`, written once), so the two agree to round-o
 compiled step computes only the cells the disturbance has reached (a step carries it
 one node further); the cells beyond stay exactly at rest.
 
-Boundaries: the piston on the left, a unilateral contact
-(:func:`._contact.piston_face`: it pushes with its velocity history but cannot pull;
+Boundaries (:mod:`.boundary`): the piston on the left, a unilateral contact
+(:func:`.boundary.piston_face`: it pushes with its velocity history but cannot pull;
 where the bed's face would be in tension against it, or ahead of it, the face is a free
-surface, until the piston catches it up); on the right a rigid
-wall (``"wall"``) or a free surface (``"free"``); ``"open"`` (default) is a wall far
-enough away that nothing reaches it, which the result checks (``reached_right``).
+surface, until the piston catches it up); on the right a boundary object: a rigid wall
+(``"wall"``), a free surface (``"free"``), ``"open"`` (default: a wall far enough away
+that nothing reaches it, which the result checks, ``reached_right``), a pressure or a
+velocity history (``Traction(p)``, ``Velocity(u)``), a dashpot (``Impedance(Z)``) or
+a :class:`.boundary.Boundary` of one's own.  Both backends run the same end-node
+formula, and the work through the right end is in the energy account
+(``info["work_right"]``).
 """
 
 from __future__ import annotations
@@ -76,7 +80,8 @@ from ..material.params import HMX, Material, resolve_material
 from ..material.scaling import relaxation_time
 from ..steady.endstate import end_state, yield_state
 from . import scheme
-from ._contact import SEPARATION_ITERATIONS, SEPARATION_RESIDUAL, SEPARATION_ULPS, piston_face
+from ._contact import SEPARATION_ITERATIONS, SEPARATION_RESIDUAL, SEPARATION_ULPS
+from .boundary import VELOCITY, Boundary, end_node, end_work, piston_face, resolve_boundary
 from .piston import peak_speed, piston_history
 
 __all__ = ["PistonResult", "solve_piston", "solve_piston_config", "relaxation_time",
@@ -737,11 +742,12 @@ class _Bed:
 class _NumpyStepper:
     """One step of the scheme (module docstring) on whole arrays: the reference path."""
 
-    def __init__(self, bed: _Bed, strang: bool, relaxation: str, right: str, cfl: float,
-                 grain: bool):
+    def __init__(self, bed: _Bed, strang: bool, relaxation: str, right: Boundary,
+                 cfl: float, grain: bool):
         self.bed, self.strang, self.relaxation, self.right = bed, strang, relaxation, right
         self.cfl, self.grain = cfl, grain
         self.energy = 0.0
+        self.work_right = 0.0       # work done on the bed through its right end [J/m2]
         self.cell_steps = 0
         self.piston = np.zeros(2)   # the piston's position [m] and speed [m/s] (contact)
 
@@ -756,9 +762,11 @@ class _NumpyStepper:
         self._start = P, q, du
         return self.cfl * float(np.min(scheme.cfl_bound(dx, cs, bed.q_quad, du)))
 
-    def step(self, dt: float, pending: float, relax_after: bool, u_piston: float):
+    def step(self, dt: float, pending: float, relax_after: bool, u_piston: float,
+             right_value: float):
         """Advance by dt; returns (piston work [J/m2], dEc [J/kg], rhos, T_bulk) with the
-        last three per cell after the step (None without grains)."""
+        last three per cell after the step (None without grains).  ``right_value`` is
+        the right end's :meth:`.Boundary.value` for this step."""
         bed, strang = self.bed, self.strang
         P, q, du = self._start
         dEc = 0.0       # compaction dissipation of this step [J/kg], for the grains
@@ -782,19 +790,17 @@ class _NumpyStepper:
         Pi = Ph + qh
         # corrector: forces and work with the same Pi
         u_new = bed.u.copy()
-        F = np.zeros_like(bed.u)
-        F[1:-1] = Pi[:-1] - Pi[1:]
-        if self.right == "free":
-            F[-1] = Pi[-1]      # the free surface does no work (P = 0 outside)
-        u_new[1:] = bed.u[1:] + dt * F[1:] / bed.mnode[1:]
-        if self.right in ("open", "wall"):
-            u_new[-1] = 0.0
+        u_new[1:-1] = bed.u[1:-1] + dt * (Pi[:-1] - Pi[1:]) / bed.mnode[1:-1]
+        r = self.right
+        kind, Z = r.kind, float(r.impedance)
+        u_new[-1], ub_end = end_node(kind, float(bed.u[-1]), float(Pi[-1]),
+                                     float(bed.mnode[-1]), dt, right_value, Z)
         u_new[0], ub0, x0, xp = piston_face(float(bed.u[0]), float(bed.x[0]), float(Pi[0]),
                                             float(bed.mnode[0]), dt, float(self.piston[0]),
                                             float(self.piston[1]), float(u_piston))
         self.piston[:] = xp, u_piston
         ubar = 0.5 * (bed.u + u_new)
-        ubar[0] = ub0
+        ubar[0], ubar[-1] = ub0, ub_end
         x_new = bed.x + dt * ubar
         x_new[0] = x0
         v_new = np.diff(x_new) / bed.dm
@@ -802,6 +808,8 @@ class _NumpyStepper:
         if np.any(v_new <= 0.0):
             raise NumericalError("a cell inverted: lower cfl or refine")
         work = dt * Pi[0] * ub0 + 0.5 * bed.mnode[0] * (u_new[0] ** 2 - bed.u[0] ** 2)
+        self.work_right += end_work(kind, float(bed.u[-1]), float(u_new[-1]), ub_end,
+                                    float(Pi[-1]), float(bed.mnode[-1]), dt, right_value, Z)
         bed.x, bed.u, bed.v, bed.e = x_new, u_new, v_new, e_new
         if relax_after:
             phi_a, phit_a = bed.phi, bed.phit
@@ -820,8 +828,8 @@ class _NumpyStepper:
 class _JitStepper:
     """The same step compiled (:mod:`._kernel`, numba), in place on the bed's arrays."""
 
-    def __init__(self, bed: _Bed, strang: bool, relaxation: str, right: str, cfl: float,
-                 grain: bool):
+    def __init__(self, bed: _Bed, strang: bool, relaxation: str, right: Boundary,
+                 cfl: float, grain: bool):
         from .._jit import ThreadTuner
         from . import _kernel
 
@@ -832,7 +840,8 @@ class _JitStepper:
         self.cmp = (float(c.sigma0), float(c.kap), float(bed.kap_cap), float(c.muc),
                     float(c.fp), float(c.cf), math.log(c.kap), float(bed.tension))
         self.visc = (float(bed.q_quad), float(bed.q_lin), 1.0 if bed.q_limiter else 0.0)
-        self.right = {"open": 0, "wall": 1, "free": 2}[right]
+        self.right = right
+        self.work_right = 0.0       # work done on the bed through its right end [J/m2]
         self.trap_after = relaxation == "trapezoid"
         n = bed.v.size
         for name in ("x", "u", "v", "e", "phi", "phit"):
@@ -845,9 +854,10 @@ class _JitStepper:
         self.next_dt = None             # the CFL bound the last step left [s], or None
         self.esum = np.empty((2, -(-n // _kernel.BLOCK)))   # per-block energy sums
         self.energy = 0.0
-        # a free surface is pushed by the (round-off) pressure of the bed at rest, so
-        # with it every cell moves from the start; else only the moving cells compute
-        self.act = np.array([n if right == "free" else 0], dtype=np.int64)
+        # a free surface is pushed by the (round-off) pressure of the bed at rest, and
+        # any end but a wall may move from the start: then every cell computes from
+        # the first step; else only the moving cells do
+        self.act = np.array([n if right.moves else 0], dtype=np.int64)
         self.piston = np.zeros(2)   # the piston's position [m] and speed [m/s] (contact)
         self.cell_steps = 0         # cells computed, summed over the steps
         self.Prest, self.rest_cfl = np.empty(n), np.empty(n + 1)
@@ -864,15 +874,17 @@ class _JitStepper:
                                          self.Pq, self.rest_cfl, self.cache)
         return self.cfl * self.next_dt
 
-    def step(self, dt: float, pending: float, relax_after: bool, u_piston: float):
-        b, k = self.bed, self.k
+    def step(self, dt: float, pending: float, relax_after: bool, u_piston: float,
+             right_value: float):
+        b, k, r = self.bed, self.k, self.right
         self.next_dt = None
         nt = self.tuner.start()
         try:
-            code, work, self.energy, next_dt = k.step(
+            code, work, work_right, self.energy, next_dt = k.step(
                 self.eos, self.cmp, self.visc, float(b.mut), float(dt), float(pending),
                 self.strang, bool(relax_after), self.trap_after, float(u_piston),
-                self.right, self.grain, self.act, b.x, b.u, b.v, b.e, b.phi, b.phit, b.dm,
+                (float(r.kind), float(right_value), float(r.impedance)), self.grain,
+                self.act, b.x, b.u, b.v, b.e, b.phi, b.phit, b.dm,
                 b.mnode, self.du, self.lim, self.Pq, self.Pi, self.ubar, self.dEc, self.rb,
                 self.Tb, self.cache, self.Prest, self.rest_cfl, self.esum, nt, self.piston)
         finally:
@@ -884,6 +896,7 @@ class _JitStepper:
         if code == k.INVERTED:
             raise NumericalError("a cell inverted: lower cfl or refine")
         self.next_dt = next_dt
+        self.work_right += work_right
         self.cell_steps += int(self.act[0])
         if not self.grain:
             return work, None, None, None
@@ -891,7 +904,7 @@ class _JitStepper:
 
 
 def _check_budget(history, t_end: float, phi0: float, length: float, ncells: int,
-                  right: str, snapshots: int, cfl: float, grains: bool,
+                  right: Boundary, snapshots: int, cfl: float, grains: bool,
                   material: Material, es_max: Any = None) -> None:
     """Refuse, before any step, a run that cannot finish: a piston that would travel
     through its bed against a wall, snapshots that do not fit in memory, or more steps
@@ -904,10 +917,10 @@ def _check_budget(history, t_end: float, phi0: float, length: float, ncells: int
     travel = float(np.sum(0.5 * (up[1:] + up[:-1]) * np.diff(t)))
     # closing every pore and compressing the solid fourfold takes (1 - phi0 / 4) of
     # the bed: beyond that no equation of state of a molecular solid has a state
-    if right != "free" and travel > (1.0 - 0.25 * phi0) * length:
+    if right.closed and travel > (1.0 - 0.25 * phi0) * length:
         raise InputError(
             f"the piston would travel {travel:.3g} m into a bed of {length:.3g} m closed "
-            f"at its far end (right = {right!r}): more than closing its pores and "
+            f"at its far end (right = {right.name!r}): more than closing its pores and "
             f"compressing its solid fourfold can give ({(1.0 - 0.25 * phi0) * length:.3g} "
             "m); lengthen the bed, shorten t_end, or use right = 'free'")
     arrays = 8 + (3 if grains else 0)
@@ -1057,7 +1070,8 @@ def _bed_size(u_max, phi0, material, t_end, length, ncells):
 def solve_piston(up: Any, t_end: float, phi0: float = 0.81, material: Material | str = HMX,
                  omega: float = 1e4, omega_speed: float | None = None,
                  mut: float | None = None, length: float | None = None,
-                 ncells: int | None = None, right: str = "open", snapshots: int = 200,
+                 ncells: int | None = None, right: str | Boundary = "open",
+                 snapshots: int = 200,
                  cfl: float = 0.4, q_quad: float = 1.0, q_lin: float = 0.3,
                  q_limiter: bool = True, relaxation: str = "trapezoid",
                  grain: str | None = None, element: str = "P1", nr: int = 50,
@@ -1091,7 +1105,11 @@ def solve_piston(up: Any, t_end: float, phi0: float = 0.81, material: Material |
         runs in t_end.
     ncells : int, optional
         Cells; default: 10 per compaction length L = muc / (rhos0 D).
-    right : {"open", "wall", "free"}
+    right : {"open", "wall", "free"} or Boundary
+        The right end (:mod:`.boundary`): "open" (default) a wall that nothing must
+        reach (``reached_right`` says if it was), "wall" a rigid wall, "free" a free
+        surface, or a boundary object: ``Traction(p)``, ``Velocity(u)``,
+        ``Impedance(Z)`` or a :class:`~.boundary.Boundary` subclass of one's own.
     snapshots : int
         Stored snapshots (evenly spaced in time, both ends included).
     cfl : float
@@ -1176,8 +1194,7 @@ def solve_piston(up: Any, t_end: float, phi0: float = 0.81, material: Material |
         if not (math.isfinite(x) and (lo < x if name == "cfl" else lo <= x) and x <= hi):
             raise InputError(f"{name} = {value!r} is out of range: {hint}")
     history = piston_history(up)
-    if right not in ("open", "wall", "free"):
-        raise InputError(f"right = {right!r}; use 'open', 'wall' or 'free'")
+    right = resolve_boundary(right)
     snapshots = as_int("snapshots", snapshots)
     if snapshots < 2:
         raise InputError("snapshots must be >= 2")
@@ -1236,7 +1253,8 @@ def solve_piston(up: Any, t_end: float, phi0: float = 0.81, material: Material |
         if not watch.any():
             watch[:] = True
     stepper = (_JitStepper if use_jit else _NumpyStepper)
-    ctrl = _Controller(bed, hs, history, t_end, snapshots, progress, stop_at_ignition, watch)
+    ctrl = _Controller(bed, hs, history, t_end, snapshots, progress, stop_at_ignition, watch,
+                       right)
     ctrl.run(lambda: stepper(bed, strang, relaxation, right, cfl, hs is not None), strang)
     return _piston_result(ctrl, material, phi0, mut, u_max, t_end, length, L, D_ref,
                           relaxation, q_limiter, tension, use_jit, start_length,
@@ -1256,8 +1274,8 @@ class _Controller:
             "T_peak_history", "reacted_max")
 
     def __init__(self, bed, hs, history, t_end, snapshots, progress, stop_at_ignition,
-                 watch):
-        self.bed, self.hs, self.history = bed, hs, history
+                 watch, right):
+        self.bed, self.hs, self.history, self.right = bed, hs, history, right
         self.t_end = t_end
         self.out_t = np.linspace(0.0, t_end, snapshots)
         self.store: dict[str, list] = {k: [] for k in self.KEYS}
@@ -1299,15 +1317,20 @@ class _Controller:
             bar = tqdm(total=round(t_end * 1e9), desc="piston", unit="ns", leave=False,
                        delay=1.0)
         bed.u[0] = history(0.0)
+        if self.right.kind == VELOCITY:
+            # a prescribed end starts impulsively, as the piston does
+            bed.u[-1] = self._right_value(0.0, 0.0)
         T_prev = np.full(ncells, bed.s.Ts0)
-        self.E0 = float(0.5 * bed.mnode[0] * bed.u[0] ** 2)   # an impulsive start moves node 0
+        # an impulsive start moves the end nodes
+        self.E0 = float(0.5 * bed.mnode[0] * bed.u[0] ** 2
+                        + 0.5 * bed.mnode[-1] * bed.u[-1] ** 2)
         self.snapshot()
         k_out = 1
         max_steps = _max_steps(ncells)
         pending = 0.0       # relaxation time [s] owed to the bed (merged Strang halves)
         stepper = self.stepper = make_stepper()
         stepper.piston[1] = bed.u[0]    # the piston's speed at t = 0, in contact with the face
-        t_loop = time.perf_counter()
+        t_loop, t_first = time.perf_counter(), 0.0
         warned_long = False
         t = 0.0
         while k_out < out_t.size:
@@ -1317,8 +1340,10 @@ class _Controller:
                                      f"{self.steps})")
             due = t + dt >= out_t[k_out] * (1 - 1e-14)
             relax_after = not strang or due
+            rv = self._right_value(t, dt)
             try:
-                dwork, dEc, rb, Tb = stepper.step(dt, pending, relax_after, history(t + dt))
+                dwork, dEc, rb, Tb = stepper.step(dt, pending, relax_after, history(t + dt),
+                                                  rv)
             except NumericalError as exc:
                 raise NumericalError(f"{exc} (at t = {t:.6g} s, step {self.steps})") from None
             self.work += dwork
@@ -1326,15 +1351,20 @@ class _Controller:
             t += dt
             self.t = t
             self.steps += 1
+            if self.steps == 1:
+                # the pace is measured from the end of the first step: that one may
+                # include compiling the kernel (~20 s when its cache was dropped)
+                t_loop, t_first = time.perf_counter(), t
             if hs is not None:
                 hs.add(dt, dEc, Tb - T_prev, rb, force=due, t_now=t)
                 T_prev = Tb
             if bar is not None:
                 bar.update(round(t * 1e9) - bar.n)
             E = stepper.energy
-            scale = abs(self.work) + abs(self.E0)
+            wr = stepper.work_right
+            scale = abs(self.work) + abs(wr) + abs(self.E0)
             if scale > 0.0:
-                self.err = max(self.err, abs(E - self.E0 - self.work) / scale)
+                self.err = max(self.err, abs(E - self.E0 - self.work - wr) / scale)
             if due:
                 self.snapshot()
                 k_out += 1
@@ -1349,20 +1379,42 @@ class _Controller:
                 raise NumericalError(f"the run needs more than {max_steps} steps; shorten "
                                      "t_end or coarsen")
             if not warned_long and self.steps % 64 == 0:
-                warned_long = self._warn_long(time.perf_counter() - t_loop, t, dt)
+                warned_long = self._warn_long(time.perf_counter() - t_loop, t, t_first, dt)
         if bar is not None:
             bar.close()
 
-    def _warn_long(self, elapsed: float, t: float, dt: float) -> bool:
-        """Warn (once) when the steps so far project a run of over two minutes; a
-        bound would be loose: the step follows the hottest, most compressed cell."""
+    def _right_value(self, t: float, dt: float) -> float:
+        """The right end's value for the step from t (:meth:`.Boundary.value`), checked."""
+        bed, r = self.bed, self.right
+        if r.constant is not None:
+            return r.constant
+        try:
+            v = float(r.value(t, dt, float(bed.x[-1]), float(bed.u[-1])))
+        except NumericalError:
+            raise
+        except Exception as exc:     # a user's boundary: say where it failed
+            raise InputError(f"the right boundary {r!r} failed at t = {t:.6g} s "
+                             f"({type(exc).__name__}: {exc})") from exc
+        if not math.isfinite(v):
+            unit = "m/s" if r.kind == VELOCITY else "Pa"
+            raise InputError(f"the right boundary {r!r} gave {v!r} at t = {t:.6g} s; its "
+                             f"value(t, dt, x, u) must be a finite number [{unit}]")
+        return v
+
+    def _warn_long(self, elapsed: float, t: float, t_first: float, dt: float) -> bool:
+        """Warn (once) when the steps since the first (``elapsed`` [s] of wall time
+        from t_first to t [s]) project a run of over two minutes; a bound would be
+        loose: the step follows the hottest, most compressed cell."""
         t_end = self.t_end
-        if not (elapsed > 5.0 and elapsed * (t_end / t) > 120.0):
+        if not t > t_first:
+            return False
+        total = elapsed * (t_end - t_first) / (t - t_first)
+        if not (elapsed > 5.0 and total > 120.0):
             return False
         import warnings
 
         warnings.warn(RuntimeWarning(
-            f"this piston run will take about {elapsed * t_end / t / 60:.3g} min "
+            f"this piston run will take about {total / 60:.3g} min "
             f"at its present pace ({self.steps} steps to t = {t:.3g} s of {t_end:.3g} "
             f"s, step {dt:.3g} s, {self.bed.phi.size} cells)"
             + (", less if a parcel ignites first (stop_at_ignition)"
@@ -1415,7 +1467,9 @@ def _piston_result(ctrl: _Controller, material, phi0, mut, u_max, t_end, length,
     return PistonResult(t=ctrl.out_t, m=m, energy_error=ctrl.err, mass_error=mass_err,
                         steps=ctrl.steps, seconds=seconds, mut=mut,
                         reached_right=reached, phi0=phi0,
-                        info={"work": ctrl.work, "length": length, "L": L, "D_ref": D_ref,
+                        info={"work": ctrl.work, "work_right": ctrl.stepper.work_right,
+                              "right": ctrl.right.name, "length": length, "L": L,
+                              "D_ref": D_ref,
                               "up_max": float(u_max), "up_end": float(history(t_end)),
                               "relaxation": relaxation, "q_limiter": bool(q_limiter),
                               "tension": tension,
