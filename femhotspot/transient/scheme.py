@@ -154,7 +154,7 @@ def viscosity(q_quad, q_lin, v, d, lim, cs):
 
 @jitable
 def cfl_bound(dx, cs, q_quad, d):
-    """A cell's stable step over the CFL number [s]: dx / (cs + 4 q_quad |d|) on
+    """A cell's stable step over the CFL number [s]: dx / (cs + 4 q_quad abs(d)) on
     compression (the quadratic viscosity's signal speed)."""
     return dx / (cs + 4.0 * q_quad * np.abs(np.minimum(d, 0.0)) + 1e-30)
 
