@@ -102,6 +102,31 @@ def test_grain_sub_cycling_error_is_second_order_and_small():
     assert d2 * 4.0 / 3.0 < 1.0
 
 
+@pytest.mark.parametrize("E_c", [2e4, 1e5])
+def test_a_hot_spot_does_not_depend_on_how_its_heat_is_sampled(E_c):
+    """One cell's compaction energy deposited in one hydro step, in 10 and in 2000:
+    the hot spot peaks alike (the heated fraction grows with E_c; each deposit uses the
+    logarithmic mean of s_h^3 over its own E_c, exact for the hot spot's centre, and
+    sub-steps of at most 2x growth).  Seen: 1815.98-1816.03 K and 2380.59-2380.63 K;
+    one deposit at the step's mid-point E_c gave 846 K and 856 K."""
+    from femhotspot.transient.hotspots import CellHotspots
+
+    Cv, rhos, dt = fh.HMX.solid.Cv, 2100.0, 1e-9
+
+    def peak(nadd):
+        hs = CellHotspots(1, fh.HMX, "fem", "P1", 20, True, 5.0)
+        for k in range(nadd):
+            hs.add(dt / nadd, np.array([E_c / nadd]), np.array([E_c / Cv / nadd]),
+                   np.array([rhos]), t_now=(k + 1) * dt / nadd)
+        hs.add(0.0, np.zeros(1), np.zeros(1), np.array([rhos]), force=True, t_now=dt)
+        assert hs.ledger_error(np.array([fh.HMX.solid.Ts0 + E_c / Cv])) < 1e-12
+        return hs.T_peak[0]
+
+    fine = peak(2000)
+    for nadd in (1, 10):
+        assert abs(peak(nadd) / fine - 1) < 1e-4, (nadd, peak(nadd), fine)
+
+
 def test_stopped_piston_leaves_compaction_irreversible():
     r = solve_piston(stop_at(300.0, 0.15e-6), t_end=0.5e-6, length=1.5e-3,
                      omega_speed=fh.end_state(up=300.0).D, snapshots=30)
@@ -478,21 +503,21 @@ def test_a_bed_too_short_is_reported():
 
 def test_supersonic_parcels_heat_like_the_steady_hot_spot():
     """Above Csonic (1052.7 m/s, D = 3500 m/s): developed parcels (initial positions
-    0.5-0.7 mm, past the 0.33 mm start length) peak 0.75-1.0 % under the steady wave's
-    2967 K (FE P1, 20 cells).  Not the sphere's scale (the transient sphere is the
-    ambient one, the steady march's the post-shock one: giving the transient the
-    post-shock sphere moves the gap by < 0.03 %) and not the grain's sub-cycling; it
-    shrinks with the bulk time step (cfl 0.4 -> 0.05: -0.92 -> -0.60 %) and grows with
-    finer cells at a fixed cfl; the cause is open (docs/validation.md).  Asserted:
-    within 1.5 % below, and the headline T_peak among them."""
+    0.5-0.7 mm, past the 0.33 mm start length) peak 0.64-0.76 % under the steady wave's
+    2967 K (FE P1, 20 cells; 0.75-0.92 % before the grain's deposits took the
+    logarithmic mean of the heated fraction, test above).  What is left is the bulk's:
+    the hot spot's peak is logarithmic in its first deposits (the first 1 % of E_c
+    raises it by 1000 of its 2650 K), which the transient makes inside the captured
+    solid shock (docs/validation.md).  Asserted: within 1 % below, and the headline
+    T_peak among them."""
     up = 1052.7
     T_steady = fh.solve_wave(up=up, grain="fem", nr=20).summary()["T_peak"]
     r = solve_piston(up, t_end=0.3e-6, length=1.2e-3, grain="fem", nr=20, snapshots=6)
     x0 = r.m / (0.81 * fh.HMX.solid.rhos0)
     dev = r.T_peak_history[-1][(x0 > 0.5e-3) & (x0 < 0.7e-3)] / T_steady - 1
-    assert np.all((dev > -0.015) & (dev < 0.0)), (dev.min(), dev.max())
+    assert np.all((dev > -0.01) & (dev < 0.0)), (dev.min(), dev.max())
     s = r.summary()
-    assert s["start_length"] < 0.5e-3 and abs(s["T_peak"] / T_steady - 1) < 0.015
+    assert s["start_length"] < 0.5e-3 and abs(s["T_peak"] / T_steady - 1) < 0.01
 
 
 def test_too_short_a_run_says_its_speeds_are_not_steady():

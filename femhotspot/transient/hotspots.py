@@ -17,7 +17,19 @@ steady coupling uses the post-shock radius instead).  Grain steps sub-cycle the 
 cell by cell: a cell's sources are accumulated until its hot spot would rise by
 ``dT_step`` K or its accumulated time reaches a tenth of its hot spot's conduction time;
 then one Strang-split grain step (half source, conduction, half source) advances all the
-cells that are due together, each with its own step, in one batched banded solve.
+cells that are due together, each with its own step, in one batched banded solve.  The heated
+fraction of a step's deposit is the logarithmic mean of s_h^3 over the step's E_c,
+(s1 - s0) / ln(s1 / s0): s_h^3 grows linearly with E_c from the Hertz contact's
+(rc0 / r0)^3, so the hot spot's centre receives int dE_c / s_h^3, and that mean makes
+it exact whatever the step; a cell whose s_h^3 would grow by more than
+:data:`SH_GROWTH` in one step is advanced in sub-steps of equal ln s_h^3 (at most
+:data:`MAX_SUBSTEPS`), so that the deposit's edge follows the growing hot spot.  No
+grain step is shorter than a hydro step, and inside a captured shock one hydro step
+starts a cell's compaction: before (one deposit into the s_h^3 of the step's
+mid-point E_c), 1e5 J/kg deposited in one hydro step heated the hot spot to 856 K
+against 2379 K in 2000 steps (now 2380.61 and 2380.59 K), and the developed parcels
+of a 1053 m/s piston peaked 0.25 % lower at cfl 0.4 than at cfl 0.1, which
+``grain_dT`` could not change.
 By construction the sphere-averaged grain energy of every cell equals its bulk thermal
 energy (the per-cell ledger), plus Q times its reacted mass with reacting kinetics.
 
@@ -38,12 +50,23 @@ from ..grain.reaction import Reaction, march_threshold, react
 from ..material.localization import flow_stress, hertz_radius
 from ..material.params import Material
 
-__all__ = ["CellHotspots", "ClassHotspots", "bed_ignition_times", "E_FLOOR"]
+__all__ = ["CellHotspots", "ClassHotspots", "bed_ignition_times", "E_FLOOR",
+           "MAX_SUBSTEPS", "SH_GROWTH"]
 
 #: Compaction energy [J/kg] below which a cell counts as never compacted (1e-6 J/kg is
 #: a temperature of 7e-10 K in HMX); its accumulated dissipation waits, in the ledger,
 #: until it exceeds the floor and is deposited in the hot spot.
 E_FLOOR = 1e-6
+
+#: Largest number of sub-steps one hydro step's sources are split into (a bound on the
+#: cost of a cell whose hot spot one hydro step raises by thousands of kelvin).
+MAX_SUBSTEPS = 256
+
+#: Largest growth factor of a cell's heated fraction s_h^3 over one grain sub-step [-]
+#: (the hot spot's radius grows by at most 2^(1/3) = 1.26 per sub-step).  The centre's
+#: deposit is exact whatever it is (the logarithmic mean); this bounds the error of
+#: the deposit's edge: 1e5 J/kg in 11 sub-steps peaks 0.02 K from 2000 steps.
+SH_GROWTH = 2.0
 
 
 class CellHotspots:
@@ -108,11 +131,14 @@ class CellHotspots:
         self.steps = 0
         self.ledger = 0.0
 
-    def heated_fraction(self, rhos: np.ndarray, E_c: np.ndarray) -> np.ndarray:
-        """s_h^3 = (rc / r0(rhos))^3, capped at 1 (the 'mass' mapping)."""
+    def heated_fraction(self, rhos: np.ndarray, E_c: np.ndarray,
+                        cap: bool = True) -> np.ndarray:
+        """s_h^3 = (rc / r0(rhos))^3, capped at 1 unless ``cap`` is False (the 'mass'
+        mapping)."""
         r0 = self.g.R0 * (self.s.rhos0 / rhos) ** (1.0 / 3.0) * (0.5 * self.g.gamma) ** (
             -1.0 / 3.0)
-        return np.minimum((self.rc0 ** 3 + rhos * r0 ** 3 * E_c / self.PY) / r0 ** 3, 1.0)
+        sh3 = (self.rc0 ** 3 + rhos * r0 ** 3 * E_c / self.PY) / r0 ** 3
+        return np.minimum(sh3, 1.0) if cap else sh3
 
     def add(self, dt: float, dEc: np.ndarray, dTb: np.ndarray, rhos: np.ndarray,
             force: bool = False, t_now: float = 0.0) -> None:
@@ -151,7 +177,7 @@ class CellHotspots:
             tau = self.acc_t[nu] * self.tau_scale
             due = force | (rise > self.dT_step) | (tau > self.dtau_step * sh3 ** (2.0 / 3.0))
             if due.any():
-                self._step(nu[due], sh3[due], t_now)
+                self._substeps(nu[due], rhos[nu[due]], t_now)
         if force:
             T = self.law.temperature(self.u).max(axis=1)
             self.T_max = np.where(self.flat, self.law.temperature(self.uval), T)
@@ -167,8 +193,45 @@ class CellHotspots:
         u[self.flat] = self.uval[self.flat, None]
         return u
 
-    def _step(self, idx: np.ndarray, sh3: np.ndarray, t_now: float = 0.0) -> None:
-        """One grain step of the cells ``idx`` (heated fractions ``sh3``, theirs)."""
+    def _substeps(self, idx: np.ndarray, rhos: np.ndarray, t_now: float) -> None:
+        """Advance the due cells ``idx`` (solid density ``rhos`` [kg/m3]), each in the
+        sub-steps the module docstring describes."""
+        Cv = self.s.Cv
+        E0 = self.E_c[idx]
+        dE = self.acc_c[idx] * Cv
+        a = self.heated_fraction(rhos, E0, cap=False)
+        b = self.heated_fraction(rhos, E0 + dE, cap=False)
+        grow = np.where((b > a) & (a > 0.0), b / np.where(a > 0.0, a, 1.0), 1.0)
+        n_sh = np.ceil(np.log(grow) / np.log(SH_GROWTH) - 1e-9)
+        n = np.clip(n_sh, 1, MAX_SUBSTEPS).astype(np.int64)
+        # sub-step k covers the fractions x_k .. x_k+1 of the sources: equal steps of
+        # ln s_h^3 (s_h^3 is linear in E_c), equal steps where it does not grow
+        acc = [self.acc_c[idx].copy(), self.acc_p[idx].copy(), self.acc_t[idx].copy()]
+        t_start = t_now - acc[2]
+        geo = grow > 1.0
+
+        def x(k):
+            f = np.minimum(k / n, 1.0)
+            g = (np.power(grow, f) - 1.0) / np.where(geo, grow - 1.0, 1.0)
+            return np.where(geo, g, f)
+
+        for k in range(int(n.max())):
+            on = n > k
+            j = idx[on]
+            x0, x1 = x(k)[on], x(k + 1)[on]
+            w = x1 - x0
+            self.acc_c[j], self.acc_p[j], self.acc_t[j] = (v[on] * w for v in acc)
+            # the logarithmic mean of s_h^3 over the sub-step: 1 / it is the mean of
+            # 1 / s_h^3 over E_c (exact for the hot spot's centre, s_h^3 linear in E_c)
+            s0 = self.heated_fraction(rhos[on], E0[on] + x0 * dE[on], cap=False)
+            s1 = self.heated_fraction(rhos[on], E0[on] + x1 * dE[on], cap=False)
+            lm = np.where(s1 > s0, (s1 - s0) / np.log(np.where(s1 > s0, s1 / s0, 2.0)), s0)
+            sh = np.minimum(lm, 1.0)
+            self._step(j, sh, t_start[on] + x1 * acc[2][on])
+
+    def _step(self, idx: np.ndarray, sh3: np.ndarray, t_now: float | np.ndarray = 0.0) -> None:
+        """One grain step of the cells ``idx`` (heated fractions ``sh3``, theirs), which
+        ends at ``t_now`` [s] (one time, or one per cell)."""
         Cv = self.s.Cv
         prof = self.model.deposit_profile(np.cbrt(sh3))
         src = self.acc_c[idx, None] * prof + self.acc_p[idx, None]
@@ -183,12 +246,12 @@ class CellHotspots:
             h0 = self.h_chem[idx[b]]
             ub, lam, info = react(self.model, u[b], self.lam[idx[b]], dtau[b],
                                   1.0 / self.tau_scale, self.law, self.rx, self.scheme,
-                                  where=f" at t = {t_now:.4g} s",
+                                  where=f" at t = {np.max(t_now):.4g} s",
                                   h0=np.where(np.isfinite(h0), h0, dtau[b]), stop=True)
             self.lam[idx[b]] = lam
             self.h_chem[idx[b]] = info.h_last
             new = np.isfinite(info.cross)
-            start = t_now - self.acc_t[idx[b]]
+            start = np.broadcast_to(t_now, idx.shape)[b] - self.acc_t[idx[b]]
             self.t_ignition[idx[b[new]]] = start[new] + info.cross[new] * \
                 self.acc_t[idx[b[new]]]
             rest = dtau[b] * (1.0 - info.done)
