@@ -554,6 +554,57 @@ def integrate_bulk(D: float | None = None, up: float | None = None, phi0: float 
     numerics = numerics or BulkNumerics()
     phi0 = check_phi0(phi0, material)
     omega = check_omega(omega)
+    end = _wave_end(D, up, phi0, material, end, upstream)
+    D = end.D
+    sc = WaveScales.of(D, phi0, material, upstream=upstream)
+    phiy = cmp.yield_fraction(phi0, material.compaction)
+    supersonic = D > material.solid.ambient_sound_speed() and upstream is None
+    phi_start, phit_start = ((phi0, phi0) if upstream is None else
+                             (float(upstream.phi), float(upstream.phit)))
+    phi_head, phit_start, x_head = _head(sc, material, omega, numerics, end, upstream,
+                                         supersonic, phi_start, phit_start, phiy,
+                                         backend)
+    y0 = np.array([phi_head, phit_start, 0.0, 0.0, 0.0])
+    events = _end_events(end, phi_start, phit_start, numerics.end_tolerance, phiy)
+    xs_all, ys_all = [np.array([0.0])], [y0[:, None]]
+    segments = []
+    nfev = 0
+    xi_yield = float("nan")
+    start = 0.0
+    elastic_only = end.regime == "elastic"
+    budget = [numerics.max_nfev]
+    deadline = time.monotonic() + numerics.max_seconds
+    phases = (("elastic",) if elastic_only else ("plastic",) if phi_head >= phiy else
+              ("elastic", "plastic"))
+    for phase in phases:
+        om = 0.0 if phase == "elastic" else omega
+        rhs = _rhs_factory(sc, material, om, x_head, phi_head, backend)
+        ev = events[0] if (phase == "plastic" or elastic_only) else events[1]
+        sol = _integrate_phase(rhs, start, y0, ev, numerics, sc, phase, budget, deadline)
+        nfev += sol.nfev
+        reached = float(sol.t[-1])
+        segments.append((start, reached, sol.sol))
+        xs_all.append(sol.t[1:])
+        ys_all.append(sol.y[:, 1:])
+        start = reached
+        y0 = sol.y[:, -1].copy()
+        if phase == "elastic":
+            xi_yield = reached
+            y0[PHI] = phiy
+    xi_star = np.concatenate(xs_all)
+    y = np.concatenate(ys_all, axis=1)
+    return BulkSolution(scales=sc, material=material, omega=float(omega), end=end,
+                        xi_star=xi_star, y=y, xi_yield=xi_yield, head_x=x_head,
+                        supersonic=supersonic, nfev=nfev, _segments=tuple(segments),
+                        backend="numpy" if _compiled(material, backend) is None else "numba",
+                        head_perturbation=float(phi_head - phi_start),
+                        reference_fraction=float(numerics.reference_fraction),
+                        phi_start=float(phi_start))
+
+
+def _wave_end(D, up, phi0, material, end, upstream) -> EndState:
+    """The end state of the wave (found, or the one given), refused in the two-wave
+    regime unless the wave starts from an upstream state."""
     if end is None:
         if upstream is not None:
             raise InputError("integrate_bulk: a wave from an upstream state needs its end "
@@ -566,13 +617,16 @@ def integrate_bulk(D: float | None = None, up: float | None = None, phi0: float 
             f"phi0 = {phi0}: no single steady wave exists below D_min = {end.D_min:.4f} m/s; "
             f"use D > {end.D_min:.4f} m/s or up >= "
             f"{single_wave_limit(phi0, material):.4f} m/s")
-    sc = WaveScales.of(D, phi0, material, upstream=upstream)
+    return end
+
+
+def _head(sc, material, omega, numerics, end, upstream, supersonic, phi_start,
+          phit_start, phiy, backend) -> tuple[float, float, float]:
+    """(phi, phit, rhos / rhos0) where the integration starts: the perturbed head of a
+    subsonic wave or of a wave from an upstream state, or the post-shock state of a
+    supersonic one."""
     c = material.compaction
-    phiy = cmp.yield_fraction(phi0, c)
-    cs = material.solid.ambient_sound_speed()
-    supersonic = D > cs and upstream is None
-    phi_start, phit_start = ((phi0, phi0) if upstream is None else
-                             (float(upstream.phi), float(upstream.phit)))
+    D = end.D
     if upstream is not None:
         delta = min(numerics.head_perturbation,
                     0.1 * numerics.reference_fraction * (end.phi - phi_start))
@@ -591,25 +645,30 @@ def integrate_bulk(D: float | None = None, up: float | None = None, phi0: float 
                                    "m/s into the upstream state", xi=0.0,
                                    message="no head state")
     elif supersonic:
-        phi_head = phi0
-        x_head = float(solve_density(np.array([phi0]), np.array([0.0]), sc,
+        phi_head = phi_start
+        x_head = float(solve_density(np.array([phi_start]), np.array([0.0]), sc,
                                      x0=np.array([1.5]))[0])
     else:
         # the structure measured from the reference point does not depend on the
         # perturbation; it must only start below that point
         delta = min(numerics.head_perturbation,
-                    0.1 * numerics.reference_fraction * (end.phi - phi0))
-        phi_head = phi0 + delta
+                    0.1 * numerics.reference_fraction * (end.phi - phi_start))
+        phi_head = phi_start + delta
         if phi_head >= phiy:
             raise InputError(f"bulk.head_perturbation = {numerics.head_perturbation} reaches "
-                             f"the yield point; use a value below {phiy - phi0:.3g}")
+                             f"the yield point; use a value below {phiy - phi_start:.3g}")
         x_head = float(solve_density(np.array([phi_head]),
-                                     np.array([sc.sig * float(cmp.h_integral(phi_head - phi0,
-                                                                             c.kap))]),
+                                     np.array([sc.sig * float(cmp.h_integral(
+                                         phi_head - phi_start, c.kap))]),
                                      sc, x0=np.array([1.5]))[0])
+    return phi_head, phit_start, x_head
+
+
+def _end_events(end, phi_start, phit_start, tol, phiy):
+    """The integration's terminal events: (the end state reached within ``tol`` of the
+    rise, the yield point crossed)."""
     dphi_tot = end.phi - phi_start
     dphit_tot = end.phit - phit_start
-    tol = numerics.end_tolerance
 
     def at_end(xi, y):
         d = abs(end.phi - y[PHI]) / dphi_tot
@@ -624,79 +683,55 @@ def integrate_bulk(D: float | None = None, up: float | None = None, phi0: float 
 
     at_yield.terminal = True
     at_yield.direction = 1
+    return at_end, at_yield
 
-    y0 = np.array([phi_head, phit_start, 0.0, 0.0, 0.0])
+
+def _integrate_phase(rhs, start, y0, event, numerics, sc, phase, budget, deadline):
+    """One phase (elastic or plastic) of the integration, from xi* = start towards the
+    back of the wave until ``event``; the budget (a one-item list of right-hand-side
+    evaluations left) and the deadline are shared by the phases.  Failures raise
+    IntegrationError with where they happened."""
     # The stall near the yield point of slow waves is long: allow ample room.
     xi_max = 1e9
-    segments = []
-    xs_all, ys_all = [np.array([0.0])], [y0[:, None]]
-    nfev = 0
-    xi_yield = float("nan")
-    start = 0.0
-    elastic_only = end.regime == "elastic"
-    budget = [numerics.max_nfev]
-    deadline = time.monotonic() + numerics.max_seconds
-    phases = (("elastic",) if elastic_only else ("plastic",) if phi_head >= phiy else
-              ("elastic", "plastic"))
-    for phase in phases:
-        om = 0.0 if phase == "elastic" else omega
-        rhs = _rhs_factory(sc, material, om, x_head, phi_head, backend)
-        events = [at_end] if (phase == "plastic" or elastic_only) else [at_yield]
-        reached_ok = [start]
+    reached_ok = [start]
 
-        def tracked(xi, y, rhs=rhs, reached_ok=reached_ok):
-            budget[0] -= 1
-            if budget[0] < 0 or (budget[0] % 1024 == 0 and time.monotonic() > deadline):
-                raise _OutOfBudget
-            out = rhs(xi, y)
-            if xi < reached_ok[0] and math.isfinite(_sum(out)):
-                reached_ok[0] = xi
-            return out
+    def tracked(xi, y):
+        budget[0] -= 1
+        if budget[0] < 0 or (budget[0] % 1024 == 0 and time.monotonic() > deadline):
+            raise _OutOfBudget
+        out = rhs(xi, y)
+        if xi < reached_ok[0] and math.isfinite(_sum(out)):
+            reached_ok[0] = xi
+        return out
 
-        try:
-            with np.errstate(all="ignore"):
-                sol = solve_ivp(tracked, (start, -xi_max), y0, method=_METHODS[numerics.method],
-                                rtol=numerics.rtol, atol=numerics.atol, dense_output=True,
-                                events=events)
-        except _OutOfBudget:
-            where = reached_ok[0] * sc.length
-            raise IntegrationError(
-                f"bulk integration stopped at its budget (bulk.max_nfev = "
-                f"{numerics.max_nfev} right-hand-side evaluations, bulk.max_seconds = "
-                f"{numerics.max_seconds:g} s) in the {phase} region near xi = {where:.6g} m "
-                "without reaching the end state; raise them if the wave is really that "
-                "long", xi=where, message="budget exhausted") from None
-        except (ValueError, ArithmeticError, np.linalg.LinAlgError) as exc:
-            where = reached_ok[0] * sc.length
-            raise IntegrationError(
-                f"bulk integration failed in the {phase} region near xi = {where:.6g} m: "
-                f"{exc}", xi=where, message=str(exc)) from None
-        nfev += sol.nfev
-        reached = float(sol.t[-1])
-        if sol.status < 0 or not np.all(np.isfinite(sol.y)):
-            raise IntegrationError(
-                f"bulk integration failed in the {phase} region at xi = "
-                f"{reached * sc.length:.6g} m (phi = {sol.y[PHI, -1]:.8f}): {sol.message}",
-                xi=reached * sc.length, message=sol.message)
-        if sol.status == 0:
-            raise IntegrationError(
-                f"bulk integration did not reach the end state within xi = "
-                f"{reached * sc.length:.6g} m ({phase} region, phi = {sol.y[PHI, -1]:.8f})",
-                xi=reached * sc.length, message=sol.message)
-        segments.append((start, reached, sol.sol))
-        xs_all.append(sol.t[1:])
-        ys_all.append(sol.y[:, 1:])
-        start = reached
-        y0 = sol.y[:, -1].copy()
-        if phase == "elastic":
-            xi_yield = reached
-            y0[PHI] = phiy
-    xi_star = np.concatenate(xs_all)
-    y = np.concatenate(ys_all, axis=1)
-    return BulkSolution(scales=sc, material=material, omega=float(omega), end=end,
-                        xi_star=xi_star, y=y, xi_yield=xi_yield, head_x=x_head,
-                        supersonic=supersonic, nfev=nfev, _segments=tuple(segments),
-                        backend="numpy" if _compiled(material, backend) is None else "numba",
-                        head_perturbation=float(phi_head - phi_start),
-                        reference_fraction=float(numerics.reference_fraction),
-                        phi_start=float(phi_start))
+    try:
+        with np.errstate(all="ignore"):
+            sol = solve_ivp(tracked, (start, -xi_max), y0, method=_METHODS[numerics.method],
+                            rtol=numerics.rtol, atol=numerics.atol, dense_output=True,
+                            events=[event])
+    except _OutOfBudget:
+        where = reached_ok[0] * sc.length
+        raise IntegrationError(
+            f"bulk integration stopped at its budget (bulk.max_nfev = "
+            f"{numerics.max_nfev} right-hand-side evaluations, bulk.max_seconds = "
+            f"{numerics.max_seconds:g} s) in the {phase} region near xi = {where:.6g} m "
+            "without reaching the end state; raise them if the wave is really that "
+            "long", xi=where, message="budget exhausted") from None
+    except (ValueError, ArithmeticError, np.linalg.LinAlgError) as exc:
+        where = reached_ok[0] * sc.length
+        raise IntegrationError(
+            f"bulk integration failed in the {phase} region near xi = {where:.6g} m: "
+            f"{exc}", xi=where, message=str(exc)) from None
+    reached = float(sol.t[-1])
+    if sol.status < 0 or not np.all(np.isfinite(sol.y)):
+        raise IntegrationError(
+            f"bulk integration failed in the {phase} region at xi = "
+            f"{reached * sc.length:.6g} m (phi = {sol.y[PHI, -1]:.8f}): {sol.message}",
+            xi=reached * sc.length, message=sol.message)
+    if sol.status == 0:
+        raise IntegrationError(
+            f"bulk integration did not reach the end state within xi = "
+            f"{reached * sc.length:.6g} m ({phase} region, phi = {sol.y[PHI, -1]:.8f})",
+            xi=reached * sc.length, message=sol.message)
+    return sol
+
