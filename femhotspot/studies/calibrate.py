@@ -590,48 +590,140 @@ def calibrate(observations: Any, fit: Any, base: RunConfig | None = None,
     obs = read_observations(observations)
     params = _parameters(fit, base)
     _check_posterior_args(posterior, walkers, burn, len(params))
-    names = [p[0] for p in params]
-    start = np.array([p[1] for p in params])
-    lo = np.array([p[2] for p in params])
-    hi = np.array([p[3] for p in params])
-    logs = start > 0
-    logs &= lo >= 0
-    # the variables: log of positive parameters, the value otherwise
-    x0 = np.where(logs, np.log(np.where(logs, start, 1.0)), start)
-    with np.errstate(divide="ignore"):
-        xlo = np.where(logs, np.log(np.where(lo > 0, lo, 1.0)), lo)
-        xlo = np.where(logs & (lo <= 0), -np.inf, xlo)
-        xhi = np.where(logs, np.log(np.where(hi > 0, hi, 1.0)), hi)
-        xhi = np.where(logs & ~np.isfinite(hi), np.inf, xhi)
+    pb = _Problem(base, obs, params)
+    names, y, s = pb.names, pb.y, pb.s
+    pb.ex, owned = make_executor(executor)
+    clean = False
+    try:
+        it = [0]
 
-    def values(x):
-        return np.where(logs, np.exp(x), x)
+        def resid_logged(x):
+            r = pb.resid(x)
+            it[0] += 1
+            if progress:
+                import sys
 
-    # the observed values, in a fixed order
-    items = [(o, q) for o in obs for q in o.observed]
-    y = np.array([o.observed[q] for o, q in items])
-    absolute = all(q in o.sigma for o, q in items)
-    s = np.array([o.sigma.get(q, abs(o.observed[q]) or 1.0) for o, q in items])
-    # every row checked, and run once at the start, before any pool is made: a bad
-    # control or a row the model cannot take (a two-wave speed without omega_speed)
-    # fails here, as the InputError it is
-    first = {}
-    for o in obs:
-        first[o.row] = _evaluate(_configure(base, names, values(x0), o.controls), o)
-    cache: dict[bytes, np.ndarray] = {
-        x0.tobytes(): np.array([first[o.row][q] for o, q in items])}
-    nfev = len(obs)
-    ex, owned = make_executor(executor)
+                print(f"calibrate: evaluation {it[0]}: cost {0.5 * float(r @ r):.6g} at "
+                      f"{pb.describe(x)}", file=sys.stderr)
+            return r
 
-    def model(xs: list[np.ndarray], tolerate: bool = False) -> list[np.ndarray]:
+        res = least_squares(resid_logged, pb.x0, jac=pb.jac, bounds=(pb.xlo, pb.xhi),
+                            method="trf", x_scale="jac", xtol=1e-8, ftol=1e-8, gtol=1e-8,
+                            max_nfev=max_nfev)
+        if res.status <= 0:
+            raise NumericalError(f"calibrate: the fit did not converge ({res.message}); "
+                                 f"last state {pb.describe(res.x)}, cost {res.cost:.6g}; "
+                                 "not a result: try other starting values, bounds, or "
+                                 "more data")
+        J = pb.jac(res.x, check=True)
+        clean = True
+    finally:
+        if owned:
+            shutdown_executor(pb.ex, kill=not clean)
+    r = res.fun
+    chi2 = float(r @ r)
+    bars = _error_bars(pb, res, J, chi2)
+    cov_x, scale = bars["cov_x"], bars["scale"]
+    # the model's first-order 95 % band at each observation
+    band = (np.sqrt(np.einsum("ij,jk,ik->i", J * s[:, None], cov_x, J * s[:, None])) * 1.96
+            if cov_x is not None else np.full(y.size, math.nan))
+    fitted = y + r * s
+    residuals = [{"row": o.row, "quantity": q, "observed": float(y[i]),
+                  "model": float(fitted[i]), "sigma": o.sigma.get(q),
+                  "weighted_residual": float(r[i]),
+                  "band95": float(band[i]) if math.isfinite(band[i]) else None,
+                  "controls": dict(o.controls)}
+                 for i, (o, q) in enumerate(pb.items)]
+    post, post_info = None, None
+    if posterior:
+        clean = False
+        pb.ex, owned = make_executor(executor)
+        try:
+            post, post_info = _sample_posterior(
+                pb.model, res.x, cov_x, pb.xlo, pb.xhi, y, s,
+                1.0 if pb.absolute else scale, posterior, walkers, burn, seed, names,
+                pb.values)
+            clean = True
+        finally:
+            if owned:
+                shutdown_executor(pb.ex, kill=not clean)
+    best_v = pb.values(res.x)
+    config = apply_overrides(base, [f"{nm}={float(v)!r}" for nm, v in zip(names, best_v)])
+    if post_info is not None:
+        post_info = {"posterior": post_info}
+    return CalibrationResult(
+        names=names, best={nm: float(v) for nm, v in zip(names, best_v)},
+        stderr=bars["stderr"], correlation=bars["corr"], residuals=residuals, chi2=chi2,
+        dof=y.size - len(names), absolute=pb.absolute, undetermined=bars["undetermined"],
+        config=config, nfev=pb.nfev, seconds=time.perf_counter() - t0,
+        interval95=bars["interval"],
+        info={"status": int(res.status), "message": str(res.message),
+              "singular_values": [float(v) for v in bars["sv"]],
+              "start": {nm: float(v) for nm, v in zip(names, pb.start)},
+              "bounds": {nm: [float(a), float(b)] for nm, a, b in zip(names, pb.lo, pb.hi)},
+              "units": {q: OBSERVABLES[q] for q in {q for _, q in pb.items}},
+              **(post_info or {})},
+        posterior=post)
+
+
+class _Problem:
+    """The least-squares problem of :func:`calibrate`: the fitted variables (the log
+    of a positive parameter, the value otherwise) and their bounds, the observed values
+    in a fixed order and their sigmas, and the model at parameter vectors (cached,
+    every run of a call at once on ``ex``).
+
+    Every row is checked, and run once at the start, before any pool is made: a bad
+    control or a row the model cannot take (a two-wave speed without omega_speed)
+    fails here, as the InputError it is.
+    """
+
+    def __init__(self, base: RunConfig, obs: list, params: list) -> None:
+        self.base, self.obs = base, obs
+        self.names = [p[0] for p in params]
+        self.start = np.array([p[1] for p in params])
+        self.lo = np.array([p[2] for p in params])
+        self.hi = np.array([p[3] for p in params])
+        start, lo, hi = self.start, self.lo, self.hi
+        logs = start > 0
+        logs &= lo >= 0
+        self.logs = logs
+        self.x0 = np.where(logs, np.log(np.where(logs, start, 1.0)), start)
+        with np.errstate(divide="ignore"):
+            xlo = np.where(logs, np.log(np.where(lo > 0, lo, 1.0)), lo)
+            self.xlo = np.where(logs & (lo <= 0), -np.inf, xlo)
+            xhi = np.where(logs, np.log(np.where(hi > 0, hi, 1.0)), hi)
+            self.xhi = np.where(logs & ~np.isfinite(hi), np.inf, xhi)
+        self.items = [(o, q) for o in obs for q in o.observed]
+        self.y = np.array([o.observed[q] for o, q in self.items])
+        self.absolute = all(q in o.sigma for o, q in self.items)
+        self.s = np.array([o.sigma.get(q, abs(o.observed[q]) or 1.0) for o, q in self.items])
+        first = {}
+        for o in obs:
+            first[o.row] = _evaluate(_configure(base, self.names, self.values(self.x0),
+                                                o.controls), o)
+        self.cache: dict[bytes, np.ndarray] = {
+            self.x0.tobytes(): np.array([first[o.row][q] for o, q in self.items])}
+        self.nfev = len(obs)
+        self.ex = None
+        self.kinks: list[str] = []
+
+    def values(self, x: np.ndarray) -> np.ndarray:
+        """The parameters at the fitted variables x."""
+        return np.where(self.logs, np.exp(x), x)
+
+    def describe(self, x: np.ndarray) -> str:
+        return ", ".join(f"{n} = {v:.6g}" for n, v in zip(self.names, self.values(x)))
+
+    def model(self, xs: list[np.ndarray], tolerate: bool = False) -> list[np.ndarray]:
         """The model's observed values at each parameter vector, all runs at once
         (``tolerate``: NaN where the model fails, instead of raising)."""
-        nonlocal nfev
+        cache, obs, names, items = self.cache, self.obs, self.names, self.items
         todo = [x for x in xs if x.tobytes() not in cache]
-        tasks = [(_configure(base, names, values(x), o.controls), o) for x in todo
-                 for o in obs]
+        tasks = [(_configure(self.base, names, self.values(x), o.controls), o)
+                 for x in todo for o in obs]
+        ex = self.ex
         outs = list(ex.map(_run, tasks)) if ex is not None else [_run(t) for t in tasks]
-        nfev += len(tasks)
+        self.nfev += len(tasks)
         k = 0
         failed = {}
         for x in todo:
@@ -640,22 +732,23 @@ def calibrate(observations: Any, fit: Any, base: RunConfig | None = None,
                 res, err = outs[k]
                 k += 1
                 if err is not None:
-                    pv = ", ".join(f"{n} = {v:.6g}" for n, v in zip(names, values(x)))
                     if not tolerate:
-                        raise NumericalError(f"calibrate: the model failed at {pv}: {err}")
-                    failed[x.tobytes()] = np.full(y.size, math.nan)
+                        raise NumericalError(f"calibrate: the model failed at "
+                                             f"{self.describe(x)}: {err}")
+                    failed[x.tobytes()] = np.full(self.y.size, math.nan)
                     break
                 got[o.row] = res
             else:
                 cache[x.tobytes()] = np.array([got[o.row][q] for o, q in items])
         return [cache.get(x.tobytes(), failed.get(x.tobytes())) for x in xs]
 
-    def resid(x):
-        return (model([x])[0] - y) / s
+    def resid(self, x: np.ndarray) -> np.ndarray:
+        return (self.model([x])[0] - self.y) / self.s
 
-    kinks: list[str] = []
-
-    def jac(x, check=False):
+    def jac(self, x: np.ndarray, check: bool = False) -> np.ndarray:
+        """Central-difference Jacobian of the weighted residuals; with ``check``, also
+        one-sided slopes, and a note in :attr:`kinks` where they disagree."""
+        y, s, xlo, xhi = self.y, self.s, self.xlo, self.xhi
         h = JAC_STEP * np.maximum(1.0, np.abs(x))
         pts = []
         for j in range(x.size):
@@ -663,7 +756,7 @@ def calibrate(observations: Any, fit: Any, base: RunConfig | None = None,
                 xp = x.copy()
                 xp[j] = np.clip(x[j] + sgn * h[j], xlo[j], xhi[j])
                 pts.append(xp)
-        ms = model(pts + ([x] if check else []))
+        ms = self.model(pts + ([x] if check else []))
         J = np.empty((y.size, x.size))
         for j in range(x.size):
             dx = pts[2 * j][j] - pts[2 * j + 1][j]
@@ -677,47 +770,24 @@ def calibrate(observations: Any, fit: Any, base: RunConfig | None = None,
                 bwd = (m0 - ms[2 * j + 1]) / ((x[j] - pts[2 * j + 1][j]) * s)
                 bad = np.abs(fwd - bwd) > 0.1 * np.maximum(np.abs(fwd), np.abs(bwd)) + 1e-3
                 if bad.any():
-                    which = ", ".join(f"row {items[i][0].row} {items[i][1]}"
+                    which = ", ".join(f"row {self.items[i][0].row} {self.items[i][1]}"
                                       for i in np.nonzero(bad)[0][:3])
-                    kinks.append(f"the model is not smooth in {names[j]} at the fit "
-                                 f"({which}: one-sided slopes differ, e.g. a wave on the "
-                                 "single-wave limit): the optimum sits on a kink, where "
-                                 "linear error bars mean nothing")
+                    self.kinks.append(
+                        f"the model is not smooth in {self.names[j]} at the fit "
+                        f"({which}: one-sided slopes differ, e.g. a wave on the "
+                        "single-wave limit): the optimum sits on a kink, where "
+                        "linear error bars mean nothing")
         return J
 
-    clean = False
-    try:
-        it = [0]
 
-        def resid_logged(x):
-            r = resid(x)
-            it[0] += 1
-            if progress:
-                import sys
-
-                pv = ", ".join(f"{n} = {v:.6g}" for n, v in zip(names, values(x)))
-                print(f"calibrate: evaluation {it[0]}: cost {0.5 * float(r @ r):.6g} at "
-                      f"{pv}", file=sys.stderr)
-            return r
-
-        res = least_squares(resid_logged, x0, jac=jac, bounds=(xlo, xhi), method="trf",
-                            x_scale="jac", xtol=1e-8, ftol=1e-8, gtol=1e-8,
-                            max_nfev=max_nfev)
-        if res.status <= 0:
-            pv = ", ".join(f"{n} = {v:.6g}" for n, v in zip(names, values(res.x)))
-            raise NumericalError(f"calibrate: the fit did not converge ({res.message}); "
-                                 f"last state {pv}, cost {res.cost:.6g}; not a result: "
-                                 "try other starting values, bounds, or more data")
-        J = jac(res.x, check=True)
-        clean = True
-    finally:
-        if owned:
-            shutdown_executor(ex, kill=not clean)
-    r = res.fun
-    chi2 = float(r @ r)
-    n, p = y.size, len(names)
+def _error_bars(pb: _Problem, res: Any, J: np.ndarray, chi2: float) -> dict[str, Any]:
+    """Standard errors, 95 % intervals, correlation and covariance of the fit, and the
+    notes on what the data do not determine (singular directions, parameters at a
+    bound, kinks, no degrees of freedom)."""
+    names, logs, kinks = pb.names, pb.logs, pb.kinks
+    n, p = pb.y.size, len(names)
     dof = n - p
-    best_v = values(res.x)
+    best_v = pb.values(res.x)
     U, sv, Vt = np.linalg.svd(J, full_matrices=False)
     tiny = sv <= SINGULAR_RTOL * (sv[0] if sv.size and sv[0] > 0 else 1.0)
     undetermined = []
@@ -730,8 +800,8 @@ def calibrate(observations: Any, fit: Any, base: RunConfig | None = None,
         undetermined.append(f"the data do not determine {combo} (a direction with "
                             f"singular value {sv[k]:.2g} against {sv[0]:.2g}): add "
                             "observations that depend on it, or fix it")
-    scale = 1.0 if absolute else (chi2 / dof if dof > 0 else math.nan)
-    if not absolute and dof <= 0:
+    scale = 1.0 if pb.absolute else (chi2 / dof if dof > 0 else math.nan)
+    if not pb.absolute and dof <= 0:
         undetermined.append(f"{n} observed values for {p} parameters: no degrees of freedom "
                             "left to estimate the scatter; give sigma_<name> columns or "
                             "more observations for error bars")
@@ -764,40 +834,5 @@ def calibrate(observations: Any, fit: Any, base: RunConfig | None = None,
             lo95, hi95 = res.x[j] - 1.96 * sd[j], res.x[j] + 1.96 * sd[j]
             interval[name] = ([float(np.exp(lo95)), float(np.exp(hi95))] if logs[j]
                               else [float(lo95), float(hi95)])
-    # the model's first-order 95 % band at each observation
-    band = (np.sqrt(np.einsum("ij,jk,ik->i", J * s[:, None], cov_x, J * s[:, None])) * 1.96
-            if cov_x is not None else np.full(n, math.nan))
-    fitted = y + r * s
-    residuals = [{"row": o.row, "quantity": q, "observed": float(y[i]),
-                  "model": float(fitted[i]), "sigma": o.sigma.get(q),
-                  "weighted_residual": float(r[i]),
-                  "band95": float(band[i]) if math.isfinite(band[i]) else None,
-                  "controls": dict(o.controls)}
-                 for i, (o, q) in enumerate(items)]
-    post, post_info = None, None
-    if posterior:
-        clean = False
-        ex, owned = make_executor(executor)
-        try:
-            post, post_info = _sample_posterior(
-                model, res.x, cov_x, xlo, xhi, y, s, 1.0 if absolute else scale, posterior,
-                walkers, burn, seed, names, values)
-            clean = True
-        finally:
-            if owned:
-                shutdown_executor(ex, kill=not clean)
-    config = apply_overrides(base, [f"{nm}={float(v)!r}" for nm, v in zip(names, best_v)])
-    if post_info is not None:
-        post_info = {"posterior": post_info}
-    return CalibrationResult(
-        names=names, best={nm: float(v) for nm, v in zip(names, best_v)}, stderr=stderr,
-        correlation=corr, residuals=residuals, chi2=chi2, dof=dof, absolute=absolute,
-        undetermined=undetermined, config=config, nfev=nfev,
-        seconds=time.perf_counter() - t0, interval95=interval,
-        info={"status": int(res.status), "message": str(res.message),
-              "singular_values": [float(v) for v in sv],
-              "start": {nm: float(v) for nm, v in zip(names, start)},
-              "bounds": {nm: [float(a), float(b)] for nm, a, b in zip(names, lo, hi)},
-              "units": {q: OBSERVABLES[q] for q in {q for _, q in items}},
-              **(post_info or {})},
-        posterior=post)
+    return {"sv": sv, "undetermined": undetermined, "scale": scale, "stderr": stderr,
+            "interval": interval, "corr": corr, "cov_x": cov_x}
