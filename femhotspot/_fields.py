@@ -45,11 +45,16 @@ def param(default: Any, unit: str, lo: float, hi: float, source: str, doc: str,
     return field(default=default, metadata=meta)
 
 
-def choice(default: Any, choices: tuple, doc: str, source: str = "") -> Any:
-    """A field that takes one of a fixed set of values."""
+def choice(default: Any, choices: tuple, doc: str, source: str = "",
+           check: Any = None) -> Any:
+    """A field that takes one of a fixed set of values, or with ``check`` (a function
+    of (value, name) that raises InputError) the values it accepts, ``choices`` then
+    naming their forms."""
     meta = {"choices": choices, "doc": doc, "unit": ""}
     if source:
         meta["source"] = source
+    if check is not None:
+        meta["check"] = check
     return field(default=default, metadata=meta)
 
 
@@ -113,6 +118,9 @@ class Validated:
         for f in dataclasses.fields(self):  # type: ignore[arg-type]
             value = getattr(self, f.name)
             name = f"{self._section}.{f.name}" if self._section else f.name
+            if "check" in f.metadata:
+                f.metadata["check"](value, name)
+                continue
             if "choices" in f.metadata:
                 if not isinstance(value, str) or (
                         value not in f.metadata["choices"] and not f.metadata.get("path_ok")):

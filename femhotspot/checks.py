@@ -70,6 +70,35 @@ P_EXTRAPOLATED = 50e9
 T_EXTRAPOLATED = 5000.0
 
 
+#: The right-end boundaries a configuration names by text (``piston.right``): the kind
+#: of a "kind:value" spec, and the value's unit and allowed range.
+BOUNDARY_SPECS = {"traction": ("Pa", -math.inf, False), "velocity": ("m/s", -math.inf, False),
+                  "impedance": ("Pa s/m", 0.0, True)}
+
+
+def parse_boundary_spec(text: Any, name: str = "right") -> tuple[str, float | None]:
+    """(kind, value) of a right-end spec: "open", "wall", "free" (value None), or
+    "traction:P" [Pa], "velocity:U" [m/s], "impedance:Z" [Pa s/m, > 0]; else an
+    InputError naming ``name``, the forms allowed and the fix."""
+    forms = ("'open', 'wall', 'free', 'traction:P' (outside pressure [Pa]), 'velocity:U' "
+             "(end speed [m/s]) or 'impedance:Z' (dashpot [Pa s/m], > 0)")
+    if isinstance(text, str) and text in ("open", "wall", "free"):
+        return text, None
+    kind, sep, rest = text.partition(":") if isinstance(text, str) else ("", "", "")
+    if not sep or kind.strip() not in BOUNDARY_SPECS:
+        raise InputError(f"{name} = {text!r} is not a boundary; use {forms}")
+    unit, lo, strict = BOUNDARY_SPECS[kind.strip()]
+    try:
+        value = float(rest)
+    except ValueError:
+        raise InputError(f"{name} = {text!r}: {rest!r} is not a number [{unit}]; use "
+                         f"{forms}") from None
+    if not math.isfinite(value) or (value <= lo if strict else value < lo):
+        raise InputError(f"{name} = {text!r}: the value must be finite"
+                         + (f" and > {lo:g}" if strict else "") + f" [{unit}]")
+    return kind.strip(), value
+
+
 def warn_extrapolated(where: str, T: float | None = None, P: float | None = None) -> bool:
     """Warn (:class:`~femhotspot.errors.ExtrapolationWarning`) when T [K] or P [Pa] is
     beyond :data:`T_EXTRAPOLATED` / :data:`P_EXTRAPOLATED`; True if it warned."""

@@ -781,7 +781,8 @@ def _add_piston_command(sub) -> None:
     pp.add_argument("--mut", type=float, help="no-load relaxation time [s] (instead of Omega)")
     pp.add_argument("--length", type=float, help="bed length [m]")
     pp.add_argument("--ncells", type=int, help="cells (default 10 per compaction length)")
-    pp.add_argument("--right", choices=("open", "wall", "free"), help="right end (open)")
+    pp.add_argument("--right", help="right end: open (default), wall, free, traction:P [Pa], "
+                    "velocity:U [m/s] or impedance:Z [Pa s/m]")
     pp.add_argument("--snapshots", type=int, help="stored snapshots (200)")
     pp.add_argument("--netcdf", action="store_true",
                     help="also write the history as piston.nc (netCDF; needs xarray)")

@@ -26,6 +26,7 @@ from ._fields import INF as _INF
 from ._fields import Validated as _Validated
 from ._fields import choice as _c
 from ._fields import param as _p
+from .checks import parse_boundary_spec
 from .eos import EOS_KINDS, HayesEOS, SolidEOSBase
 from .errors import InputError
 from .material.kinetics import INERT, Kinetics, resolve_kinetics
@@ -344,8 +345,11 @@ class PistonSettings(_Validated):
         Bed length [m].
     ncells : int or None
         Lagrangian cells.
-    right : {"open", "wall", "free"}
-        Right boundary.
+    right : str
+        Right boundary: "open", "wall", "free", or "traction:P" (a constant outside
+        pressure [Pa]), "velocity:U" (a constant end speed [m/s]), "impedance:Z" (a
+        dashpot [Pa s/m]; Z = rho c of a medium beyond the bed lets a wave of that
+        impedance leave) (:mod:`femhotspot.transient.boundary`).
     snapshots : int
         Stored snapshots.
     grain : {"none", "fem", "fd"}
@@ -390,7 +394,8 @@ class PistonSettings(_Validated):
     t_end: float | None = _optional("s", 0, 1.0, "end time (set: a transient run)")
     length: float | None = _optional("m", 0, 1e3, "bed length")
     ncells: int | None = _optional("-", 9, 2_000_001, "Lagrangian cells", integer=True)
-    right: str = _c("open", ("open", "wall", "free"), "right boundary")
+    right: str = _c("open", ("open", "wall", "free", "traction:P", "velocity:U",
+                             "impedance:Z"), "right boundary", check=parse_boundary_spec)
     snapshots: int = _p(200, "-", 2, 10**6, "", "stored snapshots", lo_open=False)
     cfl: float = _p(0.4, "-", 0, 1, "", "CFL number on the solid sound speed",
                     hi_open=False)

@@ -126,8 +126,10 @@ def test_the_shortcuts_are_the_objects():
 
 
 @pytest.mark.parametrize("make, match", [
-    (lambda: resolve_boundary("absorbing"), r"right = 'absorbing'; use 'open', 'wall', "
-                                           r"'free' or a boundary object"),
+    (lambda: resolve_boundary("absorbing"), r"right = 'absorbing' is not a boundary; use "
+                                           r"'open', 'wall', 'free', 'traction:P'"),
+    (lambda: resolve_boundary(3.0), r"right = 3.0; use 'open', 'wall', 'free', a text "
+                                    r"form .* or a boundary object"),
     (lambda: Traction("high"), r"Traction: the pressure must be a number \[Pa\]"),
     (lambda: Velocity(lambda t: 1 / 0), r"Velocity: the speed function failed at t = 0"),
     (lambda: Impedance(-1.0), r"Impedance: Z = -1.0 must be > 0 \[Pa s/m\]"),
@@ -145,3 +147,21 @@ def test_a_user_boundary_that_fails_mid_run_says_when():
     with pytest.raises(InputError, match=r"the right boundary Bad\(\) gave nan at t = "
                                          r".*must be a finite number \[Pa\]"):
         _run(Bad(), t_end=3e-7)
+
+
+def test_a_configuration_names_its_boundary_by_text():
+    """piston.right = "impedance:Z" (TOML, --set, the CLI's --right) runs the same bed
+    as Impedance(Z), to the bit, and a config.toml that holds it reruns it."""
+    from femhotspot.config import apply_overrides, load_config
+    from femhotspot.transient import solve_piston_config
+
+    Z = round(RHO0 * D, 3)
+    cfg = apply_overrides(load_config(None), [
+        f"wave.up={UP!r}", "piston.t_end=2e-6", f"piston.length={L!r}", "piston.ncells=400",
+        "piston.snapshots=3", "wave.omega_speed=484.5", f"piston.right=impedance:{Z!r}"])
+    a = solve_piston_config(cfg)
+    b = _run(Impedance(Z), t_end=2e-6, snapshots=3)
+    assert np.array_equal(a.Ps, b.Ps) and a.info["right"] == "impedance"
+    for text, kind in (("traction:1e5", Traction), ("velocity:-0.1", Velocity),
+                       ("free", Free), ("wall", Wall)):
+        assert isinstance(resolve_boundary(text), kind)

@@ -377,6 +377,11 @@ def test_piston_command_writes_what_paraview_and_numpy_read(tmp_path):
     (["--t-end", "1e-6"], "exactly one of --up"),
     (["--up", "500", "--t-end", "1e-7", "--length", "1e-3", "--ncells", "12"],
      "not be resolved"),
+    (["--up", "500", "--t-end", "1e-7", "--right", "absorbing"],
+     "piston.right = 'absorbing' is not a boundary; use 'open', 'wall', 'free', "
+     "'traction:P'"),
+    (["--up", "500", "--t-end", "1e-7", "--right", "impedance:0"],
+     "the value must be finite and > 0 [Pa s/m]"),
 ])
 def test_piston_command_bad_input_exit_2_nothing_written(tmp_path, args, match):
     r = _cli(*args, cwd=tmp_path)

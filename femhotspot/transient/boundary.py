@@ -34,6 +34,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 from .._jit import jitable
+from ..checks import parse_boundary_spec
 from ..errors import InputError
 
 __all__ = ["Boundary", "Wall", "Open", "Free", "Traction", "Velocity", "Impedance",
@@ -289,11 +290,18 @@ _SHORTCUTS = {"open": Open, "wall": Wall, "free": Free}
 
 
 def resolve_boundary(right: str | Boundary) -> Boundary:
-    """A :class:`Boundary` from the shortcuts "open", "wall", "free" or an object."""
+    """A :class:`Boundary` from an object, the shortcuts "open", "wall", "free", or the
+    configuration's text forms "traction:P" [Pa], "velocity:U" [m/s] and
+    "impedance:Z" [Pa s/m] (a constant pressure, speed or dashpot)."""
     if isinstance(right, Boundary):
         return right
-    if isinstance(right, str) and right in _SHORTCUTS:
-        return _SHORTCUTS[right]()
-    raise InputError(f"right = {right!r}; use 'open', 'wall', 'free' or a boundary object "
-                     "(femhotspot.transient.boundary: Wall(), Free(), Traction(p), "
-                     "Velocity(u), Impedance(Z), or a Boundary subclass)")
+    if not isinstance(right, str):
+        raise InputError(f"right = {right!r}; use 'open', 'wall', 'free', a text form "
+                         "('traction:P', 'velocity:U', 'impedance:Z') or a boundary "
+                         "object (femhotspot.transient.boundary: Wall(), Free(), "
+                         "Traction(p), Velocity(u), Impedance(Z), or a Boundary subclass)")
+    kind, value = parse_boundary_spec(right)
+    if value is None:
+        return _SHORTCUTS[kind]()
+    return {"traction": Traction, "velocity": Velocity,
+            "impedance": lambda z: Impedance(Z=z)}[kind](value)
