@@ -56,6 +56,10 @@ CHECKS = {
     "piston_steady_limit": [(r"500 m/s: wave speed (\S+) m/s", lambda: _piston500(), 0.05),
                             (r"steady D (\S+) m/s", lambda: fh.end_state(up=500.0).D,
                              0.05)],
+    "piston_boundaries": [
+        (r"wall: stress at the wall (\S+) rho0 D up", lambda: _boundary_end("wall"), 5e-4),
+        (r"impedance rho0 D: stress at mid-bed at the end (\S+) rho0 D up",
+         lambda: _boundary_end("impedance"), 5e-4)],
     "piston_hot_spots": [
         (r"inert: wave speed (\S+) m/s", lambda: _piston_hot_spots(), 0.05),
         (r"steady D = (\S+) m/s", lambda: fh.end_state(up=500.0).D, 5e-4),
@@ -138,6 +142,21 @@ def _piston500():
 
     r = solve_piston(500.0, t_end=0.6e-6, length=1.6e-3, snapshots=20)
     return r.summary()["wave_speed"]
+
+
+def _boundary_end(kind):
+    """The example's wall stress and matched-impedance mid-bed stress, recomputed
+    (200 cells, as --small)."""
+    from femhotspot.transient import Impedance
+
+    L, up = 5e-3, 0.5
+    D = fh.end_state(up=up).D
+    P_inc = 0.81 * fh.HMX.solid.rhos0 * D * up
+    right = "wall" if kind == "wall" else Impedance(0.81 * fh.HMX.solid.rhos0 * D)
+    r = fh.solve_piston(up, 1.8 * L / D, length=L, ncells=200, right=right, snapshots=37,
+                        omega_speed=484.5)
+    P = r.phi * r.Ps
+    return float(P[-1][-1] if kind == "wall" else P[-1][P.shape[1] // 2]) / P_inc
 
 
 def _fe40():
