@@ -160,7 +160,7 @@ def test_one_phase_stefan_against_neumann(element):
 
     def u_of(x, t):
         X = 2 * lam * math.sqrt(t)
-        return np.where(x < X, T_exact(x, t) - LAW.Ts0 + LAW.latent, LAW.u_melt)
+        return np.where(x < X, T_exact(x, t) - LAW.Ts0 + LAW.latent, LAW.theta_melt)
 
     errs, fronts = [], []
     for n in (25, 50, 100, 200):

@@ -53,10 +53,10 @@ def test_table_against_quadrature(melting):
         assert float(law.temperature(H / CV)) == pytest.approx(T, abs=1e-3), T
     if melting:
         um = quad(_eoslib_cv, Ts0, TM, epsrel=1e-13)[0] / CV
-        assert law.u_melt == pytest.approx(um, abs=1e-3)
-        u = np.linspace(law.u_melt + 1e-6, law.u_melt + law.latent - 1e-6, 7)
+        assert law.theta_melt == pytest.approx(um, abs=1e-3)
+        u = np.linspace(law.theta_melt + 1e-6, law.theta_melt + law.latent - 1e-6, 7)
         np.testing.assert_array_equal(law.temperature(u), TM)
-        np.testing.assert_allclose(law.liquid_fraction(u), (u - law.u_melt) / law.latent)
+        np.testing.assert_allclose(law.liquid_fraction(u), (u - law.theta_melt) / law.latent)
 
 
 def test_linearization_matches_the_law():

@@ -72,8 +72,8 @@ def _exact_time(kin, T0, law, thr=0.5):
                       * math.exp(-kin.E / (RGAS * T)))
 
     pts = []
-    if law.melting and u0 < law.u_melt:
-        pts = [(law.u_melt - u0) / q, (law.u_melt + law.latent - u0) / q]
+    if law.melting and u0 < law.theta_melt:
+        pts = [(law.theta_melt - u0) / q, (law.theta_melt + law.latent - u0) / q]
     pts = [p for p in pts if 0 < p < thr]
     return quad(f, 0, thr, points=pts or None, limit=400, epsabs=0, epsrel=1e-12)[0]
 

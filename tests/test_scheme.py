@@ -73,11 +73,12 @@ def test_rate_limiter_viscosity_cfl_dissipation():
 
 def test_melting_law_formulas():
     um, lat = 220.0, 146.7
-    u = np.concatenate([RNG.uniform(-50, 600, N - 4), [um, um + lat, 0.0, 1e-300]])
-    c = {"u": u, "piece": enthalpy.melt_piece(u, um, lat)}
-    _both(enthalpy.melt_temperature, c, ("u", 300.0, um, lat))
-    _both(enthalpy.melt_excess, c, ("u", um, lat))
-    _both(enthalpy.melt_piece, c, ("u", um, lat))
+    theta = np.concatenate([RNG.uniform(-50, 600, N - 4), [um, um + lat, 0.0, 1e-300]])
+    c = {"theta": theta, "piece": enthalpy.melt_piece(theta, um, lat)}
+    _both(enthalpy.melt_temperature, c, ("theta", 300.0, um, lat))
+    _both(enthalpy.melt_excess, c, ("theta", um, lat))
+    _both(enthalpy.melt_piece, c, ("theta", um, lat))
+    _both(enthalpy.melt_liquid_fraction, c, ("theta", um, lat))
     _both(enthalpy.melt_linearization, c, ("piece", um, lat))
     # the pieces at the two switches: the onset is solid, the plateau's end liquid
     assert c["piece"][-4:].tolist() == [0, 2, 0, 0]

@@ -32,7 +32,13 @@ import numpy as np
 
 from .._jit import njit
 from .base import GAMMA
-from .enthalpy import melt_excess, melt_linearization, melt_piece, melt_temperature
+from .enthalpy import (
+    melt_excess,
+    melt_linearization,
+    melt_liquid_fraction,
+    melt_piece,
+    melt_temperature,
+)
 from .reaction import (
     HMIN,
     first_order_root,
@@ -168,24 +174,24 @@ def _gbsv(ab, kl, ku, b):
 
 
 @njit
-def _excess(u, out, melting, Ts0, um, lat):
-    """out = T(u) - Ts0, formed as the numpy path forms it (through T)."""
-    for i in range(u.size):
+def _excess(theta, out, melting, Ts0, um, lat):
+    """out = T(theta) - Ts0, formed as the numpy path forms it (through T)."""
+    for i in range(theta.size):
         if melting:
-            out[i] = melt_temperature(u[i], Ts0, um, lat) - Ts0
+            out[i] = melt_temperature(theta[i], Ts0, um, lat) - Ts0
         else:
-            out[i] = (Ts0 + u[i]) - Ts0
+            out[i] = (Ts0 + theta[i]) - Ts0
 
 
 @njit
-def _piece(u, out, melting, um, lat):
-    for i in range(u.size):
-        out[i] = melt_piece(u[i], um, lat) if melting else 0
+def _piece(theta, out, melting, um, lat):
+    for i in range(theta.size):
+        out[i] = melt_piece(theta[i], um, lat) if melting else 0
 
 
 @njit
 def _solve(Mab, Kab, c, d, rhs, x):
-    """x = (M + c K diag(d))^-1 rhs, as RadialModel._banded_solve; returns info."""
+    """x = (M + c K diag(d))^-1 rhs, as RadialModel.banded_solve; returns info."""
     n = rhs.size
     bw = (Mab.shape[0] - 1) // 2
     if bw == 1:
@@ -211,18 +217,18 @@ def _solve(Mab, Kab, c, d, rhs, x):
 
 
 @njit
-def _residual(Mab, Kab, c, b, u, melting, Ts0, um, lat):
-    """(||M u + c K T(u) - b||, || |M| |u| + c |K| |T(u)| + |b| || + 1e-300)."""
-    n = u.size
+def _residual(Mab, Kab, c, b, theta, melting, Ts0, um, lat):
+    """(||M theta + c K T(theta) - b||, || |M| |theta| + c |K| |T(theta)| + |b| || + 1e-300)."""
+    n = theta.size
     T = np.empty(n)
-    _excess(u, T, melting, Ts0, um, lat)
+    _excess(theta, T, melting, Ts0, um, lat)
     Mu = np.empty(n)
     KT = np.empty(n)
-    _matvec(Mab, u, Mu)
+    _matvec(Mab, theta, Mu)
     _matvec(Kab, T, KT)
     aM = np.abs(Mab)
     aK = np.abs(Kab)
-    au = np.abs(u)
+    au = np.abs(theta)
     aT = np.abs(T)
     bM = np.empty(n)
     bK = np.empty(n)
@@ -239,42 +245,43 @@ def _residual(Mab, Kab, c, b, u, melting, Ts0, um, lat):
 
 
 @njit
-def _relax(Mab, Kab, c, b, u, melting, Ts0, um, lat, tol):
-    """Chernoff relaxation from u (in place); returns (iterations, converged)."""
-    n = u.size
-    theta = np.empty(n)
+def _relax(Mab, Kab, c, b, theta, melting, Ts0, um, lat, tol):
+    """Chernoff relaxation from theta (in place); returns (iterations, converged)."""
+    n = theta.size
+    tex = np.empty(n)
     Mu = np.empty(n)
     Mt = np.empty(n)
     rhs = np.empty(n)
     x = np.empty(n)
     ones = np.ones(n)
     for k in range(1, 301):
-        _excess(u, theta, melting, Ts0, um, lat)
-        _matvec(Mab, u, Mu)
-        _matvec(Mab, theta, Mt)
+        _excess(theta, tex, melting, Ts0, um, lat)
+        _matvec(Mab, theta, Mu)
+        _matvec(Mab, tex, Mt)
         for i in range(n):
             rhs[i] = b[i] - Mu[i] + Mt[i]
         if _solve(Mab, Kab, c, ones, rhs, x) != 0:
             return k, False
         for i in range(n):
-            u[i] = u[i] + x[i] - theta[i]
-        rn, scale = _residual(Mab, Kab, c, b, u, melting, Ts0, um, lat)
+            theta[i] = theta[i] + x[i] - tex[i]
+        rn, scale = _residual(Mab, Kab, c, b, theta, melting, Ts0, um, lat)
         if rn <= tol * scale:
             return k, True
     return 300, False
 
 
 @njit
-def _stage(Mab, Kab, c, b, u0, out, melting, Ts0, um, lat, tol):
-    """Solve M u + c K T(u) = b from u0 into ``out``; returns (iterations, converged)."""
+def _stage(Mab, Kab, c, b, theta0, out, melting, Ts0, um, lat, tol):
+    """Solve M theta + c K T(theta) = b from theta0 into ``out``; returns (iterations,
+    converged)."""
     n = b.size
     ones = np.ones(n)
     if not melting:
         return 1, _solve(Mab, Kab, c, ones, b, out) == 0
-    u = u0.copy()
+    theta = theta0.copy()
     piece = np.empty(n, np.int8)
     new_piece = np.empty(n, np.int8)
-    _piece(u, piece, melting, um, lat)
+    _piece(theta, piece, melting, um, lat)
     d = np.empty(n)
     off = np.empty(n)
     Koff = np.empty(n)
@@ -314,7 +321,7 @@ def _stage(Mab, Kab, c, b, u0, out, melting, Ts0, um, lat, tol):
         while back and step > 1e-3:
             step = 0.5 * step
             for i in range(n):
-                trial[i] = u[i] + step * (un[i] - u[i])
+                trial[i] = theta[i] + step * (un[i] - theta[i])
             rt, st = _residual(Mab, Kab, c, b, trial, melting, Ts0, um, lat)
             if rt < rn:
                 un[:] = trial
@@ -326,34 +333,34 @@ def _stage(Mab, Kab, c, b, u0, out, melting, Ts0, um, lat, tol):
             return iters, True
         if rnn >= rn:        # stalled: relax from the last accepted iterate
             break
-        u[:] = un
-        _piece(u, piece, melting, um, lat)
+        theta[:] = un
+        _piece(theta, piece, melting, um, lat)
         rn = rnn
-    out[:] = u
+    out[:] = theta
     nrel, ok = _relax(Mab, Kab, c, b, out, melting, Ts0, um, lat, tol)
     return iters + nrel, ok
 
 
 @njit
-def _step(Mab, Kab, u, dtau, trbdf2, melting, Ts0, um, lat, tol, out):
+def _step(Mab, Kab, theta, dtau, trbdf2, melting, Ts0, um, lat, tol, out):
     """One conduction step of RadialModel._step for one sphere; (iterations, ok)."""
-    n = u.size
+    n = theta.size
     if not trbdf2:
         b = np.empty(n)
-        _matvec(Mab, u, b)
-        return _stage(Mab, Kab, dtau, b, u, out, melting, Ts0, um, lat, tol)
+        _matvec(Mab, theta, b)
+        return _stage(Mab, Kab, dtau, b, theta, out, melting, Ts0, um, lat, tol)
     c = 0.5 * GAMMA * dtau
     Mu = np.empty(n)
     T = np.empty(n)
     KT = np.empty(n)
-    _matvec(Mab, u, Mu)
-    _excess(u, T, melting, Ts0, um, lat)
+    _matvec(Mab, theta, Mu)
+    _excess(theta, T, melting, Ts0, um, lat)
     _matvec(Kab, T, KT)
     b1 = np.empty(n)
     for i in range(n):
         b1[i] = Mu[i] - c * KT[i]
     ug = np.empty(n)
-    n1, ok = _stage(Mab, Kab, c, b1, u, ug, melting, Ts0, um, lat, tol)
+    n1, ok = _stage(Mab, Kab, c, b1, theta, ug, melting, Ts0, um, lat, tol)
     if not ok:
         return n1, False
     g2 = GAMMA * (2.0 - GAMMA)
@@ -368,19 +375,19 @@ def _step(Mab, Kab, u, dtau, trbdf2, melting, Ts0, um, lat, tol, out):
 
 
 @njit
-def march_inert(u, k0, k1, chunk, chunk_at, dEc, dEp, dtau, E_bulk, Mab, Kab, w,
+def march_inert(theta, k0, k1, chunk, chunk_at, dEc, dEp, dtau, E_bulk, Mab, Kab, w,
                 strang, trbdf2, melting, Ts0, um, lat, tol, slot, stored, T_max, lam_avg,
-                err, best_T, best_u):
+                err, best_T, best_theta):
     """Steps k0 <= k < k1 of the inert march, in place; returns (code, k, iterations,
     best step).
 
-    ``u`` is the field at step k0 and is advanced in place; on ``FAILED`` it holds the
+    ``theta`` is the field at step k0 and is advanced in place; on ``FAILED`` it holds the
     field at the start of step k (the numpy path redoes that step).  ``chunk`` holds
     the deposit profiles of steps chunk_at.., ``slot[k]`` the row of ``stored`` that
-    receives the field after step k - 1 (or -1), ``best_T``/``best_u`` the hottest
+    receives the field after step k - 1 (or -1), ``best_T``/``best_theta`` the hottest
     state so far (its step is returned, -1 if not improved here).
     """
-    n = u.size
+    n = theta.size
     src = np.empty(n)
     un = np.empty(n)
     T = np.empty(n)
@@ -391,26 +398,26 @@ def march_inert(u, k0, k1, chunk, chunk_at, dEc, dEp, dtau, E_bulk, Mab, Kab, w,
         for i in range(n):
             src[i] = dEc[k] * chunk[row, i] + dEp[k]
         for i in range(n):
-            un[i] = u[i] + (0.5 * src[i] if strang else src[i])
+            un[i] = theta[i] + (0.5 * src[i] if strang else src[i])
         it, ok = _step(Mab, Kab, un, dtau[k], trbdf2, melting, Ts0, um, lat, tol, T)
         if not ok:
             return FAILED, k, iters, best_k
         iters += it
         if strang:
             for i in range(n):
-                u[i] = T[i] + 0.5 * src[i]
+                theta[i] = T[i] + 0.5 * src[i]
         else:
-            u[:] = T
+            theta[:] = T
         tm = -math.inf
         e = 0.0
         lam = 0.0
         for i in range(n):
-            ti = (Ts0 + min(u[i], um) + max(u[i] - um - lat, 0.0)) if melting else Ts0 + u[i]
-            tm = max(tm, ti)
-        e = 3.0 * np.dot(u, w)
+            tm = max(tm, melt_temperature(theta[i], Ts0, um, lat) if melting else
+                     Ts0 + theta[i])
+        e = 3.0 * np.dot(theta, w)
         if melting:
             for i in range(n):
-                T[i] = min(max((u[i] - um) / lat, 0.0), 1.0)
+                T[i] = melt_liquid_fraction(theta[i], um, lat)
             lam = 3.0 * np.dot(T, w)
         T_max[k + 1] = tm
         lam_avg[k + 1] = lam
@@ -418,10 +425,10 @@ def march_inert(u, k0, k1, chunk, chunk_at, dEc, dEp, dtau, E_bulk, Mab, Kab, w,
         err[k + 1] = abs(e - eb) / max(abs(eb), 1e-300)
         if tm > best_T[0]:
             best_T[0] = tm
-            best_u[:] = u
+            best_theta[:] = theta
             best_k = k + 1
         if slot[k + 1] >= 0:
-            stored[slot[k + 1]] = u
+            stored[slot[k + 1]] = theta
     return OK, k1, iters, best_k
 
 
@@ -475,32 +482,32 @@ def _reacted(a, hk, n, m, seed):
 
 
 @njit
-def _excess_direct(u, out, melting, um, lat):
-    """out = T(u) - Ts0 as Enthalpy.excess forms it (never through T)."""
-    for i in range(u.size):
-        out[i] = melt_excess(u[i], um, lat) if melting else u[i]
+def _excess_direct(theta, out, melting, um, lat):
+    """out = T(theta) - Ts0 as Enthalpy.excess forms it (never through T)."""
+    for i in range(theta.size):
+        out[i] = melt_excess(theta[i], um, lat) if melting else theta[i]
 
 
 @njit
-def _temperature(u, out, melting, Ts0, um, lat):
-    """out = T(u) as Enthalpy.temperature forms it."""
-    for i in range(u.size):
-        out[i] = melt_temperature(u[i], Ts0, um, lat) if melting else Ts0 + u[i]
+def _temperature(theta, out, melting, Ts0, um, lat):
+    """out = T(theta) as Enthalpy.temperature forms it."""
+    for i in range(theta.size):
+        out[i] = melt_temperature(theta[i], Ts0, um, lat) if melting else Ts0 + theta[i]
 
 
 @njit
-def _rx_evaluate(Mab, Kab, aMab, aKab, W, c, h, b, a, u, melting, Ts0, um, lat, q, lnZ,
+def _rx_evaluate(Mab, Kab, aMab, aKab, W, c, h, b, a, theta, melting, Ts0, um, lat, q, lnZ,
                  Ta, order, m, seed, F, lam, jac):
-    """The reacting stage's residual F (and lambda(u), its Jacobian factor) at u;
+    """The reacting stage's residual F (and lambda(theta), its Jacobian factor) at theta;
     returns (||F||, ||scale|| + 1e-300) as reaction._stage's ``evaluate``."""
-    n = u.size
+    n = theta.size
     Tr = np.empty(n)
-    _excess_direct(u, Tr, melting, um, lat)
+    _excess_direct(theta, Tr, melting, um, lat)
     Mu = np.empty(n)
     KT = np.empty(n)
-    _matvec(Mab, u, Mu)
+    _matvec(Mab, theta, Mu)
     _matvec(Kab, Tr, KT)
-    au = np.abs(u)
+    au = np.abs(theta)
     aT = np.abs(Tr)
     bM = np.empty(n)
     bK = np.empty(n)
@@ -524,7 +531,7 @@ def _rx_evaluate(Mab, Kab, aMab, aKab, W, c, h, b, a, u, melting, Ts0, um, lat, 
 
 @njit
 def _solve_extra(Mab, Kab, c, d, extra, rhs, x):
-    """x = (M + c K diag(d) + diag(extra))^-1 rhs, as RadialModel._banded_solve."""
+    """x = (M + c K diag(d) + diag(extra))^-1 rhs, as RadialModel.banded_solve."""
     n = rhs.size
     bw = (Mab.shape[0] - 1) // 2
     if bw == 1:
@@ -550,15 +557,15 @@ def _solve_extra(Mab, Kab, c, d, extra, rhs, x):
 
 
 @njit
-def _rx_stage(Mab, Kab, aMab, aKab, W, c, h, b, a, u0, melting, Ts0, um, lat, q, lnZ, Ta,
-              order, m, seed, tol, u, lam):
-    """reaction._stage for one sphere, into ``u``, ``lam``; returns (iterations, code):
+def _rx_stage(Mab, Kab, aMab, aKab, W, c, h, b, a, theta0, melting, Ts0, um, lat, q, lnZ, Ta,
+              order, m, seed, tol, theta, lam):
+    """reaction._stage for one sphere, into ``theta``, ``lam``; returns (iterations, code):
     0 converged, 1 failed (the step is retried smaller), REDO singular."""
-    n = u0.size
-    u[:] = u0
+    n = theta0.size
+    theta[:] = theta0
     F = np.empty(n)
     jac = np.empty(n)
-    rn, sc = _rx_evaluate(Mab, Kab, aMab, aKab, W, c, h, b, a, u, melting, Ts0, um, lat,
+    rn, sc = _rx_evaluate(Mab, Kab, aMab, aKab, W, c, h, b, a, theta, melting, Ts0, um, lat,
                           q, lnZ, Ta, order, m, seed, F, lam, jac)
     done = rn <= tol * sc
     failed = False
@@ -576,7 +583,7 @@ def _rx_stage(Mab, Kab, aMab, aKab, W, c, h, b, a, u0, melting, Ts0, um, lat, q,
             break
         iters += 1
         for i in range(n):
-            inside = melting and u[i] > um and u[i] < um + lat
+            inside = melting and theta[i] > um and theta[i] < um + lat
             d[i] = 0.0 if inside else 1.0
             extra[i] = -q * W[i] * jac[i] * d[i]
             rhs[i] = -F[i]
@@ -586,11 +593,11 @@ def _rx_stage(Mab, Kab, aMab, aKab, W, c, h, b, a, u0, melting, Ts0, um, lat, q,
         taken = False
         for _ls in range(12):
             for i in range(n):
-                trial[i] = u[i] + step * delta[i]
+                trial[i] = theta[i] + step * delta[i]
             rt, st = _rx_evaluate(Mab, Kab, aMab, aKab, W, c, h, b, a, trial, melting,
                                   Ts0, um, lat, q, lnZ, Ta, order, m, seed, Ft, lt, jt)
             if rt < rn:
-                u[:] = trial
+                theta[:] = trial
                 F[:] = Ft
                 lam[:] = lt
                 jac[:] = jt
@@ -610,22 +617,22 @@ def _rx_stage(Mab, Kab, aMab, aKab, W, c, h, b, a, u0, melting, Ts0, um, lat, q,
 
 
 @njit
-def _rx_one_step(Mab, Kab, aMab, aKab, W, u, lam, h, tpt, euler, melting, Ts0, um, lat,
+def _rx_one_step(Mab, Kab, aMab, aKab, W, theta, lam, h, tpt, euler, melting, Ts0, um, lat,
                  q, lnZ, Ta, order, m, seed, tol, un, ln):
     """reaction._one_step for one sphere into ``un``, ``ln``; (iterations, code)."""
-    n = u.size
+    n = theta.size
     Mu = np.empty(n)
-    _matvec(Mab, u, Mu)
+    _matvec(Mab, theta, Mu)
     if euler:
-        return _rx_stage(Mab, Kab, aMab, aKab, W, h, h * tpt, Mu, lam, u, melting, Ts0,
+        return _rx_stage(Mab, Kab, aMab, aKab, W, h, h * tpt, Mu, lam, theta, melting, Ts0,
                          um, lat, q, lnZ, Ta, order, m, seed, tol, un, ln)
     c = 0.5 * GAMMA * h
     cp = c * tpt
     T0 = np.empty(n)
     E = np.empty(n)
     KE = np.empty(n)
-    _temperature(u, T0, melting, Ts0, um, lat)
-    _excess_direct(u, E, melting, um, lat)
+    _temperature(theta, T0, melting, Ts0, um, lat)
+    _excess_direct(theta, E, melting, um, lat)
     _matvec(Kab, E, KE)
     a1 = np.empty(n)
     b1 = np.empty(n)
@@ -634,7 +641,7 @@ def _rx_one_step(Mab, Kab, aMab, aKab, W, u, lam, h, tpt, euler, melting, Ts0, u
         b1[i] = Mu[i] - c * KE[i] + q * W[i] * (a1[i] - lam[i])
     ug = np.empty(n)
     lg = np.empty(n)
-    n1, c1 = _rx_stage(Mab, Kab, aMab, aKab, W, c, cp, b1, a1, u, melting, Ts0, um, lat, q,
+    n1, c1 = _rx_stage(Mab, Kab, aMab, aKab, W, c, cp, b1, a1, theta, melting, Ts0, um, lat, q,
                        lnZ, Ta, order, m, seed, tol, ug, lg)
     if c1 == REDO:
         return n1, REDO
@@ -657,34 +664,34 @@ def _rx_one_step(Mab, Kab, aMab, aKab, W, u, lam, h, tpt, euler, melting, Ts0, u
     code = max(c1, c2)
     if be:
         # BDF2 would extrapolate lambda past 1: backward Euler for this step (as numpy)
-        n3, code = _rx_stage(Mab, Kab, aMab, aKab, W, h, h * tpt, Mu, lam, u, melting,
+        n3, code = _rx_stage(Mab, Kab, aMab, aKab, W, h, h * tpt, Mu, lam, theta, melting,
                              Ts0, um, lat, q, lnZ, Ta, order, m, seed, tol, un, ln)
         n2 += n3
     return n1 + n2, code
 
 
 @njit
-def _measure(crit, u, lam, w, melting, Ts0, um, lat, T):
+def _measure(crit, theta, lam, w, melting, Ts0, um, lat, T):
     """reaction.progress for one sphere (T: scratch)."""
     if crit == 0:
         return lam.max()
     if crit == 1:
         return 3.0 * np.dot(lam, w)
-    _temperature(u, T, melting, Ts0, um, lat)
+    _temperature(theta, T, melting, Ts0, um, lat)
     return T.max()
 
 
 @njit
-def _rx_sphere(Mab, Kab, aMab, aKab, W, wavg, u, lam, total, tpt, h, thr, trbdf2, melting,
+def _rx_sphere(Mab, Kab, aMab, aKab, W, wavg, theta, lam, total, tpt, h, thr, trbdf2, melting,
                Ts0, um, lat, q, lnZ, Ta, order, m, seed, dlnk, dlambda, crit, tol, stop,
                counts, out):
-    """The sub-step loop of reaction._react_numpy for one sphere (u, lam in place).
+    """The sub-step loop of reaction._react_numpy for one sphere (theta, lam in place).
 
-    Returns (code, h): OK, or REDO (u and lam then hold a partial march: the caller
+    Returns (code, h): OK, or REDO (theta and lam then hold a partial march: the caller
     keeps the originals).  ``counts`` receives substeps, iterations, rejected, forced;
     ``out`` cross, cross node, done (as a fraction of ``total``).
     """
-    n = u.size
+    n = theta.size
     eps = 1e-13
     done = 0.0
     cross = math.nan
@@ -703,14 +710,14 @@ def _rx_sphere(Mab, Kab, aMab, aKab, W, wavg, u, lam, total, tpt, h, thr, trbdf2
         forced = hh <= hmin
         if forced:
             hh = min(hmin, total - done)
-        it, code = _rx_one_step(Mab, Kab, aMab, aKab, W, u, lam, hh, tpt,
+        it, code = _rx_one_step(Mab, Kab, aMab, aKab, W, theta, lam, hh, tpt,
                                 forced or not trbdf2, melting, Ts0, um, lat, q, lnZ, Ta,
                                 order, m, seed, tol, un, ln)
         failed = code != 0
         if code == REDO or (forced and failed):
             return REDO, h
         counts[1] += it
-        _temperature(u, T0, melting, Ts0, um, lat)
+        _temperature(theta, T0, melting, Ts0, um, lat)
         _temperature(un, T1, melting, Ts0, um, lat)
         ratio = -math.inf
         finite = True
@@ -724,7 +731,7 @@ def _rx_sphere(Mab, Kab, aMab, aKab, W, wavg, u, lam, total, tpt, h, thr, trbdf2
         if forced and ok:
             counts[3] += 1
         if ok:
-            m0 = _measure(crit, u, lam, wavg, melting, Ts0, um, lat, T0)
+            m0 = _measure(crit, theta, lam, wavg, melting, Ts0, um, lat, T0)
             m1 = _measure(crit, un, ln, wavg, melting, Ts0, um, lat, T1)
             if math.isnan(cross) and m0 < thr and m1 >= thr:
                 frac = (thr - m0) / (m1 - m0)
@@ -734,7 +741,7 @@ def _rx_sphere(Mab, Kab, aMab, aKab, W, wavg, u, lam, total, tpt, h, thr, trbdf2
                     node = np.argmax(T1)
                 else:
                     node = np.argmax(ln)
-            u[:] = un
+            theta[:] = un
             lam[:] = ln
             done += hh
             counts[0] += 1
@@ -757,14 +764,14 @@ def react_batch(Mab, Kab, aMab, aKab, W, wavg, U, LAM, total, tpt, h, thr, trbdf
     nb, n = U.shape
     out = np.empty(3)
     for b in range(nb):
-        u = U[b].copy()
+        theta = U[b].copy()
         lam = LAM[b].copy()
-        c, hb = _rx_sphere(Mab, Kab, aMab, aKab, W, wavg, u, lam, total[b], tpt[b], h[b],
+        c, hb = _rx_sphere(Mab, Kab, aMab, aKab, W, wavg, theta, lam, total[b], tpt[b], h[b],
                            thr[b], trbdf2, melting, Ts0, um, lat, q, lnZ, Ta, order, m,
                            seed, dlnk, dlambda, crit, tol, stop, counts[b], out)
         code[b] = c
         if c == OK:
-            U[b] = u
+            U[b] = theta
             LAM[b] = lam
             h[b] = hb
             cross[b] = out[0]

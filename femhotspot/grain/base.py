@@ -2,34 +2,34 @@
 
 Both discretizations are written in the unit sphere 0 <= s = r / r0 <= 1 and in the
 diffusion time tau = alpha t / r0^2 (alpha = k / (rho_g Cv)), with the enthalpy in
-kelvin units u = H / Cv:
+kelvin units theta = H / Cv:
 
-    M du/dtau + K T(u) = sources,         T(u) from :class:`~.enthalpy.Enthalpy`
+    M dtheta/dtau + K T(theta) = sources,         T(theta) from :class:`~.enthalpy.Enthalpy`
 
 M and K are banded (bandwidth 1 for P1 and finite differences, 2 for P2 with the
-degrees of freedom sorted by radius).  The energy of a nodal field is ``weights @ u``,
-the discrete integral of u s^2 ds; the sphere average is 3 ``weights @ u``.
+degrees of freedom sorted by radius).  The energy of a nodal field is ``weights @ theta``,
+the discrete integral of theta s^2 ds; the sphere average is 3 ``weights @ theta``.
 
-Each implicit stage solves M u + c K T(u) = b for u.  For the finite elements the
+Each implicit stage solves M theta + c K T(theta) = b for theta.  For the finite elements the
 constants are in the left null space of K (1 @ K = 0, the basis functions sum to one)
 and ``weights = 1 @ M``, so every iterate of the Newton method below conserves the
 energy exactly, converged or not; the finite-difference Laplacian conserves a
 slightly different weighting, see :mod:`.fd`.
 
-The nonlinearity T(u) is piecewise linear with slopes 1 and 0 (with a tabulated Cv(T),
+The nonlinearity T(theta) is piecewise linear with slopes 1 and 0 (with a tabulated Cv(T),
 slopes Cv_ref / Cv(T) on the table's segments).  The solve is a
-semismooth Newton iteration (Jacobian M + c K diag(T'(u))), exact as soon as no node
+semismooth Newton iteration (Jacobian M + c K diag(T'(theta))), exact as soon as no node
 changes piece (so one linear solve without melting); a step that moves nodes between
 pieces is backtracked until it lowers the residual, and if Newton stalls the
 Chernoff / Jaeger-Kacur relaxation takes over:
-(M + c K) theta_new = b - M u + M theta(u), u += theta_new - theta(u), convergent
-because T' <= 1 (scaled by the largest slope for a Cv(T)).  If a stage still fails,
-:meth:`RadialModel.step` retries that sphere with two half steps.  Convergence:
-``||M u + c K T(u) - b||`` below ``tol`` times
-``|| |M| |u| + c |K| |T(u)| + |b| ||`` (default 1e-12), the bound of its round-off.
+(M + c K) e_new = b - M theta + M e(theta), theta += e_new - e(theta) with
+e = T - Ts0, convergent because T' <= 1 (scaled by the largest slope for a Cv(T)).  If a
+stage still fails, :meth:`RadialModel.step` retries that sphere with two half steps.  Convergence:
+``||M theta + c K T(theta) - b||`` below ``tol`` times
+``|| |M| |theta| + c |K| |T(theta)| + |b| ||`` (default 1e-12), the bound of its round-off.
 
-Batches.  Every operation takes one sphere, u of shape (n,), or a batch of spheres,
-u of shape (nb, n), each with its own step dtau (and, in the caller, its own radius and
+Batches.  Every operation takes one sphere, theta of shape (n,), or a batch of spheres,
+theta of shape (nb, n), each with its own step dtau (and, in the caller, its own radius and
 sources).  A batch is solved as one banded system of size nb n: the per-sphere band
 matrices are laid side by side in LAPACK's band storage, where the entries that would
 couple the last node of one sphere to the first of the next are the (zero) out-of-range
@@ -47,6 +47,7 @@ import numpy as np
 from scipy import sparse
 from scipy.linalg import lapack
 
+from .._compat import renamed_argument
 from ..errors import NumericalError
 from .enthalpy import Enthalpy
 
@@ -134,11 +135,15 @@ class RadialModel:
     s : numpy.ndarray
         Node (degree-of-freedom) positions r / r0 [-].
     weights : numpy.ndarray
-        Energy weights: ``weights @ u`` approximates the integral of u s^2 ds [-].
+        Energy weights: ``weights @ theta`` approximates the integral of theta s^2 ds [-].
     name : str
         Short label, e.g. ``"FE P1"``.
     ncells : int
         Radial cells (elements or finite-difference intervals).
+    held_weights : numpy.ndarray or None
+        The reaction's source weights of a model with a held surface (the row sums of
+        its M with the held node's set to zero, :meth:`held_outer`); None: the row sums
+        of M.
     """
 
     s: np.ndarray
@@ -147,26 +152,28 @@ class RadialModel:
     weights: np.ndarray
     name: str = "radial model"
     ncells: int = 0
+    held_weights: np.ndarray | None = None
     #: Spheres whose step had to be split after a failed enthalpy solve (a counter).
     retries: int = 0
 
     # ----------------------------------------------------------------- sources
     def deposit_profile(self, s_h: float | np.ndarray) -> np.ndarray:
-        """Nodal increment of u per unit of sphere-averaged heat, deposited in s < s_h.
+        """Nodal increment of theta per unit of sphere-averaged heat, deposited in s < s_h.
 
         The heat density is uniform in s < s_h and zero outside, with sphere average 1:
-        density 1 / s_h^3.  The returned ``du`` (shape (n,), or (nb, n) for an array
-        ``s_h``) satisfies ``3 * du @ weights == 1`` to round-off.
+        density 1 / s_h^3.  The returned ``dtheta`` (shape (n,), or (nb, n) for an array
+        ``s_h``) satisfies ``3 * dtheta @ weights == 1`` to round-off.
         """
         raise NotImplementedError
 
     def project(self, f) -> np.ndarray:
-        """Nodal increment of u for a volumetric source density f(s) (for verification)."""
+        """Nodal increment of theta for a volumetric source density f(s) (for verification)."""
         raise NotImplementedError
 
-    def energy(self, u: np.ndarray) -> float | np.ndarray:
-        """Sphere average 3 * integral of u s^2 ds of a nodal field [K] (per sphere)."""
-        e = 3.0 * (u @ self.weights)
+    @renamed_argument("u", "theta")
+    def energy(self, theta: np.ndarray) -> float | np.ndarray:
+        """Sphere average 3 * integral of theta s^2 ds of a nodal field [K] (per sphere)."""
+        e = 3.0 * (theta @ self.weights)
         return float(e) if np.ndim(e) == 0 else e
 
     def average(self, v: np.ndarray) -> float | np.ndarray:
@@ -234,12 +241,12 @@ class RadialModel:
             setattr(m, name, A)
         w = m.M.matvec(np.ones(n))
         w[-1] = 0.0
-        m._react_w = w
+        m.held_weights = w
         m.name = self.name + " (held surface)"
         return m
 
     # ---------------------------------------------------------- implicit stage
-    def _banded_solve(self, c: np.ndarray, d: np.ndarray | None,
+    def banded_solve(self, c: np.ndarray, d: np.ndarray | None,
                       rhs: np.ndarray, extra: np.ndarray | None = None) -> np.ndarray:
         """Solve (M + c_i K diag(d_i) + diag(extra_i)) x_i = rhs_i for all spheres i in
         one dgbsv call.
@@ -276,9 +283,10 @@ class RadialModel:
             raise NumericalError(f"singular stage matrix (LAPACK dgbsv info = {info})")
         return x.reshape(nb, n)
 
-    def solve_stage(self, c, b: np.ndarray, u0: np.ndarray, law: Enthalpy,
+    @renamed_argument("u0", "theta0")
+    def solve_stage(self, c, b: np.ndarray, theta0: np.ndarray, law: Enthalpy,
                     tol: float = 1e-12, where: str = "") -> tuple[np.ndarray, int]:
-        """Solve M u + c K T(u) = b for u; return (u, iterations).
+        """Solve M theta + c K T(theta) = b for theta; return (theta, iterations).
 
         Parameters
         ----------
@@ -286,7 +294,7 @@ class RadialModel:
             Stage coefficient (time step times scheme weight) [-], per sphere.
         b : numpy.ndarray
             Right-hand side, (n,) or (nb, n).
-        u0 : numpy.ndarray
+        theta0 : numpy.ndarray
             Starting guess, same shape.
         law : Enthalpy
         tol : float
@@ -300,28 +308,28 @@ class RadialModel:
             If a sphere does not converge (``.failed`` holds the batch indices).
         """
         single = b.ndim == 1
-        b2, u2 = np.atleast_2d(b), np.atleast_2d(u0)
+        b2, theta2 = np.atleast_2d(b), np.atleast_2d(theta0)
         c2 = per_sphere(c, b2.shape[0])
-        u, it, failed = self._solve_stage(c2, b2, u2, law, tol)
+        theta, it, failed = self._solve_stage(c2, b2, theta2, law, tol)
         if failed.any():
             err = NumericalError(f"enthalpy solve did not converge{where}")
             err.failed = np.nonzero(failed)[0]
             raise err
-        return (u[0] if single else u), it
+        return (theta[0] if single else theta), it
 
-    def _solve_stage(self, c, b, u0, law, tol):
-        """Batched stage solve: (u, iterations, failed mask)."""
+    def _solve_stage(self, c, b, theta0, law, tol):
+        """Batched stage solve: (theta, iterations, failed mask)."""
         K = self.K
         nb = b.shape[0]
         if law.linear:
-            return self._banded_solve(c, None, b), 1, np.zeros(nb, bool)
-        # T(u) - Ts0 = d u + off on each linear piece (solid, plateau, liquid, and the
+            return self.banded_solve(c, None, b), 1, np.zeros(nb, bool)
+        # T(theta) - Ts0 = d theta + off on each linear piece (solid, plateau, liquid, and the
         # segments of a tabulated Cv(T), see Enthalpy): the
-        # Newton step from a guess solves (M + c K diag(d)) u = b - c K off exactly, and
+        # Newton step from a guess solves (M + c K diag(d)) theta = b - c K off exactly, and
         # is the solution if no node changed piece.
-        out = u0.copy()
-        u = u0.copy()
-        piece = law.piece(u)
+        out = theta0.copy()
+        theta = theta0.copy()
+        piece = law.piece(theta)
         rn = np.full(nb, np.inf)
         active = np.arange(nb)
         relax = np.zeros(nb, bool)
@@ -331,11 +339,11 @@ class RadialModel:
                 break
             iters = it
             full = active.size == nb
-            ca, ba, ua, pa = ((c, b, u, piece) if full else
-                              (c[active], b[active], u[active], piece[active]))
+            ca, ba, ua, pa = ((c, b, theta, piece) if full else
+                              (c[active], b[active], theta[active], piece[active]))
             d, off = law.linearization(pa)
             rhs = ba - ca[:, None] * K.matvec(off) if off.any() else ba
-            un = self._banded_solve(ca, None if d.all() else d, rhs)
+            un = self.banded_solve(ca, None if d.all() else d, rhs)
             new_piece = law.piece(un)
             same = np.all(new_piece == pa, axis=1)
             if same.all():
@@ -363,12 +371,12 @@ class RadialModel:
             relax[active[stall]] = True
             out[active[stall]] = ua[stall]
             go = ~done & ~stall
-            u[active[go]] = un[go]
+            theta[active[go]] = un[go]
             piece[active[go]] = law.piece(un[go])
             rn[active[go]] = rnn[go]
             active = active[go]
         relax[active] = True
-        out[active] = u[active]
+        out[active] = theta[active]
         failed = np.zeros(nb, bool)
         if relax.any():
             idx = np.nonzero(relax)[0]
@@ -378,68 +386,71 @@ class RadialModel:
             iters += nrel
         return out, iters, failed
 
-    def _residual(self, c: np.ndarray, b: np.ndarray, u: np.ndarray,
+    def _residual(self, c: np.ndarray, b: np.ndarray, theta: np.ndarray,
                   law: Enthalpy) -> tuple[np.ndarray, np.ndarray]:
-        """Per sphere ``(||M u + c K T(u) - b||, || |M| |u| + c |K| |T(u)| + |b| ||)``.
+        """Per sphere ``||M theta + c K T(theta) - b||`` and its scale
+        ``|| |M| |theta| + c |K| |T(theta)| + |b| ||``.
 
         The scale bounds the terms that cancel in the residual, entry by entry, so the
         relative residual has a round-off floor of a few machine epsilons whatever the
         step size and the grid.
         """
-        T = law.temperature(u) - law.Ts0
+        T = law.temperature(theta) - law.Ts0
         cc = c[:, None]
-        Mu = self.M.matvec(u)
+        Mu = self.M.matvec(theta)
         KT = cc * self.K.matvec(T)
-        bound = self.M.matvec(np.abs(u), True) + cc * self.K.matvec(np.abs(T), True) + np.abs(b)
+        bound = self.M.matvec(np.abs(theta), True) + cc * self.K.matvec(np.abs(T), True) + np.abs(b)
         return (np.linalg.norm(Mu + KT - b, axis=-1),
                 np.linalg.norm(bound, axis=-1) + 1e-300)
 
-    def _relax(self, c, b, u, law, tol):
+    def _relax(self, c, b, theta, law, tol):
         """Chernoff relaxation, batched: with mu >= max T' (1 for a constant Cv),
-        (M + c mu K) theta_new = mu (b - M u) + M theta(u), u += (theta_new - theta) / mu,
+        (M + c mu K) e_new = mu (b - M theta) + M e(theta), theta += (e_new - e) / mu
+        with e = T - Ts0 (``tex`` below),
         globally convergent since 0 <= T' <= mu."""
         M = self.M
         Ts0 = law.Ts0
         mu = law.slope_max
         nb = b.shape[0]
         active = np.arange(nb)
-        u = u.copy()
+        theta = theta.copy()
         k = 0
         for k in range(1, 301):  # noqa: B007 (k is the count reported)
-            ua = u[active]
-            theta = law.temperature(ua) - Ts0
-            rhs = mu * (b[active] - M.matvec(ua)) + M.matvec(theta)
-            theta_new = self._banded_solve(mu * c[active], None, rhs)
-            ua = ua + (theta_new - theta) / mu
-            u[active] = ua
+            ua = theta[active]
+            tex = law.temperature(ua) - Ts0
+            rhs = mu * (b[active] - M.matvec(ua)) + M.matvec(tex)
+            tex_new = self.banded_solve(mu * c[active], None, rhs)
+            ua = ua + (tex_new - tex) / mu
+            theta[active] = ua
             rn, scale = self._residual(c[active], b[active], ua, law)
             active = active[rn > tol * scale]
             if active.size == 0:
                 break
         failed = np.zeros(nb, bool)
         failed[active] = True
-        return u, k, failed
+        return theta, k, failed
 
     # ------------------------------------------------------------ time steps
-    def step(self, u: np.ndarray, dtau, law: Enthalpy, scheme: str = "trbdf2",
+    @renamed_argument("u", "theta")
+    def step(self, theta: np.ndarray, dtau, law: Enthalpy, scheme: str = "trbdf2",
              tol: float = 1e-12, where: str = "", depth: int = 0) -> tuple[np.ndarray, int]:
-        """Advance pure conduction M du/dtau + K T(u) = 0 over ``dtau``.
+        """Advance pure conduction M dtheta/dtau + K T(theta) = 0 over ``dtau``.
 
-        ``u`` is (n,) or (nb, n) and ``dtau`` a float or (nb,) array.  ``scheme`` is
+        ``theta`` is (n,) or (nb, n) and ``dtau`` a float or (nb,) array.  ``scheme`` is
         ``"euler"`` (backward Euler) or ``"trbdf2"`` (TR-BDF2 with gamma = 2 - sqrt(2):
         L-stable, second order, both stages with the same coefficient).  A sphere whose
         enthalpy solve fails is retried as two half steps (up to 6 halvings) before the
         failure is reported; the other spheres of the batch keep their full step.
-        Returns (u, nonlinear iterations).
+        Returns (theta, nonlinear iterations).
         """
-        single = u.ndim == 1
-        u2 = np.atleast_2d(u)
-        dt = per_sphere(dtau, u2.shape[0]).copy()
-        out, it = self._step_batch(u2, dt, law, scheme, tol, where, depth)
+        single = theta.ndim == 1
+        theta2 = np.atleast_2d(theta)
+        dt = per_sphere(dtau, theta2.shape[0]).copy()
+        out, it = self._step_batch(theta2, dt, law, scheme, tol, where, depth)
         return (out[0] if single else out), it
 
-    def _step_batch(self, u, dtau, law, scheme, tol, where, depth):
-        un, it, failed = self._step(u, dtau, law, scheme, tol)
+    def _step_batch(self, theta, dtau, law, scheme, tol, where, depth):
+        un, it, failed = self._step(theta, dtau, law, scheme, tol)
         if failed.any():
             if depth >= 6:
                 raise NumericalError(
@@ -449,21 +460,21 @@ class RadialModel:
             idx = np.nonzero(failed)[0]
             self.retries += idx.size
             half = 0.5 * dtau[idx]
-            u1, n1 = self._step_batch(u[idx], half, law, scheme, tol, where, depth + 1)
-            u2, n2 = self._step_batch(u1, half, law, scheme, tol, where, depth + 1)
-            un[idx] = u2
+            theta1, n1 = self._step_batch(theta[idx], half, law, scheme, tol, where, depth + 1)
+            theta2, n2 = self._step_batch(theta1, half, law, scheme, tol, where, depth + 1)
+            un[idx] = theta2
             it += n1 + n2
         return un, it
 
-    def _step(self, u, dtau, law, scheme, tol):
+    def _step(self, theta, dtau, law, scheme, tol):
         M, K = self.M, self.K
         Ts0 = law.Ts0
         if scheme == "euler":
-            return self._solve_stage(dtau, M.matvec(u), u, law, tol)
+            return self._solve_stage(dtau, M.matvec(theta), theta, law, tol)
         c = 0.5 * GAMMA * dtau
-        Mu = M.matvec(u)
-        b1 = Mu - c[:, None] * K.matvec(law.temperature(u) - Ts0)
-        ug, n1, f1 = self._solve_stage(c, b1, u, law, tol)
+        Mu = M.matvec(theta)
+        b1 = Mu - c[:, None] * K.matvec(law.temperature(theta) - Ts0)
+        ug, n1, f1 = self._solve_stage(c, b1, theta, law, tol)
         g2 = GAMMA * (2.0 - GAMMA)
         b2 = (M.matvec(ug) - (1.0 - GAMMA) ** 2 * Mu) / g2
         un, n2, f2 = self._solve_stage(c, b2, ug, law, tol)

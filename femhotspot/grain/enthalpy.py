@@ -1,38 +1,38 @@
 """Enthalpy <-> temperature and liquid fraction: the one place that maps them.
 
-The grain model works with the enthalpy in kelvin units, u = H / Cv, where H is the
+The grain model works with the enthalpy in kelvin units, theta = H / Cv, where H is the
 specific enthalpy relative to the *solid* at the reference temperature Ts0 [J/kg]
 (thesis Section 3.3.4, isothermal melting, the same Cv for solid and liquid):
 
-    T = Ts0 + u                         u <= Tm - Ts0                 (solid)
-    T = Tm                              Tm - Ts0 < u < Tm - Ts0 + L   (melting plateau)
-    T = Ts0 + u - L                     u >= Tm - Ts0 + L             (liquid)
+    T = Ts0 + theta         theta <= Tm - Ts0                   (solid)
+    T = Tm                  Tm - Ts0 < theta < Tm - Ts0 + L     (melting plateau)
+    T = Ts0 + theta - L     theta >= Tm - Ts0 + L               (liquid)
 
 with L = qm / Cv (146.7 K for HMX) and the liquid mass fraction
-lambda = clip((u - (Tm - Ts0)) / L, 0, 1).  With melting switched off, T = Ts0 + u
+lambda = clip((theta - (Tm - Ts0)) / L, 0, 1).  With melting switched off, T = Ts0 + theta
 everywhere and lambda = 0.
 
 The thesis holds Tm at its ambient value.  :func:`lindemann_tm` gives the pressure
 shift as an option (``hotspot.melting_law = "lindemann"``, steady march): Tm may be an
-array (one value per sphere, or per stored station, broadcast against u), and a law
+array (one value per sphere, or per stored station, broadcast against theta), and a law
 is built per step from the local solid density.
 
 The reference must be solid: with melting on, Ts0 <= Tm is required (a reference
-inside the plateau would make u = 0 a partly molten state at Tm, whatever the
+inside the plateau would make theta = 0 a partly molten state at Tm, whatever the
 temperature asked for).  A state hotter than the reference, an ambient above Tm
-included, is u = :meth:`Enthalpy.enthalpy` (T), liquid when T > Tm.
+included, is theta = :meth:`Enthalpy.enthalpy` (T), liquid when T > Tm.
 
 Temperature-dependent heat capacity (``hotspot.heat_capacity``).  The thesis holds Cv
 constant (1.5 kJ/(kg K), the Hayes EOS's).  A :class:`HeatCapacity` Cv(T) replaces the
-solid (and, as in the thesis, the liquid) branch T_s(u) by the inverse of
+solid (and, as in the thesis, the liquid) branch T_s(theta) by the inverse of
 
-    Cv_ref u = H_s(T) = integral from Ts0 to T of Cv(T') dT',
+    Cv_ref theta = H_s(T) = integral from Ts0 to T of Cv(T') dT',
 
-keeping u = H / Cv_ref in units of the reference Cv_ref = ``Cv`` (so every energy of the
+keeping theta = H / Cv_ref in units of the reference Cv_ref = ``Cv`` (so every energy of the
 bulk, the ledger and the reaction heat keep their kelvin units), and the melting
-plateau where H_s reaches H_s(Tm): u_melt = H_s(Tm) / Cv_ref, T = T_s(u) below it and
-T_s(u - L) above the plateau.  T_s is tabulated on knots uniform in u (spacing
-equivalent to ~0.5 K), linear between them, so T(u) stays piecewise linear and the
+plateau where H_s reaches H_s(Tm): theta_melt = H_s(Tm) / Cv_ref, T = T_s(theta) below it and
+T_s(theta - L) above the plateau.  T_s is tabulated on knots uniform in theta (spacing
+equivalent to ~0.5 K), linear between them, so T(theta) stays piecewise linear and the
 semismooth Newton of :mod:`femhotspot.grain.base` is exact on it as before; the table's own error
 (below 1e-3 K, tests/test_heat_capacity.py) is far below any discretization error.
 Below half the reference temperature and above 6000 K the heat capacity is held at
@@ -47,12 +47,13 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike
 
+from .._compat import renamed_argument, renamed_attribute
 from .._jit import jitable, select
 from ..errors import InputError
 
 __all__ = ["Enthalpy", "HeatCapacity", "HEAT_CAPACITIES", "heat_capacity_law",
            "lindemann_tm", "melt_temperature", "melt_excess", "melt_piece",
-           "melt_linearization"]
+           "melt_liquid_fraction", "melt_linearization"]
 
 
 # The constant-Cv melting law's formulas, once: Enthalpy calls them on arrays, the
@@ -60,27 +61,33 @@ __all__ = ["Enthalpy", "HeatCapacity", "HEAT_CAPACITIES", "heat_capacity_law",
 # of melting and lat = L = qm / Cv the plateau's width [K].
 
 @jitable
-def melt_temperature(u, Ts0, um, lat):
-    """T(u) [K]: Ts0 + u on the solid, Tm on the plateau, Ts0 + u - L on the liquid."""
-    return Ts0 + np.minimum(u, um) + np.maximum(u - um - lat, 0.0)
+def melt_temperature(theta, Ts0, um, lat):
+    """T(theta) [K]: Ts0 + theta on the solid, Tm on the plateau, Ts0 + theta - L on the liquid."""
+    return Ts0 + np.minimum(theta, um) + np.maximum(theta - um - lat, 0.0)
 
 
 @jitable
-def melt_excess(u, um, lat):
-    """T(u) - Ts0 [K], formed without Ts0 (no round-off of Ts0 where u is tiny)."""
-    return np.minimum(u, um) + np.maximum(u - um - lat, 0.0)
+def melt_excess(theta, um, lat):
+    """T(theta) - Ts0 [K], formed without Ts0 (no round-off of Ts0 where theta is tiny)."""
+    return np.minimum(theta, um) + np.maximum(theta - um - lat, 0.0)
 
 
 @jitable
-def melt_piece(u, um, lat):
-    """The linear piece of T(u): 0 solid, 1 plateau, 2 liquid (u exactly at the onset
+def melt_piece(theta, um, lat):
+    """The linear piece of T(theta): 0 solid, 1 plateau, 2 liquid (theta exactly at the onset
     counts as solid, exactly at the plateau's end as liquid: T is continuous there)."""
-    return select(u > um, select(u >= um + lat, 2, 1), 0)
+    return select(theta > um, select(theta >= um + lat, 2, 1), 0)
+
+
+@jitable
+def melt_liquid_fraction(theta, um, lat):
+    """Liquid mass fraction lambda(theta) = clip((theta - um) / L, 0, 1) [-]."""
+    return np.minimum(np.maximum((theta - um) / lat, 0.0), 1.0)
 
 
 @jitable
 def melt_linearization(piece, um, lat):
-    """(d, off) with T(u) - Ts0 = d u + off on the given piece [-, K]."""
+    """(d, off) with T(theta) - Ts0 = d theta + off on the given piece [-, K]."""
     return (select(piece == 1, 0.0, 1.0),
             select(piece == 1, um, select(piece == 2, -lat, 0.0)))
 
@@ -125,7 +132,7 @@ class HeatCapacity:
 #: DATA/HMX.data (cv(1) = 0.5265, 307.3; cv(3) = 1.831e5, 419.4 in MJ/(kg K)):
 #: 971 J/(kg K) at 300 K, 1296 at 520 K (Tm), 1660 at 1000 K, 2384 in the limit, against
 #: the thesis' constant 1500.  Fitted at the reference density (EOSlib scales T by a
-#: Debye temperature theta(V) that rises under compression; that shift is left out).
+#: Debye temperature Theta_D(V) that rises under compression; that shift is left out).
 HEAT_CAPACITIES: dict[str, HeatCapacity | None] = {
     "constant": None,
     "hmx-eoslib": HeatCapacity("hmx-eoslib", a0=0.5265, a1=307.3, a2=1.831e5, a3=419.4,
@@ -145,7 +152,7 @@ def heat_capacity_law(law: str | HeatCapacity | None) -> HeatCapacity | None:
                          "femhotspot.grain.HeatCapacity)") from None
 
 
-# knots of the tabulated T_s(u): spacing in u (~0.5 K of temperature at Cv ~ Cv_ref) and
+# knots of the tabulated T_s(theta): spacing in theta (~0.5 K of temperature at Cv ~ Cv_ref) and
 # the temperature range covered before the linear extension
 _DU_KNOT = 0.5
 _T_TOP = 6000.0
@@ -153,11 +160,11 @@ _T_TOP = 6000.0
 
 @functools.lru_cache(maxsize=64)
 def _solid_table(hc: HeatCapacity, Ts0: float, Cv_ref: float) -> tuple[float, float, np.ndarray]:
-    """(x0, dx, y): T_s(x) - Ts0 = y at the knots x0 + i dx, for u = H_s / Cv_ref."""
+    """(x0, dx, y): T_s(x) - Ts0 = y at the knots x0 + i dx, for theta = H_s / Cv_ref."""
     T_lo = 0.5 * Ts0
     # H_s(T) on a fine temperature grid through Ts0 (H_s(Ts0) = 0 exactly), by Simpson's
-    # rule per cell (Cv is smooth), then inverted at knots uniform in u, one of them at
-    # u = 0 (so T(0) = Ts0 exactly)
+    # rule per cell (Cv is smooth), then inverted at knots uniform in theta, one of them at
+    # theta = 0 (so T(0) = Ts0 exactly)
     below = np.linspace(T_lo, Ts0, max(int((Ts0 - T_lo) / 0.25), 1) + 1)
     above = np.linspace(Ts0, _T_TOP, int((_T_TOP - Ts0) / 0.25) + 1)
     T = np.concatenate((below[:-1], above))
@@ -214,14 +221,14 @@ class Enthalpy:
     Cv : float
         Specific heat [J/(kg K)].
     Tm : float or numpy.ndarray
-        Melting temperature [K] (an array broadcasts against u: one per sphere or row).
+        Melting temperature [K] (an array broadcasts against theta: one per sphere or row).
     qm : float
         Latent heat [J/kg].
     melting : bool
         Melting on or off.
     heat_capacity : HeatCapacity or str, optional
         Cv(T) of the grain (:data:`HEAT_CAPACITIES`); None or "constant": Cv
-        everywhere (the thesis).  ``Cv`` stays the unit of u.
+        everywhere (the thesis).  ``Cv`` stays the unit of theta.
     """
 
     Ts0: float
@@ -234,7 +241,7 @@ class Enthalpy:
     def __post_init__(self) -> None:
         hc = heat_capacity_law(self.heat_capacity)
         object.__setattr__(self, "heat_capacity", hc)
-        # the tabulated solid branch (None: T_s(u) = Ts0 + u)
+        # the tabulated solid branch (None: T_s(theta) = Ts0 + theta)
         object.__setattr__(self, "_tab", None if hc is None else
                            _solid_table(hc, float(self.Ts0), float(self.Cv)))
         if self.melting and not np.all(self.Ts0 <= np.asarray(self.Tm)):
@@ -289,21 +296,24 @@ class Enthalpy:
 
     @property
     def linear(self) -> bool:
-        """T(u) is linear (constant Cv, no melting): one linear solve per stage."""
+        """T(theta) is linear (constant Cv, no melting): one linear solve per stage."""
         return not self.melting and self._tab is None
 
     @property
     def slope_max(self) -> float:
-        """The largest dT/du [-] (1 for a constant Cv): the Chernoff relaxation's
+        """The largest dT/dtheta [-] (1 for a constant Cv): the Chernoff relaxation's
         parameter."""
         if self._tab is None:
             return 1.0
         _, dx, y = self._tab
         return max(float(np.max(np.diff(y))) / dx, 1.0)
 
+    u_melt = renamed_attribute("u_melt", "theta_melt", "the grain's enthalpy H / Cv is "
+                               "theta, u is the bulk's velocity")
+
     @property
-    def u_melt(self) -> float:
-        """u at the onset of melting, H_s(Tm) / Cv (Tm - Ts0 for a constant Cv) [K]."""
+    def theta_melt(self) -> float:
+        """theta at the onset of melting, H_s(Tm) / Cv (Tm - Ts0 for a constant Cv) [K]."""
         return self._um
 
     @property
@@ -311,67 +321,71 @@ class Enthalpy:
         """Latent heat in kelvin units, qm / Cv [K]."""
         return self.qm / self.Cv
 
-    def temperature(self, u: ArrayLike) -> np.ndarray:
-        """Temperature T(u) [K] for enthalpy u = H / Cv [K]."""
-        u = np.asarray(u, dtype=float)
+    @renamed_argument("u", "theta")
+    def temperature(self, theta: ArrayLike) -> np.ndarray:
+        """Temperature T(theta) [K] for enthalpy theta = H / Cv [K]."""
+        theta = np.asarray(theta, dtype=float)
         if self._tab is not None:
-            return self.Ts0 + self.excess(u)
+            return self.Ts0 + self.excess(theta)
         if not self.melting:
-            return self.Ts0 + u
-        return melt_temperature(u, self.Ts0, self.u_melt, self.latent)
+            return self.Ts0 + theta
+        return melt_temperature(theta, self.Ts0, self.theta_melt, self.latent)
 
-    def excess(self, u: ArrayLike) -> np.ndarray:
-        """T(u) - Ts0 [K], computed without forming T (no round-off of Ts0 when u is
+    @renamed_argument("u", "theta")
+    def excess(self, theta: ArrayLike) -> np.ndarray:
+        """T(theta) - Ts0 [K], computed without forming T (no round-off of Ts0 when theta is
         tiny: a barely heated grain's residuals stay relative)."""
-        u = np.asarray(u, dtype=float)
+        theta = np.asarray(theta, dtype=float)
         if self._tab is not None:
             if not self.melting:
-                return self._es(u)
-            um, lat = self.u_melt, self.latent
+                return self._es(theta)
+            um, lat = self.theta_melt, self.latent
             em = np.asarray(self.Tm, dtype=float) - self.Ts0
-            return np.where(u <= um, self._es(u),
-                            np.where(u < um + lat, em, self._es(u - lat)))
+            return np.where(theta <= um, self._es(theta),
+                            np.where(theta < um + lat, em, self._es(theta - lat)))
         if not self.melting:
-            return u.copy()
-        return melt_excess(u, self.u_melt, self.latent)
+            return theta.copy()
+        return melt_excess(theta, self.theta_melt, self.latent)
 
-    def slope(self, u: ArrayLike) -> np.ndarray:
-        """dT/du: 0 strictly inside the melting plateau, Cv_ref / Cv(T) elsewhere (1 for
+    @renamed_argument("u", "theta")
+    def slope(self, theta: ArrayLike) -> np.ndarray:
+        """dT/dtheta: 0 strictly inside the melting plateau, Cv_ref / Cv(T) elsewhere (1 for
         a constant Cv)."""
-        u = np.asarray(u, dtype=float)
+        theta = np.asarray(theta, dtype=float)
         if self._tab is not None:
             if not self.melting:
-                return self._es_slope(u)
-            um, lat = self.u_melt, self.latent
-            return np.where(u <= um, self._es_slope(u),
-                            np.where(u < um + lat, 0.0, self._es_slope(u - lat)))
+                return self._es_slope(theta)
+            um, lat = self.theta_melt, self.latent
+            return np.where(theta <= um, self._es_slope(theta),
+                            np.where(theta < um + lat, 0.0, self._es_slope(theta - lat)))
         if not self.melting:
-            return np.ones_like(u)
-        um = self.u_melt
-        return np.where((u > um) & (u < um + self.latent), 0.0, 1.0)
+            return np.ones_like(theta)
+        um = self.theta_melt
+        return np.where((theta > um) & (theta < um + self.latent), 0.0, 1.0)
 
-    def piece(self, u: ArrayLike) -> np.ndarray:
-        """Which linear piece of T(u) each value lies on.
+    @renamed_argument("u", "theta")
+    def piece(self, theta: ArrayLike) -> np.ndarray:
+        """Which linear piece of T(theta) each value lies on.
 
         For a constant Cv: 0 solid, 1 plateau, 2 liquid; with a tabulated Cv(T),
         phase + 3 i with i the table segment.  A value exactly at the onset of melting
         counts as solid, one exactly at the end of the plateau as liquid (T is
         continuous there).
         """
-        u = np.asarray(u, dtype=float)
+        theta = np.asarray(theta, dtype=float)
         if self._tab is not None:
             if not self.melting:
-                return 3 * self._segment(u)[1]
-            um, lat = self.u_melt, self.latent
-            phase = (u > um).astype(np.int64) + (u >= um + lat)
-            x = np.where(phase == 2, u - lat, u)
+                return 3 * self._segment(theta)[1]
+            um, lat = self.theta_melt, self.latent
+            phase = (theta > um).astype(np.int64) + (theta >= um + lat)
+            x = np.where(phase == 2, theta - lat, theta)
             return np.where(phase == 1, 1, phase + 3 * self._segment(x)[1])
         if not self.melting:
-            return np.zeros(u.shape, dtype=np.int8)
-        return melt_piece(u, self.u_melt, self.latent).astype(np.int8)
+            return np.zeros(theta.shape, dtype=np.int8)
+        return melt_piece(theta, self.theta_melt, self.latent).astype(np.int8)
 
     def linearization(self, piece: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """(d, off) with T(u) - Ts0 = d u + off on the given pieces."""
+        """(d, off) with T(theta) - Ts0 = d theta + off on the given pieces."""
         if self._tab is not None:
             x0, dx, y = self._tab
             phase, i = piece % 3, piece // 3
@@ -380,17 +394,18 @@ class Enthalpy:
             em = np.asarray(self.Tm, dtype=float) - self.Ts0
             return (np.where(phase == 1, 0.0, sl),
                     np.where(phase == 1, em, y[i] - sl * start))
-        return melt_linearization(piece, self.u_melt, self.latent)
+        return melt_linearization(piece, self.theta_melt, self.latent)
 
-    def liquid_fraction(self, u: ArrayLike) -> np.ndarray:
-        """Liquid mass fraction lambda(u) [-]."""
-        u = np.asarray(u, dtype=float)
+    @renamed_argument("u", "theta")
+    def liquid_fraction(self, theta: ArrayLike) -> np.ndarray:
+        """Liquid mass fraction lambda(theta) [-]."""
+        theta = np.asarray(theta, dtype=float)
         if not self.melting:
-            return np.zeros_like(u)
-        return np.clip((u - self.u_melt) / self.latent, 0.0, 1.0)
+            return np.zeros_like(theta)
+        return melt_liquid_fraction(theta, self.theta_melt, self.latent)
 
     def enthalpy(self, T: ArrayLike, liquid: ArrayLike = 0.0) -> np.ndarray:
-        """u = H / Cv [K] of a state of temperature T [K] and liquid fraction ``liquid``.
+        """theta = H / Cv [K] of a state of temperature T [K] and liquid fraction ``liquid``.
 
         At T = Tm any liquid fraction in [0, 1] is allowed; elsewhere the phase follows
         from T.
@@ -402,8 +417,9 @@ class Enthalpy:
         lat = self.latent
         return np.where(T < self.Tm, xs,
                         np.where(T > self.Tm, xs + lat,
-                                 self.u_melt + np.asarray(liquid, float) * lat))
+                                 self.theta_melt + np.asarray(liquid, float) * lat))
 
-    def H(self, u: ArrayLike) -> np.ndarray:
-        """Specific enthalpy H = Cv u [J/kg]."""
-        return self.Cv * np.asarray(u, dtype=float)
+    @renamed_argument("u", "theta")
+    def H(self, theta: ArrayLike) -> np.ndarray:
+        """Specific enthalpy H = Cv theta [J/kg]."""
+        return self.Cv * np.asarray(theta, dtype=float)

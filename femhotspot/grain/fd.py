@@ -10,7 +10,7 @@ nr = 99 intervals).  Second-order central differences of the spherical Laplacian
 and the same enthalpy treatment and time stepping as the finite-element model (the
 listing's melt logic, ``0.0<Y<1.0``, is not a range test in MATLAB and is not copied).
 
-Energy.  This Laplacian conserves exactly sum_j c_j u_j with c_0 = 0, c_j = j^2 h^3 and
+Energy.  This Laplacian conserves exactly sum_j c_j theta_j with c_0 = 0, c_j = j^2 h^3 and
 c_nr = nr (nr - 1) h^3 / 2, whose total (1 - h^2) / 3 falls short of the sphere's 1/3:
 it is not the integral of the grid function.  We measure the grain energy of both
 models the same way, as the integral of s^2 times the piecewise-linear interpolant of
@@ -28,6 +28,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from .._compat import renamed_argument
 from ..errors import InputError
 from .base import Banded, RadialModel
 
@@ -97,13 +98,13 @@ class FiniteDifference(RadialModel):
         sh = np.minimum(sh, 1.0)
         s = self.s[None, :]
         if self.listing:
-            du = np.where(s <= sh[:, None], 1.0 / sh[:, None] ** 3, 0.0)
+            dtheta = np.where(s <= sh[:, None], 1.0 / sh[:, None] ** 3, 0.0)
         else:
             heated = s <= np.maximum(sh, self.s[1] * (1 + 1e-12))[:, None]
-            du = np.where(heated, 1.0, 0.0)
-            du /= 3.0 * (du @ self.weights)[:, None]
-        du[sh >= 1.0] = 1.0
-        return du if np.ndim(s_h) else du[0]
+            dtheta = np.where(heated, 1.0, 0.0)
+            dtheta /= 3.0 * (dtheta @ self.weights)[:, None]
+        dtheta[sh >= 1.0] = 1.0
+        return dtheta if np.ndim(s_h) else dtheta[0]
 
     def project(self, f) -> np.ndarray:
         return np.asarray(f(self.s), float)
@@ -112,6 +113,7 @@ class FiniteDifference(RadialModel):
         """Nodal values of f(s)."""
         return np.asarray(f(self.s), float)
 
-    def l2_error(self, u: np.ndarray, exact) -> float:
-        """Discrete L2 error sqrt(sum w_j (u_j - exact(s_j))^2) with the energy weights."""
-        return float(np.sqrt(self.weights @ (u - exact(self.s)) ** 2))
+    @renamed_argument("u", "theta")
+    def l2_error(self, theta: np.ndarray, exact) -> float:
+        """Discrete L2 error sqrt(sum w_j (theta_j - exact(s_j))^2) with the energy weights."""
+        return float(np.sqrt(self.weights @ (theta - exact(self.s)) ** 2))

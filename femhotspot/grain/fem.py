@@ -1,6 +1,6 @@
 """scikit-fem radial elements for the localization sphere 0 <= s = r / r0 <= 1.
 
-Weak form of du/dtau = (1/s^2) d/ds (s^2 dT/ds) + q with adiabatic (natural) ends:
+Weak form of dtheta/dtau = (1/s^2) d/ds (s^2 dT/ds) + q with adiabatic (natural) ends:
 
     integral u' v s^2 ds + integral T' v' s^2 ds = integral q v s^2 ds
 
@@ -14,14 +14,14 @@ integrated against each basis function element by element, the element that s_h 
 included (Gauss-Legendre on the covered part, exact for these polynomial integrands),
 and the load b is turned into nodal increments with the lumped (row-sum) mass,
 du_i = b_i / w_i, w = M 1.  Since the basis functions sum to one, sum b_i is the
-deposited energy and weights @ du = sum b_i exactly; since 0 <= b_i <= w_i / s_h^3,
+deposited energy and weights @ dtheta = sum b_i exactly; since 0 <= b_i <= w_i / s_h^3,
 0 <= du_i <= 1 / s_h^3: no node is cooled and none overshoots the heat density.  The
 consistent projection M^-1 b, which the first version used, overshoots by ~20 % at
 the centre node and delivers 5-10 % of a small hot spot's energy as negative (cooling)
 increments (``deposit="consistent"`` keeps it, for the comparison in the tests).
 P2 vertex functions change sign, so their loads over a cut element can be negative:
 P2 deposits the P1-lumped increments of the piecewise-linear mesh through its own
-nodes (nonnegative) and rescales them so that 3 weights @ du = 1 holds exactly; since
+nodes (nonnegative) and rescales them so that 3 weights @ dtheta = 1 holds exactly; since
 the centre node's P2 weight is negative, a hot spot smaller than the first element is
 spread over that element (as the finite differences spread it over two nodes).
 """
@@ -35,6 +35,7 @@ from scipy.linalg import cholesky_banded, lapack
 from skfem import Basis, BilinearForm, ElementLineP1, ElementLineP2, LinearForm, MeshLine, asm
 from skfem.helpers import dot, grad
 
+from .._compat import renamed_argument
 from ..errors import InputError
 from .base import Banded, RadialModel
 
@@ -245,17 +246,17 @@ class FiniteElement(RadialModel):
                 self._sub = FiniteElement(self.s, "P1")
             # The centre node's P2 weight integral(phi_0 s^2) is negative: a hot spot
             # smaller than the first element is spread over that element.
-            du = self._sub.deposit_profile(np.maximum(s_h, self.vertices[1]))
-            return du / (3.0 * (du @ self.weights))[..., None] if np.ndim(s_h) else \
-                du / (3.0 * float(du @ self.weights))
+            dtheta = self._sub.deposit_profile(np.maximum(s_h, self.vertices[1]))
+            return dtheta / (3.0 * (dtheta @ self.weights))[..., None] if np.ndim(s_h) else \
+                dtheta / (3.0 * float(dtheta @ self.weights))
         b = self.deposit_loads(s_h)
         if deposit == "lumped":
-            du = b / self.weights
+            dtheta = b / self.weights
         elif deposit == "consistent":
-            du = self._solve_mass(np.atleast_2d(b).T).T.reshape(b.shape)
+            dtheta = self._solve_mass(np.atleast_2d(b).T).T.reshape(b.shape)
         else:
             raise InputError(f"deposit = {deposit!r}; use 'lumped' or 'consistent'")
-        return du / (sh3[..., None] if np.ndim(s_h) else sh3)
+        return dtheta / (sh3[..., None] if np.ndim(s_h) else sh3)
 
     def project(self, f) -> np.ndarray:
         wpow = self._wpow
@@ -271,12 +272,13 @@ class FiniteElement(RadialModel):
         """Nodal interpolant of f(s) (degrees of freedom sorted by radius)."""
         return np.asarray(f(self.s), float)
 
-    def l2_error(self, u: np.ndarray, exact) -> float:
-        """sqrt(integral (u_h - exact)^2 s^2 ds) by quadrature of order 2p + 6."""
-        unsorted = np.empty_like(u)
-        unsorted[self._perm] = u
+    @renamed_argument("u", "theta")
+    def l2_error(self, theta: np.ndarray, exact) -> float:
+        """sqrt(integral (theta_h - exact)^2 s^2 ds) by quadrature of order 2p + 6."""
+        unsorted = np.empty_like(theta)
+        unsorted[self._perm] = theta
         b = Basis(self.mesh, self.basis.elem, intorder=2 * self.p + 6)
-        uh = np.asarray(b.interpolate(unsorted))
+        theta_h = np.asarray(b.interpolate(unsorted))
         x = np.asarray(b.global_coordinates())[0]
-        err = (uh - exact(x)) ** 2 * x ** self._wpow
+        err = (theta_h - exact(x)) ** 2 * x ** self._wpow
         return float(np.sqrt(np.sum(err * b.dx)))

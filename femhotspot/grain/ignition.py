@@ -260,41 +260,41 @@ def hotspot_ignition(T_hot: float, r_hot: float, R: float, T_ambient: float = 30
             raise InputError("rate_law needs kinetics with a heat of reaction (its Q is "
                              "the law's heat release): give e.g. kinetics='henson'")
         rx = dataclasses.replace(rx, law=rate_law)
-    u_amb = float(law.enthalpy(T_ambient))
-    u_hot = float(law.enthalpy(T_hot))
+    theta_amb = float(law.enthalpy(T_ambient))
+    theta_hot = float(law.enthalpy(T_hot))
     if model == "fd":
         # nodal values: the finite differences' energy-scaled deposit would raise the
         # nodes inside above T_hot by O(h / s_h), and ignition is exponentially
         # sensitive to temperature
-        u = np.where(rm.s <= max(sh, rm.s[1]) * (1 + 1e-12), u_hot, u_amb)
+        theta = np.where(rm.s <= max(sh, rm.s[1]) * (1 + 1e-12), theta_hot, theta_amb)
     else:
-        u = u_amb + (u_hot - u_amb) * sh ** 3 * rm.deposit_profile(min(sh, 1.0))
+        theta = theta_amb + (theta_hot - theta_amb) * sh ** 3 * rm.deposit_profile(min(sh, 1.0))
     if outer == "fixed":
-        u[-1] = u_amb
-    lam = np.zeros_like(u)
+        theta[-1] = theta_amb
+    lam = np.zeros_like(theta)
     times = np.concatenate([[0.0], np.geomspace(1e-6 * t_end, t_end, n_out - 1)])
-    out_u, out_l = [u.copy()], [lam.copy()]
+    out_theta, out_l = [theta.copy()], [lam.copy()]
     t_ign = r_ign = None
     subs = iters = rej = 0
     h0 = None
     for k in range(1, times.size):
         dtau = (times[k] - times[k - 1]) / t_cond
         if kin.inert:
-            u, _ = rm.step(u, dtau, law, scheme, tol)
+            theta, _ = rm.step(theta, dtau, law, scheme, tol)
         else:
-            u, lam, info = react(rm, u, lam, dtau, t_cond, law, rx, scheme, tol,
-                                 where=f" at t = {times[k]:.4g} s", h0=h0, stop=True)
+            theta, lam, info = react(rm, theta, lam, dtau, t_cond, law, rx, scheme, tol,
+                                     where=f" at t = {times[k]:.4g} s", h0=h0, stop=True)
             h0 = float(info.h_last[0])
             subs, iters, rej = subs + info.substeps, iters + info.iterations, \
                 rej + info.rejected
             if t_ign is None and np.isfinite(info.cross[0]):
                 t_ign = float(times[k - 1] + info.cross[0] * (times[k] - times[k - 1]))
                 r_ign = float(rm.s[info.cross_node[0]] * R)
-        out_u.append(u.copy())
+        out_theta.append(theta.copy())
         out_l.append(lam.copy())
         if t_ign is not None:
             break
-    U, L = np.array(out_u), np.array(out_l)
+    U, L = np.array(out_theta), np.array(out_l)
     t_out = times[:U.shape[0]]
     T = law.temperature(U)
     # a large heat of reaction (or rate) takes the burnt hot spot far past any state the

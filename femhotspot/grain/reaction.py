@@ -3,25 +3,25 @@
 With the reacted mass fraction ``reacted`` (lambda below; not the liquid fraction) at
 every node, the grain model of :mod:`femhotspot.grain.base` becomes
 
-    M du/dtau + K (T(u) - Ts0) = q W dlambda/dtau,
+    M dtheta/dtau + K (T(theta) - Ts0) = q W dlambda/dtau,
     dlambda/dt = k(T) (1 - lambda)^n,      k(T) = Z exp(-T_a / T),
 
 with q = Q / Cv [K], T_a = E / Rgas [K], t = tau r0^2 / alpha, and W the row sums of
 M (the lumped mass: the finite-element weights, ones for the finite differences), so
 that the reaction releases exactly q W @ dlambda into the energy measure: for the
-finite elements, ``weights @ u - q weights @ lambda`` is conserved to round-off by
+finite elements, ``weights @ theta - q weights @ lambda`` is conserved to round-off by
 every step, converged or not.
 
 Each implicit stage (backward Euler, or the two TR-BDF2 stages, as for conduction)
-solves for u and lambda at once.  lambda is eliminated node by node: the stage
-equation lambda - a = h k(T(u)) (1 - lambda)^n (a the stage's base value, h its
+solves for theta and lambda at once.  lambda is eliminated node by node: the stage
+equation lambda - a = h k(T(theta)) (1 - lambda)^n (a the stage's base value, h its
 physical time coefficient) has one root in [a, 1] (closed form for n = 0 and 1,
 monotone Newton otherwise), so the nodal residual
 
-    F(u) = M u + c K (T(u) - Ts0) - q W (lambda(u) - a) - b
+    F(theta) = M theta + c K (T(theta) - Ts0) - q W (lambda(theta) - a) - b
 
 is solved by a damped Newton iteration with the exact Jacobian
-M + c K diag(T'(u)) - diag(q W dlambda/du), banded like the conduction matrices (one
+M + c K diag(T'(theta)) - diag(q W dlambda/dtheta), banded like the conduction matrices (one
 LAPACK band solve for the whole batch of spheres).
 
 Step control follows the runaway instead of skipping it: a step is accepted when the
@@ -54,6 +54,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .._compat import renamed_argument
 from .._jit import jitable
 from ..errors import NumericalError
 from .base import GAMMA, RadialModel, per_sphere
@@ -296,14 +297,15 @@ class Reaction:
         return self.rate_law.rate(T, lam)
 
 
-def progress(model: RadialModel, law: Enthalpy, rx: Reaction, u: np.ndarray,
+@renamed_argument("u", "theta")
+def progress(model: RadialModel, law: Enthalpy, rx: Reaction, theta: np.ndarray,
              lam: np.ndarray) -> np.ndarray:
     """The ignition criterion's measure per sphere, for (nb, n) fields (module docstring)."""
     if rx.criterion == "local":
         return lam.max(axis=1)
     if rx.criterion == "mass":
         return np.atleast_1d(model.average(lam))
-    return law.temperature(u).max(axis=1)
+    return law.temperature(theta).max(axis=1)
 
 
 def march_threshold(criterion: str, threshold: float | None) -> float:
@@ -329,16 +331,16 @@ def march_threshold(criterion: str, threshold: float | None) -> float:
     return 0.5
 
 
-def _lead_node(rx: Reaction, law: Enthalpy, u: np.ndarray, lam: np.ndarray) -> np.ndarray:
+def _lead_node(rx: Reaction, law: Enthalpy, theta: np.ndarray, lam: np.ndarray) -> np.ndarray:
     """The node that leads the ignition: most reacted, or hottest for "runaway"."""
     if rx.criterion == "runaway":
-        return np.argmax(law.temperature(u), axis=1)
+        return np.argmax(law.temperature(theta), axis=1)
     return np.argmax(lam, axis=1)
 
 
 def reaction_weights(model: RadialModel) -> np.ndarray:
     """W: the lumped mass (row sums of M), zero at a held node (see ``held_outer``)."""
-    w = getattr(model, "_react_w", None)
+    w = model.held_weights
     if w is None:
         w = model.M.matvec(np.ones(model.s.size))
     return w
@@ -393,27 +395,27 @@ def _bisect(a, hk, f, df):
 
 
 def _stage(model: RadialModel, c: np.ndarray, h: np.ndarray, b: np.ndarray, a: np.ndarray,
-           u0: np.ndarray, law: Enthalpy, rx: Reaction, W: np.ndarray, tol: float):
-    """Solve the reacting stage for a batch; returns (u, lambda, iterations, failed)."""
+           theta0: np.ndarray, law: Enthalpy, rx: Reaction, W: np.ndarray, tol: float):
+    """Solve the reacting stage for a batch; returns (theta, lambda, iterations, failed)."""
     M, K = model.M, model.K
     Ts0 = law.Ts0
     rate_law = rx.rate_law
 
-    def evaluate(u, rows):
+    def evaluate(theta, rows):
         """Residual and the pieces of its Jacobian for the batch rows ``rows``."""
         ar, br, cr, hr = a[rows], b[rows], c[rows, None], h[rows, None]
-        Tr = law.excess(u)
+        Tr = law.excess(theta)
         T = Ts0 + Tr
         lam, jac = rate_law.local_solve(ar, hr, T)
-        F = M.matvec(u) + cr * K.matvec(Tr) - rx.q * W * (lam - ar) - br
-        scale = (M.matvec(np.abs(u), True) + cr * K.matvec(np.abs(Tr), True)
+        F = M.matvec(theta) + cr * K.matvec(Tr) - rx.q * W * (lam - ar) - br
+        scale = (M.matvec(np.abs(theta), True) + cr * K.matvec(np.abs(Tr), True)
                  + rx.q * W * np.abs(lam - ar) + np.abs(br))
         return [F, np.linalg.norm(F, axis=-1), np.linalg.norm(scale, axis=-1) + 1e-300,
                 lam, jac]
 
-    nb = u0.shape[0]
-    u = u0.copy()
-    F, rn, sc, lam, jac = evaluate(u, np.arange(nb))
+    nb = theta0.shape[0]
+    theta = theta0.copy()
+    F, rn, sc, lam, jac = evaluate(theta, np.arange(nb))
     done = rn <= tol * sc
     failed = np.zeros(nb, bool)
     iters = 0
@@ -422,10 +424,10 @@ def _stage(model: RadialModel, c: np.ndarray, h: np.ndarray, b: np.ndarray, a: n
         if act.size == 0:
             break
         iters += 1
-        slope = law.slope(u[act])
+        slope = law.slope(theta[act])
         extra = -rx.q * W * jac[act] * slope
-        delta = model._banded_solve(c[act], None if slope.all() else slope, -F[act], extra)
-        ua = u[act]
+        delta = model.banded_solve(c[act], None if slope.all() else slope, -F[act], extra)
+        ua = theta[act]
         step = np.ones(act.size)
         taken = np.zeros(act.size, bool)
         for _ls in range(12):
@@ -434,7 +436,7 @@ def _stage(model: RadialModel, c: np.ndarray, h: np.ndarray, b: np.ndarray, a: n
             take = ~taken & (rt < rn[act])
             if take.any():
                 i = act[take]
-                u[i], F[i], rn[i], sc[i], lam[i], jac[i] = (
+                theta[i], F[i], rn[i], sc[i], lam[i], jac[i] = (
                     trial[take], Ft[take], rt[take], st[take], lt[take], jt[take])
                 taken |= take
             if taken.all():
@@ -448,27 +450,27 @@ def _stage(model: RadialModel, c: np.ndarray, h: np.ndarray, b: np.ndarray, a: n
         floor = rn[act] <= 10.0 * tol * sc[act]
         done[act[stuck & floor]] = True
         failed[act[stuck & ~floor]] = True
-    return u, lam, iters, failed | ~done
+    return theta, lam, iters, failed | ~done
 
 
-def _one_step(model, u, lam, h, tpt, law, rx, W, scheme, tol, euler=None):
-    """One reacting step of size h [tau] for a batch: (u, lambda, iterations, failed).
+def _one_step(model, theta, lam, h, tpt, law, rx, W, scheme, tol, euler=None):
+    """One reacting step of size h [tau] for a batch: (theta, lambda, iterations, failed).
 
     ``euler`` (bool per sphere) forces backward Euler for those spheres.
     """
     M, K = model.M, model.K
     if scheme == "euler" or (euler is not None and euler.all()):
-        return _stage(model, h, h * tpt, M.matvec(u), lam, u, law, rx, W, tol)
+        return _stage(model, h, h * tpt, M.matvec(theta), lam, theta, law, rx, W, tol)
     c = 0.5 * GAMMA * h
     cp = c * tpt
-    T0 = law.temperature(u)
+    T0 = law.temperature(theta)
     r0 = rx.rate(T0, lam)
     # The explicit half of the trapezoid may not take a node past complete reaction;
     # capping it there keeps the stage conservative (b1 uses the capped value).
     a1 = np.minimum(lam + cp[:, None] * r0, 1.0)
-    Mu = M.matvec(u)
-    b1 = Mu - c[:, None] * K.matvec(law.excess(u)) + rx.q * W * (a1 - lam)
-    ug, lg, n1, f1 = _stage(model, c, cp, b1, a1, u, law, rx, W, tol)
+    Mu = M.matvec(theta)
+    b1 = Mu - c[:, None] * K.matvec(law.excess(theta)) + rx.q * W * (a1 - lam)
+    ug, lg, n1, f1 = _stage(model, c, cp, b1, a1, theta, law, rx, W, tol)
     g2 = GAMMA * (2.0 - GAMMA)
     a2 = (lg - (1.0 - GAMMA) ** 2 * lam) / g2
     # BDF2 extrapolates lambda; past 1 (a node completing within the step) it would not
@@ -483,7 +485,7 @@ def _one_step(model, u, lam, h, tpt, law, rx, W, scheme, tol, euler=None):
     failed = f1 | f2
     if be.any():
         i = np.nonzero(be)[0]
-        ub, lb, n3, f3 = _stage(model, h[i], h[i] * tpt[i], Mu[i], lam[i], u[i], law, rx, W,
+        ub, lb, n3, f3 = _stage(model, h[i], h[i] * tpt[i], Mu[i], lam[i], theta[i], law, rx, W,
                                 tol)
         un[i], ln[i], failed[i] = ub, lb, f3
         n2 += n3
@@ -507,7 +509,8 @@ class ReactInfo:
     done: np.ndarray
 
 
-def react(model: RadialModel, u: np.ndarray, lam: np.ndarray, dtau, t_per_tau,
+@renamed_argument("u", "theta")
+def react(model: RadialModel, theta: np.ndarray, lam: np.ndarray, dtau, t_per_tau,
           law: Enthalpy, rx: Reaction, scheme: str = "trbdf2", tol: float = 1e-12,
           where: str = "", h0=None, stop: bool = False, threshold=None,
           backend: str = "auto") -> tuple[np.ndarray, np.ndarray, ReactInfo]:
@@ -516,7 +519,7 @@ def react(model: RadialModel, u: np.ndarray, lam: np.ndarray, dtau, t_per_tau,
     Parameters
     ----------
     model : RadialModel
-    u, lam : numpy.ndarray
+    theta, lam : numpy.ndarray
         Enthalpy [K] and reacted fraction [-], (n,) or (nb, n).
     dtau : float or array
         Diffusion time to advance [-], per sphere.
@@ -548,17 +551,17 @@ def react(model: RadialModel, u: np.ndarray, lam: np.ndarray, dtau, t_per_tau,
 
     Returns
     -------
-    u, lam : numpy.ndarray
+    theta, lam : numpy.ndarray
     info : ReactInfo
         ``cross`` is the time since the start of the step at which the sphere's
         progress measure (:func:`progress`) first reached its threshold, as a fraction
         of ``dtau`` (NaN if it did not, or if it was past it already at the start: a
         crossing is counted once); ``cross_node`` the node that led.
     """
-    single = u.ndim == 1
-    u = np.atleast_2d(u).copy()
+    single = theta.ndim == 1
+    theta = np.atleast_2d(theta).copy()
     lam = np.atleast_2d(lam).copy()
-    nb = u.shape[0]
+    nb = theta.shape[0]
     total = per_sphere(dtau, nb).astype(float)
     tpt = per_sphere(t_per_tau, nb).astype(float)
     h = total.copy() if h0 is None else np.minimum(per_sphere(h0, nb), total)
@@ -566,14 +569,14 @@ def react(model: RadialModel, u: np.ndarray, lam: np.ndarray, dtau, t_per_tau,
     thr = per_sphere(rx.threshold if threshold is None else threshold, nb).astype(float)
     kern = _react_kernel(model, law, scheme, backend, rx.law)
     if kern is None:
-        u, lam, info = _react_numpy(model, u, lam, total, tpt, h, thr, law, rx, scheme, tol,
-                                    where, stop)
+        theta, lam, info = _react_numpy(model, theta, lam, total, tpt, h, thr, law, rx, scheme, tol,
+                                        where, stop)
     else:
-        u, lam, info = _react_compiled(kern, model, u, lam, total, tpt, h, thr, law, rx,
-                                       scheme, tol, where, stop)
+        theta, lam, info = _react_compiled(kern, model, theta, lam, total, tpt, h, thr, law, rx,
+                                           scheme, tol, where, stop)
     if single:
-        return u[0], lam[0], info
-    return u, lam, info
+        return theta[0], lam[0], info
+    return theta, lam, info
 
 
 _CRIT = {"local": 0, "mass": 1, "runaway": 2}
@@ -591,7 +594,7 @@ def react_backend(model: RadialModel, law: Enthalpy, scheme: str = "trbdf2",
     from .._jit import use_numba
 
     fits = (model.M.bw == model.K.bw <= 2 and law.heat_capacity is None
-            and np.ndim(law.u_melt) == 0 and scheme in ("trbdf2", "euler")
+            and np.ndim(law.theta_melt) == 0 and scheme in ("trbdf2", "euler")
             and (rate_law is None or type(rate_law) is ArrheniusRate))
     return "numba" if use_numba(
         backend, fits, "runs the reacting grain of a banded model (bandwidth <= 2) with a "
@@ -609,10 +612,10 @@ def _react_kernel(model: RadialModel, law: Enthalpy, scheme: str, backend: str,
     return _kernel
 
 
-def _react_compiled(kern, model, u, lam, total, tpt, h, thr, law, rx, scheme, tol, where,
+def _react_compiled(kern, model, theta, lam, total, tpt, h, thr, law, rx, scheme, tol, where,
                     stop):
     """:func:`react` through the compiled kernel; numpy redoes the spheres it returns."""
-    nb = u.shape[0]
+    nb = theta.shape[0]
     code = np.zeros(nb, np.int64)
     counts = np.zeros((nb, 4), np.int64)
     cross = np.full(nb, np.nan)
@@ -621,8 +624,8 @@ def _react_compiled(kern, model, u, lam, total, tpt, h, thr, law, rx, scheme, to
     h = h.copy()
     rl = rx.rate_law            # an ArrheniusRate (see react_backend)
     kern.react_batch(model.M.ab, model.K.ab, model.M._absab, model.K._absab,
-                     reaction_weights(model), model.weights, u, lam, total, tpt, h, thr,
-                     scheme == "trbdf2", law.melting, law.Ts0, float(law.u_melt),
+                     reaction_weights(model), model.weights, theta, lam, total, tpt, h, thr,
+                     scheme == "trbdf2", law.melting, law.Ts0, float(law.theta_melt),
                      law.latent, rx.q, rl.lnZ, rl.Ta, float(rl.order), float(rl.m),
                      float(rl.seed), rx.dlnk, rx.dlambda, _CRIT[rx.criterion], tol, stop,
                      code, counts, cross, node, done)
@@ -630,22 +633,22 @@ def _react_compiled(kern, model, u, lam, total, tpt, h, thr, law, rx, scheme, to
     nburnt = 0
     redo = np.nonzero(code != kern.OK)[0]
     if redo.size:
-        ur, lr, ir = _react_numpy(model, u[redo], lam[redo], total[redo], tpt[redo],
+        ur, lr, ir = _react_numpy(model, theta[redo], lam[redo], total[redo], tpt[redo],
                                   h[redo], thr[redo], law, rx, scheme, tol, where, stop)
-        u[redo], lam[redo] = ur, lr
+        theta[redo], lam[redo] = ur, lr
         cross[redo], node[redo], done[redo] = ir.cross, ir.cross_node, ir.done
         h[redo] = ir.h_last
         subs, iters, rej = subs + ir.substeps, iters + ir.iterations, rej + ir.rejected
         nforced, nburnt = nforced + ir.forced, ir.burnt
-    return u, lam, ReactInfo(substeps=subs, iterations=iters, rejected=rej, forced=nforced,
-                             burnt=nburnt, cross=cross, cross_node=node,
-                             h_last=np.maximum(h, HMIN * total), done=done)
+    return theta, lam, ReactInfo(substeps=subs, iterations=iters, rejected=rej, forced=nforced,
+                                 burnt=nburnt, cross=cross, cross_node=node,
+                                 h_last=np.maximum(h, HMIN * total), done=done)
 
 
-def _react_numpy(model, u, lam, total, tpt, h, thr, law, rx, scheme, tol, where, stop):
-    """The numpy loop of :func:`react` on (nb, n) fields (``u``, ``lam`` updated in
+def _react_numpy(model, theta, lam, total, tpt, h, thr, law, rx, scheme, tol, where, stop):
+    """The numpy loop of :func:`react` on (nb, n) fields (``theta``, ``lam`` updated in
     place); ``h`` the first sub-step per sphere."""
-    nb = u.shape[0]
+    nb = theta.shape[0]
     W = reaction_weights(model)
     h = h.copy()
     done = np.zeros(nb)
@@ -667,15 +670,15 @@ def _react_numpy(model, u, lam, total, tpt, h, thr, law, rx, scheme, tol, where,
         hmin = HMIN * total[act]
         forced = hh <= hmin
         hh = np.where(forced, np.minimum(hmin, total[act] - done[act]), hh)
-        un, ln, it, failed = _one_step(model, u[act], lam[act], hh, tpt[act], law, rx, W,
+        un, ln, it, failed = _one_step(model, theta[act], lam[act], hh, tpt[act], law, rx, W,
                                        scheme, tol, forced)
         if np.any(forced & failed):
             # Newton cannot follow the runaway even at hmin: nodes that explode faster
             # than that burn out in place, adiabatically
-            # and conservatively (u += q (1 - lambda) at the node), and the step is
+            # and conservatively (theta += q (1 - lambda) at the node), and the step is
             # retried; without such nodes the failure is reported.
             bad = act[forced & failed]
-            T = law.temperature(u[bad])
+            T = law.temperature(theta[bad])
             # the node's adiabatic explosion time T^2 / (T_a q rate) is below ~3 hmin:
             # there backward Euler has no root any more (its node equation loses its
             # solution when h rate q T_a / T^2 exceeds 1/e)
@@ -690,10 +693,10 @@ def _react_numpy(model, u, lam, total, tpt, h, thr, law, rx, scheme, tol, where,
                     "reaction runs away faster than it can be followed (lower the "
                     "activation energy or the heat of reaction, or refine the outer "
                     "steps)")
-            ub, lb = u[bad], lam[bad]
+            ub, lb = theta[bad], lam[bad]
             ub = np.where(burn, ub + rx.q * (1.0 - lb), ub)
             lb = np.where(burn, 1.0, lb)
-            u[bad], lam[bad] = ub, lb
+            theta[bad], lam[bad] = ub, lb
             nburnt += int(burn.sum())
             failed = failed & ~forced
             m1 = progress(model, law, rx, ub, lb)
@@ -702,7 +705,7 @@ def _react_numpy(model, u, lam, total, tpt, h, thr, law, rx, scheme, tol, where,
             node[bad[first]] = _lead_node(rx, law, ub[first], lb[first])
             continue
         iters += it
-        T0 = law.temperature(u[act])
+        T0 = law.temperature(theta[act])
         T1 = law.temperature(un)
         dl = ln - lam[act]
         ratio = rx.rate_law.step_ratio(rx.q, dl, np.minimum(T0, T1), lam[act], rx.dlnk,
@@ -712,7 +715,7 @@ def _react_numpy(model, u, lam, total, tpt, h, thr, law, rx, scheme, tol, where,
         nforced += int((forced & ok).sum())
         acc = act[ok]
         if acc.size:
-            m0 = progress(model, law, rx, u[acc], lam[acc])
+            m0 = progress(model, law, rx, theta[acc], lam[acc])
             m1 = progress(model, law, rx, un[ok], ln[ok])
             ta = thr[acc]
             newly = np.isnan(cross[acc]) & (m0 < ta) & (m1 >= ta)
@@ -721,7 +724,7 @@ def _react_numpy(model, u, lam, total, tpt, h, thr, law, rx, scheme, tol, where,
                 frac = (ta[newly] - m0[newly]) / (m1[newly] - m0[newly])
                 cross[i] = (done[i] + frac * hh[ok][newly]) / total[i]
                 node[i] = _lead_node(rx, law, un[ok][newly], ln[ok][newly])
-            u[acc] = un[ok]
+            theta[acc] = un[ok]
             lam[acc] = ln[ok]
             done[acc] += hh[ok]
             subs += acc.size
@@ -731,5 +734,5 @@ def _react_numpy(model, u, lam, total, tpt, h, thr, law, rx, scheme, tol, where,
     info = ReactInfo(substeps=subs, iterations=iters, rejected=rej, forced=nforced, burnt=nburnt,
                      cross=cross, cross_node=node, h_last=np.maximum(h, HMIN * total),
                      done=done / total)
-    return u, lam, info
+    return theta, lam, info
 

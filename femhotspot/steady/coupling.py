@@ -218,9 +218,9 @@ def march(sol: BulkSolution, hs: HotspotNumerics, progress: bool = False,
     if rx is not None and hs.dwell > 0 and not chem.ignited:
         if Tm_st is not None:
             law = dataclasses.replace(law, Tm=float(Tm_st[-1]))      # the end state's
-        run.u, run.lam, dwell = _dwell(model, run.u, run.lam, hs, law, rx, tau_scale,
-                                       float(q["t"][-1]), float(run.xi[-1]), chem, r0_g,
-                                       src["E_bulk"][-1], backend)
+        run.theta, run.lam, dwell = _dwell(model, run.theta, run.lam, hs, law, rx, tau_scale,
+                                           float(q["t"][-1]), float(run.xi[-1]), chem, r0_g,
+                                           src["E_bulk"][-1], backend)
     errmax = float(run.err.max()) if dwell is None else max(
         float(run.err.max()), float(dwell["dwell_energy_error"].max()))
     _ledger_warning(model, hs, errmax, stacklevel)
@@ -309,27 +309,27 @@ class _March:
         if Tm_st is not None:
             self.step_laws = [dataclasses.replace(law, Tm=float(0.5 * (a + b)))
                               for a, b in zip(Tm_st[:-1], Tm_st[1:])]
-        # the grain starts with the bulk's thermal *energy* (u = H / Cv in the bulk's Cv),
+        # the grain starts with the bulk's thermal *energy* (theta = H / Cv in the bulk's Cv),
         # not its temperature: with a Cv(T) the two differ and the ledger is in energy
-        self.u = np.full(model.s.size, float(q["T_bulk"][0] - law.Ts0))
-        self.lam = np.zeros_like(self.u)
+        self.theta = np.full(model.s.size, float(q["T_bulk"][0] - law.Ts0))
+        self.lam = np.zeros_like(self.theta)
         n = self.nsteps
         n_store = min(hs.n_store, n + 1)
         self.store_at = np.unique(np.concatenate([
             np.linspace(0, n, n_store).round().astype(int),
             np.array([int(np.argmin(np.abs(xi - x))) for x in keep], int)]))
         self.store_set = set(self.store_at.tolist())
-        self.stored = {0: self.u.copy()}
+        self.stored = {0: self.theta.copy()}
         self.stored_l = {0: self.lam.copy()}
         self.T_max = np.empty(n + 1)
         self.lam_avg = np.empty(n + 1)
         self.err = np.empty(n + 1)
-        self.T_max[0] = float(law.temperature(self.u).max())
-        self.lam_avg[0] = model.average(law.liquid_fraction(self.u))
+        self.T_max[0] = float(law.temperature(self.theta).max())
+        self.lam_avg[0] = model.average(law.liquid_fraction(self.theta))
         self.err[0] = 0.0
         self.lam_max = np.zeros(n + 1)
         self.best_T = np.array([self.T_max[0]])
-        self.best_u, self.best_lam, self.best_k = self.u.copy(), self.lam.copy(), 0
+        self.best_theta, self.best_lam, self.best_k = self.theta.copy(), self.lam.copy(), 0
         self.iters = 0
         self.kern = _march_kernel(model, rx is not None, backend, Tm_st is not None,
                                   law.heat_capacity is not None)
@@ -350,13 +350,13 @@ class _March:
             # rows of k_stored receive the stored fields the kernel computes
             slot = np.full(nsteps + 1, -1, np.int64)
             slot[self.store_at] = np.arange(self.store_at.size)
-            k_stored = np.zeros((self.store_at.size, self.u.size))
+            k_stored = np.zeros((self.store_at.size, self.theta.size))
             k_filled = np.zeros(self.store_at.size, bool)
             args = (src["dEc"], src["dEp"], src["dtau"], src["E_bulk"], model.M.ab,
                     model.K.ab, model.weights, hs.splitting == "strang",
                     hs.scheme == "trbdf2", self.law.melting, self.law.Ts0,
-                    self.law.u_melt, self.law.latent, hs.nonlinear_tol, slot, k_stored,
-                    self.T_max, self.lam_avg, self.err, self.best_T, self.best_u)
+                    self.law.theta_melt, self.law.latent, hs.nonlinear_tol, slot, k_stored,
+                    self.T_max, self.lam_avg, self.err, self.best_T, self.best_theta)
         # deposit profiles in batched chunks (one vectorised call per CHUNK steps, bounded
         # memory CHUNK x ndofs)
         chunk, chunk_at = None, -CHUNK
@@ -374,7 +374,7 @@ class _March:
                 chunk = model.deposit_profile(np.minimum(src["s_h"][k:k + CHUNK], 1.0))
             if kern is not None:
                 stop = min(chunk_at + CHUNK, nsteps)
-                code, kk, it, bk = kern.march_inert(self.u, k, stop, chunk, chunk_at, *args)
+                code, kk, it, bk = kern.march_inert(self.theta, k, stop, chunk, chunk_at, *args)
                 self.iters += it
                 k_filled |= (self.store_at > k) & (self.store_at <= kk)
                 if bk >= 0:
@@ -387,13 +387,13 @@ class _March:
                 # a stage that did not converge: the numpy step below retries it
             h0 = self._step(k, chunk[k - chunk_at], chem, h0, tau_scale, r0_g)
             if kern is not None and self.best_k == k + 1:
-                args[-1][:] = self.u
+                args[-1][:] = self.theta
             if bar is not None:
                 bar.update(1)
             k += 1
             if chem.ignited:
                 # after ignition the inert bulk no longer describes the bed: stop here
-                self.stored[k], self.stored_l[k] = self.u.copy(), self.lam.copy()
+                self.stored[k], self.stored_l[k] = self.theta.copy(), self.lam.copy()
                 self.nsteps_done = k
                 break
         else:
@@ -404,11 +404,11 @@ class _March:
             for i, row in zip(self.store_at, range(self.store_at.size)):
                 if k_filled[row] and i not in self.stored:
                     self.stored[i] = k_stored[row].copy()
-                    self.stored_l[i] = np.zeros_like(self.u)
-            self.best_u = args[-1]
-        if not np.all(np.isfinite(self.u)):
+                    self.stored_l[i] = np.zeros_like(self.theta)
+            self.best_theta = args[-1]
+        if not np.all(np.isfinite(self.theta)):
             raise NumericalError("the grain temperature became non-finite during the march")
-        self.stored[self.best_k] = self.best_u
+        self.stored[self.best_k] = self.best_theta
         self.stored_l[self.best_k] = self.best_lam
         n1 = self.nsteps_done + 1
         self.xi, self.T_max, self.lam_avg, self.err, self.lam_max = (a[:n1] for a in (
@@ -425,33 +425,33 @@ class _March:
         if self.step_laws is not None:
             self.law = self.step_laws[k]
         law = self.law
-        u = self.u + (0.5 * s if strang else s)
+        theta = self.theta + (0.5 * s if strang else s)
         if rx is not None:
-            u, self.lam, rinfo = react(model, u, self.lam, src["dtau"][k], 1.0 / tau_scale,
-                                       law, rx, hs.scheme, hs.nonlinear_tol, where, h0,
-                                       stop=True, backend=self.backend)
+            theta, self.lam, rinfo = react(model, theta, self.lam, src["dtau"][k], 1.0 / tau_scale,
+                                           law, rx, hs.scheme, hs.nonlinear_tol, where, h0,
+                                           stop=True, backend=self.backend)
             h0 = rinfo.h_last
             it = rinfo.iterations
             chem.add(rinfo, q["t"][k], q["t"][k + 1], xi[k], xi[k + 1], model.s * r0_g)
         else:
-            u, it = model.step(u, src["dtau"][k], law, hs.scheme, hs.nonlinear_tol, where)
+            theta, it = model.step(theta, src["dtau"][k], law, hs.scheme, hs.nonlinear_tol, where)
         if strang:
-            u = u + 0.5 * s
-        self.u = u
+            theta = theta + 0.5 * s
+        self.theta = theta
         self.iters += it
-        tm = float(law.temperature(u).max())
+        tm = float(law.temperature(theta).max())
         self.T_max[k + 1] = tm
-        self.lam_avg[k + 1] = model.average(law.liquid_fraction(u))
+        self.lam_avg[k + 1] = model.average(law.liquid_fraction(theta))
         eb = src["E_bulk"][k + 1]
         released = chem.q_energy(model, self.lam, rx) if rx is not None else 0.0
-        self.err[k + 1] = abs(model.energy(u) - released - eb) / max(abs(eb), 1e-300)
+        self.err[k + 1] = abs(model.energy(theta) - released - eb) / max(abs(eb), 1e-300)
         self.lam_max[k + 1] = float(self.lam.max())
         if tm > self.best_T[0]:
             self.best_T[0] = tm
             self.best_k = k + 1
-            self.best_u, self.best_lam = u.copy(), self.lam.copy()
+            self.best_theta, self.best_lam = theta.copy(), self.lam.copy()
         if k + 1 in self.store_set:
-            self.stored[k + 1] = u.copy()
+            self.stored[k + 1] = theta.copy()
             self.stored_l[k + 1] = self.lam.copy()
         return h0
 
@@ -552,32 +552,32 @@ class _ChemLog:
                 "chem_burnt_nodes": self.burnt}
 
 
-def _dwell(model, u, lam, hs, law, rx, tau_scale, t_end, xi_end, chem, r0_g, e_bulk,
+def _dwell(model, theta, lam, hs, law, rx, tau_scale, t_end, xi_end, chem, r0_g, e_bulk,
            backend="auto"):
     """Continue the reacting grain at the end state, without sources, for hs.dwell [s].
 
-    Returns the final (u, lam) and arrays on 100 log-spaced times after the zone:
+    Returns the final (theta, lam) and arrays on 100 log-spaced times after the zone:
     ``dwell_t`` [s, since the head], ``dwell_T_max`` [K], ``dwell_reacted_max`` [-],
     ``dwell_energy_error`` [-] (ledger against the end state's bulk thermal energy).
     """
     times = np.concatenate([[0.0], np.geomspace(1e-6 * hs.dwell, hs.dwell, 99)])
-    Tm, Lm, Em = [float(law.temperature(u).max())], [float(lam.max())], [0.0]
+    Tm, Lm, Em = [float(law.temperature(theta).max())], [float(lam.max())], [0.0]
     h0 = None
     for k in range(1, times.size):
         dt = times[k] - times[k - 1]
-        u, lam, info = react(model, u, lam, dt * tau_scale, 1.0 / tau_scale, law, rx,
-                             hs.scheme, hs.nonlinear_tol,
-                             f" in the dwell at t = {t_end + times[k]:.4g} s", h0, stop=True,
-                             backend=backend)
+        theta, lam, info = react(model, theta, lam, dt * tau_scale, 1.0 / tau_scale, law, rx,
+                                 hs.scheme, hs.nonlinear_tol,
+                                 f" in the dwell at t = {t_end + times[k]:.4g} s", h0, stop=True,
+                                 backend=backend)
         h0 = info.h_last
         chem.add(info, t_end + times[k - 1], t_end + times[k], xi_end, xi_end,
                  model.s * r0_g, where="dwell")
-        Tm.append(float(law.temperature(u).max()))
+        Tm.append(float(law.temperature(theta).max()))
         Lm.append(float(lam.max()))
-        Em.append(abs(model.energy(u) - rx.q * model.energy(lam) - e_bulk)
+        Em.append(abs(model.energy(theta) - rx.q * model.energy(lam) - e_bulk)
                   / max(abs(e_bulk), 1e-300))
         if chem.ignited:
             break
     n = len(Tm)
-    return u, lam, {"dwell_t": t_end + times[:n], "dwell_T_max": np.array(Tm),
-                    "dwell_reacted_max": np.array(Lm), "dwell_energy_error": np.array(Em)}
+    return theta, lam, {"dwell_t": t_end + times[:n], "dwell_T_max": np.array(Tm),
+                        "dwell_reacted_max": np.array(Lm), "dwell_energy_error": np.array(Em)}

@@ -45,6 +45,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from .._compat import renamed_attribute
 from ..grain import Enthalpy, RadialModel, build
 from ..grain.reaction import Reaction, march_threshold, react
 from ..material.localization import flow_stress, hertz_radius
@@ -88,7 +89,18 @@ class CellHotspots:
     ignition, ignition_threshold : str, float
         Ignition criterion and its threshold, as ``hotspot.ignition`` (default "local",
         a node reacted >= 0.5; :func:`femhotspot.grain.reaction.march_threshold`).
+
+    Attributes
+    ----------
+    theta : numpy.ndarray
+        The enthalpy fields H / Cv, (ncells, nodes) [K] (rows of never-compacted cells
+        are written when first compacted: read them through :meth:`fields`).
+    lam : numpy.ndarray
+        The reacted fractions, (ncells, nodes) [-].
     """
+
+    u = renamed_attribute("u", "theta", "the grain's enthalpy H / Cv is theta, u is the "
+                          "bulk's velocity")
 
     def __init__(self, ncells: int, material: Material, model: str | RadialModel = "fem",
                  element: str = "P1", nr: int = 50, melting: bool = True,
@@ -111,13 +123,13 @@ class CellHotspots:
         self.rc0 = float(hertz_radius(g.R0, g))
         self.PY = flow_stress(g)
         self.tau_scale = g.k / (s.rhos0 * s.Cv) / self.r0 ** 2
-        self.u = np.zeros((ncells, self.model.s.size))
+        self.theta = np.zeros((ncells, self.model.s.size))
         # a never-compacted cell's field is uniform: its value is kept here (the same
-        # additions, so bit for bit the field's) and written into its row of u when
+        # additions, so bit for bit the field's) and written into its row of theta when
         # the cell is first compacted; `flat` marks the cells whose row is not written
-        self.uval = np.zeros(ncells)
+        self.theta_flat = np.zeros(ncells)
         self.flat = np.ones(ncells, dtype=bool)
-        self.lam = np.zeros_like(self.u)
+        self.lam = np.zeros_like(self.theta)
         self.t_ignition = np.full(ncells, np.nan)
         self.h_chem = np.full(ncells, np.nan)
         self.E_c = np.zeros(ncells)
@@ -160,15 +172,15 @@ class CellHotspots:
         uniform = (self.E_c == 0.0) & (np.abs(self.acc_c) * Cv <= E_FLOOR)
         flat = uniform & self.flat
         if flat.any():
-            self.uval[flat] += self.acc_p[flat]
+            self.theta_flat[flat] += self.acc_p[flat]
         rows = uniform & ~self.flat         # (a compacted cell whose E_c came back to 0)
         if rows.any():
-            self.u[rows] += self.acc_p[rows, None]
+            self.theta[rows] += self.acc_p[rows, None]
         self.acc_p[uniform] = 0.0
         self.acc_t[uniform] = 0.0
         leaving = self.flat & ~uniform
         if leaving.any():
-            self.u[leaving] = self.uval[leaving, None]
+            self.theta[leaving] = self.theta_flat[leaving, None]
             self.flat[leaving] = False
         nu = np.nonzero(~uniform)[0]
         if nu.size:
@@ -179,8 +191,8 @@ class CellHotspots:
             if due.any():
                 self._substeps(nu[due], rhos[nu[due]], t_now)
         if force:
-            T = self.law.temperature(self.u).max(axis=1)
-            self.T_max = np.where(self.flat, self.law.temperature(self.uval), T)
+            T = self.law.temperature(self.theta).max(axis=1)
+            self.T_max = np.where(self.flat, self.law.temperature(self.theta_flat), T)
             self.T_peak = np.maximum(self.T_peak, self.T_max)
 
     def reacted_max(self) -> np.ndarray:
@@ -189,9 +201,9 @@ class CellHotspots:
 
     def fields(self) -> np.ndarray:
         """The enthalpy fields of all cells, (ncells, nodes) [K] (uniform rows written)."""
-        u = self.u.copy()
-        u[self.flat] = self.uval[self.flat, None]
-        return u
+        theta = self.theta.copy()
+        theta[self.flat] = self.theta_flat[self.flat, None]
+        return theta
 
     def _substeps(self, idx: np.ndarray, rhos: np.ndarray, t_now: float) -> None:
         """Advance the due cells ``idx`` (solid density ``rhos`` [kg/m3]), each in the
@@ -235,7 +247,7 @@ class CellHotspots:
         Cv = self.s.Cv
         prof = self.model.deposit_profile(np.cbrt(sh3))
         src = self.acc_c[idx, None] * prof + self.acc_p[idx, None]
-        u = self.u[idx] + 0.5 * src
+        theta = self.theta[idx] + 0.5 * src
         dtau = self.acc_t[idx] * self.tau_scale
         burning = self.reacting & np.isnan(self.t_ignition[idx])
         if burning.any():
@@ -244,10 +256,10 @@ class CellHotspots:
             # ignition are conduction only and mean nothing physical)
             b = np.nonzero(burning)[0]
             h0 = self.h_chem[idx[b]]
-            ub, lam, info = react(self.model, u[b], self.lam[idx[b]], dtau[b],
-                                  1.0 / self.tau_scale, self.law, self.rx, self.scheme,
-                                  where=f" at t = {np.max(t_now):.4g} s",
-                                  h0=np.where(np.isfinite(h0), h0, dtau[b]), stop=True)
+            theta_b, lam, info = react(self.model, theta[b], self.lam[idx[b]], dtau[b],
+                                       1.0 / self.tau_scale, self.law, self.rx, self.scheme,
+                                       where=f" at t = {np.max(t_now):.4g} s",
+                                       h0=np.where(np.isfinite(h0), h0, dtau[b]), stop=True)
             self.lam[idx[b]] = lam
             self.h_chem[idx[b]] = info.h_last
             new = np.isfinite(info.cross)
@@ -256,19 +268,19 @@ class CellHotspots:
                 self.acc_t[idx[b[new]]]
             rest = dtau[b] * (1.0 - info.done)
             if new.any():
-                ub[new], _ = self.model.step(ub[new], rest[new], self.law, self.scheme)
-            u[b] = ub
+                theta_b[new], _ = self.model.step(theta_b[new], rest[new], self.law, self.scheme)
+            theta[b] = theta_b
         if (~burning).any():
             i = np.nonzero(~burning)[0]
-            u[i], _ = self.model.step(u[i], dtau[i], self.law, self.scheme)
-        u += 0.5 * src
-        self.u[idx] = u
+            theta[i], _ = self.model.step(theta[i], dtau[i], self.law, self.scheme)
+        theta += 0.5 * src
+        self.theta[idx] = theta
         self.E_c[idx] += self.acc_c[idx] * Cv
         self.acc_c[idx] = 0.0
         self.acc_p[idx] = 0.0
         self.acc_t[idx] = 0.0
         self.steps += 1
-        Tmax = self.law.temperature(u).max(axis=1)
+        Tmax = self.law.temperature(theta).max(axis=1)
         self.T_max[idx] = Tmax
         self.T_peak[idx] = np.maximum(self.T_peak[idx], Tmax)
 
