@@ -10,17 +10,11 @@ private names and monkeypatching behave as before), not with a copy.
 
 from __future__ import annotations
 
-import functools
 import importlib
 import importlib.abc
 import importlib.machinery
 import sys
-import warnings
-from collections.abc import Callable
 from types import ModuleType
-from typing import TypeVar
-
-F = TypeVar("F", bound=Callable)
 
 #: old name -> new name, both under ``femhotspot.``
 MOVED: dict[str, str] = {
@@ -81,40 +75,3 @@ def install() -> None:
     if not any(isinstance(f, _Alias) for f in sys.meta_path):
         # first: the moved names must not be found as stale files of an older install
         sys.meta_path.insert(0, _Alias())
-
-
-def renamed_argument(old: str, new: str) -> Callable[[F], F]:
-    """Keep a renamed keyword argument working for a while: ``f(old=x)`` is ``f(new=x)``
-    with a DeprecationWarning that names both.
-
-    The grain's enthalpy in kelvin units, H / Cv, was called ``u``, the name the bulk
-    uses for the particle velocity; it is ``theta`` now.  Positional calls never saw
-    the name and are unaffected; the wrapper costs one dictionary test per call.
-    """
-
-    def decorate(f: F) -> F:
-        @functools.wraps(f)
-        def wrapper(*args, **kwargs):
-            if kwargs and old in kwargs:
-                if new in kwargs:
-                    raise TypeError(f"{f.__qualname__}() got both {old!r} (the old name) "
-                                    f"and {new!r}; pass {new!r} only")
-                warnings.warn(f"{f.__qualname__}({old}=...) is deprecated: the argument "
-                              f"is called {new!r} now", DeprecationWarning, stacklevel=2)
-                kwargs[new] = kwargs.pop(old)
-            return f(*args, **kwargs)
-
-        return wrapper  # type: ignore[return-value]
-
-    return decorate
-
-
-def renamed_attribute(old: str, new: str, what: str) -> property:
-    """A read-only property ``old`` that returns ``new`` with a DeprecationWarning."""
-
-    def getter(self):
-        warnings.warn(f"{type(self).__name__}.{old} is deprecated: it is called "
-                      f"{new!r} now ({what})", DeprecationWarning, stacklevel=2)
-        return getattr(self, new)
-
-    return property(getter, doc=f"Deprecated name of :attr:`{new}`.")

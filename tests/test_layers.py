@@ -14,7 +14,7 @@ SPLIT = ("material", "steady", "studies")
 #: hot spot), steady/ and transient/ (the two solvers), studies/ (many runs), and the
 #: faces (config, io, plot, cli) at the top level.
 LAYERS = [
-    ["errors", "_version", "_jit", "material", "steady", "studies"],
+    ["errors", "_version", "_jit", "_deprecate", "material", "steady", "studies"],
     ["_fields", "files"],
     ["eos", "material.kinetics", "material.sizes"],
     ["material.params"],

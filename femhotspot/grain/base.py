@@ -47,7 +47,7 @@ import numpy as np
 from scipy import sparse
 from scipy.linalg import lapack
 
-from .._compat import renamed_argument
+from .._deprecate import renamed_argument
 from ..errors import NumericalError
 from .enthalpy import Enthalpy
 

@@ -47,7 +47,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike
 
-from .._compat import renamed_argument, renamed_attribute
+from .._deprecate import renamed_argument, renamed_attribute
 from .._jit import jitable, select
 from ..errors import InputError
 

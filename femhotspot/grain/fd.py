@@ -28,7 +28,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .._compat import renamed_argument
+from .._deprecate import renamed_argument
 from ..errors import InputError
 from .base import Banded, RadialModel
 

@@ -35,7 +35,7 @@ from scipy.linalg import cholesky_banded, lapack
 from skfem import Basis, BilinearForm, ElementLineP1, ElementLineP2, LinearForm, MeshLine, asm
 from skfem.helpers import dot, grad
 
-from .._compat import renamed_argument
+from .._deprecate import renamed_argument
 from ..errors import InputError
 from .base import Banded, RadialModel
 

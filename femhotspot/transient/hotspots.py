@@ -45,7 +45,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .._compat import renamed_attribute
+from .._deprecate import renamed_attribute
 from ..grain import Enthalpy, RadialModel, build
 from ..grain.reaction import Reaction, march_threshold, react
 from ..material.localization import flow_stress, hertz_radius
