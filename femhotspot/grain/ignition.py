@@ -192,7 +192,11 @@ def hotspot_ignition(T_hot: float, r_hot: float, R: float, T_ambient: float = 30
     rate_law : RateLaw, optional
         A decomposition law of one's own (:class:`femhotspot.grain.reaction.RateLaw`)
         in place of the kinetics' Arrhenius law; the heat release stays the
-        kinetics' Q (which must not be inert).  Runs the numpy path.
+        kinetics' Q (which must not be inert).  Runs the numpy path.  A law of several
+        progress variables (e.g. :class:`~femhotspot.grain.reaction.SequentialRate`)
+        reports its ``reacted`` fraction in ``reacted`` and the progress variables
+        themselves in ``info["progress"]`` (shape (times, nodes, p)); the energy
+        ledger counts its ``released`` heat.
 
     Returns
     -------
@@ -271,7 +275,8 @@ def hotspot_ignition(T_hot: float, r_hot: float, R: float, T_ambient: float = 30
         theta = theta_amb + (theta_hot - theta_amb) * sh ** 3 * rm.deposit_profile(min(sh, 1.0))
     if outer == "fixed":
         theta[-1] = theta_amb
-    lam = np.zeros_like(theta)
+    rl = rx.rate_law
+    lam = np.zeros(theta.shape + ((rl.n_progress,) if rl.n_progress > 1 else ()))
     times = np.concatenate([[0.0], np.geomspace(1e-6 * t_end, t_end, n_out - 1)])
     out_theta, out_l = [theta.copy()], [lam.copy()]
     t_ign = r_ign = None
@@ -294,13 +299,14 @@ def hotspot_ignition(T_hot: float, r_hot: float, R: float, T_ambient: float = 30
         out_l.append(lam.copy())
         if t_ign is not None:
             break
-    U, L = np.array(out_theta), np.array(out_l)
+    U, X = np.array(out_theta), np.array(out_l)
+    L = rl.reacted(X)
     t_out = times[:U.shape[0]]
     T = law.temperature(U)
     # a large heat of reaction (or rate) takes the burnt hot spot far past any state the
     # kinetics were measured in
     warn_extrapolated("the reacted hot spot", T=float(T.max()))
-    energy = s.Cv * (rm.energy(U) - rx.q * rm.energy(L))
+    energy = s.Cv * (rm.energy(U) - rx.q * rm.energy(rl.released(X)))
     return HotspotIgnition(
         ignited=t_ign is not None, t_ignition=t_ign, r_ignition=r_ign, t=t_out,
         r=rm.s * R, T=T, reacted=L, T_max=T.max(axis=1), reacted_max=L.max(axis=1),
@@ -310,7 +316,8 @@ def hotspot_ignition(T_hot: float, r_hot: float, R: float, T_ambient: float = 30
               "alpha": alpha, "substeps": subs, "iterations": iters, "rejected": rej,
               "seconds": time.perf_counter() - t_start, "kinetics": kin.name,
               "heat_capacity": ("constant" if law.heat_capacity is None
-                                else law.heat_capacity.name)})
+                                else law.heat_capacity.name),
+              **({"progress": X} if rl.n_progress > 1 else {})})
 
 
 @dataclass(frozen=True)

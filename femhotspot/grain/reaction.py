@@ -54,13 +54,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .._compat import renamed_argument
+from .._deprecate import renamed_argument
 from .._jit import jitable
 from ..errors import NumericalError
 from .base import GAMMA, RadialModel, per_sphere
 from .enthalpy import Enthalpy
 
-__all__ = ["Reaction", "RateLaw", "ArrheniusRate", "local_reacted", "react",
+__all__ = ["Reaction", "RateLaw", "ArrheniusRate", "SequentialRate", "local_reacted", "react",
            "reaction_weights", "HMIN", "CRITERIA",
            "progress", "march_threshold", "rate_constant", "reaction_rate", "first_order_root",
            "react_backend",
@@ -132,9 +132,45 @@ class RateLaw:
     ``hotspot_ignition(..., rate_law=...)``; its heat release stays the Reaction's q.
 
     All methods take numpy arrays of equal shape (one value per node) and must be
-    vectorised.  A law of several progress variables (a multi-step scheme such as
-    McGuire-Tarver's) needs a vector lambda per node in the solver: not covered.
+    vectorised.
+
+    A law of several progress variables (a multi-step scheme such as McGuire-Tarver's)
+    sets ``n_progress`` = p > 1; its lambda then carries a last axis of length p at
+    every node (shape (..., p)), and it implements, besides :meth:`rate` (shape
+    (..., p)), :meth:`local_solve` (which returns d released / dT, shape (...)),
+    :meth:`released` (the fraction of the heat of reaction set free, which enters the
+    energy equation), :meth:`reacted` (the reacted fraction the ignition criteria
+    measure), :meth:`heat_rate`, :meth:`dlnk_dT` and :meth:`step_ratio`.  The solver
+    calls only these, so that a one-variable law passes through the same lines (where
+    released and reacted are lambda itself) unchanged to the bit.
+    :class:`SequentialRate` is the shipped example.
     """
+
+    #: Progress variables per node (1: the reacted fraction lambda, no extra axis).
+    n_progress = 1
+
+    def released(self, lam: np.ndarray) -> np.ndarray:
+        """Fraction of the heat of reaction q set free [-], (...) from lam (...)
+        (or (..., p)); lambda itself for a law of one variable."""
+        if self.n_progress != 1:
+            raise NotImplementedError(f"{type(self).__name__} has {self.n_progress} "
+                                      "progress variables: it must define released()")
+        return lam
+
+    def reacted(self, lam: np.ndarray) -> np.ndarray:
+        """The reacted fraction the ignition criteria measure [-]; lambda itself for a
+        law of one variable."""
+        if self.n_progress != 1:
+            raise NotImplementedError(f"{type(self).__name__} has {self.n_progress} "
+                                      "progress variables: it must define reacted()")
+        return lam
+
+    def heat_rate(self, T: np.ndarray, lam: np.ndarray) -> np.ndarray:
+        """d released / dt [1/s] (the rate itself for a law of one variable)."""
+        if self.n_progress != 1:
+            raise NotImplementedError(f"{type(self).__name__} has {self.n_progress} "
+                                      "progress variables: it must define heat_rate()")
+        return self.rate(T, lam)
 
     def rate(self, T: np.ndarray, lam: np.ndarray) -> np.ndarray:
         """d(lambda)/dt [1/s] at temperature T [K] and reacted fraction lam [-]; zero
@@ -151,8 +187,12 @@ class RateLaw:
 
         General version: bisection on [a, 1] (64 halvings, round-off; the equation
         changes sign there for any non-negative rate), then the implicit function
-        theorem for the derivative.
+        theorem for the derivative.  A law of several variables gives its own (the
+        root is then of shape (..., p), the derivative that of :meth:`released`).
         """
+        if self.n_progress != 1:
+            raise NotImplementedError(f"{type(self).__name__} has {self.n_progress} "
+                                      "progress variables: it must define local_solve()")
         h = np.broadcast_to(h, a.shape)
         lo, hi = a.copy(), np.ones_like(a)
         for _ in range(64):
@@ -214,6 +254,122 @@ class ArrheniusRate(RateLaw):
 
     def step_ratio(self, q, dl, T_lo, lam, dlnk, dlambda):
         return step_ratio(q, self.Ta, dl, T_lo, dlnk, dlambda)
+
+
+@dataclass(frozen=True)
+class SequentialRate(RateLaw):
+    """A chain of first-order Arrhenius steps A_0 -> A_1 -> ... -> A_p (the form of
+    McGuire and Tarver's three-step HMX scheme), a law of p progress variables.
+
+    The progress variables are cumulative extents: x_j is the mass fraction that has
+    passed step j, so 1 >= x_1 >= x_2 >= ... >= x_p >= 0, the species are
+    A_0 = 1 - x_1, A_j = x_j - x_{j+1}, A_p = x_p, and
+
+        dx_j/dt = k_j(T) (x_{j-1} - x_j),   x_0 = 1,   k_j = exp(lnZ_j - Ta_j / T).
+
+    Each extent only grows and stays in [0, 1] (the solver's caps and its
+    backward-Euler fallback rely on both).  Step j sets free the fraction ``heat[j]`` of
+    the heat of reaction q (a negative one: an endothermic step); the fractions sum to
+    one, so that ``released`` = sum_j heat_j x_j is 1 when all has reached A_p.
+    ``reacted`` is x_p, the mass fraction of final products.  The backward-Euler node
+    equation x - a = h rate(T, x) is lower triangular and solved exactly by forward
+    substitution, x_j = (a_j + h k_j x_{j-1}) / (1 + h k_j) (the rate is linear in x,
+    so an iterate slightly out of order, x_j > x_{j-1}, is solved consistently too).
+    Its step hint is the largest Ta_j / T^2.
+
+    No HMX parameters are shipped: we hold no sourced set (the Reaction's q is the
+    total heat; ``heat`` its split).
+
+    Parameters
+    ----------
+    lnZ : tuple of float
+        ln(Z_j [1/s]) per step (at least 2 steps).
+    Ta : tuple of float
+        Activation temperatures E_j / Rgas [K] per step (> 0).
+    heat : tuple of float
+        Fractions of q set free by each step [-], summing to 1.
+    """
+
+    lnZ: tuple
+    Ta: tuple
+    heat: tuple
+
+    def __post_init__(self) -> None:
+        from ..errors import InputError
+
+        for name in ("lnZ", "Ta", "heat"):
+            v = np.atleast_1d(np.asarray(getattr(self, name), float))
+            if v.ndim != 1 or not np.all(np.isfinite(v)):
+                raise InputError(f"SequentialRate.{name} = {getattr(self, name)!r} must be "
+                                 "a sequence of finite numbers, one per step")
+            object.__setattr__(self, name, tuple(float(x) for x in v))
+        p = len(self.lnZ)
+        if not (len(self.Ta) == p and len(self.heat) == p):
+            raise InputError(f"SequentialRate has {p} lnZ, {len(self.Ta)} Ta and "
+                             f"{len(self.heat)} heat values; give one of each per step")
+        if p < 2:
+            raise InputError("SequentialRate needs at least 2 steps; a single first-order "
+                             "step is ArrheniusRate(lnZ, Ta) (or the kinetics themselves)")
+        if min(self.Ta) <= 0:
+            raise InputError(f"SequentialRate.Ta = {self.Ta} must be > 0 [K] (E / Rgas)")
+        if abs(sum(self.heat) - 1.0) > 1e-12:
+            raise InputError(f"SequentialRate.heat = {self.heat} sums to "
+                             f"{sum(self.heat):.15g}; the steps' fractions of the heat of "
+                             "reaction must sum to 1 (scale the Reaction's q instead)")
+
+    @property
+    def n_progress(self) -> int:
+        return len(self.lnZ)
+
+    def _k(self, T):
+        return np.stack([rate_constant(T, z, ta) for z, ta in zip(self.lnZ, self.Ta)],
+                        axis=-1)
+
+    def rate(self, T, lam):
+        prev = np.concatenate([np.ones_like(lam[..., :1]), lam[..., :-1]], axis=-1)
+        return self._k(T) * (prev - lam)
+
+    def derivative(self, T, lam):
+        """(d rate / dT, shape (..., p); d rate / d lambda, shape (..., p, p))."""
+        r = self.rate(T, lam)
+        k = self._k(T)
+        p = self.n_progress
+        dl = np.zeros(lam.shape + (p,))
+        idx = np.arange(p)
+        dl[..., idx, idx] = -k
+        dl[..., idx[1:], idx[:-1]] = k[..., 1:]
+        return r * (np.asarray(self.Ta) / np.maximum(T, 1.0)[..., None] ** 2), dl
+
+    def local_solve(self, a, h, T):
+        h = np.broadcast_to(h, T.shape)
+        x = np.empty_like(a)
+        prev, dprev = 1.0, 0.0
+        dR = np.zeros(T.shape)
+        for j, (z, ta, f) in enumerate(zip(self.lnZ, self.Ta, self.heat)):
+            hk = h * rate_constant(T, z, ta)
+            xj = (a[..., j] + hk * prev) / (1.0 + hk)
+            dxj = ((prev - a[..., j]) / (1.0 + hk) / (1.0 + hk) * hk * ta
+                   / np.maximum(T, 1.0) ** 2 + hk / (1.0 + hk) * dprev)
+            x[..., j] = xj
+            dR = dR + f * dxj
+            prev, dprev = xj, dxj
+        return x, dR
+
+    def released(self, lam):
+        return lam @ np.asarray(self.heat)
+
+    def reacted(self, lam):
+        return lam[..., -1]
+
+    def heat_rate(self, T, lam):
+        return self.rate(T, lam) @ np.asarray(self.heat)
+
+    def dlnk_dT(self, T, lam):
+        return max(self.Ta) / np.maximum(T, 1.0) ** 2
+
+    def step_ratio(self, q, dl, T_lo, lam, dlnk, dlambda):
+        heat = q * np.abs(dl @ np.asarray(self.heat)) * self.dlnk_dT(T_lo, lam)
+        return np.maximum(heat / dlnk, np.abs(dl).max(axis=-1) / dlambda)
 
 
 @dataclass(frozen=True)
@@ -302,9 +458,9 @@ def progress(model: RadialModel, law: Enthalpy, rx: Reaction, theta: np.ndarray,
              lam: np.ndarray) -> np.ndarray:
     """The ignition criterion's measure per sphere, for (nb, n) fields (module docstring)."""
     if rx.criterion == "local":
-        return lam.max(axis=1)
+        return rx.rate_law.reacted(lam).max(axis=1)
     if rx.criterion == "mass":
-        return np.atleast_1d(model.average(lam))
+        return np.atleast_1d(model.average(rx.rate_law.reacted(lam)))
     return law.temperature(theta).max(axis=1)
 
 
@@ -335,7 +491,7 @@ def _lead_node(rx: Reaction, law: Enthalpy, theta: np.ndarray, lam: np.ndarray) 
     """The node that leads the ignition: most reacted, or hottest for "runaway"."""
     if rx.criterion == "runaway":
         return np.argmax(law.temperature(theta), axis=1)
-    return np.argmax(lam, axis=1)
+    return np.argmax(rx.rate_law.reacted(lam), axis=1)
 
 
 def reaction_weights(model: RadialModel) -> np.ndarray:
@@ -407,9 +563,10 @@ def _stage(model: RadialModel, c: np.ndarray, h: np.ndarray, b: np.ndarray, a: n
         Tr = law.excess(theta)
         T = Ts0 + Tr
         lam, jac = rate_law.local_solve(ar, hr, T)
-        F = M.matvec(theta) + cr * K.matvec(Tr) - rx.q * W * (lam - ar) - br
+        dR = rate_law.released(lam) - rate_law.released(ar)
+        F = M.matvec(theta) + cr * K.matvec(Tr) - rx.q * W * dR - br
         scale = (M.matvec(np.abs(theta), True) + cr * K.matvec(np.abs(Tr), True)
-                 + rx.q * W * np.abs(lam - ar) + np.abs(br))
+                 + rx.q * W * np.abs(dR) + np.abs(br))
         return [F, np.linalg.norm(F, axis=-1), np.linalg.norm(scale, axis=-1) + 1e-300,
                 lam, jac]
 
@@ -453,6 +610,11 @@ def _stage(model: RadialModel, c: np.ndarray, h: np.ndarray, b: np.ndarray, a: n
     return theta, lam, iters, failed | ~done
 
 
+def _per_row(x, lam):
+    """A per-sphere array shaped to multiply lam, (nb, n) or (nb, n, p)."""
+    return x.reshape((-1,) + (1,) * (lam.ndim - 1))
+
+
 def _one_step(model, theta, lam, h, tpt, law, rx, W, scheme, tol, euler=None):
     """One reacting step of size h [tau] for a batch: (theta, lambda, iterations, failed).
 
@@ -461,22 +623,24 @@ def _one_step(model, theta, lam, h, tpt, law, rx, W, scheme, tol, euler=None):
     M, K = model.M, model.K
     if scheme == "euler" or (euler is not None and euler.all()):
         return _stage(model, h, h * tpt, M.matvec(theta), lam, theta, law, rx, W, tol)
+    rl = rx.rate_law
     c = 0.5 * GAMMA * h
     cp = c * tpt
     T0 = law.temperature(theta)
     r0 = rx.rate(T0, lam)
     # The explicit half of the trapezoid may not take a node past complete reaction;
     # capping it there keeps the stage conservative (b1 uses the capped value).
-    a1 = np.minimum(lam + cp[:, None] * r0, 1.0)
+    a1 = np.minimum(lam + _per_row(cp, lam) * r0, 1.0)
     Mu = M.matvec(theta)
-    b1 = Mu - c[:, None] * K.matvec(law.excess(theta)) + rx.q * W * (a1 - lam)
+    b1 = (Mu - c[:, None] * K.matvec(law.excess(theta))
+          + rx.q * W * (rl.released(a1) - rl.released(lam)))
     ug, lg, n1, f1 = _stage(model, c, cp, b1, a1, theta, law, rx, W, tol)
     g2 = GAMMA * (2.0 - GAMMA)
     a2 = (lg - (1.0 - GAMMA) ** 2 * lam) / g2
     # BDF2 extrapolates lambda; past 1 (a node completing within the step) it would not
     # conserve energy if capped, so such spheres take a backward-Euler step instead
     # (first order only where the reaction completes).
-    be = np.any(a2 > 1.0, axis=1)
+    be = np.any(a2 > 1.0, axis=tuple(range(1, a2.ndim)))
     if euler is not None:
         be |= euler
     a2 = np.minimum(a2, 1.0)
@@ -520,7 +684,9 @@ def react(model: RadialModel, theta: np.ndarray, lam: np.ndarray, dtau, t_per_ta
     ----------
     model : RadialModel
     theta, lam : numpy.ndarray
-        Enthalpy [K] and reacted fraction [-], (n,) or (nb, n).
+        Enthalpy [K], (n,) or (nb, n), and reacted fraction [-] of the same shape, or
+        for a law of p > 1 progress variables (``rx.rate_law.n_progress``) its
+        progress, of shape (n, p) or (nb, n, p).
     dtau : float or array
         Diffusion time to advance [-], per sphere.
     t_per_tau : float or array
@@ -560,7 +726,18 @@ def react(model: RadialModel, theta: np.ndarray, lam: np.ndarray, dtau, t_per_ta
     """
     single = theta.ndim == 1
     theta = np.atleast_2d(theta).copy()
-    lam = np.atleast_2d(lam).copy()
+    lam = np.asarray(lam, float)
+    lam = (lam[None] if single else lam).copy()
+    p = rx.rate_law.n_progress
+    want = theta.shape + ((p,) if p > 1 else ())
+    if lam.shape != want:
+        from ..errors import InputError
+
+        extra = f", plus one of length {p}" if p > 1 else ""
+        raise InputError(f"react: lam has shape {lam.shape[1:] if single else lam.shape}; "
+                         f"the rate law {type(rx.rate_law).__name__} has {p} progress "
+                         f"variable(s), so it must be "
+                         f"{want[1:] if single else want} (the enthalpy's shape{extra})")
     nb = theta.shape[0]
     total = per_sphere(dtau, nb).astype(float)
     tpt = per_sphere(t_per_tau, nb).astype(float)
@@ -683,9 +860,10 @@ def _react_numpy(model, theta, lam, total, tpt, h, thr, law, rx, scheme, tol, wh
             # there backward Euler has no root any more (its node equation loses its
             # solution when h rate q T_a / T^2 exceeds 1/e)
             tiny = hmin[forced & failed][:, None] * tpt[bad][:, None]
-            burn = (tiny * rx.rate(T, lam[bad]) * rx.q
-                    * rx.rate_law.dlnk_dT(T, lam[bad]) >= 0.3) & \
-                (lam[bad] < 1.0) & (W > 0.0)
+            rl = rx.rate_law
+            burn = (tiny * rl.heat_rate(T, lam[bad]) * rx.q
+                    * rl.dlnk_dT(T, lam[bad]) >= 0.3) & \
+                (rl.released(lam[bad]) < 1.0) & (W > 0.0)
             if not burn.any(axis=1).all():
                 raise NumericalError(
                     f"the reacting grain step failed{where} at the smallest sub-step "
@@ -694,8 +872,8 @@ def _react_numpy(model, theta, lam, total, tpt, h, thr, law, rx, scheme, tol, wh
                     "activation energy or the heat of reaction, or refine the outer "
                     "steps)")
             ub, lb = theta[bad], lam[bad]
-            ub = np.where(burn, ub + rx.q * (1.0 - lb), ub)
-            lb = np.where(burn, 1.0, lb)
+            ub = np.where(burn, ub + rx.q * (1.0 - rl.released(lb)), ub)
+            lb = np.where(burn if lb.ndim == 2 else burn[..., None], 1.0, lb)
             theta[bad], lam[bad] = ub, lb
             nburnt += int(burn.sum())
             failed = failed & ~forced
