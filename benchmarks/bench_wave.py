@@ -4,7 +4,10 @@ D = 748.2 and 3500 m/s are the piston speeds 106 and 1053 m/s.  Target (issue 9)
 most 0.1 s per wave on the 2-core development machine (issue 4 asked for 0.3 s; a
 monolithic stiff solve of the same system with solve_ivp's BDF takes about 1.7 s).
 With numba the bulk right-hand side and the grain march run compiled; without it (or
-with FEMHOTSPOT_NUMBA=0) the same solve runs in Python, ~0.3 s per wave.
+with FEMHOTSPOT_NUMBA=0) the same solve runs in Python, ~0.3 s per wave.  Measured
+2026-12-22 on today's development machine: 0.10-0.17 s compiled (the bulk's SciPy BDF
+stepping 0.07-0.14 s of it), 0.40-0.55 s in Python; the commit that first met the target
+(95d2899) takes 0.19 s here, so the machine, not the code, moved.
 
 Run:  python benchmarks/bench_wave.py [--repeat 5] [--profile]
 Prints the best wall time of each case and where the time goes (bulk vs grain).
