@@ -74,15 +74,19 @@ class HotspotIgnition:
     r : numpy.ndarray
         Node radii [m].
     T, reacted : numpy.ndarray
-        Temperature [K] and reacted fraction [-] at (t, r).
+        Temperature [K] and reacted fraction [-] at (t, r) (for a rate law of several
+        progress variables its ``reacted``, e.g. the final products of a
+        :class:`~femhotspot.grain.reaction.SequentialRate`).
     T_max, reacted_max : numpy.ndarray
         Hottest node and largest reacted fraction at each output time [K, -].
     energy : numpy.ndarray
         Sphere-averaged enthalpy per unit mass minus the heat released, H - Q reacted
-        [J/kg], at each output time, H measured from the solid at min(T_ambient, Tm)
-        (constant for the FE model with an adiabatic surface: the ledger).
+        (H - Q released for a law of several progress variables) [J/kg], at each output
+        time, H measured from the solid at min(T_ambient, Tm) (constant for the FE model
+        with an adiabatic surface: the ledger).
     info : dict
-        Model, nodes, sub-steps, Newton iterations, rejected steps, seconds.
+        Model, nodes, sub-steps, Newton iterations, rejected steps, seconds; with a law
+        of several progress variables also ``"progress"``, shape (t, r, p) [-].
     criterion : str
         Ignition criterion that produced ``ignited`` and ``t_ignition``.
     threshold : float

@@ -398,7 +398,9 @@ class Reaction:
         Ignition criterion (module docstring); default "local", reacted >= 0.5 at a node.
     law : RateLaw, optional
         A rate law replacing the Arrhenius law of lnZ, Ta, order, m and seed (which
-        then only label the law); None: :class:`ArrheniusRate` of those fields.
+        then only label the law); None: :class:`ArrheniusRate` of those fields.  A law
+        of several progress variables (``law.n_progress`` > 1) splits q among its
+        steps (:meth:`RateLaw.released`).
     """
 
     q: float
