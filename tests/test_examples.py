@@ -53,6 +53,7 @@ CHECKS = {
         (r"precursor D = (\S+) m/s", lambda: fh.end_state(up=60.0).precursor.D, 5e-4),
         (r"plastic wave D = (\S+) m/s", lambda: fh.end_state(up=60.0).D, 5e-4),
         (r"single-wave limit (\S+) m/s", lambda: fh.single_wave_limit(phi0=0.81), 5e-5)],
+    "multistep_rate_law": [(r"two steps: ignites at (\S+) us", lambda: _chain_ignition(), 5e-5)],
     "piston_steady_limit": [(r"500 m/s: wave speed (\S+) m/s", lambda: _piston500(), 0.05),
                             (r"steady D (\S+) m/s", lambda: fh.end_state(up=500.0).D,
                              0.05)],
@@ -135,6 +136,19 @@ def _calibrated_D(stdout):
     sigma0 = float(re.search(r"fit b: sigma0 = (\S+) Pa", stdout).group(1))
     mat = fh.HMX.replace(compaction__sigma0=sigma0)
     return fh.end_state(up=100.0, phi0=0.73, material=mat).D
+
+
+def _chain_ignition():
+    """The example's two-step hot spot at --small's nr = 32: ignition time [us]."""
+    from femhotspot.grain.reaction import SequentialRate
+    from femhotspot.material.kinetics import KINETICS, RGAS
+
+    kin = KINETICS["henson"]
+    Ta = kin.E / RGAS
+    law = SequentialRate((kin.lnZ, kin.lnZ), (Ta, 0.9 * Ta), (-0.1, 1.1))
+    r = fh.hotspot_ignition(1100.0, 2e-6, 20e-6, 300.0, kinetics=kin, nr=32, rate_law=law,
+                            n_out=120)
+    return r.t_ignition * 1e6
 
 
 def _piston500():
