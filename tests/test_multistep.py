@@ -161,3 +161,59 @@ def test_sequential_rate_bad_input():
     if fh._jit.HAVE_NUMBA:
         with pytest.raises(InputError, match="the Arrhenius rate law only"):
             react_backend(model, law, backend="numba", rate_law=rl)
+
+
+# ------------------------------------------------- a rate law in the marching solvers
+def test_a_rate_law_object_runs_the_coupled_wave():
+    """solve_wave(rate_law=...): ArrheniusRate of the preset's constants is the preset
+    run to the bit (the compiled reacting kernel both times); a chain whose second step
+    never runs, judged by the hottest node ("runaway", 2500 K), takes the numpy path
+    and ignites at the same time to 1e-12 with the same grain temperatures to 1e-9 K
+    (measured 2e-16, 9e-12 K), its ledger closing to 1e-10 as the preset's."""
+    kw = dict(up=400.0, grain="fem", nr=50, kinetics="henson", ignition="runaway",
+              ignition_threshold=2500.0)
+    preset = fh.solve_wave(**kw)
+    same = fh.solve_wave(**kw, rate_law=ArrheniusRate(KIN.lnZ, TA))
+    chain = fh.solve_wave(**kw, rate_law=SequentialRate((KIN.lnZ, -50.0), (TA, TA),
+                                                        (1.0, 0.0)))
+    sp, ss, sc = preset.summary(), same.summary(), chain.summary()
+    assert sp["ignited"] and sp["t_ignition"] == ss["t_ignition"]
+    assert np.array_equal(preset.T, same.T)
+    assert chain.info["grain_backend"] == "numpy"
+    assert sc["ignited"] and abs(sc["t_ignition"] / sp["t_ignition"] - 1.0) < 1e-12
+    assert chain.T.shape == preset.T.shape and np.abs(chain.T - preset.T).max() < 1e-9
+    assert chain.reacted.shape == preset.reacted.shape
+    assert chain.info["ledger_error_max"] < 1e-10
+
+
+def test_a_rate_law_object_runs_the_piston():
+    """solve_piston(rate_law=...): a chain whose second step follows the first at once
+    (Z = e^60 1/s, all heat in the first) ignites the same 96 parcels at the same times
+    as the preset's one-step law (1e-12; measured 4e-15), with its reacted fraction the
+    products' and the grain ledger closing to 1e-10 (measured 7e-13)."""
+    kw = dict(t_end=0.08e-6, length=0.35e-3, grain="fem", nr=8, kinetics="henson",
+              snapshots=5)
+    preset = fh.solve_piston(500.0, **kw)
+    chain = fh.solve_piston(500.0, **kw, rate_law=SequentialRate((KIN.lnZ, 60.0), (TA, TA),
+                                                                  (1.0, 0.0)))
+    lit = np.isfinite(preset.t_ignition)
+    assert lit.sum() > 50 and np.array_equal(lit, np.isfinite(chain.t_ignition))
+    assert np.max(np.abs(chain.t_ignition[lit] / preset.t_ignition[lit] - 1.0)) < 1e-12
+    assert abs(chain.summary()["reacted_max"] - preset.summary()["reacted_max"]) < 1e-9
+    assert chain.info["grain_ledger_error"] < 1e-10
+
+
+def test_a_rate_law_object_needs_grains_and_a_heat_of_reaction():
+    law = SequentialRate((KIN.lnZ, KIN.lnZ), (TA, TA), (0.5, 0.5))
+    with pytest.raises(InputError, match="rate_law needs kinetics with a heat"):
+        fh.solve_wave(up=300.0, grain="fem", nr=8, rate_law=law)
+    with pytest.raises(InputError, match="rate_law acts in the grains"):
+        fh.solve_wave(up=300.0, kinetics="henson", rate_law=law)
+    with pytest.raises(InputError, match="is not a femhotspot.grain.reaction.RateLaw"):
+        fh.solve_wave(up=300.0, grain="fem", nr=8, kinetics="henson", rate_law=len)
+    with pytest.raises(InputError, match="in the grains, and this run has none"):
+        fh.solve_piston(300.0, 1e-8, kinetics="henson", rate_law=law)
+    with pytest.raises(InputError, match="rate_law acts in the grains"):
+        fh.solve_piston(300.0, 1e-8, rate_law=law)
+    with pytest.raises(InputError, match="rate_law needs kinetics with a heat"):
+        fh.solve_piston(300.0, 1e-8, grain="fem", nr=8, rate_law=law)

@@ -38,7 +38,6 @@ Choices (stated so they can be changed knowingly):
 
 from __future__ import annotations
 
-import dataclasses
 import math
 from dataclasses import dataclass, field
 from typing import Any
@@ -51,7 +50,7 @@ from ..errors import InputError
 from ..material.kinetics import Kinetics, resolve_kinetics
 from ..material.params import HMX, Material, resolve_material
 from . import Enthalpy, build
-from .reaction import RateLaw, Reaction, react
+from .reaction import RateLaw, Reaction, progress_axis, react, with_rate_law
 
 __all__ = ["hotspot_ignition", "HotspotIgnition", "critical_hotspot", "CriticalHotspot"]
 
@@ -261,13 +260,7 @@ def hotspot_ignition(T_hot: float, r_hot: float, R: float, T_ambient: float = 30
     thr = _ignition_threshold(criterion, threshold, sh, T_hot, kin.Q / s.Cv)
     rx = Reaction.from_kinetics(kin, s.Cv, dlnk, dreacted, criterion, thr)
     if rate_law is not None:
-        if not isinstance(rate_law, RateLaw):
-            raise InputError(f"rate_law = {rate_law!r} is not a femhotspot.grain.reaction."
-                             "RateLaw (subclass it: rate(T, lam) and derivative(T, lam))")
-        if kin.inert:
-            raise InputError("rate_law needs kinetics with a heat of reaction (its Q is "
-                             "the law's heat release): give e.g. kinetics='henson'")
-        rx = dataclasses.replace(rx, law=rate_law)
+        rx = with_rate_law(rx, rate_law, inert_kinetics=kin.inert)
     theta_amb = float(law.enthalpy(T_ambient))
     theta_hot = float(law.enthalpy(T_hot))
     if model == "fd":
@@ -280,7 +273,7 @@ def hotspot_ignition(T_hot: float, r_hot: float, R: float, T_ambient: float = 30
     if outer == "fixed":
         theta[-1] = theta_amb
     rl = rx.rate_law
-    lam = np.zeros(theta.shape + ((rl.n_progress,) if rl.n_progress > 1 else ()))
+    lam = np.zeros(theta.shape + progress_axis(rx))
     times = np.concatenate([[0.0], np.geomspace(1e-6 * t_end, t_end, n_out - 1)])
     out_theta, out_l = [theta.copy()], [lam.copy()]
     t_ign = r_ign = None

@@ -50,6 +50,7 @@ each be judged against its own mass.
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
@@ -62,7 +63,9 @@ from .enthalpy import Enthalpy
 
 __all__ = ["Reaction", "RateLaw", "ArrheniusRate", "SequentialRate", "local_reacted", "react",
            "reaction_weights", "HMIN", "CRITERIA",
-           "progress", "march_threshold", "rate_constant", "reaction_rate", "first_order_root",
+           "progress", "progress_axis", "with_rate_law", "check_rate_law", "march_threshold",
+           "rate_constant",
+           "reaction_rate", "first_order_root",
            "react_backend",
            "step_ratio", "step_factor"]
 
@@ -453,6 +456,36 @@ class Reaction:
     def rate(self, T: np.ndarray, lam: np.ndarray) -> np.ndarray:
         """d(reacted)/dt [1/s] (zero once a node has fully reacted, whatever the order)."""
         return self.rate_law.rate(T, lam)
+
+
+def progress_axis(rx: Reaction | None) -> tuple[int, ...]:
+    """The trailing shape of the reacted field per node: () for no reaction or a law of
+    one progress variable, (p,) for a law of p."""
+    if rx is None:
+        return ()
+    p = rx.rate_law.n_progress
+    return (p,) if p > 1 else ()
+
+
+def with_rate_law(rx: Reaction | None, law: object, inert_kinetics: bool = False) -> Reaction:
+    """``rx`` with ``law`` as its rate law (the ``rate_law`` argument of the solvers),
+    after checking that it is a :class:`RateLaw` and that there is a heat of reaction
+    for it to set free (``rx`` None or ``inert_kinetics``: the kinetics are inert)."""
+    check_rate_law(law, inert_kinetics or rx is None)
+    return dataclasses.replace(rx, law=law)
+
+
+def check_rate_law(law: object, inert_kinetics: bool) -> None:
+    """Refuse a ``rate_law`` argument that is not a :class:`RateLaw`, or one given with
+    inert kinetics (no heat of reaction to set free)."""
+    from ..errors import InputError
+
+    if not isinstance(law, RateLaw):
+        raise InputError(f"rate_law = {law!r} is not a femhotspot.grain.reaction.RateLaw "
+                         "(subclass it: rate(T, lam) and derivative(T, lam))")
+    if inert_kinetics:
+        raise InputError("rate_law needs kinetics with a heat of reaction (its Q is the "
+                         "law's heat release): give e.g. kinetics='henson'")
 
 
 @renamed_argument("u", "theta")

@@ -215,7 +215,8 @@ class BedResult:
 
 
 def solve_classes(config: Any, bulk: Any, progress: bool = False, grain_model: Any = None,
-                  stacklevel: int = 2, t_start: float | None = None) -> BedResult:
+                  stacklevel: int = 2, t_start: float | None = None,
+                  rate_law: Any = None) -> BedResult:
     """March one hot spot per size class of ``config.grain.R0`` through ``bulk``.
 
     Parameters
@@ -224,9 +225,9 @@ def solve_classes(config: Any, bulk: Any, progress: bool = False, grain_model: A
         Its ``grain.R0`` is a :class:`GrainSizes`.
     bulk : femhotspot.steady.solve.Bulk
         The bed's bulk wave (:func:`femhotspot.steady.solve.solve_bulk`).
-    progress, grain_model, stacklevel
-        As for :func:`femhotspot.steady.solve.solve`; one grain model object serves
-        every class (it is in units of the sphere radius).
+    progress, grain_model, stacklevel, rate_law
+        As for :func:`femhotspot.steady.solve.solve`; one grain model object and one
+        rate law serve every class (the model is in units of the sphere radius).
 
     Returns
     -------
@@ -241,7 +242,8 @@ def solve_classes(config: Any, bulk: Any, progress: bool = False, grain_model: A
     for i in range(sizes.classes):
         cfg_i = dataclasses.replace(config, grain=config.grain.size_class(i))
         classes.append(assemble(cfg_i, bulk, progress=progress, grain_model=grain_model,
-                                stacklevel=stacklevel + 1, factor=float(factors[i])))
+                                stacklevel=stacklevel + 1, factor=float(factors[i]),
+                                rate_law=rate_law))
     info = {"classes": sizes.classes, "partition": sizes.partition,
             "seconds": time.perf_counter() - t0, "bulk_seconds": bulk.seconds}
     return BedResult(sizes=sizes, classes=classes, config=config, info=info)

@@ -52,7 +52,15 @@ from ..config import HotspotNumerics
 from ..errors import EnergyLedgerWarning, InputError, NumericalError, RefinementWarning
 from ..grain import Enthalpy, RadialModel, build
 from ..grain.enthalpy import lindemann_tm
-from ..grain.reaction import Reaction, march_threshold, react, react_backend
+from ..grain.reaction import (
+    RateLaw,
+    Reaction,
+    march_threshold,
+    progress_axis,
+    react,
+    react_backend,
+    with_rate_law,
+)
 from ..material.localization import geometry
 from .bulk import BulkSolution
 
@@ -147,7 +155,8 @@ def march_grid(sol: BulkSolution, hs: HotspotNumerics, tau_scale: float,
 
 def march(sol: BulkSolution, hs: HotspotNumerics, progress: bool = False,
           model: RadialModel | None = None, stacklevel: int = 2,
-          backend: str = "auto", keep: tuple = ()) -> GrainMarch:
+          backend: str = "auto", keep: tuple = (),
+          rate_law: RateLaw | None = None) -> GrainMarch:
     """March the grain model along the bulk wave.
 
     Parameters
@@ -171,6 +180,12 @@ def march(sol: BulkSolution, hs: HotspotNumerics, progress: bool = False,
     keep : tuple of float
         Positions [m] whose grain profile is stored whatever ``hotspot.n_store`` (the
         station of the march nearest each): the junction of a two-wave structure.
+    rate_law : RateLaw, optional
+        A decomposition law of one's own (:class:`femhotspot.grain.reaction.RateLaw`,
+        one progress variable or several) in place of the kinetics' Arrhenius law; the
+        heat of reaction stays the kinetics' Q, which must not be inert.  Its steps
+        run on numpy; ``reacted`` and ``reacted_max`` are the law's ``reacted``, the
+        ledger counts its ``released`` heat.
 
     Returns
     -------
@@ -206,6 +221,8 @@ def march(sol: BulkSolution, hs: HotspotNumerics, progress: bool = False,
         model = model.lumped()
         rx = Reaction.from_kinetics(kin, s.Cv, hs.chem_dlnk, hs.chem_dreacted, hs.ignition,
                                     march_threshold(hs.ignition, hs.ignition_threshold))
+    if rate_law is not None:
+        rx = with_rate_law(rx, rate_law)
     # the melting law of each step (its mean solid density) and of each station
     Tm_st = None
     if hs.melting and hs.melting_law == "lindemann":
@@ -237,12 +254,15 @@ def march(sol: BulkSolution, hs: HotspotNumerics, progress: bool = False,
             "melting_law": hs.melting_law if hs.melting else "none",
             "heat_capacity": hs.heat_capacity,
             "Tm_max": float(g.Tm if Tm_st is None else Tm_st.max()),
-            "grain_backend": (react_backend(model, law, hs.scheme, backend) if rx is not None
+            "grain_backend": (react_backend(model, law, hs.scheme, backend, rx.law)
+                              if rx is not None
                               else "numpy" if run.kern is None else "numba")}
     if rx is not None:
         info.update(chem.summary(run.lam_max, dwell))
         info.update({"dwell": hs.dwell, "lumped_mass": True,
-                     "ignition_criterion": rx.criterion, "ignition_threshold": rx.threshold})
+                     "ignition_criterion": rx.criterion, "ignition_threshold": rx.threshold,
+                     # the law an object gave, as it prints (the kinetics' own: None)
+                     "rate_law": None if rx.law is None else repr(rx.law)})
     if not math.isfinite(errmax):
         raise NumericalError("the energy ledger is not finite")
     return GrainMarch(arrays=arrays, info=info)
@@ -312,7 +332,7 @@ class _March:
         # the grain starts with the bulk's thermal *energy* (theta = H / Cv in the bulk's Cv),
         # not its temperature: with a Cv(T) the two differ and the ledger is in energy
         self.theta = np.full(model.s.size, float(q["T_bulk"][0] - law.Ts0))
-        self.lam = np.zeros_like(self.theta)
+        self.lam = np.zeros(self.theta.shape + progress_axis(rx))
         n = self.nsteps
         n_store = min(hs.n_store, n + 1)
         self.store_at = np.unique(np.concatenate([
@@ -320,7 +340,7 @@ class _March:
             np.array([int(np.argmin(np.abs(xi - x))) for x in keep], int)]))
         self.store_set = set(self.store_at.tolist())
         self.stored = {0: self.theta.copy()}
-        self.stored_l = {0: self.lam.copy()}
+        self.stored_l = {0: self._reacted(self.lam)}
         self.T_max = np.empty(n + 1)
         self.lam_avg = np.empty(n + 1)
         self.err = np.empty(n + 1)
@@ -329,7 +349,8 @@ class _March:
         self.err[0] = 0.0
         self.lam_max = np.zeros(n + 1)
         self.best_T = np.array([self.T_max[0]])
-        self.best_theta, self.best_lam, self.best_k = self.theta.copy(), self.lam.copy(), 0
+        self.best_theta, self.best_lam, self.best_k = (self.theta.copy(),
+                                                       self._reacted(self.lam), 0)
         self.iters = 0
         self.kern = _march_kernel(model, rx is not None, backend, Tm_st is not None,
                                   law.heat_capacity is not None)
@@ -393,7 +414,7 @@ class _March:
             k += 1
             if chem.ignited:
                 # after ignition the inert bulk no longer describes the bed: stop here
-                self.stored[k], self.stored_l[k] = self.theta.copy(), self.lam.copy()
+                self.stored[k], self.stored_l[k] = self.theta.copy(), self._reacted(self.lam)
                 self.nsteps_done = k
                 break
         else:
@@ -413,6 +434,12 @@ class _March:
         n1 = self.nsteps_done + 1
         self.xi, self.T_max, self.lam_avg, self.err, self.lam_max = (a[:n1] for a in (
             self.xi, self.T_max, self.lam_avg, self.err, self.lam_max))
+
+    def _reacted(self, lam: np.ndarray) -> np.ndarray:
+        """The reacted-fraction profile recorded for ``lam`` (a copy)."""
+        if self.rx is None or self.rx.law is None:
+            return lam.copy()
+        return np.array(self.rx.law.reacted(lam), dtype=float)
 
     def _step(self, k, profile, chem, h0, tau_scale, r0_g):
         """One numpy step k -> k + 1 (sources, conduction and melting, the reaction);
@@ -445,14 +472,14 @@ class _March:
         eb = src["E_bulk"][k + 1]
         released = chem.q_energy(model, self.lam, rx) if rx is not None else 0.0
         self.err[k + 1] = abs(model.energy(theta) - released - eb) / max(abs(eb), 1e-300)
-        self.lam_max[k + 1] = float(self.lam.max())
+        self.lam_max[k + 1] = float(self._reacted(self.lam).max())
         if tm > self.best_T[0]:
             self.best_T[0] = tm
             self.best_k = k + 1
-            self.best_theta, self.best_lam = theta.copy(), self.lam.copy()
+            self.best_theta, self.best_lam = theta.copy(), self._reacted(self.lam)
         if k + 1 in self.store_set:
             self.stored[k + 1] = theta.copy()
-            self.stored_l[k + 1] = self.lam.copy()
+            self.stored_l[k + 1] = self._reacted(self.lam)
         return h0
 
     def arrays(self, law, Tm_st, r0_g, dwell) -> dict[str, np.ndarray]:
@@ -536,7 +563,7 @@ class _ChemLog:
     @staticmethod
     def q_energy(model, lam, rx) -> float:
         """Heat released so far, sphere average, in kelvin units [K]."""
-        return rx.q * model.energy(lam)
+        return rx.q * model.energy(rx.rate_law.released(lam))
 
     def summary(self, lam_max, dwell) -> dict:
         rmax = float(np.max(lam_max))
@@ -561,7 +588,8 @@ def _dwell(model, theta, lam, hs, law, rx, tau_scale, t_end, xi_end, chem, r0_g,
     ``dwell_energy_error`` [-] (ledger against the end state's bulk thermal energy).
     """
     times = np.concatenate([[0.0], np.geomspace(1e-6 * hs.dwell, hs.dwell, 99)])
-    Tm, Lm, Em = [float(law.temperature(theta).max())], [float(lam.max())], [0.0]
+    rl = rx.rate_law
+    Tm, Lm, Em = [float(law.temperature(theta).max())], [float(rl.reacted(lam).max())], [0.0]
     h0 = None
     for k in range(1, times.size):
         dt = times[k] - times[k - 1]
@@ -573,8 +601,8 @@ def _dwell(model, theta, lam, hs, law, rx, tau_scale, t_end, xi_end, chem, r0_g,
         chem.add(info, t_end + times[k - 1], t_end + times[k], xi_end, xi_end,
                  model.s * r0_g, where="dwell")
         Tm.append(float(law.temperature(theta).max()))
-        Lm.append(float(lam.max()))
-        Em.append(abs(model.energy(theta) - rx.q * model.energy(lam) - e_bulk)
+        Lm.append(float(rl.reacted(lam).max()))
+        Em.append(abs(model.energy(theta) - rx.q * model.energy(rl.released(lam)) - e_bulk)
                   / max(abs(e_bulk), 1e-300))
         if chem.ignited:
             break

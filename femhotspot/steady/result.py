@@ -30,7 +30,7 @@ SUMMARY_UNITS = {
     "grain_model": "", "element": "", "nr": "-", "melting": "", "melting_law": "",
     "heat_capacity": "", "Tm_max": "K", "splitting": "",
     "scheme": "", "steps": "-", "mapping": "", "refinement_met": "",
-    "kinetics": "", "ignited": "", "t_ignition": "s", "xi_ignition": "m",
+    "kinetics": "", "rate_law": "", "ignited": "", "t_ignition": "s", "xi_ignition": "m",
     "t_ignition_from_head": "s", "xi_ignition_from_head": "m",
     "r_ignition": "m", "ignition_in": "", "reacted_max": "-", "dwell": "s",
     "ignition_criterion": "", "ignition_threshold": "-",
@@ -457,7 +457,7 @@ class WaveResult:
                 for k in ("ignited", "t_ignition", "xi_ignition", "r_ignition",
                           "ignition_in", "reacted_max", "dwell", "t_ignition_from_head",
                           "xi_ignition_from_head", "ignition_criterion",
-                          "ignition_threshold"):
+                          "ignition_threshold", "rate_law"):
                     out[k] = self.info.get(k)
         return out
 

@@ -88,6 +88,7 @@ def solve_wave(*, up: float | None = None, D: float | None = None, phi0: float =
                melting: bool = True, splitting: str = "strang",
                bulk: BulkNumerics | None = None, hotspot: HotspotNumerics | None = None,
                kinetics: Any = None, progress: bool = False,
+               rate_law: Any = None,
                **hotspot_options: Any) -> WaveResult:
     """Solve one steady compaction wave and, optionally, its grain-scale hot spots.
 
@@ -144,6 +145,11 @@ def solve_wave(*, up: float | None = None, D: float | None = None, phi0: float =
         ``dwell=...`` [s] continues the grains after the zone.
     progress : bool
         Show a tqdm progress bar over the grain march.
+    rate_law : RateLaw, optional
+        A decomposition law of one's own (:class:`femhotspot.grain.reaction.RateLaw`,
+        e.g. a :class:`~femhotspot.grain.reaction.SequentialRate` of several steps) in
+        place of the kinetics' Arrhenius law, with the kinetics' heat of reaction (they
+        must not be inert; a grain model is needed).  Its steps run on numpy.
     **hotspot_options
         Any further :class:`HotspotNumerics` field (``mesh``, ``scheme``, ``dT_step``, ...).
 
@@ -160,11 +166,11 @@ def solve_wave(*, up: float | None = None, D: float | None = None, phi0: float =
                              splitting=splitting, bulk=bulk, hotspot=hotspot,
                              kinetics=kinetics, **hotspot_options)
     model = grain if isinstance(grain, RadialModel) else None
-    return solve(cfg, progress=progress, grain_model=model, _stacklevel=3)
+    return solve(cfg, progress=progress, grain_model=model, rate_law=rate_law, _stacklevel=3)
 
 
 def solve(config: RunConfig, progress: bool = False, grain_model: RadialModel | None = None,
-          _stacklevel: int = 2) -> WaveResult:
+          _stacklevel: int = 2, rate_law: Any = None) -> WaveResult:
     """Solve the wave that a resolved :class:`RunConfig` describes.
 
     Parameters
@@ -175,8 +181,17 @@ def solve(config: RunConfig, progress: bool = False, grain_model: RadialModel | 
     grain_model : RadialModel, optional
         A radial model object to march instead of the one ``config.hotspot`` builds
         (``config.hotspot.model`` is "custom" for a model of neither built-in kind).
+    rate_law : RateLaw, optional
+        A rate law object for the grains (as :func:`solve_wave`).
     """
     t_start = time.perf_counter()
+    if rate_law is not None:
+        from ..grain.reaction import check_rate_law
+
+        check_rate_law(rate_law, config.material.kinetics.inert)
+        if config.hotspot.model == "none":
+            raise InputError("rate_law acts in the grains, and this run has none "
+                             "(hotspot.model = 'none'): give grain='fem' or 'fd'")
     if config.hotspot.model == "custom" and grain_model is None:
         raise InputError("hotspot.model = 'custom' names a radial model passed as an "
                          "object: pass it (solve(config, grain_model=...) or "
@@ -187,9 +202,9 @@ def solve(config: RunConfig, progress: bool = False, grain_model: RadialModel | 
         from .bed import solve_classes
 
         return solve_classes(config, bulk, progress=progress, grain_model=grain_model,
-                             stacklevel=_stacklevel + 1, t_start=t_start)
+                             stacklevel=_stacklevel + 1, t_start=t_start, rate_law=rate_law)
     return assemble(config, bulk, progress=progress, grain_model=grain_model,
-                    stacklevel=_stacklevel + 1, t_start=t_start)
+                    stacklevel=_stacklevel + 1, t_start=t_start, rate_law=rate_law)
 
 
 @dataclasses.dataclass
@@ -262,11 +277,13 @@ class ClassBulk:
 
 def assemble(config: RunConfig, bulk: Bulk, progress: bool = False,
              grain_model: RadialModel | None = None, stacklevel: int = 2,
-             t_start: float | None = None, factor: float = 1.0) -> WaveResult:
+             t_start: float | None = None, factor: float = 1.0,
+             rate_law: Any = None) -> WaveResult:
     """March the grains of ``config`` (one radius) through ``bulk`` and build the result.
 
     ``factor``: the share of the bed's compaction dissipation per unit mass this grain
-    receives (1 but for a size class of the ``"surface"`` partition).
+    receives (1 but for a size class of the ``"surface"`` partition); ``rate_law``: a
+    rate law object for the grains (:func:`solve_wave`).
     """
     t_start = time.perf_counter() if t_start is None else t_start
     _stacklevel = stacklevel     # the body's warnings point one frame up, at solve's caller
@@ -285,7 +302,7 @@ def assemble(config: RunConfig, bulk: Bulk, progress: bool = False,
 
         keep = (sol.xi_junction,) if two else ()
         g = march(sol, config.hotspot, progress=progress, model=grain_model,
-                  stacklevel=_stacklevel + 1, keep=keep)
+                  stacklevel=_stacklevel + 1, keep=keep, rate_law=rate_law)
         grain_part = g.arrays
         info.update(g.info)
         if two:

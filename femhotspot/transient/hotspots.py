@@ -47,7 +47,7 @@ import numpy as np
 
 from .._deprecate import renamed_attribute
 from ..grain import Enthalpy, RadialModel, build
-from ..grain.reaction import Reaction, march_threshold, react
+from ..grain.reaction import RateLaw, Reaction, march_threshold, progress_axis, react, with_rate_law
 from ..material.localization import flow_stress, hertz_radius
 from ..material.params import Material
 
@@ -89,6 +89,8 @@ class CellHotspots:
     ignition, ignition_threshold : str, float
         Ignition criterion and its threshold, as ``hotspot.ignition`` (default "local",
         a node reacted >= 0.5; :func:`femhotspot.grain.reaction.march_threshold`).
+    rate_law : RateLaw, optional
+        A rate law object in place of the kinetics' Arrhenius law (as ``solve_piston``).
 
     Attributes
     ----------
@@ -96,7 +98,8 @@ class CellHotspots:
         The enthalpy fields H / Cv, (ncells, nodes) [K] (rows of never-compacted cells
         are written when first compacted: read them through :meth:`fields`).
     lam : numpy.ndarray
-        The reacted fractions, (ncells, nodes) [-].
+        The reacted fractions, (ncells, nodes) [-]; (ncells, nodes, p) for a rate law of
+        p progress variables.
     """
 
     u = renamed_attribute("u", "theta", "the grain's enthalpy H / Cv is theta, u is the "
@@ -106,7 +109,7 @@ class CellHotspots:
                  element: str = "P1", nr: int = 50, melting: bool = True,
                  dT_step: float = 5.0, scheme: str = "trbdf2", dtau_step: float = 0.1,
                  ignition: str = "local", ignition_threshold: float | None = None,
-                 heat_capacity: str = "constant"):
+                 heat_capacity: str = "constant", rate_law: RateLaw | None = None):
         s, g = material.solid, material.grain
         self.s, self.g = s, g
         self.model = model if isinstance(model, RadialModel) else build(model, nr, element)
@@ -116,6 +119,8 @@ class CellHotspots:
             self.rx = Reaction.from_kinetics(material.kinetics, s.Cv, criterion=ignition,
                                              threshold=march_threshold(ignition,
                                                                        ignition_threshold))
+        if rate_law is not None:
+            self.rx = with_rate_law(self.rx if self.reacting else None, rate_law)
         self.law = Enthalpy(Ts0=s.Ts0, Cv=s.Cv, Tm=g.Tm, qm=g.qm, melting=melting,
                             heat_capacity=heat_capacity)
         self.scheme = scheme
@@ -129,7 +134,8 @@ class CellHotspots:
         # the cell is first compacted; `flat` marks the cells whose row is not written
         self.theta_flat = np.zeros(ncells)
         self.flat = np.ones(ncells, dtype=bool)
-        self.lam = np.zeros_like(self.theta)
+        self.lam = np.zeros(self.theta.shape + progress_axis(self.rx if self.reacting
+                                                             else None))
         self.t_ignition = np.full(ncells, np.nan)
         self.h_chem = np.full(ncells, np.nan)
         self.E_c = np.zeros(ncells)
@@ -196,8 +202,10 @@ class CellHotspots:
             self.T_peak = np.maximum(self.T_peak, self.T_max)
 
     def reacted_max(self) -> np.ndarray:
-        """Largest reacted fraction in each cell's sphere [-]."""
-        return self.lam.max(axis=1)
+        """Largest reacted fraction in each cell's sphere [-] (a rate law's ``reacted``)."""
+        if not self.reacting:
+            return self.lam.max(axis=1)
+        return self.rx.rate_law.reacted(self.lam).max(axis=1)
 
     def fields(self) -> np.ndarray:
         """The enthalpy fields of all cells, (ncells, nodes) [K] (uniform rows written)."""
@@ -297,7 +305,7 @@ class CellHotspots:
         eb = T_bulk - self.s.Ts0
         eg = self.model.energy(self.fields()) + self.acc_c + self.acc_p
         if self.reacting:
-            eg = eg - self.rx.q * self.model.energy(self.lam)
+            eg = eg - self.rx.q * self.model.energy(self.rx.rate_law.released(self.lam))
         scale = max(float(np.max(np.abs(eb))), 1e-300)
         return float(np.max(np.abs(eg - eb)) / scale)
 

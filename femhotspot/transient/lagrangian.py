@@ -1080,7 +1080,7 @@ def solve_piston(up: Any, t_end: float, phi0: float = 0.81, material: Material |
                  backend: str = "auto", ignition: str = "local",
                  ignition_threshold: float | None = None,
                  tension: float = 0.0, heat_capacity: str = "constant",
-                 stop_at_ignition: bool = False) -> PistonResult:
+                 stop_at_ignition: bool = False, rate_law: Any = None) -> PistonResult:
     """Drive a granular bed with a piston and follow the compaction in time (bulk only).
 
     Parameters
@@ -1148,6 +1148,10 @@ def solve_piston(up: Any, t_end: float, phi0: float = 0.81, material: Material |
         Decomposition kinetics of the grains (default the material's, inert for HMX);
         with reacting kinetics each cell records its ignition time
         (``PistonResult.t_ignition``, ``summary()["ignited"]``).
+    rate_law : RateLaw, optional
+        A decomposition law of one's own (:class:`femhotspot.grain.reaction.RateLaw`,
+        one progress variable or several) in place of the kinetics' Arrhenius law, with
+        their heat of reaction (reacting kinetics and a grain model needed).
     progress : bool
         A tqdm bar over time.
     backend : {"auto", "numba", "numpy"}
@@ -1239,7 +1243,10 @@ def solve_piston(up: Any, t_end: float, phi0: float = 0.81, material: Material |
                           check_positive("grain_dT", grain_dT, "K"),
                           dtau_step=check_positive("grain_dtau", grain_dtau, "-"),
                           ignition=ignition, ignition_threshold=ignition_threshold,
-                          heat_capacity=heat_capacity)
+                          heat_capacity=heat_capacity, rate_law=rate_law)
+    if rate_law is not None and hs is None:
+        raise InputError("rate_law acts in the grains, and this run has none: give "
+                         "grain='fem' or 'fd' (and reacting kinetics)")
     if stop_at_ignition and (hs is None or not hs.reacting):
         raise InputError("stop_at_ignition = True needs reacting grains to stop at: give "
                          "kinetics (e.g. 'henson') and grain='fem' or 'fd' (CLI: "
