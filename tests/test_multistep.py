@@ -10,6 +10,7 @@ scalar path (the same steps, the same result to round-off); and the refusals.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -20,7 +21,14 @@ import femhotspot as fh
 from femhotspot.errors import InputError
 from femhotspot.grain import Enthalpy, build
 from femhotspot.grain.ignition import hotspot_ignition
-from femhotspot.grain.reaction import ArrheniusRate, Reaction, SequentialRate, react, react_backend
+from femhotspot.grain.reaction import (
+    ActivationVolumeRate,
+    ArrheniusRate,
+    Reaction,
+    SequentialRate,
+    react,
+    react_backend,
+)
 from femhotspot.material.kinetics import KINETICS, RGAS
 
 HMX = fh.HMX
@@ -217,3 +225,76 @@ def test_a_rate_law_object_needs_grains_and_a_heat_of_reaction():
         fh.solve_piston(300.0, 1e-8, rate_law=law)
     with pytest.raises(InputError, match="rate_law needs kinetics with a heat"):
         fh.solve_piston(300.0, 1e-8, grain="fem", nr=8, rate_law=law)
+
+
+# ------------------------------------------------------------ pressure-dependent laws
+@dataclasses.dataclass(frozen=True)
+class _Recording(ActivationVolumeRate):
+    """ActivationVolumeRate that records every pressure the solver binds."""
+
+    seen: list = dataclasses.field(default_factory=list, compare=False)
+
+    def at(self, P):
+        self.seen.append(np.array(P, float).ravel())
+        return super().at(P)
+
+
+def test_a_pressure_dependent_law_at_a_held_pressure_is_the_shifted_arrhenius_law():
+    """hotspot_ignition(pressure=P): ActivationVolumeRate(dV) at 2 GPa is ArrheniusRate
+    with Ta + P dV / Rgas (the same ignition time, 1e-12; measured identical), 2.8x
+    later than at no pressure for dV = 5 cm3/mol; without a pressure it is refused."""
+    P, dV = 2e9, 5e-6
+    kw = dict(kinetics=KIN, nr=32)
+    a = hotspot_ignition(1100.0, 2e-6, 20e-6, 300.0, rate_law=ActivationVolumeRate(
+        KIN.lnZ, TA, dV), pressure=P, **kw)
+    b = hotspot_ignition(1100.0, 2e-6, 20e-6, 300.0,
+                         rate_law=ArrheniusRate(KIN.lnZ, TA + P * dV / RGAS), **kw)
+    c = hotspot_ignition(1100.0, 2e-6, 20e-6, 300.0, **kw)
+    assert a.ignited and abs(a.t_ignition / b.t_ignition - 1.0) < 1e-12
+    assert 2.0 < a.t_ignition / c.t_ignition < 4.0
+    with pytest.raises(InputError, match=r"depends on the pressure: give hotspot_ignition"):
+        hotspot_ignition(1100.0, 2e-6, 20e-6, 300.0, rate_law=ActivationVolumeRate(
+            KIN.lnZ, TA, dV), **kw)
+    with pytest.raises(InputError, match="pressure = .* must be a finite number >= 0"):
+        hotspot_ignition(1100.0, 2e-6, 20e-6, 300.0, rate_law=ActivationVolumeRate(
+            KIN.lnZ, TA, dV), pressure=-1.0, **kw)
+
+
+def test_the_marching_solvers_bind_the_solid_pressure():
+    """The steady wave binds each step's solid pressure (every bound value within the
+    wave's Ps range, rising along the march) and the piston each
+    cell's (their median the plateau's); with dV = 0 both ignite as the preset (1e-12), and
+    a positive activation volume (5 cm3/mol) delays ignition in both."""
+    kw = dict(up=400.0, grain="fem", nr=50, kinetics="henson", ignition="runaway",
+              ignition_threshold=2500.0)
+    preset = fh.solve_wave(**kw)
+    zero = fh.solve_wave(**kw, rate_law=_Recording(KIN.lnZ, TA, 0.0))
+    rec = _Recording(KIN.lnZ, TA, 5e-6)
+    slow = fh.solve_wave(**kw, rate_law=rec)
+    t0 = preset.summary()["t_ignition"]
+    assert abs(zero.summary()["t_ignition"] / t0 - 1.0) < 1e-12
+    # measured +0.9 %: the wave's hot spot is heated by plastic work faster than the
+    # 30 % slower chemistry (P dV / (Rgas T) = 0.36 at 2000 K and 1.2 GPa) matters
+    assert slow.summary()["t_ignition"] > 1.003 * t0
+    seen = np.concatenate(rec.seen)
+    assert seen.min() >= preset.Ps.min() * (1 - 1e-12)
+    assert seen.max() <= preset.Ps.max() * (1 + 1e-12)
+    # one pressure per march step, rising with the compaction from the head's (1.3 MPa)
+    # to the ignition point's (0.36 GPa; the march stops there)
+    assert np.all(np.diff(seen) >= -1e-9 * seen.max()) and seen.max() > 100 * seen.min()
+
+    pk = dict(t_end=0.08e-6, length=0.35e-3, grain="fem", nr=8, kinetics="henson",
+              snapshots=5)
+    p0 = fh.solve_piston(500.0, **pk)
+    pz = fh.solve_piston(500.0, **pk, rate_law=_Recording(KIN.lnZ, TA, 0.0))
+    rec = _Recording(KIN.lnZ, TA, 5e-6)
+    ps = fh.solve_piston(500.0, **pk, rate_law=rec)
+    lit = np.isfinite(p0.t_ignition)
+    assert np.array_equal(lit, np.isfinite(pz.t_ignition))
+    assert np.max(np.abs(pz.t_ignition[lit] / p0.t_ignition[lit] - 1.0)) < 1e-12
+    assert np.nanmin(ps.t_ignition) > np.nanmin(p0.t_ignition)
+    # the cells' solid pressures: their median is the plateau's (measured 1.648 against
+    # 1.701 GPa), the largest the impulsive start's overshoot (2.35 x the steady Ps)
+    seen = np.concatenate(rec.seen)
+    assert abs(np.median(seen) / p0.summary()["Ps_plateau"] - 1.0) < 0.05
+    assert seen.min() >= 0.0 and seen.max() < 3.0 * fh.end_state(up=500.0).Ps

@@ -145,7 +145,8 @@ def hotspot_ignition(T_hot: float, r_hot: float, R: float, T_ambient: float = 30
                      grading: float = 2.0, criterion: str = "runaway",
                      threshold: float | None = None,
                      heat_capacity: str = "constant",
-                     rate_law: RateLaw | None = None) -> HotspotIgnition:
+                     rate_law: RateLaw | None = None,
+                     pressure: float | None = None) -> HotspotIgnition:
     """Follow one reacting spherical hot spot until it ignites or ``t_end``.
 
     Parameters
@@ -200,6 +201,10 @@ def hotspot_ignition(T_hot: float, r_hot: float, R: float, T_ambient: float = 30
         reports its ``reacted`` fraction in ``reacted`` and the progress variables
         themselves in ``info["progress"]`` (shape (times, nodes, p)); the energy
         ledger counts its ``released`` heat.
+    pressure : float, optional
+        The solid pressure the hot spot sits at [Pa], held constant: needed by a
+        pressure-dependent rate law (``rate_law.pressure_dependent``, e.g.
+        :class:`~femhotspot.grain.reaction.ActivationVolumeRate`), ignored otherwise.
 
     Returns
     -------
@@ -261,6 +266,13 @@ def hotspot_ignition(T_hot: float, r_hot: float, R: float, T_ambient: float = 30
     rx = Reaction.from_kinetics(kin, s.Cv, dlnk, dreacted, criterion, thr)
     if rate_law is not None:
         rx = with_rate_law(rx, rate_law, inert_kinetics=kin.inert)
+        if rate_law.pressure_dependent:
+            if pressure is None:
+                raise InputError(f"rate_law {type(rate_law).__name__} depends on the "
+                                 "pressure: give hotspot_ignition(..., pressure=P [Pa])")
+            pressure = as_real("pressure", pressure, "Pa")
+            if not (math.isfinite(pressure) and pressure >= 0.0):
+                raise InputError(f"pressure = {pressure!r} [Pa] must be a finite number >= 0")
     theta_amb = float(law.enthalpy(T_ambient))
     theta_hot = float(law.enthalpy(T_hot))
     if model == "fd":
@@ -285,7 +297,8 @@ def hotspot_ignition(T_hot: float, r_hot: float, R: float, T_ambient: float = 30
             theta, _ = rm.step(theta, dtau, law, scheme, tol)
         else:
             theta, lam, info = react(rm, theta, lam, dtau, t_cond, law, rx, scheme, tol,
-                                     where=f" at t = {times[k]:.4g} s", h0=h0, stop=True)
+                                     where=f" at t = {times[k]:.4g} s", h0=h0, stop=True,
+                                     pressure=pressure)
             h0 = float(info.h_last[0])
             subs, iters, rej = subs + info.substeps, iters + info.iterations, \
                 rej + info.rejected

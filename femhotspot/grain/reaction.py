@@ -58,10 +58,12 @@ import numpy as np
 from .._deprecate import renamed_argument
 from .._jit import jitable
 from ..errors import NumericalError
+from ..material.kinetics import RGAS
 from .base import GAMMA, RadialModel, per_sphere
 from .enthalpy import Enthalpy
 
-__all__ = ["Reaction", "RateLaw", "ArrheniusRate", "SequentialRate", "local_reacted", "react",
+__all__ = ["Reaction", "RateLaw", "ArrheniusRate", "SequentialRate", "ActivationVolumeRate",
+           "local_reacted", "react",
            "reaction_weights", "HMIN", "CRITERIA",
            "progress", "progress_axis", "with_rate_law", "check_rate_law", "march_threshold",
            "rate_constant",
@@ -151,6 +153,19 @@ class RateLaw:
 
     #: Progress variables per node (1: the reacted fraction lambda, no extra axis).
     n_progress = 1
+
+    #: Whether the rate depends on the solid pressure; the solvers then bind it with
+    #: :meth:`at` before every use (and need a pressure to bind).
+    pressure_dependent = False
+
+    def at(self, P: np.ndarray) -> RateLaw:
+        """This law at the solid pressure P [Pa], an array of shape (spheres, 1) that
+        broadcasts against the temperatures (spheres, nodes) of the spheres it is used
+        on.  A law with ``pressure_dependent`` True returns a copy that holds P (e.g.
+        ``dataclasses.replace(self, P=P)``); the default, for laws that do not depend
+        on pressure, is the law itself.  ``released`` and ``reacted`` must not depend
+        on P (the solver calls them unbound)."""
+        return self
 
     def released(self, lam: np.ndarray) -> np.ndarray:
         """Fraction of the heat of reaction q set free [-], (...) from lam (...)
@@ -376,6 +391,90 @@ class SequentialRate(RateLaw):
 
 
 @dataclass(frozen=True)
+class ActivationVolumeRate(RateLaw):
+    """An n-th order Arrhenius law with an activation volume, a pressure-dependent law:
+
+        k(T, P) = exp(lnZ - (Ta + P dV / Rgas) / T),    rate = k (1 - lambda)^n,
+
+    so that ln k falls by P dV / (Rgas T) under the solid pressure P (dV > 0: pressure
+    slows the reaction; dV < 0: it speeds it up).  The solvers bind the pressure with
+    :meth:`at` (the hot spot's given pressure, the steady wave's solid pressure at each
+    step, each piston cell's); its closed-form local solve is that of
+    :class:`ArrheniusRate` with Ta + P dV / Rgas.  No HMX value of dV is shipped (none
+    sourced here; Glascoe et al., J. Phys. Chem. A 113 (2009) 13548, measured the
+    pressure dependence of HMX's decomposition up to 3.6 GPa).
+
+    Parameters
+    ----------
+    lnZ : float
+        ln(Z [1/s]).
+    Ta : float
+        Activation temperature at zero pressure, E / Rgas [K] (> 0).
+    dV : float
+        Activation volume [m3/mol].
+    order : float
+        Reaction order n [-].
+    P : float or numpy.ndarray
+        The bound solid pressure [Pa] (:meth:`at`; default 0).
+    """
+
+    lnZ: float
+    Ta: float
+    dV: float
+    order: float = 1.0
+    P: object = 0.0
+
+    pressure_dependent = True
+
+    def __post_init__(self) -> None:
+        from ..errors import InputError
+
+        for name in ("lnZ", "Ta", "dV", "order"):
+            if not np.isfinite(getattr(self, name)):
+                raise InputError(f"ActivationVolumeRate.{name} = {getattr(self, name)!r} "
+                                 "must be finite")
+        if self.Ta <= 0 or self.order < 0:
+            raise InputError(f"ActivationVolumeRate: Ta = {self.Ta!r} must be > 0 [K] and "
+                             f"order = {self.order!r} >= 0")
+
+    def at(self, P):
+        return dataclasses.replace(self, P=P)
+
+    def activation(self) -> np.ndarray:
+        """Ta + P dV / Rgas [K] at the bound pressure; it must stay positive."""
+        Ta = self.Ta + np.asarray(self.P, float) * self.dV / RGAS
+        if np.any(Ta <= 0.0):
+            raise NumericalError(
+                f"ActivationVolumeRate: Ta + P dV / Rgas = {float(np.min(Ta)):.4g} K <= 0 at "
+                f"P = {float(np.max(np.abs(self.P))):.4g} Pa (dV = {self.dV:g} m3/mol): the "
+                "law has no meaning there; a smaller |dV| or a bounded form is needed")
+        return Ta
+
+    def rate(self, T, lam):
+        return reaction_rate(T, lam, self.lnZ, self.activation(), self.order, 0.0, 0.0)
+
+    def derivative(self, T, lam):
+        Ta = self.activation()
+        r = self.rate(T, lam)
+        rem = np.maximum(1.0 - lam, 0.0)
+        dl = -self.order * np.where(rem > 0, rem, 1.0) ** (self.order - 1.0) * (
+            rem > 0) * rate_constant(T, self.lnZ, Ta)
+        return r * Ta / np.maximum(T, 1.0) ** 2, dl
+
+    def local_solve(self, a, h, T):
+        Ta = self.activation()
+        k = rate_constant(T, self.lnZ, Ta)
+        lam, dlam_dhk = local_reacted(a, h * k, self.order)
+        return lam, dlam_dhk * h * k * Ta / np.maximum(T, 1.0) ** 2
+
+    def dlnk_dT(self, T, lam):
+        return self.activation() / np.maximum(T, 1.0) ** 2
+
+    def step_ratio(self, q, dl, T_lo, lam, dlnk, dlambda):
+        return step_ratio(q, self.activation(), dl, T_lo, dlnk, dlambda)
+
+
+@dataclass(frozen=True)
 class Reaction:
     """The kinetics in the grain model's units.
 
@@ -585,9 +684,18 @@ def _bisect(a, hk, f, df):
     return lam, f(lam) / np.where(np.abs(g1) > 1e-300, g1, 1e-300)
 
 
+def _bound(rate_law: RateLaw, P: np.ndarray | None, rows=slice(None)) -> RateLaw:
+    """The rate law at the pressures of the batch rows ``rows`` (itself when P is None)."""
+    return rate_law if P is None else rate_law.at(P[rows][:, None])
+
+
 def _stage(model: RadialModel, c: np.ndarray, h: np.ndarray, b: np.ndarray, a: np.ndarray,
-           theta0: np.ndarray, law: Enthalpy, rx: Reaction, W: np.ndarray, tol: float):
-    """Solve the reacting stage for a batch; returns (theta, lambda, iterations, failed)."""
+           theta0: np.ndarray, law: Enthalpy, rx: Reaction, W: np.ndarray, tol: float,
+           P: np.ndarray | None = None):
+    """Solve the reacting stage for a batch; returns (theta, lambda, iterations, failed).
+
+    ``P``: the solid pressure per sphere [Pa] for a pressure-dependent law, else None.
+    """
     M, K = model.M, model.K
     Ts0 = law.Ts0
     rate_law = rx.rate_law
@@ -597,7 +705,7 @@ def _stage(model: RadialModel, c: np.ndarray, h: np.ndarray, b: np.ndarray, a: n
         ar, br, cr, hr = a[rows], b[rows], c[rows, None], h[rows, None]
         Tr = law.excess(theta)
         T = Ts0 + Tr
-        lam, jac = rate_law.local_solve(ar, hr, T)
+        lam, jac = _bound(rate_law, P, rows).local_solve(ar, hr, T)
         dR = rate_law.released(lam) - rate_law.released(ar)
         F = M.matvec(theta) + cr * K.matvec(Tr) - rx.q * W * dR - br
         scale = (M.matvec(np.abs(theta), True) + cr * K.matvec(np.abs(Tr), True)
@@ -650,26 +758,27 @@ def _per_row(x, lam):
     return x.reshape((-1,) + (1,) * (lam.ndim - 1))
 
 
-def _one_step(model, theta, lam, h, tpt, law, rx, W, scheme, tol, euler=None):
+def _one_step(model, theta, lam, h, tpt, law, rx, W, scheme, tol, euler=None, P=None):
     """One reacting step of size h [tau] for a batch: (theta, lambda, iterations, failed).
 
-    ``euler`` (bool per sphere) forces backward Euler for those spheres.
+    ``euler`` (bool per sphere) forces backward Euler for those spheres; ``P`` the
+    solid pressure per sphere for a pressure-dependent law (else None).
     """
     M, K = model.M, model.K
     if scheme == "euler" or (euler is not None and euler.all()):
-        return _stage(model, h, h * tpt, M.matvec(theta), lam, theta, law, rx, W, tol)
+        return _stage(model, h, h * tpt, M.matvec(theta), lam, theta, law, rx, W, tol, P)
     rl = rx.rate_law
     c = 0.5 * GAMMA * h
     cp = c * tpt
     T0 = law.temperature(theta)
-    r0 = rx.rate(T0, lam)
+    r0 = _bound(rl, P).rate(T0, lam)
     # The explicit half of the trapezoid may not take a node past complete reaction;
     # capping it there keeps the stage conservative (b1 uses the capped value).
     a1 = np.minimum(lam + _per_row(cp, lam) * r0, 1.0)
     Mu = M.matvec(theta)
     b1 = (Mu - c[:, None] * K.matvec(law.excess(theta))
           + rx.q * W * (rl.released(a1) - rl.released(lam)))
-    ug, lg, n1, f1 = _stage(model, c, cp, b1, a1, theta, law, rx, W, tol)
+    ug, lg, n1, f1 = _stage(model, c, cp, b1, a1, theta, law, rx, W, tol, P)
     g2 = GAMMA * (2.0 - GAMMA)
     a2 = (lg - (1.0 - GAMMA) ** 2 * lam) / g2
     # BDF2 extrapolates lambda; past 1 (a node completing within the step) it would not
@@ -680,12 +789,12 @@ def _one_step(model, theta, lam, h, tpt, law, rx, W, scheme, tol, euler=None):
         be |= euler
     a2 = np.minimum(a2, 1.0)
     b2 = (M.matvec(ug) - (1.0 - GAMMA) ** 2 * Mu) / g2
-    un, ln, n2, f2 = _stage(model, c, cp, b2, a2, ug, law, rx, W, tol)
+    un, ln, n2, f2 = _stage(model, c, cp, b2, a2, ug, law, rx, W, tol, P)
     failed = f1 | f2
     if be.any():
         i = np.nonzero(be)[0]
         ub, lb, n3, f3 = _stage(model, h[i], h[i] * tpt[i], Mu[i], lam[i], theta[i], law, rx, W,
-                                tol)
+                                tol, None if P is None else P[i])
         un[i], ln[i], failed[i] = ub, lb, f3
         n2 += n3
     return un, ln, n1 + n2, failed
@@ -712,7 +821,8 @@ class ReactInfo:
 def react(model: RadialModel, theta: np.ndarray, lam: np.ndarray, dtau, t_per_tau,
           law: Enthalpy, rx: Reaction, scheme: str = "trbdf2", tol: float = 1e-12,
           where: str = "", h0=None, stop: bool = False, threshold=None,
-          backend: str = "auto") -> tuple[np.ndarray, np.ndarray, ReactInfo]:
+          backend: str = "auto",
+          pressure=None) -> tuple[np.ndarray, np.ndarray, ReactInfo]:
     """Advance conduction, melting and reaction over ``dtau`` with step control.
 
     Parameters
@@ -749,6 +859,9 @@ def react(model: RadialModel, theta: np.ndarray, lam: np.ndarray, dtau, t_per_ta
         (tests/test_grain_kernel.py); a sphere the kernel cannot finish (a node that
         must burn out in place at the smallest sub-step, a singular stage) is redone
         by the numpy loop from its starting state.
+    pressure : float or array, optional
+        The solid pressure [Pa] per sphere, held over the step; needed by a rate law
+        with ``pressure_dependent`` (bound with :meth:`RateLaw.at`), ignored otherwise.
 
     Returns
     -------
@@ -779,10 +892,18 @@ def react(model: RadialModel, theta: np.ndarray, lam: np.ndarray, dtau, t_per_ta
     h = total.copy() if h0 is None else np.minimum(per_sphere(h0, nb), total)
     h = np.where(h > 0, h, total)
     thr = per_sphere(rx.threshold if threshold is None else threshold, nb).astype(float)
+    P = None
+    if rx.rate_law.pressure_dependent:
+        if pressure is None:
+            from ..errors import InputError
+
+            raise InputError(f"the rate law {type(rx.rate_law).__name__} depends on the "
+                             "pressure: give react(..., pressure=P [Pa]) (per sphere)")
+        P = per_sphere(pressure, nb).astype(float)
     kern = _react_kernel(model, law, scheme, backend, rx.law)
     if kern is None:
         theta, lam, info = _react_numpy(model, theta, lam, total, tpt, h, thr, law, rx, scheme, tol,
-                                        where, stop)
+                                        where, stop, P)
     else:
         theta, lam, info = _react_compiled(kern, model, theta, lam, total, tpt, h, thr, law, rx,
                                            scheme, tol, where, stop)
@@ -857,9 +978,11 @@ def _react_compiled(kern, model, theta, lam, total, tpt, h, thr, law, rx, scheme
                                  h_last=np.maximum(h, HMIN * total), done=done)
 
 
-def _react_numpy(model, theta, lam, total, tpt, h, thr, law, rx, scheme, tol, where, stop):
+def _react_numpy(model, theta, lam, total, tpt, h, thr, law, rx, scheme, tol, where, stop,
+                 P=None):
     """The numpy loop of :func:`react` on (nb, n) fields (``theta``, ``lam`` updated in
-    place); ``h`` the first sub-step per sphere."""
+    place); ``h`` the first sub-step per sphere, ``P`` the solid pressure per sphere
+    for a pressure-dependent law (else None)."""
     nb = theta.shape[0]
     W = reaction_weights(model)
     h = h.copy()
@@ -882,8 +1005,9 @@ def _react_numpy(model, theta, lam, total, tpt, h, thr, law, rx, scheme, tol, wh
         hmin = HMIN * total[act]
         forced = hh <= hmin
         hh = np.where(forced, np.minimum(hmin, total[act] - done[act]), hh)
+        Pa = None if P is None else P[act]
         un, ln, it, failed = _one_step(model, theta[act], lam[act], hh, tpt[act], law, rx, W,
-                                       scheme, tol, forced)
+                                       scheme, tol, forced, Pa)
         if np.any(forced & failed):
             # Newton cannot follow the runaway even at hmin: nodes that explode faster
             # than that burn out in place, adiabatically
@@ -895,7 +1019,7 @@ def _react_numpy(model, theta, lam, total, tpt, h, thr, law, rx, scheme, tol, wh
             # there backward Euler has no root any more (its node equation loses its
             # solution when h rate q T_a / T^2 exceeds 1/e)
             tiny = hmin[forced & failed][:, None] * tpt[bad][:, None]
-            rl = rx.rate_law
+            rl = _bound(rx.rate_law, P, bad)
             burn = (tiny * rl.heat_rate(T, lam[bad]) * rx.q
                     * rl.dlnk_dT(T, lam[bad]) >= 0.3) & \
                 (rl.released(lam[bad]) < 1.0) & (W > 0.0)
@@ -921,8 +1045,8 @@ def _react_numpy(model, theta, lam, total, tpt, h, thr, law, rx, scheme, tol, wh
         T0 = law.temperature(theta[act])
         T1 = law.temperature(un)
         dl = ln - lam[act]
-        ratio = rx.rate_law.step_ratio(rx.q, dl, np.minimum(T0, T1), lam[act], rx.dlnk,
-                                       rx.dlambda).max(axis=1)
+        ratio = _bound(rx.rate_law, Pa).step_ratio(rx.q, dl, np.minimum(T0, T1), lam[act],
+                                                   rx.dlnk, rx.dlambda).max(axis=1)
         ok = ~failed & np.isfinite(ratio) & ((ratio <= 1.0) | forced) & \
             np.all(np.isfinite(un), axis=1)
         nforced += int((forced & ok).sum())

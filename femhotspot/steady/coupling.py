@@ -237,7 +237,8 @@ def march(sol: BulkSolution, hs: HotspotNumerics, progress: bool = False,
             law = dataclasses.replace(law, Tm=float(Tm_st[-1]))      # the end state's
         run.theta, run.lam, dwell = _dwell(model, run.theta, run.lam, hs, law, rx, tau_scale,
                                            float(q["t"][-1]), float(run.xi[-1]), chem, r0_g,
-                                           src["E_bulk"][-1], backend)
+                                           src["E_bulk"][-1], backend,
+                                           pressure=float(q["Ps"][-1]))
     errmax = float(run.err.max()) if dwell is None else max(
         float(run.err.max()), float(dwell["dwell_energy_error"].max()))
     _ledger_warning(model, hs, errmax, stacklevel)
@@ -456,7 +457,8 @@ class _March:
         if rx is not None:
             theta, self.lam, rinfo = react(model, theta, self.lam, src["dtau"][k], 1.0 / tau_scale,
                                            law, rx, hs.scheme, hs.nonlinear_tol, where, h0,
-                                           stop=True, backend=self.backend)
+                                           stop=True, backend=self.backend,
+                                           pressure=0.5 * (q["Ps"][k] + q["Ps"][k + 1]))
             h0 = rinfo.h_last
             it = rinfo.iterations
             chem.add(rinfo, q["t"][k], q["t"][k + 1], xi[k], xi[k + 1], model.s * r0_g)
@@ -580,12 +582,13 @@ class _ChemLog:
 
 
 def _dwell(model, theta, lam, hs, law, rx, tau_scale, t_end, xi_end, chem, r0_g, e_bulk,
-           backend="auto"):
+           backend="auto", pressure=None):
     """Continue the reacting grain at the end state, without sources, for hs.dwell [s].
 
     Returns the final (theta, lam) and arrays on 100 log-spaced times after the zone:
     ``dwell_t`` [s, since the head], ``dwell_T_max`` [K], ``dwell_reacted_max`` [-],
     ``dwell_energy_error`` [-] (ledger against the end state's bulk thermal energy).
+    ``pressure``: the end state's solid pressure [Pa] (for a pressure-dependent law).
     """
     times = np.concatenate([[0.0], np.geomspace(1e-6 * hs.dwell, hs.dwell, 99)])
     rl = rx.rate_law
@@ -596,7 +599,7 @@ def _dwell(model, theta, lam, hs, law, rx, tau_scale, t_end, xi_end, chem, r0_g,
         theta, lam, info = react(model, theta, lam, dt * tau_scale, 1.0 / tau_scale, law, rx,
                                  hs.scheme, hs.nonlinear_tol,
                                  f" in the dwell at t = {t_end + times[k]:.4g} s", h0, stop=True,
-                                 backend=backend)
+                                 backend=backend, pressure=pressure)
         h0 = info.h_last
         chem.add(info, t_end + times[k - 1], t_end + times[k], xi_end, xi_end,
                  model.s * r0_g, where="dwell")

@@ -247,11 +247,13 @@ class CellHotspots:
             s1 = self.heated_fraction(rhos[on], E0[on] + x1 * dE[on], cap=False)
             lm = np.where(s1 > s0, (s1 - s0) / np.log(np.where(s1 > s0, s1 / s0, 2.0)), s0)
             sh = np.minimum(lm, 1.0)
-            self._step(j, sh, t_start[on] + x1 * acc[2][on])
+            self._step(j, sh, t_start[on] + x1 * acc[2][on], rhos[on])
 
-    def _step(self, idx: np.ndarray, sh3: np.ndarray, t_now: float | np.ndarray = 0.0) -> None:
+    def _step(self, idx: np.ndarray, sh3: np.ndarray, t_now: float | np.ndarray = 0.0,
+              rhos: np.ndarray | None = None) -> None:
         """One grain step of the cells ``idx`` (heated fractions ``sh3``, theirs), which
-        ends at ``t_now`` [s] (one time, or one per cell)."""
+        ends at ``t_now`` [s] (one time, or one per cell); ``rhos`` their solid density
+        [kg/m3], from which a pressure-dependent rate law takes the solid pressure."""
         Cv = self.s.Cv
         prof = self.model.deposit_profile(np.cbrt(sh3))
         src = self.acc_c[idx, None] * prof + self.acc_p[idx, None]
@@ -264,10 +266,19 @@ class CellHotspots:
             # ignition are conduction only and mean nothing physical)
             b = np.nonzero(burning)[0]
             h0 = self.h_chem[idx[b]]
+            P = None
+            if self.rx.rate_law.pressure_dependent:
+                # the cell's solid pressure at mid-step: the EOS at its density and its
+                # bulk temperature, the sphere's mean less the heat its reaction set
+                # free (the ledger)
+                rel = self.rx.q * self.model.energy(self.rx.rate_law.released(
+                    self.lam[idx[b]]))
+                P = self.s.pressure(rhos[b], self.s.Ts0 + self.model.energy(theta[b]) - rel)
             theta_b, lam, info = react(self.model, theta[b], self.lam[idx[b]], dtau[b],
                                        1.0 / self.tau_scale, self.law, self.rx, self.scheme,
                                        where=f" at t = {np.max(t_now):.4g} s",
-                                       h0=np.where(np.isfinite(h0), h0, dtau[b]), stop=True)
+                                       h0=np.where(np.isfinite(h0), h0, dtau[b]), stop=True,
+                                       pressure=P)
             self.lam[idx[b]] = lam
             self.h_chem[idx[b]] = info.h_last
             new = np.isfinite(info.cross)
