@@ -8,6 +8,7 @@ JSON hook for numpy values.  Nothing here imports any other femhotspot module bu
 
 from __future__ import annotations
 
+import errno
 import os
 import tempfile
 from pathlib import Path
@@ -46,10 +47,15 @@ def atomic_write_text(path: Path, text: str) -> None:
 class OutputFolder:
     """An output folder written whole or not at all.
 
-    Files are written into a hidden temporary sibling folder; :meth:`commit` renames
-    it into place.  An existing folder is refused unless ``force`` is true, in which
-    case it is replaced only once the new one is complete.  :meth:`check` validates
-    the target before any work is done, so bad targets fail fast.
+    Files are written into a hidden temporary sibling folder, which leaving the
+    ``with`` block renames into place.  An existing folder is refused unless ``force``
+    is true, in which case it is replaced only once the new one is complete.
+    :meth:`check` validates the target before any work is done, so bad targets fail
+    fast; the commit looks again, under a lock on the parent folder, so a folder that
+    appeared while the run computed (another run into the same ``--out``, or a user's
+    ``mkdir``) is never replaced without ``force``: the commit raises InputError, the
+    folder is left as it is, and this run's complete output is moved to a visible
+    sibling ``<name>-<pid>`` that the message names.
 
     Parameters
     ----------
@@ -120,18 +126,128 @@ class OutputFolder:
     def __exit__(self, exc_type, exc, tb) -> None:
         import shutil
 
+        from .errors import InputError
+
         assert self.tmp is not None
         if exc_type is not None:
             shutil.rmtree(self.tmp, ignore_errors=True)
             return
         os.chmod(self.tmp, 0o777 & ~_umask())
         old = None
-        if self.path.exists():
-            old = self.path.with_name(f".{self.path.name}.old-{os.getpid()}.partial")
-            os.replace(self.path, old)
-        os.replace(self.tmp, self.path)
+        # the check at the start is not enough: another run, or the user, may have made
+        # the folder while this one computed.  Commits into one parent folder take turns
+        # (a lock on the parent), so the look and the rename below are one step for every
+        # femhotspot process; the rename itself refuses an existing name where the
+        # kernel can (renameat2), which covers a user's mkdir at that very moment.
+        with _locked(self.path.absolute().parent):
+            if self.path.exists() or self.path.is_symlink():
+                if not self.force:
+                    kept = self._keep_aside()
+                    raise InputError(
+                        f"output folder {str(self.path)!r} appeared while this run was "
+                        "computing (another run, or you, made it); it is left as it is, "
+                        "not replaced without --force. This run's output is complete in "
+                        f"{str(kept)!r}")
+                old = self.path.with_name(f".{self.path.name}.old-{os.getpid()}.partial")
+                os.replace(self.path, old)
+            try:
+                _rename_noreplace(self.tmp, self.path)
+            except FileExistsError:
+                kept = self._keep_aside()
+                raise InputError(
+                    f"output folder {str(self.path)!r} appeared at the moment this run "
+                    "committed; it is left as it is. This run's output is complete in "
+                    f"{str(kept)!r}") from None
         if old is not None:
             shutil.rmtree(old, ignore_errors=True)
+
+    def _keep_aside(self) -> Path:
+        """Move the finished temporary folder to a visible sibling that does not exist
+        (``<name>-<pid>``, then ``-2``, ...) and return it: a result that could not take
+        its name is not thrown away."""
+        assert self.tmp is not None
+        base = f"{self.path.name}-{os.getpid()}"
+        for n in range(1000):
+            cand = self.path.with_name(base if n == 0 else f"{base}-{n + 1}")
+            try:
+                _rename_noreplace(self.tmp, cand)
+                return cand
+            except FileExistsError:
+                continue
+        raise OSError(f"no free name beside {str(self.path)!r} for this run's output "
+                      f"(it is in {str(self.tmp)!r})")
+
+
+class _locked:
+    """An exclusive lock on a folder (``flock`` on the folder itself, no lock file)
+    while the ``with`` block runs; a no-op where the platform has no ``fcntl``."""
+
+    def __init__(self, folder: Path):
+        self.folder = folder
+        self.fd: int | None = None
+
+    def __enter__(self):
+        try:
+            import fcntl
+        except ImportError:      # not POSIX: commits are not serialised there
+            return self
+        self.fd = os.open(self.folder, os.O_RDONLY)
+        fcntl.flock(self.fd, fcntl.LOCK_EX)
+        return self
+
+    def __exit__(self, *exc) -> None:
+        if self.fd is not None:
+            os.close(self.fd)       # closing the descriptor releases the lock
+            self.fd = None
+
+
+def _rename_noreplace(src: Path, dst: Path) -> None:
+    """Rename ``src`` to ``dst``; FileExistsError if ``dst`` exists.
+
+    Linux's renameat2(RENAME_NOREPLACE) makes the refusal atomic; elsewhere (or on a
+    file system without it) the check and the rename are two steps, which the caller's
+    lock makes one for femhotspot's own processes.  A plain rename would replace an
+    empty folder of that name without a word."""
+    lib = _libc()
+    if lib is not None:
+        import ctypes
+
+        at_fdcwd, noreplace = -100, 1
+        rc = lib.renameat2(at_fdcwd, os.fsencode(src), at_fdcwd, os.fsencode(dst),
+                           noreplace)
+        if rc == 0:
+            return
+        err = ctypes.get_errno()
+        if err == errno.EEXIST:
+            raise FileExistsError(errno.EEXIST, os.strerror(err), str(dst))
+        if err not in (errno.EINVAL, errno.ENOSYS):
+            raise OSError(err, os.strerror(err), str(dst))
+    if os.path.lexists(dst):
+        raise FileExistsError(errno.EEXIST, "exists", str(dst))
+    os.rename(src, dst)
+
+
+_LIBC: list = []
+
+
+def _libc():
+    """The C library's renameat2, or None where there is none (cached)."""
+    if not _LIBC:
+        fn = None
+        try:
+            import ctypes
+            import ctypes.util
+
+            lib = ctypes.CDLL(ctypes.util.find_library("c") or None, use_errno=True)
+            fn = getattr(lib, "renameat2", None)
+            if fn is not None:
+                fn.argtypes = [ctypes.c_int, ctypes.c_char_p, ctypes.c_int,
+                               ctypes.c_char_p, ctypes.c_uint]
+                fn.restype = ctypes.c_int
+        except (OSError, AttributeError):
+            fn = None
+        _LIBC.append(None if fn is None else lib)
+    return _LIBC[0]
 
 
 def pid_alive(pid: int) -> bool:
