@@ -6,13 +6,14 @@ steady wave at the same piston speed (Henson kinetics, 25 um grains).
 
 A piston driven into the bed at t = 0 sets up the compaction wave; every Lagrangian
 parcel carries its own localization sphere, heated by the parcel's compaction and
-compression as the wave passes.  The run stops once a parcel past the start-up region
-ignites (``stop_at_ignition``): parcels within one zone length of the piston are heated
-by the impulsive start, not by the steady wave, and the headline numbers leave them out
-(``T_peak_all`` and ``t_ignition_all`` keep them).  The settled parcels' peak
-temperature is the steady wave's, to the grid's accuracy; the first settled parcel to
-ignite is the nearest one, still a little warmer from the start, so its delay is shorter
-than the steady wave's (docs/validation.md measures it).
+compression as the wave passes.  Parcels within one zone length of the piston
+(``start_length``) are heated by the impulsive start, not by the steady wave, and the
+headline numbers leave them out (``T_peak_all`` and ``t_ignition_all`` keep them).  The
+settled parcels' peak temperature is the steady wave's, to the grid's accuracy.  The
+start-up's heat shortens the ignition delay of the parcels beyond start_length too, and
+fades over about a third of it: the summary's ``ignition_delay`` is the outermost
+ignited parcels' once they agree within 1 % (else None, with a note), and that is the
+steady wave's ``t_ignition`` to about 1 % (docs/validation.md).
 
     python examples/piston_hot_spots.py [--out DIR] [--small]
 """
@@ -39,15 +40,18 @@ def main() -> None:
           f"{w['T_peak']:.2f} K); start-up region {s['start_length'] * 1e3:.3f} mm, its "
           f"hottest parcel {s['T_peak_startup']:.1f} K")
     piston_figures(inert, args.out)
-    # reacting grains: the run stops when a parcel beyond the start-up region ignites
-    r = fh.solve_piston(up, kinetics="henson", stop_at_ignition=True, **kw)
+    # reacting grains: run on after the first ignitions, so that parcels far enough
+    # from the piston to have shed the start-up's heat ignite in the window
+    r = fh.solve_piston(up, kinetics="henson", **kw)
     s = r.summary()
     w = fh.solve_wave(up=up, grain="fem", nr=nr, kinetics="henson").summary()
-    print(f"  reacting (Henson): a parcel ignites {s['ignition_delay'] * 1e9:.1f} ns after "
-          f"the wave reached it, at x = {s['x_ignition'] * 1e3:.3f} mm, t = "
-          f"{s['t_ignition'] * 1e6:.3f} us (steady wave: t_ignition "
-          f"{w['t_ignition'] * 1e9:.2f} ns); the piston-face cell, heated by the start, "
-          f"at {s['t_ignition_all'] * 1e9:.2f} ns")
+    delay = (f"developed parcels ignite {s['ignition_delay'] * 1e9:.2f} ns after the wave "
+             f"reached them" if s["ignition_delay"] is not None
+             else f"no developed delay yet ({s['ignition_delay_note']})")
+    print(f"  reacting (Henson): {delay} (steady wave: t_ignition "
+          f"{w['t_ignition'] * 1e9:.2f} ns); the first developed parcel to ignite started "
+          f"at x = {s['x_ignition'] * 1e3:.3f} mm (t = {s['t_ignition'] * 1e6:.3f} us), the "
+          f"piston-face cell, heated by the start, at {s['t_ignition_all'] * 1e9:.2f} ns")
 
 
 if __name__ == "__main__":

@@ -418,15 +418,20 @@ def _cmd_piston(args: argparse.Namespace) -> int:
         print(f"femhotspot piston: {ws}, plateau phi "
               f"{s['phi_plateau']:.5f}, Ps {s['Ps_plateau'] * 1e-6:.2f} MPa{tp}; energy "
               f"error {s['energy_error']:.1e}; {s['ncells']} cells, {s['steps']} steps")
-        if s.get("ignited") is not None:
+        if "ignited" in s:
             if s["ignited"]:
                 print(f"  ignited at t = {1e6 * s['t_ignition']:.4g} us, in the parcel that "
                       f"started {1e3 * s['x_ignition']:.4g} mm from the piston"
                       + ("; the run stopped there (--stop-at-ignition)"
                          if r.info.get("stopped_at_ignition") else ""))
+            elif s["ignited"] is None:
+                print(f"  ignition unknown: {s['ignition_note']}")
             else:
                 print(f"  not ignited by t = {1e6 * r.t[-1]:.4g} us (reacted_max "
                       f"{s['reacted_max']:.3g})")
+            for key in ("T_peak_note", "ignition_delay_note"):
+                if s.get(key):
+                    print(f"  note: {s[key]}")
         if s["reached_right"]:
             print("  note: the disturbance reached the right end of the bed (use a longer "
                   "--length for an open bed)")

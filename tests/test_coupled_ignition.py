@@ -191,7 +191,8 @@ def test_sweep_csv_carries_the_ignition_columns(tmp_path):
 def test_piston_cells_ignite_and_keep_their_ledger():
     """The transient solver's per-cell spheres react too (batched): a 500 m/s piston
     with Henson kinetics ignites parcels; each cell's grain energy = bulk thermal
-    energy + Q x reacted mass; inert kinetics change nothing."""
+    energy + Q x reacted mass; inert kinetics change nothing.  The bed (1.6 mm) is
+    longer than start_length (0.917 mm), so developed parcels ignite in the window."""
     from femhotspot.transient import solve_piston
 
     kw = dict(t_end=0.15e-6, length=0.6e-3, grain="fem", nr=10, snapshots=20)
@@ -199,19 +200,19 @@ def test_piston_cells_ignite_and_keep_their_ledger():
     same = solve_piston(500.0, kinetics="inert", **kw)
     assert np.array_equal(inert.T_grain_max, same.T_grain_max)
     assert inert.t_ignition is None and "ignited" not in inert.summary()
+    kw = dict(t_end=0.6e-6, length=1.6e-3, ncells=400, grain="fem", nr=10, snapshots=30)
     r = solve_piston(500.0, kinetics="henson", **kw)
     s = r.summary()
     assert s["ignited"] and 0 < s["t_ignition"] < kw["t_end"]
-    # the run distance: where the first igniting parcel started
+    # the run distance: where the first igniting parcel started, beyond start_length
     assert s["x_ignition"] == pytest.approx(s["m_ignition"] / (0.81 * 1900.0), rel=1e-12)
-    assert 0 <= s["x_ignition"] < kw["length"]
-    # its delay after the wave's reference point reached that parcel
-    assert 0 < s["ignition_delay"] <= s["t_ignition"]
+    assert s["start_length"] <= s["x_ignition"] < kw["length"]
     assert r.reacted_max.shape == r.T_grain_max.shape
     assert r.info["grain_ledger_error"] < 1e-10
     assert s["ignition_criterion"] == "local" and s["ignition_threshold"] == 0.5
     # the hydrodynamics does not see the chemistry (one-way coupling)
-    assert np.array_equal(r.phi, inert.phi)
+    plain = solve_piston(500.0, **kw)
+    assert np.array_equal(r.phi, plain.phi)
     # stopped at the first snapshot after that ignition: the same run up to there
     st = solve_piston(500.0, kinetics="henson", stop_at_ignition=True, **kw)
     ss = st.summary()
@@ -224,6 +225,9 @@ def test_piston_cells_ignite_and_keep_their_ledger():
     assert np.array_equal(st.phi, r.phi[:k]) and np.array_equal(st.T_grain_max,
                                                                  r.T_grain_max[:k])
     assert st.info["grain_ledger_error"] < 1e-10
+    # stopped at the first developed ignitions: their delays are the start-up's (63-65
+    # ns against the developed ~95 ns), and no developed delay is claimed
+    assert ss["ignition_delay"] is None and ss["ignition_delay_note"]
     # first ignition anywhere: never later than among the settled parcels
     assert s["t_ignition_all"] <= s["t_ignition"] and 0 <= s["x_ignition_all"] < kw["length"]
     with pytest.raises(InputError, match="stop_at_ignition = True needs reacting grains"):

@@ -68,7 +68,13 @@ CHECKS = {
                                                      nr=12).summary()["T_peak"], 5e-3),
         (r"steady wave: t_ignition (\S+) ns", lambda: fh.solve_wave(
             up=500.0, grain="fem", nr=12, kinetics="henson").summary()["t_ignition"] * 1e9,
-         5e-3)],
+         5e-3),
+        # the developed transient delay is the steady t_ignition within 2 ns (~2 %):
+        # measured +1.09 ns, +1.2 % (nr 12 here, and nr 10 in a 4 mm bed); the transient
+        # hot spot is a few kelvin cooler
+        (r"developed parcels ignite (\S+) ns", lambda: fh.solve_wave(
+            up=500.0, grain="fem", nr=12, kinetics="henson").summary()["t_ignition"] * 1e9,
+         2.0)],
     "ignition_threshold": [
         (r"R0 = 100 um: .*bracket \[\S+, (\S+)\] m/s", lambda out: _threshold_bracket(out),
          5e-4),

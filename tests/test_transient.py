@@ -311,10 +311,11 @@ def test_parcels_heat_like_the_steady_hot_spot(steady500):
 @pytest.mark.xdist_group("test_transient.steady500")  # its module fixture, once
 def test_headline_peak_leaves_out_the_parcels_the_start_marks(steady500):
     """summary()["T_peak"] is taken over parcels that start beyond one steady zone
-    length (from the head, 99.9 %) of the piston; the impulsive start's hotter parcels
-    stay in T_peak_all."""
+    length (from the reference point, 1 % of the phi rise, to 99.9 %: not from the head
+    the integration's perturbation places) of the piston; the impulsive start's hotter
+    parcels stay in T_peak_all."""
     s = steady500.summary()
-    zone = fh.solve_wave(up=500.0, omega=1e4).summary()["zone_length_from_head"]
+    zone = fh.solve_wave(up=500.0, omega=1e4).summary()["zone_length"]
     assert s["start_length"] == pytest.approx(zone, rel=1e-6)
     T_steady = fh.solve_wave(up=500.0, grain="fem", nr=20).summary()["T_peak"]
     assert abs(s["T_peak"] / T_steady - 1) < 0.006

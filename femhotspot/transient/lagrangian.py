@@ -96,7 +96,8 @@ PISTON_UNITS = {"wave_speed": "m/s", "precursor_speed": "m/s", "phi_between": "-
                 "T_peak_note": "",
                 "heat_capacity": "",
                 "ignited": "", "t_ignition": "s", "t_ignition_all": "s",
-                "ignition_delay": "s",
+                "ignition_delay": "s", "ignition_delay_parcels": "-",
+                "ignition_delay_note": "", "ignition_note": "",
                 "m_ignition": "kg/m2", "x_ignition": "m", "x_ignition_all": "m",
                 "reacted_max": "-",
                 "ignition_criterion": "", "stopped_at_ignition": "",
@@ -414,14 +415,33 @@ class PistonResult:
 
     def _formed(self) -> np.ndarray:
         """Parcels past the start's mark: initial position >= ``info["start_length"]``
-        (all parcels when there is no such length, or none beyond it)."""
-        x0 = self.m / (self.phi0 * self._rhos0())
+        (every parcel when that length is unknown, ``start_length`` None; none in a bed
+        shorter than it)."""
+        x0 = self._x0()
         L0 = self.info.get("start_length")
-        keep = x0 >= L0 if L0 is not None else np.ones(x0.size, bool)
-        return keep if keep.any() else np.ones(x0.size, bool)
+        return x0 >= L0 if L0 is not None else np.ones(x0.size, bool)
+
+    def _x0(self) -> np.ndarray:
+        """Where each parcel started [m], from the piston's start."""
+        return self.m / (self.phi0 * self._rhos0())
 
     def _rhos0(self) -> float:
         return float(self.info.get("rhos0", HMX.solid.rhos0))
+
+    def _short_note(self, what: str) -> str:
+        """Why ``what`` is None: no parcel past start_length qualifies."""
+        L0 = self.info.get("start_length")
+        x_end = float(self._x0()[-1] + 0.5 * (self._x0()[-1] - self._x0()[-2])) \
+            if self.m.size > 1 else 0.0
+        if L0 is not None and x_end <= L0:
+            return (f"the bed ({1e3 * x_end:.3g} mm) is no longer than start_length = "
+                    f"{1e3 * L0:.3g} mm, the steady zone within which the impulsive start "
+                    f"marks the parcels: every parcel carries the start-up, so {what} "
+                    "has no developed value; use a longer bed (and t_end)")
+        return ("no parcel that started beyond start_length"
+                + (f" = {1e3 * L0:.3g} mm" if L0 is not None else "")
+                + f" qualifies yet: the run is too short for a developed {what}; run "
+                "longer (t_end), with a bed long enough for it")
 
     def _hot_spots(self) -> dict[str, Any]:
         """The hot-spot keys of :meth:`summary` and the ignition keys.
@@ -432,11 +452,13 @@ class PistonResult:
         rise), the median over the outer half of them (the start-up's mark decays with
         distance: at 60 m/s, two waves, the parcels at 13 mm are 1.4 % above the steady
         peak, those at 20 mm 0.5 %).  ``T_peak_startup`` [K]: the largest over
-        the parcels within start_length (the "wall heating" of the impulsive start);
-        ``T_peak_all`` [K]: over all.  ``T_peak_parcels`` [-]: how many parcels the
-        median is over.  Without two settled parcels past start_length (a run too short
-        for its start) ``T_peak`` is None, ``T_peak_note`` says why and
-        ``T_peak_unsettled_max`` [K] is the largest over the parcels past start_length.
+        the parcels within start_length (the "wall heating" of the impulsive start;
+        every parcel when the bed is no longer than start_length); ``T_peak_all`` [K]:
+        over all.  ``T_peak_parcels`` [-]: how many parcels the median is over.  Without
+        two settled parcels past start_length (a run too short for its start, or a bed
+        shorter than it) ``T_peak`` is None, ``T_peak_note`` says why and
+        ``T_peak_unsettled_max`` [K] is the largest over the parcels past start_length
+        (None when there are none).
         """
         if self.T_peak_history is None:
             return {"T_peak": None, **self._ignition()}
@@ -455,12 +477,9 @@ class PistonResult:
             # a precursor's or a half-compacted parcel's, not the steady hot spot
             outer = np.zeros(0, int)
             peak, n = None, 0
-            L0 = self.info.get("start_length")
-            note = ("no parcel that started beyond start_length"
-                    + (f" = {1e3 * L0:.3g} mm" if L0 is not None else "")
-                    + " has settled on the plateau: the run is too short for a developed "
-                    "hot spot; run longer (t_end) or a longer bed (T_peak_unsettled_max "
-                    "is the largest over those parcels so far)")
+            note = self._short_note("hot spot (T_peak)") + (
+                " (T_peak_unsettled_max is the largest over those parcels so far)"
+                if keep.any() else "")
         start = ~keep
         classes = {}
         if self.class_T_peak is not None:
@@ -472,15 +491,11 @@ class PistonResult:
                        "class_T_peak": ([float(v) for v in np.median(ct, axis=1)] if n
                                         else [None] * int(self.class_R0.size))}
             if self.class_t_ignition is not None:
-                # the settled parcels' grain mass that ignited, each class by its share
-                lit = np.isfinite(self.class_t_ignition[:, keep])
-                dm = np.gradient(self.m)[keep]
-                classes["ignited_mass_fraction"] = float(
-                    np.sum(self.class_mass_fraction[:, None] * lit * dm) / np.sum(dm))
-                classes["class_ignited"] = [bool(v) for v in lit.any(axis=1)]
+                classes.update(self._class_ignition(keep))
         if note is not None:
             classes["T_peak_note"] = note
-            classes["T_peak_unsettled_max"] = float(np.max(last[keep]))
+            classes["T_peak_unsettled_max"] = float(np.max(last[keep])) if keep.any() \
+                else None
         return {"T_peak": peak, "T_peak_parcels": n, **classes,
                 "T_peak_startup": float(np.max(last[start])) if start.any() else None,
                 "T_peak_all": float(np.max(last)),
@@ -488,11 +503,25 @@ class PistonResult:
                 "heat_capacity": self.info.get("heat_capacity", "constant"),
                 **self._ignition()}
 
-    def _arrival(self, i: int) -> float | None:
-        """When the heating wave's reference point reached parcel ``i`` [s]: phi past
-        1 % of its rise (``BulkNumerics.reference_fraction``), from phi0, or from the
-        yield state behind a precursor (the plastic wave's, as the steady two-wave
-        structure measures it), linear between snapshots; None if it never did."""
+    def _class_ignition(self, keep: np.ndarray) -> dict[str, Any]:
+        """``ignited_mass_fraction`` [-]: of the grain mass in the developed parcels the
+        wave has passed (past start_length and reached by the reference level,
+        :meth:`_arrivals`), the share that ignited, each class by its mass fraction
+        (None when the wave has passed no developed parcel: a fraction of the bed's
+        untouched mass would fall as the bed grows); ``class_ignited``."""
+        passed = keep & np.isfinite(self._arrivals())
+        lit = np.isfinite(self.class_t_ignition[:, passed])
+        dm = np.gradient(self.m)[passed]
+        frac = (float(np.sum(self.class_mass_fraction[:, None] * lit * dm) / np.sum(dm))
+                if passed.any() else None)
+        return {"ignited_mass_fraction": frac,
+                "class_ignited": [bool(v) for v in
+                                  np.isfinite(self.class_t_ignition[:, keep]).any(axis=1)]}
+
+    def _arrival_level(self) -> float:
+        """phi of the heating wave's reference point: 1 % of the rise
+        (``BulkNumerics.reference_fraction``) from phi0, or from the yield state behind
+        a precursor (the plastic wave's, as the steady two-wave structure measures it)."""
         from ..config import BulkNumerics
 
         k = self.t.size - 1
@@ -501,45 +530,134 @@ class PistonResult:
         phi_y = self.info.get("phi_yield")
         if phi_y is not None and plateau > phi_y and self.precursor(k) is not None:
             start = phi_y
-        level = start + BulkNumerics().reference_fraction * (plateau - start)
-        phi = self.phi[:, i]
-        past = np.nonzero(phi >= level)[0]
-        if past.size == 0:
-            return None
-        n = int(past[0])
-        if n == 0:
-            return float(self.t[0])
-        f = (level - phi[n - 1]) / (phi[n] - phi[n - 1])
-        return float(self.t[n - 1] + f * (self.t[n] - self.t[n - 1]))
+        return start + BulkNumerics().reference_fraction * (plateau - start)
+
+    def _arrivals(self) -> np.ndarray:
+        """When the heating wave's reference point (:meth:`_arrival_level`) reached each
+        parcel [s]; NaN where it never did, shape (nc,).
+
+        Interpolated in space, then in time: in each snapshot the reference point's
+        Lagrangian position (the outermost crossing of the level, linear between
+        cells), and each parcel's arrival from that path, linear between snapshots.  A
+        parcel's own phi(t) rises steeply and not linearly through the level, so
+        interpolating it between snapshots put the arrival up to ~1 ns off at 22 ns
+        spacing, in the ignition delay's noise; the path of a steady wave is a
+        straight line, which the linear interpolation follows."""
+        level = self._arrival_level()
+        past = self.phi >= level
+        n = self.m.size
+        hit = past.any(axis=1)
+        last = n - 1 - np.argmax(past[:, ::-1], axis=1)       # outermost cell past it
+        m_ref = np.full(self.t.size, np.nan)
+        k = np.nonzero(hit)[0]
+        i = last[k]
+        inner = i + 1 < n
+        ki, ii = k[inner], i[inner]
+        p0, p1 = self.phi[ki, ii], self.phi[ki, ii + 1]
+        f = np.clip((level - p0) / np.where(p1 != p0, p1 - p0, 1.0), 0.0, 1.0)
+        m_ref[ki] = self.m[ii] + f * (self.m[ii + 1] - self.m[ii])
+        m_ref[k[~inner]] = self.m[-1]
+        out = np.full(n, np.nan)
+        ok = np.isfinite(m_ref)
+        if not ok.any():
+            return out
+        t_ok, path = self.t[ok], np.maximum.accumulate(m_ref[ok])
+        # the path before the first snapshot that shows it: from the piston at t = 0
+        # (when the run's first stored state already has it, the first parcels' arrival
+        # is the start)
+        if t_ok[0] > self.t[0]:
+            t_ok, path = np.r_[self.t[0], t_ok], np.r_[0.0, path]
+        reached = self.m <= path[-1]
+        # where the path stood still, a parcel there was reached when it first got there
+        uniq, first = np.unique(path, return_index=True)
+        out[reached] = np.interp(self.m[reached], uniq, t_ok[first])
+        return out
+
+    def _arrival(self, i: int) -> float | None:
+        """:meth:`_arrivals` of parcel ``i`` [s], None if the wave never reached it."""
+        a = float(self._arrivals()[i])
+        return a if math.isfinite(a) else None
+
+    #: The developed ignition delay: the ignited developed parcels within this share
+    #: of start_length of the outermost one must agree within DELAY_RTOL [-].
+    DELAY_WINDOW = 0.25
+    DELAY_RTOL = 0.01
+
+    def _delay(self, t_ign: np.ndarray, arrive: np.ndarray) -> tuple[float | None,
+                                                                        str | None, int]:
+        """``(ignition_delay [s], note, parcels)``: the median delay (ignition less the
+        reference point's arrival) of the outermost ignited developed parcels.
+
+        The start-up's heat shortens the delay of the parcels near start_length and
+        decays slowly with distance (500 m/s, FE P1 nr 10: 72 ns at 1.08 mm, 90.4 ns at
+        1.62 mm, 94.2 ns at 2.01 mm, 95.1 ns from 2.3 mm on), so no fixed distance
+        makes a parcel's delay developed.  The rule looks at the data instead: the
+        ignited parcels within ``DELAY_WINDOW`` start_length of the outermost one (at
+        least three) must agree within ``DELAY_RTOL``; then their median is the delay.
+        Otherwise it is None, with a note giving the outermost delay and the change
+        across the window (a run stopped at its first ignition has one such parcel)."""
+        lit = np.nonzero(np.isfinite(t_ign) & np.isfinite(arrive))[0]
+        if lit.size == 0:
+            return None, None, 0
+        x0 = self._x0()
+        L0 = self.info.get("start_length") or 0.0
+        w = max(self.DELAY_WINDOW * L0, 2.5 * float(x0[1] - x0[0]) if x0.size > 1 else 0.0)
+        win = lit[x0[lit] >= x0[lit[-1]] - w]
+        d = t_ign[win] - arrive[win]
+        if win.size < 3:
+            return None, (f"{win.size} developed parcel(s) ignited (outermost delay "
+                          f"{1e9 * d[-1]:.4g} ns): too few to tell a developed delay from "
+                          "the start-up's shorter one; run on past the first ignition "
+                          "(without stop_at_ignition) with a longer t_end"), int(win.size)
+        mid = float(np.median(d))
+        change = float(d.max() - d.min()) / mid
+        if change > self.DELAY_RTOL:
+            return None, (f"the ignition delay still changes along the bed "
+                          f"({1e9 * d.min():.4g} to {1e9 * d.max():.4g} ns over the "
+                          f"outermost {1e3 * w:.3g} mm, {100 * change:.2g} % > "
+                          f"{100 * self.DELAY_RTOL:g} %): the parcels still carry the "
+                          "start-up's heat; run longer (t_end) with a longer bed"), \
+                int(win.size)
+        return mid, None, int(win.size)
 
     def _ignition(self) -> dict[str, Any]:
         """``ignited``, ``t_ignition`` [s] (first cell), ``m_ignition`` [kg/m2] (its
         Lagrangian coordinate), ``x_ignition`` [m] (where that parcel started: the run
         distance from the piston's start), ``reacted_max`` [-], ``ignition_criterion`` and
         ``ignition_threshold`` ([-]; [K] for runaway), ``stopped_at_ignition`` -- with
-        reacting kinetics only.  Only parcels that started beyond ``start_length`` count
-        (``t_ignition_all`` [s] and ``x_ignition_all`` [m] count every parcel, the
-        start-up's too: what an experiment that times from impact would see first).
-        ``ignition_delay`` [s]: the igniting settled parcel's ignition time less the
-        time the heating wave's reference point reached it (:meth:`_arrival`): the
-        steady wave's ``t_ignition``, which is measured from that point, is its
-        prediction (a parcel nearer the piston carries more of the start-up's heat and
-        ignites sooner, so the first settled parcel to ignite is usually the nearest,
-        at ``start_length``, and its delay is a little shorter than the steady one)."""
+        reacting kinetics only.  Only developed parcels count, those that started beyond
+        ``start_length`` (``t_ignition_all`` [s] and ``x_ignition_all`` [m] count every
+        parcel, the start-up's too: what an experiment that times from impact would see
+        first).  ``ignited`` is None (and ``ignition_note`` says why) while the wave has
+        passed no developed parcel: neither yes nor no is known then.
+
+        ``ignition_delay`` [s]: a developed parcel's ignition time less the time the
+        heating wave's reference point reached it (:meth:`_arrivals`), which the steady
+        wave's ``t_ignition`` (measured from that point) predicts; the median over the
+        outermost ignited parcels once they agree (:meth:`_delay`), else None with
+        ``ignition_delay_note``; ``ignition_delay_parcels`` [-] counts them."""
         if self.t_ignition is None:
             return {}
-        t_ign = np.where(self._formed(), self.t_ignition, np.nan)
+        formed = self._formed()
+        arrive = self._arrivals()
+        reached = formed & np.isfinite(arrive)
+        t_ign = np.where(formed, self.t_ignition, np.nan)
         ok = np.isfinite(t_ign)
         i = int(np.nanargmin(t_ign)) if ok.any() else None
         every = np.isfinite(self.t_ignition)
         j = int(np.nanargmin(self.t_ignition)) if every.any() else None
-        x0 = self.m / (self.phi0 * self._rhos0())
-        delay = None
-        if i is not None:
-            arrive = self._arrival(i)
-            delay = float(t_ign[i] - arrive) if arrive is not None else None
-        return {"ignited": bool(ok.any()),
+        x0 = self._x0()
+        out: dict[str, Any] = {}
+        ignited: bool | None = bool(ok.any())
+        if not ok.any() and not reached.any():
+            ignited = None
+            out["ignition_note"] = self._short_note("ignition")
+        delay, dnote, dn = self._delay(t_ign, arrive)
+        if dnote is not None:
+            out["ignition_delay_note"] = dnote
+        return {"ignited": ignited,
                 "ignition_delay": delay,
+                "ignition_delay_parcels": dn,
                 "t_ignition": float(t_ign[i]) if i is not None else None,
                 "t_ignition_all": (float(np.nanmin(self.t_ignition)) if every.any()
                                    else None),
@@ -550,7 +668,8 @@ class PistonResult:
                 "reacted_max": float(np.max(self.reacted_max)),
                 "ignition_criterion": self.info.get("ignition_criterion", "local"),
                 "ignition_threshold": self.info.get("ignition_threshold", 0.5),
-                "stopped_at_ignition": bool(self.info.get("stopped_at_ignition", False))}
+                "stopped_at_ignition": bool(self.info.get("stopped_at_ignition", False)),
+                **out}
 
 
 #: Largest CFL number accepted [-]: the step is explicit, beyond 1 it fails (tests
@@ -971,9 +1090,15 @@ def _max_steps(ncells: int) -> int:
 
 def _start_length(es, phi0: float, mut: float, material: Material) -> float | None:
     """How far from the piston the impulsive start marks the parcels [m]: the steady
-    wave's zone (99.9 % of the phi rise, from the head) at the piston's largest speed;
-    for a two-wave structure the plastic wave's (from its head at the yield state to
-    99.9 % of its rise), the wave that heats the grains; None if it cannot be solved.
+    wave's zone at the piston's largest speed, from its reference point (1 % of the phi
+    rise, ``BulkNumerics.reference_fraction``) to 99.9 % of it (``zone_fraction``); for
+    a two-wave structure the plastic wave's (its rise from the yield state), the wave
+    that heats the grains; None if it cannot be solved.
+
+    Measured from the reference point, not from the head: the head is where the
+    integration's perturbation put it (1e-4 / 1e-5 / 1e-6 gave 1.082 / 1.213 / 1.343
+    mm at 500 m/s), the reference point is physical (0.917 mm at 500 m/s for all
+    three).
 
     The rule behind the piston run's headline hot-spot numbers (PistonResult.summary):
     a parcel that starts within one zone length of the piston is compacted before the
@@ -993,11 +1118,13 @@ def _start_length(es, phi0: float, mut: float, material: Material) -> float | No
             from ..steady.twowave import integrate_two_wave
 
             sol = integrate_two_wave(end=es, phi0=phi0, material=material, omega=omega)
-            return float(sol.plastic.zone_length(frac))
-        sol = integrate_bulk(phi0=phi0, material=material, omega=omega, end=es)
+            sol = sol.plastic
+        else:
+            sol = integrate_bulk(phi0=phi0, material=material, omega=omega, end=es)
+        length = float(sol.zone_length(frac) + sol.xi_reference)
     except FemhotspotError:
         return None
-    return float(sol.zone_length(frac))
+    return length if math.isfinite(length) and length > 0.0 else None
 
 
 def _use_kernel(backend: str, material: Material) -> bool:
@@ -1255,10 +1382,10 @@ def solve_piston(up: Any, t_end: float, phi0: float = 0.81, material: Material |
     if stop_at_ignition:
         # the parcels whose ignition summary() reports (PistonResult._formed): a start-up
         # parcel's ignition is the impulsive start's, not the wave's, and does not stop it
+        # (every parcel when start_length is unknown; none when the bed is shorter than
+        # it: then no ignition summary() reports can happen, and the run goes on)
         x0 = (np.cumsum(bed.dm) - 0.5 * bed.dm) / (phi0 * material.solid.rhos0)
-        watch = x0 >= start_length
-        if not watch.any():
-            watch[:] = True
+        watch = x0 >= start_length if start_length is not None else np.ones(x0.size, bool)
     stepper = (_JitStepper if use_jit else _NumpyStepper)
     ctrl = _Controller(bed, hs, history, t_end, snapshots, progress, stop_at_ignition, watch,
                        right)
