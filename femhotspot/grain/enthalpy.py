@@ -92,13 +92,25 @@ def melt_linearization(piece, um, lat):
             select(piece == 1, um, select(piece == 2, -lat, 0.0)))
 
 
+#: Top of the temperature range [K] a heat-capacity law must cover (the enthalpy table's).
+_T_TOP = 6000.0
+
+
 @dataclass(frozen=True)
 class HeatCapacity:
     """A specific heat Cv(T) = scale T^3 / (a3 T^3 + a2 T^2 + a1 T + a0) [J/(kg K)].
 
     The rational form is LANL EOSlib's (``SCv`` of its GenHayes equations of state,
-    src/EOStypes/GenHayes/SubsVe/BMparamsFunc.C): it rises as T^3 (Debye) at low T and
-    tends to scale / a3 (the classical limit) at high T.
+    src/EOStypes/GenHayes/SubsVe/BMparamsFunc.C).  It tends to scale / a3 (the classical
+    limit) at high T.  Its T^3 (Debye-like) rise holds only where a0 + a1 T dominates the
+    denominator, below about a1 / a2: for HMX's coefficients (a1 / a2 = 1.7e-3 K) that
+    is far below any temperature a run sees.  Between there and a2 / a3 (437 K for HMX)
+    the a2 T^2 term dominates and Cv grows about linearly, scale T / a2 (HMX: 971
+    J/(kg K) at 300 K, 1296 at 520 K); above a2 / a3 it levels off towards scale / a3.
+
+    The coefficients are checked on construction: finite numbers, and Cv(T) > 0 and
+    finite over 1-6000 K, the range the enthalpy table covers (a negative, zero or NaN
+    law failed later with an IndexError or an OverflowError).
 
     Attributes
     ----------
@@ -120,6 +132,27 @@ class HeatCapacity:
     a3: float
     scale: float = 1.0e6
     source: str = ""
+
+    def __post_init__(self) -> None:
+        import math
+
+        from .._fields import as_real
+
+        for f in ("a0", "a1", "a2", "a3", "scale"):
+            v = as_real(f"HeatCapacity {self.name!r}: {f}", getattr(self, f))
+            if not math.isfinite(v):
+                raise InputError(f"HeatCapacity {self.name!r}: {f} = {v!r} must be finite")
+            object.__setattr__(self, f, v)
+        T = np.geomspace(1.0, _T_TOP, 400)
+        with np.errstate(all="ignore"):
+            cv = self(T)
+        bad = ~(np.isfinite(cv) & (cv > 0.0))
+        if bad.any():
+            i = int(np.argmax(bad))
+            raise InputError(f"HeatCapacity {self.name!r}: Cv({T[i]:.4g} K) = {float(cv[i]):.4g} "
+                             "J/(kg K); the heat capacity must be > 0 and finite over "
+                             f"1-{_T_TOP:g} K (check the signs and units of a0..a3 and "
+                             "scale)")
 
     def __call__(self, T: ArrayLike) -> np.ndarray:
         """Cv(T) [J/(kg K)] for T [K] > 0."""
@@ -152,10 +185,9 @@ def heat_capacity_law(law: str | HeatCapacity | None) -> HeatCapacity | None:
                          "femhotspot.grain.HeatCapacity)") from None
 
 
-# knots of the tabulated T_s(theta): spacing in theta (~0.5 K of temperature at Cv ~ Cv_ref) and
-# the temperature range covered before the linear extension
+# knots of the tabulated T_s(theta): spacing in theta (~0.5 K of temperature at Cv ~ Cv_ref);
+# the table's top temperature (_T_TOP, above) is the range covered before the linear extension
 _DU_KNOT = 0.5
-_T_TOP = 6000.0
 
 
 @functools.lru_cache(maxsize=64)
@@ -207,6 +239,20 @@ def lindemann_tm(Tm0: float, rhos: ArrayLike, rhos0: float, gov: float) -> np.nd
         Reference density and Gamma rhos of the solid EOS [kg/m3].
     """
     r = np.asarray(rhos, dtype=float)
+    if not np.all(r > 0.0):       # NaN too
+        raise InputError(f"lindemann_tm: rhos must be > 0 [kg/m3], got "
+                         f"{float(np.ravel(r)[~(np.ravel(r) > 0.0)][0])!r}")
+    if np.any(r > 3.0 * gov):
+        import warnings
+
+        from ..errors import ExtrapolationWarning
+
+        # d ln Tm / d ln rhos = 2 (gov / rhos - 1/3) changes sign at rhos = 3 gov:
+        # beyond it the integrated law falls (324 K at 53x compression, below Tm0)
+        warnings.warn(f"lindemann_tm: rhos up to {float(np.max(r)):.4g} kg/m3, past 3 gov = "
+                      f"{3.0 * gov:.4g} kg/m3 where the integrated law turns over (Tm falls "
+                      "with compression there): outside its range", ExtrapolationWarning,
+                      stacklevel=2)
     return Tm0 * (rhos0 / r) ** (2.0 / 3.0) * np.exp(2.0 * gov * (1.0 / rhos0 - 1.0 / r))
 
 

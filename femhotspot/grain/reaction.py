@@ -51,13 +51,15 @@ each be judged against its own mass.
 from __future__ import annotations
 
 import dataclasses
+import math
 from dataclasses import dataclass
 
 import numpy as np
 
 from .._deprecate import renamed_argument
+from .._fields import as_real
 from .._jit import jitable
-from ..errors import NumericalError
+from ..errors import InputError, NumericalError
 from ..material.kinetics import RGAS
 from .base import GAMMA, RadialModel, per_sphere
 from .enthalpy import Enthalpy
@@ -122,6 +124,20 @@ def step_factor(ratio, ok, failed):
     bad = np.logical_or(failed, np.logical_not(np.isfinite(ratio)))
     return np.where(ok, np.clip(grow, 0.2, 2.0),
                     np.where(bad, 0.25, np.clip(grow, 0.1, 0.7)))
+
+
+def _check_fields(law, fields: dict) -> None:
+    """Check a shipped law's scalar fields: real numbers (not text, not flags), finite,
+    and ``"> 0"`` / ``">= 0"`` where so marked; InputError naming law and field."""
+    name = type(law).__name__
+    for f, (unit, sign) in fields.items():
+        v = as_real(f"{name}.{f}", getattr(law, f), unit)
+        if not math.isfinite(v):
+            raise InputError(f"{name}.{f} = {v!r} must be finite")
+        if (sign == "> 0" and not v > 0) or (sign == ">= 0" and not v >= 0):
+            raise InputError(f"{name}.{f} = {v!r} must be {sign}"
+                             + (f" [{unit}]" if unit not in ("-", "1") else ""))
+        object.__setattr__(law, f, v)
 
 
 class RateLaw:
@@ -250,6 +266,10 @@ class ArrheniusRate(RateLaw):
     m: float = 0.0
     seed: float = 0.0
 
+    def __post_init__(self) -> None:
+        _check_fields(self, {"lnZ": ("1", None), "Ta": ("K", "> 0"), "order": ("-", ">= 0"),
+                             "m": ("-", ">= 0"), "seed": ("-", ">= 0")})
+
     def rate(self, T, lam):
         return reaction_rate(T, lam, self.lnZ, self.Ta, self.order, self.m, self.seed)
 
@@ -316,7 +336,16 @@ class SequentialRate(RateLaw):
         from ..errors import InputError
 
         for name in ("lnZ", "Ta", "heat"):
-            v = np.atleast_1d(np.asarray(getattr(self, name), float))
+            raw = getattr(self, name)
+            items = raw if isinstance(raw, (tuple, list, np.ndarray)) else (raw,)
+            if any(isinstance(x, (str, bytes, bool, np.bool_)) for x in np.ravel(items)):
+                raise InputError(f"SequentialRate.{name} = {raw!r} must be a sequence of "
+                                 "numbers, one per step (not text)")
+            try:
+                v = np.atleast_1d(np.asarray(raw, float))
+            except (TypeError, ValueError):
+                raise InputError(f"SequentialRate.{name} = {raw!r} must be a sequence of "
+                                 "numbers, one per step") from None
             if v.ndim != 1 or not np.all(np.isfinite(v)):
                 raise InputError(f"SequentialRate.{name} = {getattr(self, name)!r} must be "
                                  "a sequence of finite numbers, one per step")
@@ -427,15 +456,9 @@ class ActivationVolumeRate(RateLaw):
     pressure_dependent = True
 
     def __post_init__(self) -> None:
-        from ..errors import InputError
 
-        for name in ("lnZ", "Ta", "dV", "order"):
-            if not np.isfinite(getattr(self, name)):
-                raise InputError(f"ActivationVolumeRate.{name} = {getattr(self, name)!r} "
-                                 "must be finite")
-        if self.Ta <= 0 or self.order < 0:
-            raise InputError(f"ActivationVolumeRate: Ta = {self.Ta!r} must be > 0 [K] and "
-                             f"order = {self.order!r} >= 0")
+        _check_fields(self, {"lnZ": ("1", None), "Ta": ("K", "> 0"), "dV": ("m3/mol", None),
+                             "order": ("-", ">= 0")})
 
     def at(self, P):
         return dataclasses.replace(self, P=P)
@@ -472,6 +495,170 @@ class ActivationVolumeRate(RateLaw):
 
     def step_ratio(self, q, dl, T_lo, lam, dlnk, dlambda):
         return step_ratio(q, self.activation(), dl, T_lo, dlnk, dlambda)
+
+
+#: The shipped laws: their own fields are checked on construction and their formulas
+#: are ours, so the solver calls them directly.  Any other law runs through
+#: :class:`CheckedRateLaw`.
+def _shipped(law: object) -> bool:
+    return type(law) in (ArrheniusRate, SequentialRate, ActivationVolumeRate)
+
+
+class CheckedRateLaw(RateLaw):
+    """A user's :class:`RateLaw` with every value it returns checked where it is used.
+
+    The implicit grain solver trusts what a law returns: a NaN or a scalar where an
+    array was due, or a negative rate, made it iterate without end ("hangs") or say
+    "not ignited" with a decomposition that ran backwards.  This wrapper, which
+    :class:`Reaction` puts around any law that is not one of the shipped ones, checks
+    each result's shape (that of lambda, or of ``released(lambda)``), that it is finite,
+    and that the rate is >= 0, and turns a failure, or an exception of the law's own,
+    into an InputError that names the law, the method and the temperatures it was
+    called at.  Methods the law does not override take the general versions of
+    :class:`RateLaw`, through the checked ``rate`` and ``derivative``.  It costs one
+    ``isfinite`` per call (the numpy path; the compiled kernel runs shipped laws only).
+    """
+
+    def __init__(self, law: RateLaw):
+        self.law = law
+        p = getattr(law, "n_progress", 1)
+        if not (isinstance(p, (int, np.integer)) and not isinstance(p, bool) and p >= 1):
+            raise InputError(f"rate law {law!r}: n_progress = {p!r} must be an integer >= 1")
+        self.n_progress = int(p)
+        self.pressure_dependent = bool(getattr(law, "pressure_dependent", False))
+
+    def __repr__(self) -> str:
+        return repr(self.law)
+
+    def __eq__(self, other) -> bool:
+        inner = other.law if isinstance(other, CheckedRateLaw) else other
+        return self.law == inner
+
+    def __hash__(self) -> int:
+        return hash(self.law)
+
+    def _own(self, name: str) -> bool:
+        """Whether the wrapped law overrides RateLaw's general ``name``."""
+        return getattr(type(self.law), name) is not getattr(RateLaw, name)
+
+    def _call(self, name: str, T, *args):
+        try:
+            return getattr(self.law, name)(*args)
+        except InputError:
+            raise
+        except NotImplementedError as exc:
+            raise InputError(f"rate law {self.law!r} does not define {name}()"
+                             + (f" ({exc})" if str(exc) else "")
+                             + ": a RateLaw implements rate(T, lam) and derivative(T, lam) "
+                             "(and, with several progress variables, local_solve, "
+                             "released, reacted, heat_rate, dlnk_dT, step_ratio)") from None
+        except Exception as exc:  # noqa: BLE001 - the law is the user's code
+            hint = (f" (the law has n_progress = {self.n_progress}: lambda carries a last "
+                    f"axis of {self.n_progress} per node)" if self.n_progress > 1 else "")
+            raise InputError(f"rate law {self.law!r}: {name}() raised "
+                             f"{type(exc).__name__}: {str(exc).strip()} {_where(T)}{hint}"
+                             ) from exc
+
+    def _check(self, name: str, value, shape, T, sign: bool = False) -> np.ndarray:
+        v = np.asarray(value)
+        if not np.issubdtype(v.dtype, np.number) or np.issubdtype(v.dtype, np.complexfloating):
+            raise InputError(f"rate law {self.law!r}: {name}() returned {v.dtype} values; "
+                             "it must return real numbers")
+        if v.shape != tuple(shape):
+            raise InputError(f"rate law {self.law!r}: {name}() returned shape {v.shape}, "
+                             f"expected {tuple(shape)} (one value per node"
+                             + (f" and progress variable, n_progress = {self.n_progress}"
+                                if self.n_progress > 1 else "")
+                             + "; a scalar does not do)")
+        bad = ~np.isfinite(v)
+        if bad.any():
+            raise InputError(f"rate law {self.law!r}: {name}() returned "
+                             f"{float(v[bad].flat[0])!r} {_where(T, bad)}; its values must "
+                             "be finite")
+        if sign and np.any(v < 0.0):
+            neg = v < 0.0
+            raise InputError(f"rate law {self.law!r}: {name}() returned "
+                             f"{float(v[neg].flat[0]):.4g} < 0 {_where(T, neg)}; a "
+                             "decomposition rate must be >= 0 (an endothermic step is a "
+                             "negative heat fraction, not a negative rate)")
+        return v
+
+    def _lam_shape(self, T) -> tuple:
+        T = np.asarray(T)
+        return T.shape + ((self.n_progress,) if self.n_progress > 1 else ())
+
+    def at(self, P):
+        bound = self._call("at", None, P)
+        if not isinstance(bound, RateLaw):
+            raise InputError(f"rate law {self.law!r}: at(P) returned {bound!r}, not a "
+                             "RateLaw")
+        return CheckedRateLaw(bound)
+
+    def rate(self, T, lam):
+        return self._check("rate", self._call("rate", T, T, lam), np.shape(lam), T, True)
+
+    def derivative(self, T, lam):
+        out = self._call("derivative", T, T, lam)
+        if not (isinstance(out, tuple) and len(out) == 2):
+            raise InputError(f"rate law {self.law!r}: derivative() returned {type(out)}; "
+                             "it must return a pair (d rate / dT, d rate / d lambda)")
+        shape = np.shape(lam)
+        dl_shape = shape + ((self.n_progress,) if self.n_progress > 1 else ())
+        return (self._check("derivative (d rate / dT)", out[0], shape, T),
+                self._check("derivative (d rate / d lambda)", out[1], dl_shape, T))
+
+    def local_solve(self, a, h, T):
+        if not self._own("local_solve"):
+            return RateLaw.local_solve(self, a, h, T)
+        out = self._call("local_solve", T, a, h, T)
+        lam, d = out
+        lam = self._check("local_solve (lambda)", lam, np.shape(a), T)
+        return lam, self._check("local_solve (d released / dT)", d, np.shape(T), T)
+
+    def released(self, lam):
+        if not self._own("released"):
+            return RateLaw.released(self, lam)
+        lam = np.asarray(lam)
+        shape = lam.shape[:-1] if self.n_progress > 1 else lam.shape
+        return self._check("released", self._call("released", None, lam), shape, None)
+
+    def reacted(self, lam):
+        if not self._own("reacted"):
+            return RateLaw.reacted(self, lam)
+        lam = np.asarray(lam)
+        shape = lam.shape[:-1] if self.n_progress > 1 else lam.shape
+        return self._check("reacted", self._call("reacted", None, lam), shape, None)
+
+    def heat_rate(self, T, lam):
+        if not self._own("heat_rate"):
+            return RateLaw.heat_rate(self, T, lam)
+        return self._check("heat_rate", self._call("heat_rate", T, T, lam), np.shape(T), T)
+
+    def dlnk_dT(self, T, lam):
+        if not self._own("dlnk_dT"):
+            return RateLaw.dlnk_dT(self, T, lam)
+        v = np.broadcast_to(self._call("dlnk_dT", T, T, lam), np.shape(T))
+        return self._check("dlnk_dT", v, np.shape(T), T)
+
+    def step_ratio(self, q, dl, T_lo, lam, dlnk, dlambda):
+        if not self._own("step_ratio"):
+            return RateLaw.step_ratio(self, q, dl, T_lo, lam, dlnk, dlambda)
+        v = self._call("step_ratio", T_lo, q, dl, T_lo, lam, dlnk, dlambda)
+        return self._check("step_ratio", v, np.shape(T_lo), T_lo)
+
+
+def _where(T, mask=None) -> str:
+    """Where a law failed, for its message: the temperature(s) it was called at."""
+    if T is None:
+        return ""
+    T = np.asarray(T, float)
+    if mask is not None and np.shape(mask)[:T.ndim] == T.shape:
+        sel = np.asarray(mask).reshape(T.shape + (-1,)).any(axis=-1)
+        T = T[sel] if sel.any() else T
+    if T.size == 0:
+        return ""
+    lo, hi = float(np.nanmin(T)), float(np.nanmax(T))
+    return f"at T = {lo:.6g} K" if lo == hi else f"at T in [{lo:.6g}, {hi:.6g}] K"
 
 
 @dataclass(frozen=True)
@@ -527,6 +714,13 @@ class Reaction:
     def __post_init__(self) -> None:
         from ..errors import InputError
 
+        if self.law is not None:
+            if not isinstance(self.law, RateLaw):
+                raise InputError(f"Reaction(law={self.law!r}): law must be a "
+                                 "femhotspot.grain.reaction.RateLaw (or None for the "
+                                 "Arrhenius law of lnZ, Ta, order)")
+            if not (_shipped(self.law) or isinstance(self.law, CheckedRateLaw)):
+                object.__setattr__(self, "law", CheckedRateLaw(self.law))
         if self.criterion not in CRITERIA:
             raise InputError(f"ignition criterion = {self.criterion!r} is not one of "
                              f"{', '.join(map(repr, CRITERIA))}")

@@ -38,11 +38,35 @@ from ..checks import parse_boundary_spec
 from ..errors import InputError
 
 __all__ = ["Boundary", "Wall", "Open", "Free", "Traction", "Velocity", "Impedance",
-           "resolve_boundary", "end_node", "end_work", "piston_face", "VELOCITY",
-           "TRACTION"]
+           "resolve_boundary", "check_boundary", "check_end_value", "end_node", "end_work",
+           "piston_face", "VELOCITY", "TRACTION"]
 
 #: The two kinds of end (:attr:`Boundary.kind`).
 VELOCITY, TRACTION = 0, 1
+
+#: The largest end speed [m/s] and end pressure [Pa] a run accepts: twice HMX's
+#: detonation speed (9.1 km/s) and 2.5x its CJ pressure (~39 GPa), far outside the
+#: range of the solid's equation of state; beyond them the first step's relaxation
+#: failed with a message about Newton iterations that named neither the end nor the
+#: value.
+END_SPEED_MAX, END_PRESSURE_MAX = 2.0e4, 1.0e11
+
+
+def check_end_value(b: Boundary, v: float, t: float) -> float:
+    """``v``, the value of the right end ``b`` at time t [s], if it is finite and within
+    :data:`END_SPEED_MAX` / :data:`END_PRESSURE_MAX`; else an InputError naming both."""
+    unit = "m/s" if b.kind == VELOCITY else "Pa"
+    if not math.isfinite(v):
+        raise InputError(f"the right boundary {b!r} gave {v!r} at t = {t:.6g} s; its "
+                         f"value(t, dt, x, u) must be a finite number [{unit}]")
+    bound = END_SPEED_MAX if b.kind == VELOCITY else END_PRESSURE_MAX
+    if abs(v) > bound:
+        what = "speed" if b.kind == VELOCITY else "pressure"
+        raise InputError(f"the right boundary {b!r} gave {v:.4g} {unit} at t = {t:.6g} s, "
+                         f"a {what} beyond {bound:g} {unit}: far outside the range of the "
+                         "solid's equation of state (HMX detonates at 9.1 km/s, ~39 GPa); "
+                         "give an end load within it")
+    return v
 
 
 @jitable
@@ -294,7 +318,7 @@ def resolve_boundary(right: str | Boundary) -> Boundary:
     configuration's text forms "traction:P" [Pa], "velocity:U" [m/s] and
     "impedance:Z" [Pa s/m] (a constant pressure, speed or dashpot)."""
     if isinstance(right, Boundary):
-        return right
+        return check_boundary(right)
     if not isinstance(right, str):
         raise InputError(f"right = {right!r}; use 'open', 'wall', 'free', a text form "
                          "('traction:P', 'velocity:U', 'impedance:Z') or a boundary "
@@ -305,3 +329,38 @@ def resolve_boundary(right: str | Boundary) -> Boundary:
         return _SHORTCUTS[kind]()
     return {"traction": Traction, "velocity": Velocity,
             "impedance": lambda z: Impedance(Z=z)}[kind](value)
+
+
+def check_boundary(b: Boundary) -> Boundary:
+    """Refuse a boundary object whose attributes the steppers cannot use, naming the
+    attribute and its allowed values (a user's subclass sets them itself): ``kind``
+    :data:`VELOCITY` or :data:`TRACTION`, ``impedance`` a finite Z >= 0 [Pa s/m] (a
+    negative dashpot feeds energy into the bed), ``constant`` None or a finite number,
+    ``closed`` and ``moves`` flags."""
+    name = repr(b)
+    kind = b.kind
+    if isinstance(kind, bool) or kind not in (VELOCITY, TRACTION):
+        raise InputError(f"the right boundary {name}: kind = {kind!r}; it must be VELOCITY "
+                         f"({VELOCITY}, a prescribed speed) or TRACTION ({TRACTION}, an "
+                         "outside pressure), from femhotspot.transient.boundary")
+    Z = b.impedance
+    if isinstance(Z, bool) or not isinstance(Z, (int, float)) or not math.isfinite(Z) \
+            or Z < 0.0:
+        raise InputError(f"the right boundary {name}: impedance = {Z!r}; it must be a "
+                         "finite number >= 0 [Pa s/m] (rho c of the medium beyond the end; "
+                         "0 for none; a negative one would feed energy into the bed)")
+    if Z > 0.0 and kind != TRACTION:
+        raise InputError(f"the right boundary {name}: impedance = {Z!r} on a VELOCITY end; "
+                         "a dashpot acts on a TRACTION end only")
+    c = b.constant
+    if c is not None:
+        if isinstance(c, bool) or not isinstance(c, (int, float)) or not math.isfinite(c):
+            raise InputError(f"the right boundary {name}: constant = {c!r}; it must be "
+                             "None (value() is called every step) or a finite number "
+                             "[m/s or Pa]")
+        check_end_value(b, float(c), 0.0)
+    for flag in ("closed", "moves"):
+        if not isinstance(getattr(b, flag), bool):
+            raise InputError(f"the right boundary {name}: {flag} = {getattr(b, flag)!r} "
+                             "must be True or False")
+    return b

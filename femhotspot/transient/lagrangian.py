@@ -81,7 +81,15 @@ from ..material.scaling import relaxation_time
 from ..steady.endstate import end_state, yield_state
 from . import scheme
 from ._contact import SEPARATION_ITERATIONS, SEPARATION_RESIDUAL, SEPARATION_ULPS
-from .boundary import VELOCITY, Boundary, end_node, end_work, piston_face, resolve_boundary
+from .boundary import (
+    VELOCITY,
+    Boundary,
+    check_end_value,
+    end_node,
+    end_work,
+    piston_face,
+    resolve_boundary,
+)
 from .piston import peak_speed, piston_history
 
 __all__ = ["PistonResult", "solve_piston", "solve_piston_config", "relaxation_time",
@@ -1529,11 +1537,7 @@ class _Controller:
         except Exception as exc:     # a user's boundary: say where it failed
             raise InputError(f"the right boundary {r!r} failed at t = {t:.6g} s "
                              f"({type(exc).__name__}: {exc})") from exc
-        if not math.isfinite(v):
-            unit = "m/s" if r.kind == VELOCITY else "Pa"
-            raise InputError(f"the right boundary {r!r} gave {v!r} at t = {t:.6g} s; its "
-                             f"value(t, dt, x, u) must be a finite number [{unit}]")
-        return v
+        return check_end_value(r, v, t)
 
     def _warn_long(self, elapsed: float, t: float, t_first: float, dt: float) -> bool:
         """Warn (once) when the steps since the first (``elapsed`` [s] of wall time
