@@ -223,3 +223,128 @@ def test_posterior_bad_arguments():
                   walkers=3)
     with pytest.raises(fh.InputError, match="posterior"):
         calibrate(rows, ["compaction.sigma0"], base=BASE, posterior=-1)
+
+
+# ------------------------------------------------------------------ issue 31 item 2
+def _qs_unweighted(rng, n, noise=0.02):
+    c = BASE.material.compaction
+    phi = np.linspace(0.72, 0.96, n)
+    beta = 5e6 * phi * cmp.h((1 - c.cf) * (phi - c.fp), c.kap)
+    return [{"phi": p, "beta": b} for p, b in
+            zip(phi, beta * (1 + noise * rng.standard_normal(n)))]
+
+
+@pytest.mark.parametrize("dof", [2, 3])
+def test_intervals_without_sigmas_cover_at_95_percent(dof):
+    """No sigma given: the scatter is estimated from the residuals, so the interval
+    takes Student's t with n - p dof (4.30 at 2, 3.18 at 3).  150 seeds: coverage
+    within 3 binomial sd (1.8 %) of 95 %; with the normal 1.96 it was 79 % at 2 dof and
+    86 % at 3.  Measured 94.7 % and 95.3 %."""
+    hit = 0
+    for seed in range(150):
+        res = calibrate(_qs_unweighted(np.random.default_rng(seed), dof + 1),
+                        ["compaction.sigma0"], base=BASE)
+        assert not res.absolute and res.dof == dof
+        lo, hi = res.interval95["compaction.sigma0"]
+        hit += lo <= 5e6 <= hi
+    assert abs(hit / 150 - 0.95) < 3 * math.sqrt(0.95 * 0.05 / 150), hit / 150
+    assert res.info["interval_quantile"] == pytest.approx(
+        {2: 4.302652729749464, 3: 3.182446305284263}[dof], rel=1e-9)
+
+
+def test_a_posterior_without_sigmas_samples_the_scatter():
+    """The scatter marginalised (Jeffreys): for this near-linear model the posterior
+    of log sigma0 is Student's t with n - p = 4 dof, its 95 % half-width 2.776 stderr,
+    not the normal's 1.96 of a scatter held at its fitted value.  16000 samples (~900
+    independent): measured 2.87, 2.73, 2.87 for seeds 1-3; asserted within 2.4-3.3."""
+    rows = _qs_unweighted(np.random.default_rng(3), 5)
+    res = calibrate(rows, ["compaction.sigma0"], base=BASE, posterior=16000, burn=100,
+                    walkers=8, seed=1)
+    assert "marginalised" in res.info["posterior"]["scatter"]
+    se = res.stderr["compaction.sigma0"] / res.best["compaction.sigma0"]
+    post = np.log(res.posterior_samples()["compaction.sigma0"])
+    half = (np.quantile(post, 0.975) - np.quantile(post, 0.025)) / 2
+    assert 2.4 < half / se < 3.3, half / se
+
+
+def test_a_repeated_row_counts_once():
+    """CA05/CC03: three copies of a row gave sigma0 +- 4e-5 Pa (dof 2 of nothing)."""
+    rows = [{"up": 200.0, "D": 1100.0}] * 3 + [{"up": 400.0, "D": 1560.0}]
+    res = calibrate(rows, ["compaction.sigma0"], base=BASE)
+    assert res.dof == 1 and "rows 2 (= row 1), row 3 (= row 1)" in \
+        res.info["repeated_rows"].replace("row(s)", "rows").replace(": row", ": rows")
+    assert "repeat an earlier row" in repr(res)
+
+
+def test_units_in_headers_are_read_or_refused(tmp_path):
+    """CC07: 'D [km/s]' was read as m/s; SC13's twin for calibrate: a column twice."""
+    m = tmp_path / "m.csv"
+    m.write_text("phi0,up [m/s],D [m/s]\n0.81,200,1100\n0.81,400,1560\n")
+    km = tmp_path / "km.csv"
+    km.write_text("phi0,up [km/s],D [km/s]\n0.81,0.2,1.100\n0.81,0.4,1.560\n")
+    a, b = read_observations(m), read_observations(km)
+    assert [o.observed for o in a] == [o.observed for o in b]
+    assert [o.controls for o in a] == [o.controls for o in b]
+    bad = tmp_path / "bad.csv"
+    bad.write_text("phi0,up [m/s],D [kg]\n0.81,200,1100\n")
+    with pytest.raises(fh.InputError, match=r"column 'D \[kg\]': D is read in m/s"):
+        read_observations(bad)
+    twice = tmp_path / "twice.csv"
+    twice.write_text("up,D,D\n200,1100,1200\n")
+    with pytest.raises(fh.InputError, match="column 'D' appears twice"):
+        read_observations(twice)
+    binary = tmp_path / "b.csv"
+    binary.write_bytes(b"\xff\xfe\x00up,D\n")
+    with pytest.raises(fh.InputError, match="not a text CSV file"):                # CC06
+        read_observations(binary)
+
+
+@pytest.mark.parametrize("rows, fit, kw, match", [
+    ([{"up": 200.0, "D": 1100.0}, {"up": 400.0, "D": 1560.0}], ["compaction.sigma0"],
+     dict(max_nfev=0), "max_nfev = 0 must be an integer >= 1"),                   # CA33
+    ([{"up": 200.0, "D": 1100.0}, {"up": 400.0, "D": 1560.0}], ["compaction.sigma0"],
+     dict(posterior=4, burn=2, seed=-1), "seed = -1 must be an integer >= 0"),    # CA39
+    ([{"up": 200.0, "D": 1100.0}], ["compaction.sigma0", "compaction.kap"], {},
+     r"1 observed value\(s\) cannot determine 2 parameters"),                     # CA07
+    ([{"up": 200.0, "D": 1100.0, "foo": 1.0}], ["compaction.sigma0"], {},
+     "row 1, column 'foo' is neither an observed quantity"),                      # CA29
+])
+def test_bad_arguments_are_refused_before_any_run(rows, fit, kw, match, monkeypatch):
+    import femhotspot.studies.calibrate as cal
+
+    def no_run(*a, **k):
+        raise AssertionError("a model ran")
+
+    monkeypatch.setattr(cal, "_evaluate", no_run)
+    with pytest.raises(fh.InputError, match=match):
+        calibrate(rows, fit, base=BASE, **kw)
+
+
+def test_a_chain_too_short_is_said_and_leaks_no_warning(recwarn):
+    """CA17: posterior=2, burn=0 leaked numpy warnings and no note."""
+    rows = _qs_rows(np.random.default_rng(4), 5e6, 0.03, 0.01, n=5)
+    res = calibrate(rows, ["compaction.sigma0"], base=BASE, posterior=2, burn=0, seed=1)
+    assert "too short" in res.info["posterior"]["note"]
+    leaked = [str(w.message) for w in recwarn if issubclass(w.category, RuntimeWarning)]
+    assert not leaked, leaked
+
+
+def test_ctrl_c_in_the_sampler_prints_no_emcee_traceback(monkeypatch, capfd):
+    """SG01/SG02: an interruption in the likelihood came out through emcee's wrapper,
+    which prints a 60-line traceback first; now the KeyboardInterrupt alone leaves."""
+    import femhotspot.studies.calibrate as cal
+
+    real = cal._Problem.model
+
+    def model(self, xs, tolerate=False):
+        if len(xs) >= 8:                       # a walkers' step, not the fit's
+            raise KeyboardInterrupt
+        return real(self, xs, tolerate)
+
+    monkeypatch.setattr(cal._Problem, "model", model)
+    rows = _qs_rows(np.random.default_rng(4), 5e6, 0.03, 0.01, n=5)
+    with pytest.raises(KeyboardInterrupt):
+        calibrate(rows, ["compaction.sigma0"], base=BASE, posterior=40, burn=5,
+                  walkers=8, seed=1)
+    out, err = capfd.readouterr()
+    assert "emcee" not in out + err and "Traceback" not in out + err

@@ -27,7 +27,14 @@ Choices, stated:
   freedom say whether the sigmas are believable).  Otherwise a missing sigma is
   replaced by ``|obs|`` (relative residuals, so that speeds and pressures mix) and the
   covariance is scaled by ``s^2 = RSS / (n - p)``, the residual variance: the error
-  bars then come from the scatter of the data about the fit, and need n > p.
+  bars then come from the scatter of the data about the fit, and need n > p.  The 95 %
+  intervals use the normal quantile 1.96 when every sigma is given, and Student's t
+  with n - p degrees of freedom when the scatter is estimated (4.30 at 2 dof): the
+  estimated scatter is itself uncertain.
+* *Repeats.*  A row that repeats an earlier one exactly (controls, values, sigmas) is
+  counted once, with a note (``info["repeated_rows"]``); a column given twice, or a
+  unit in a header that is not the column's (``D [km/s]`` is converted, ``D [kg]``
+  refused), is an InputError.
 * *Variables.*  Positive parameters are fitted in ``log`` (their error bars are then
   relative, and a bound at 0 cannot be crossed); the standard errors are reported in
   the parameters' own units (first order: ``stderr = value x stderr(log value)``).
@@ -80,6 +87,8 @@ CONTROL_ALIASES = {"up": "wave.up", "phi0": "wave.phi0", "omega": "wave.omega",
 JAC_STEP = 1e-4
 #: A singular value below this fraction of the largest marks an undetermined direction.
 SINGULAR_RTOL = 1e-6
+#: Fewest kept steps of a posterior chain that can be called a posterior [-].
+MIN_CHAIN = 20
 
 
 @dataclass(frozen=True)
@@ -125,11 +134,84 @@ def _number(text: Any, what: str) -> float | None:
     return float(text)
 
 
+#: Units a CSV header may give in brackets, and their factor to the SI unit the column
+#: is read in: ``D [km/s]`` is converted, ``D [furlong]`` refused.
+UNIT_FACTORS = {"m/s": ("m/s", 1.0), "km/s": ("m/s", 1e3), "mm/us": ("m/s", 1e3),
+                "Pa": ("Pa", 1.0), "kPa": ("Pa", 1e3), "MPa": ("Pa", 1e6),
+                "GPa": ("Pa", 1e9), "m": ("m", 1.0), "mm": ("m", 1e-3), "um": ("m", 1e-6),
+                "cm": ("m", 1e-2), "s": ("s", 1.0), "us": ("s", 1e-6), "ns": ("s", 1e-9),
+                "-": ("-", 1.0), "1": ("-", 1.0), "K": ("K", 1.0), "Pa s": ("Pa s", 1.0),
+                "kg/m3": ("kg/m3", 1.0)}
+
+
+def _column_unit(name: str) -> str | None:
+    """The SI unit a column is read in: an observed quantity's, its sigma's, or a
+    control's from the setting's metadata (None when the name is no setting)."""
+    if name.startswith("sigma_"):
+        name = name[len("sigma_"):]
+    if name in OBSERVABLES:
+        return OBSERVABLES[name]
+    if name == "phi":
+        return "-"
+    dotted = CONTROL_ALIASES.get(name, name)
+    try:
+        _, f = _field_of(load_config(None), dotted)
+    except InputError:
+        return None
+    return f.metadata.get("unit")
+
+
+def _header_units(header: list, source: str) -> dict:
+    """Column header -> (name, factor): ``name [unit]`` is read as name, its values
+    times the factor to the unit the column is read in; a unit that does not belong to
+    the column is an InputError naming it; a column given twice too."""
+    out, seen = {}, {}
+    for h in header:
+        text = (h or "").strip()
+        name, unit = text, None
+        if "[" in text:
+            name, rest = text.split("[", 1)
+            name, unit = name.strip(), rest.rstrip("]").strip()
+        if name in seen:
+            raise InputError(f"{source}: the column {name!r} appears twice (columns "
+                             f"{seen[name] + 1} and {header.index(h) + 1}); give each "
+                             "quantity once")
+        seen[name] = header.index(h)
+        factor = 1.0
+        if unit:
+            want = _column_unit(name)
+            got = UNIT_FACTORS.get(unit)
+            if want is not None and (got is None or got[0] != want):
+                known = ", ".join(k for k, v in UNIT_FACTORS.items() if v[0] == want)
+                raise InputError(f"{source}: column {text!r}: {name} is read in "
+                                 f"{want}, and {unit!r} is not a unit of it that this "
+                                 f"reader converts ({known}); convert the column, or "
+                                 "write its unit as one of these")
+            factor = got[1] if got is not None else 1.0
+        out[h] = (name, factor)
+    return out
+
+
+def _scaled(v: Any, factor: float) -> Any:
+    """A cell scaled by its column's unit factor (empty cells and text left as they
+    are, for the row checks to name)."""
+    if factor == 1.0 or not isinstance(v, str) or not v.strip():
+        return v
+    try:
+        return repr(float(v) * factor)
+    except ValueError:
+        return v
+
+
+
 def read_observations(observations: str | Path | Iterable[Mapping[str, Any]]
                       ) -> list[Observation]:
-    """Rows of a CSV file (a header row; units in brackets are dropped: ``D [m/s]``)
-    or dicts, checked: each row needs at least one observed quantity, every value
-    finite, a sigma positive, a quasi-static row its ``phi``.
+    """Rows of a CSV file (a header row; a unit in brackets is read: ``D [m/s]`` as it
+    is, ``D [km/s]`` converted, one that is not the column's refused,
+    :data:`UNIT_FACTORS`) or dicts, checked: each row needs at least one observed
+    quantity, every value finite, a sigma positive, a quasi-static row its ``phi``;
+    a column given twice is refused (:func:`merge_repeats` then counts a row that
+    repeats an earlier one exactly only once).
 
     Raises
     ------
@@ -141,10 +223,19 @@ def read_observations(observations: str | Path | Iterable[Mapping[str, Any]]
         if not p.is_file():
             raise InputError(f"observations file {str(p)!r} does not exist (or is not a "
                              "file); give a CSV with a header row, e.g. 'phi0,up,D,sigma_D'")
-        with p.open(newline="", encoding="utf-8") as fh:
-            reader = csv.DictReader(fh)
-            rows = [{(k or "").split("[")[0].strip(): v for k, v in r.items()}
-                    for r in reader if any((v or "").strip() for v in r.values())]
+        try:
+            with p.open(newline="", encoding="utf-8") as fh:
+                reader = csv.DictReader(fh)
+                header = list(reader.fieldnames or [])
+                raw = [r for r in reader if any((v or "").strip() for v in r.values()
+                                                if isinstance(v, str))]
+        except UnicodeDecodeError:
+            raise InputError(f"observations file {str(p)!r} is not a text CSV file (it is "
+                             "not UTF-8 text); give a CSV with a header row, e.g. "
+                             "'phi0,up,D,sigma_D'") from None
+        factors = _header_units(header, str(p))
+        rows = [{factors[k][0]: _scaled(v, factors[k][1]) for k, v in r.items()
+                 if k is not None} for r in raw]
         source = repr(str(p))
     else:
         rows = [dict(r) for r in observations]
@@ -177,7 +268,14 @@ def read_observations(observations: str | Path | Iterable[Mapping[str, Any]]
             elif key == "phi":
                 controls["phi"] = v
             else:
-                controls[CONTROL_ALIASES.get(key, key)] = v
+                dotted = CONTROL_ALIASES.get(key, key)
+                if dotted.count(".") != 1:
+                    raise InputError(
+                        f"row {n}, column {key!r} is neither an observed quantity "
+                        f"({', '.join(OBSERVABLES)}), a sigma_<quantity>, nor a control "
+                        f"({', '.join(CONTROL_ALIASES)} or a dotted setting section.key, "
+                        "e.g. compaction.muc)")
+                controls[dotted] = v
         if not observed:
             raise InputError(f"row {n} of {source} has no observed quantity; give at least "
                              f"one of {', '.join(OBSERVABLES)} (columns)")
@@ -202,6 +300,32 @@ def read_observations(observations: str | Path | Iterable[Mapping[str, Any]]
                              "wave speed wave.D [m/s] when D is not what it observes)")
         out.append(Observation(controls=controls, observed=observed, sigma=sigma, row=n))
     return out
+
+
+def merge_repeats(obs: list[Observation]) -> tuple[list[Observation], str | None]:
+    """``obs`` with every row that repeats an earlier one exactly (the same controls,
+    observed values and sigmas) left out, and a note naming them (None if none).
+
+    A row given three times is one measurement, not three: counted three times, one
+    row fitted one parameter "exactly" and the residual-scaled error bar came out as
+    4e-5 Pa on a sigma0 of 5.41 MPa.  Repeated measurements that differ, as real
+    repeats do, are all kept."""
+    seen: dict = {}
+    keep, dropped = [], []
+    for o in obs:
+        key = (tuple(sorted(o.controls.items())), tuple(sorted(o.observed.items())),
+               tuple(sorted(o.sigma.items())))
+        if key in seen:
+            dropped.append((o.row, seen[key]))
+            continue
+        seen[key] = o.row
+        keep.append(o)
+    if not dropped:
+        return obs, None
+    pairs = ", ".join(f"row {a} (= row {b})" for a, b in dropped)
+    return keep, (f"{len(dropped)} row(s) repeat an earlier row exactly and are counted "
+                  f"once: {pairs}; a repeated row is one measurement, and counting it "
+                  "again would shrink the error bars without new data")
 
 
 # ------------------------------------------------------------------ the parameters
@@ -323,8 +447,10 @@ def _run(args):
         return None, f"row {obs.row}: {exc}"
 
 
-def _check_posterior_args(posterior: Any, walkers: Any, burn: Any, p: int) -> None:
-    for name, v, least in (("posterior", posterior, 0), ("burn", burn, 0)):
+def _check_posterior_args(posterior: Any, walkers: Any, burn: Any, p: int,
+                          seed: Any = 0) -> None:
+    for name, v, least in (("posterior", posterior, 0), ("burn", burn, 0),
+                           ("seed", seed, 0)):
         if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < least:
             raise InputError(f"{name} = {v!r} must be an integer >= {least}")
     if walkers is not None and (isinstance(walkers, bool) or
@@ -357,50 +483,88 @@ def _sample_posterior(model, x_best, cov_x, xlo, xhi, y, s, scale, n, walkers, b
         start = x_best + 1e-3 * np.maximum(1.0, np.abs(x_best)) * rng.standard_normal((nw, p))
     start = np.clip(start, xlo, xhi)
     failures = [0]
+    stopped: list[BaseException] = []
 
     def log_prob(X):
         X = np.atleast_2d(X)
         inside = np.all((X >= xlo) & (X <= xhi), axis=1)
         out = np.full(X.shape[0], -np.inf)
         idx = np.nonzero(inside)[0]
-        if idx.size:
-            ms = model([X[i].copy() for i in idx], tolerate=True)
+        if idx.size and not stopped:
+            try:
+                ms = model([X[i].copy() for i in idx], tolerate=True)
+            except BaseException as exc:   # noqa: BLE001 - re-raised after the step
+                # an exception through emcee's wrapper prints its traceback (60 lines
+                # before our one line on Ctrl-C): keep it, end the chain, raise it then
+                stopped.append(exc)
+                return out
             for i, m in zip(idx, ms):
                 r = (m - y) / s
-                if np.all(np.isfinite(r)):
-                    out[i] = -0.5 * float(r @ r) / scale
-                else:
+                if not np.all(np.isfinite(r)):
                     failures[0] += 1
+                elif scale is None:
+                    # the scatter marginalised under Jeffreys' prior 1/sigma_s:
+                    # int sigma_s^-(n+1) exp(-RSS / (2 sigma_s^2)) d sigma_s ~ RSS^(-n/2)
+                    out[i] = -0.5 * y.size * math.log(max(float(r @ r), 1e-300))
+                else:
+                    out[i] = -0.5 * float(r @ r) / scale
         return out
+
+    import logging
+    import warnings
 
     sampler = emcee.EnsembleSampler(nw, p, log_prob, vectorize=True)
     sampler.random_state = np.random.RandomState(seed).get_state()
     steps = burn + math.ceil(n / nw)
-    sampler.run_mcmc(start, steps, progress=False)
-    chain = sampler.get_chain(discard=burn, flat=True)[:n]
-    import logging
-
     log = logging.getLogger("emcee")
     level = log.level
-    # a short chain makes emcee log a warning; it is said in info["note"] instead
-    log.setLevel(logging.ERROR)
+    # emcee logs the traceback of an exception in the likelihood (Ctrl-C, SIGTERM's
+    # exception) before re-raising it, and warns of a short chain; the caller says both
+    # in one line (the interruption) or info["note"] (the chain)
+    log.setLevel(logging.CRITICAL)
     try:
-        tau = [float(t) for t in sampler.get_autocorr_time(discard=burn, quiet=True)]
-    except Exception:  # noqa: BLE001 - a short chain: no estimate, said as None
-        tau = None
+        # -inf - (-inf) in emcee's acceptance where a walker and its proposal both lie
+        # outside the bounds (or the chain is being stopped): a rejection, not an error
+        with np.errstate(invalid="ignore"):
+            for _ in sampler.sample(start, iterations=steps, progress=False):
+                if stopped:
+                    break
+        if stopped:
+            raise stopped[0]
+        chain = sampler.get_chain(discard=burn, flat=True)[:n]
+        try:
+            with warnings.catch_warnings(), np.errstate(all="ignore"):
+                warnings.simplefilter("ignore", RuntimeWarning)   # a chain of one step
+                tau = [float(t) for t in sampler.get_autocorr_time(discard=burn,
+                                                                   quiet=True)]
+        except Exception:  # noqa: BLE001 - a short chain: no estimate, said as None
+            tau = None
     finally:
         log.setLevel(level)
     vals = np.where(np.isfinite(chain), chain, np.nan)
     vals = np.array([values(row) for row in vals])
-    info = {"samples": int(vals.shape[0]), "walkers": nw, "steps": steps, "burn": burn,
-            "acceptance": float(np.mean(sampler.acceptance_fraction)),
-            "autocorr_steps": tau, "model_failures": failures[0], "seed": seed,
-            "mean": {nm: float(np.mean(vals[:, j])) for j, nm in enumerate(names)},
-            "sd": {nm: float(np.std(vals[:, j], ddof=1)) for j, nm in enumerate(names)},
-            "q025": {nm: float(np.quantile(vals[:, j], 0.025)) for j, nm in enumerate(names)},
-            "q975": {nm: float(np.quantile(vals[:, j], 0.975)) for j, nm in enumerate(names)}}
-    if tau is not None and steps - burn < 10 * max(tau):
-        info["note"] = (f"the kept chain ({steps - burn} steps) is shorter than 10 "
+    with warnings.catch_warnings(), np.errstate(all="ignore"):
+        warnings.simplefilter("ignore", RuntimeWarning)
+        tau = None if tau is None or not all(math.isfinite(t) for t in tau) else tau
+        info = {"samples": int(vals.shape[0]), "walkers": nw, "steps": steps, "burn": burn,
+                "acceptance": float(np.mean(sampler.acceptance_fraction)),
+                "autocorr_steps": tau, "model_failures": failures[0], "seed": seed,
+                "scatter": ("marginalised (Jeffreys prior 1/sigma_s; the rows give no "
+                            "sigma)" if scale is None else "the rows' sigmas"),
+                "mean": {nm: float(np.mean(vals[:, j])) for j, nm in enumerate(names)},
+                "sd": {nm: float(np.std(vals[:, j], ddof=1)) if vals.shape[0] > 1
+                       else None for j, nm in enumerate(names)},
+                "q025": {nm: float(np.quantile(vals[:, j], 0.025))
+                         for j, nm in enumerate(names)},
+                "q975": {nm: float(np.quantile(vals[:, j], 0.975))
+                         for j, nm in enumerate(names)}}
+    kept = steps - burn
+    if kept < MIN_CHAIN or tau is None:
+        info["note"] = (f"the kept chain ({kept} step(s) of {nw} walkers) is too short to "
+                        "estimate its autocorrelation, and so to be a posterior: ask for "
+                        f"more samples (posterior >= {MIN_CHAIN * nw}) and a burn-in")
+    elif kept < 10 * max(tau):
+        info["note"] = (f"the kept chain ({kept} steps) is shorter than 10 "
                         f"autocorrelation times ({max(tau):.3g} steps): the samples are "
                         "correlated; ask for more (posterior=...) or a longer burn")
     return vals, info
@@ -438,7 +602,9 @@ class CalibrationResult:
         each parameter held at a bound.
     interval95 : dict
         Name -> [lo, hi], the first-order 95 % interval in the fitted variable (for a
-        positive parameter the log: ``value x exp(+-1.96 stderr(log))``, which stays
+        positive parameter the log: ``value x exp(+-q stderr(log))``, q = 1.96 with
+        every sigma given and Student's t quantile of n - p dof otherwise
+        (``info["interval_quantile"]``), which stays
         positive and is what a relative error bar of 100 % or more means); None where
         there is no error bar.
     config : RunConfig
@@ -496,6 +662,12 @@ class CalibrationResult:
                 f" +- {se:.3g} (95 %: {iv[0]:.4g} to {iv[1]:.4g})" if se is not None
                 else " (no error bar)"))
         lines += [f"  note: {u}" for u in self.undetermined]
+        for key in ("repeated_rows",):
+            if self.info.get(key):
+                lines.append(f"  note: {self.info[key]}")
+        post = self.info.get("posterior") or {}
+        if post.get("note"):
+            lines.append(f"  note: {post['note']}")
         return "\n".join(lines)
 
     def save(self, folder: str | Path) -> list[str]:
@@ -555,11 +727,14 @@ def calibrate(observations: Any, fit: Any, base: RunConfig | None = None,
         With N > 0, also sample the Bayesian posterior with emcee's affine-invariant
         ensemble (the ``uq`` extra): N samples kept after ``burn`` steps, in the fitted
         variables (the log of a positive parameter) with a flat prior there within the
-        bounds, the Gaussian likelihood of the weighted residuals (scaled by chi2/dof
-        when the rows give no sigma, as the error bars are).  The walkers start in a
-        ball from the least-squares covariance around the optimum; every step's model
-        runs go to ``executor`` at once.  A parameter vector at which the model fails
-        has zero posterior.  :attr:`CalibrationResult.posterior` holds the samples.
+        bounds, the Gaussian likelihood of the weighted residuals; when the rows give
+        no sigma the scatter is unknown and is marginalised with Jeffreys' prior
+        (1 / sigma_s), which gives the likelihood RSS^(-n/2): the posterior then carries
+        the scatter's uncertainty (a Student-t-like spread), not its fitted value.
+        The walkers start in a ball from the least-squares covariance around the
+        optimum; every step's model runs go to ``executor`` at once.  A parameter
+        vector at which the model fails has zero posterior;
+        :attr:`CalibrationResult.posterior` holds the samples.
     walkers : int, optional
         Ensemble size (default max(8, 4 p), made even).
     burn : int
@@ -587,9 +762,19 @@ def calibrate(observations: Any, fit: Any, base: RunConfig | None = None,
     base = base if base is not None else load_config(None)
     if not isinstance(base, RunConfig):
         raise InputError(f"base must be a RunConfig, got {type(base).__name__}")
-    obs = read_observations(observations)
+    obs, repeat_note = merge_repeats(read_observations(observations))
     params = _parameters(fit, base)
-    _check_posterior_args(posterior, walkers, burn, len(params))
+    if isinstance(max_nfev, bool) or not isinstance(max_nfev, (int, np.integer)) \
+            or max_nfev < 1:
+        raise InputError(f"max_nfev = {max_nfev!r} must be an integer >= 1 (the largest "
+                         "number of residual evaluations of the fit)")
+    _check_posterior_args(posterior, walkers, burn, len(params), seed)
+    n_values = sum(len(o.observed) for o in obs)
+    if n_values < len(params):
+        raise InputError(f"{n_values} observed value(s) cannot determine {len(params)} "
+                         f"parameters ({', '.join(p[0] for p in params)}): give at least "
+                         "as many observed values as fitted parameters (more, for error "
+                         "bars without sigmas), or fit fewer")
     pb = _Problem(base, obs, params)
     names, y, s = pb.names, pb.y, pb.s
     pb.ex, owned = make_executor(executor)
@@ -623,10 +808,10 @@ def calibrate(observations: Any, fit: Any, base: RunConfig | None = None,
     r = res.fun
     chi2 = float(r @ r)
     bars = _error_bars(pb, res, J, chi2)
-    cov_x, scale = bars["cov_x"], bars["scale"]
+    cov_x = bars["cov_x"]
     # the model's first-order 95 % band at each observation
-    band = (np.sqrt(np.einsum("ij,jk,ik->i", J * s[:, None], cov_x, J * s[:, None])) * 1.96
-            if cov_x is not None else np.full(y.size, math.nan))
+    band = (np.sqrt(np.einsum("ij,jk,ik->i", J * s[:, None], cov_x, J * s[:, None]))
+            * bars["quantile"] if cov_x is not None else np.full(y.size, math.nan))
     fitted = y + r * s
     residuals = [{"row": o.row, "quantity": q, "observed": float(y[i]),
                   "model": float(fitted[i]), "sigma": o.sigma.get(q),
@@ -641,7 +826,7 @@ def calibrate(observations: Any, fit: Any, base: RunConfig | None = None,
         try:
             post, post_info = _sample_posterior(
                 pb.model, res.x, cov_x, pb.xlo, pb.xhi, y, s,
-                1.0 if pb.absolute else scale, posterior, walkers, burn, seed, names,
+                1.0 if pb.absolute else None, posterior, walkers, burn, seed, names,
                 pb.values)
             clean = True
         finally:
@@ -662,6 +847,11 @@ def calibrate(observations: Any, fit: Any, base: RunConfig | None = None,
               "start": {nm: float(v) for nm, v in zip(names, pb.start)},
               "bounds": {nm: [float(a), float(b)] for nm, a, b in zip(names, pb.lo, pb.hi)},
               "units": {q: OBSERVABLES[q] for q in {q for _, q in pb.items}},
+              "interval_quantile": bars["quantile"],
+              "interval_distribution": ("normal (sigmas given)" if pb.absolute else
+                                        f"Student t, {y.size - len(names)} dof (scatter "
+                                        "estimated from the residuals)"),
+              **({"repeated_rows": repeat_note} if repeat_note else {}),
               **(post_info or {})},
         posterior=post)
 
@@ -801,6 +991,7 @@ def _error_bars(pb: _Problem, res: Any, J: np.ndarray, chi2: float) -> dict[str,
                             f"singular value {sv[k]:.2g} against {sv[0]:.2g}): add "
                             "observations that depend on it, or fix it")
     scale = 1.0 if pb.absolute else (chi2 / dof if dof > 0 else math.nan)
+    quantile = _quantile95(pb.absolute, dof)
     if not pb.absolute and dof <= 0:
         undetermined.append(f"{n} observed values for {p} parameters: no degrees of freedom "
                             "left to estimate the scatter; give sigma_<name> columns or "
@@ -831,8 +1022,21 @@ def _error_bars(pb: _Problem, res: Any, J: np.ndarray, chi2: float) -> dict[str,
             if at_bound[j]:
                 continue
             stderr[name] = float(sd[j] * (best_v[j] if logs[j] else 1.0))
-            lo95, hi95 = res.x[j] - 1.96 * sd[j], res.x[j] + 1.96 * sd[j]
+            lo95, hi95 = res.x[j] - quantile * sd[j], res.x[j] + quantile * sd[j]
             interval[name] = ([float(np.exp(lo95)), float(np.exp(hi95))] if logs[j]
                               else [float(lo95), float(hi95)])
     return {"sv": sv, "undetermined": undetermined, "scale": scale, "stderr": stderr,
-            "interval": interval, "corr": corr, "cov_x": cov_x}
+            "interval": interval, "corr": corr, "cov_x": cov_x, "quantile": quantile}
+
+
+def _quantile95(absolute: bool, dof: int) -> float:
+    """The two-sided 95 % quantile of the error bars: the normal's 1.96 when every sigma
+    is given (the covariance is known), Student's t with n - p degrees of freedom when
+    the scatter is estimated from the residuals (12.71 at 1 dof, 4.30 at 2, 2.78 at 4,
+    2.23 at 10): with 1.96 there, 150 seeded fits covered the truth 79 % of the time at 2
+    degrees of freedom and 86 % at 3."""
+    from scipy.stats import norm, t
+
+    if absolute:
+        return float(norm.ppf(0.975))
+    return float(t.ppf(0.975, dof)) if dof > 0 else math.nan
