@@ -158,6 +158,19 @@ def test_two_wave_grain_ledger_and_plateau_spread(wave60):
     assert r.march_xi[i] < r.xi_yield       # the peak comes in the plastic wave
 
 
+@pytest.mark.xdist_group("test_two_wave.wave60")  # its module fixture, once
+def test_two_wave_composite_closes_its_thermal_ledger(wave60):
+    """issue 31 item 3: E_c + E_p = Cv (T_bulk - T_head) along precursor and plastic
+    wave, as along one wave (tests/test_bulk.py: 1e-8 of the rise), the junction's jump
+    counted (it fell 2.48 J/kg short; measured now 8.8e-7 J/kg of 3707)."""
+    Cv = fh.HMX.solid.Cv
+    dE = Cv * (wave60.T_bulk - wave60.T_bulk[0])
+    err = np.abs(wave60.E_compaction + wave60.E_compression - dE)
+    assert np.max(err) <= 1e-8 * dE[-1], np.max(err)
+    jump = wave60.info["junction_heat"]
+    assert 0.0 < abs(jump) < 1e-3 * dE[-1]       # a few mK of the rise, not physics
+
+
 def test_two_wave_mut_and_omega_speed_are_the_same_relaxation():
     from femhotspot.material.scaling import relaxation_time
 

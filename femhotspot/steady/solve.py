@@ -321,7 +321,7 @@ def assemble(config: RunConfig, bulk: Bulk, progress: bool = False,
         extra = {"D_precursor": float(es.precursor.D), "phi_yield": float(es.precursor.phi),
                  "precursor_length": float(sol.precursor_length(frac)),
                  "u_yield": float(es.precursor.u)}
-        info.update({"t_junction": sol.t_junction,
+        info.update({"t_junction": sol.t_junction, "junction_heat": sol.junction_heat,
                      "precursor_reference": float(sol.precursor.xi_reference),
                      "plastic_head_perturbation": sol.plastic.head_perturbation})
     elif es.regime == "elastic":

@@ -34,11 +34,24 @@ wave's head differ by at most dH after it.  The peak grain temperature of a parc
 with any dwell on the plateau therefore lies within ``plateau_spread`` = (max - min of
 the grain's temperature at the precursor's end) of the composite's T_peak: exact for
 an inert grain with constant Cv; with Cv(T) scale it by the largest Cv_ref/Cv(T);
-with reacting kinetics (which feed back on temperature) it is not a bound.  The
-precursor carries no plastic work (phit is frozen, beta dphit = 0): it heats the
-grains by compression and by the compaction viscosity's dissipation (Ps - beta) dphi,
-which is small (~0.5 K of bulk rise at phi0 = 0.81), so the spread is a fraction of a
-kelvin.
+with reacting kinetics (which feed back on temperature) it is not a bound.
+
+The precursor's contact heating, a modelling choice stated: the precursor carries no
+plastic work (phit is frozen, beta dphit = 0), but it dissipates by the compaction
+viscosity, (Ps - beta) dphi, and the model has one channel for compaction dissipation:
+it is E_c and is deposited into the hot spot, like the plastic wave's (the rest, the
+compression heat, uniformly).  In the bulk it is small (~0.5 K of bulk rise at
+phi0 = 0.81); concentrated in the hot spot it is not: at 60 m/s (FE P1, nr 100) the
+grain's temperatures at the junction span ``plateau_spread`` = 3.1 K, the hottest node
+303.6 K.  Spreading the viscous part uniformly instead (it is a bulk viscosity of the
+granular skeleton, not a contact-localised plastic flow) would make the spread a
+fraction of a kelvin; the thesis' model, followed here, does not distinguish them.
+
+The junction: the precursor's integration stops at ``bulk.end_tolerance`` of its
+rise and the plastic wave starts from the exact yield state plus its head
+perturbation, so phi, phit and T jump there (1.7 mK at 60 m/s); that jump's thermal
+energy is counted in E_p (:attr:`TwoWaveSolution.junction_heat`), and
+E_c + E_p = Cv (T_bulk - T_head) holds along the composite to the ODE tolerance.
 
 Relaxation time: Omega = muc / (rhos0 D^2 mut) is defined with a wave speed and a
 two-wave structure has two, so it needs ``mut`` [s] or ``omega`` with the speed it
@@ -143,11 +156,31 @@ class TwoWaveSolution:
     @cached_property
     def _offsets(self) -> dict[str, float]:
         """What the precursor accumulated by the junction: the plastic wave's
-        cumulative fields start from it."""
+        cumulative fields start from it, E_p with the junction's heat
+        (:attr:`junction_heat`) counted in."""
         f = self.precursor.fields(np.array([self.xi_junction]))
         w = self.precursor.fields()["E_compression_work"][-1]
         return {"xi": self.xi_junction, "t": float(f["t"][0]), "E_c": float(f["E_c"][0]),
-                "E_p": float(f["E_p"][0]), "E_compression_work": float(w)}
+                "E_p": float(f["E_p"][0]) + self.junction_heat,
+                "E_compression_work": float(w)}
+
+    @cached_property
+    def junction_heat(self) -> float:
+        """Cv (T_plastic head - T_precursor end) [J/kg], the thermal energy of the jump
+        at the junction.
+
+        The precursor's integration stops at ``bulk.end_tolerance`` of its rise, short
+        of the yield state, and the plastic wave starts from the yield state plus its
+        head perturbation: phi, phit and T jump there (by ~1.7 mK at 60 m/s), and the
+        quadratures E_c and E_p of the two waves do not see it.  Counted here as
+        thermal compression heat (E_p), so that E_c + E_p = Cv (T_bulk - T_head) holds
+        along the composite as it does along one wave (it fell 2.48 J/kg short at
+        60 m/s); the grain march, whose sources come from T_bulk, always deposited it
+        (as compression heat in the step across the junction)."""
+        Cv = self.material.solid.Cv
+        T_pre = float(self.precursor.fields(np.array([self.xi_junction]))["T_bulk"][0])
+        T_pla = float(self.plastic.fields(np.array([0.0]))["T_bulk"][0])
+        return Cv * (T_pla - T_pre)
 
     @property
     def xi_yield(self) -> float:
