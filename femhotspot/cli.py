@@ -1188,6 +1188,8 @@ def _cmd_ignition_threshold(args: argparse.Namespace) -> int:
                       f"{grid}, {cfg.material.kinetics.name} kinetics, ignition "
                       f"criterion {hs.ignition}, Cv {hs.heat_capacity}, mut "
                       f"{res.mut:.3g} s{conv}", flush=True)
+                for note in res.notes:
+                    print(f"  note: {note}", flush=True)
     finally:
         if client is not None:
             client.close()

@@ -337,3 +337,70 @@ def test_sweep_of_reacting_pistons_draws_time_and_distance_to_ignition(tmp_path)
     from femhotspot.plot import _label
 
     assert _label(["R0", "phi0"], (1e-4, 0.81)) == "R0 = 100 um, phi0 = 0.81"
+
+
+def test_grids_agree_only_when_the_brackets_allow_no_larger_difference():
+    """issue 31 item 4: two 1 %-wide brackets whose upper ends are 0.4 % apart were
+    called converged to 1 % although the thresholds in them may differ by 2.4 %."""
+    from femhotspot.studies.threshold import grids_agree
+
+    assert not grids_agree((150.0, 151.5), (151.1, 152.1), 0.01)    # 'converged' before
+    assert grids_agree((151.0, 151.3), (151.2, 151.5), 0.01)
+    assert not grids_agree((150.0, 150.3), (152.0, 152.3), 0.01)
+
+
+def test_the_grid_check_narrows_its_brackets_and_does_not_pass_a_1p2_percent_change(
+        monkeypatch):
+    """A stand-in probe whose threshold moves 1.2 % from nr 8 to nr 16 and not after:
+    the check goes on to nr 32 (brackets a quarter of grid_rtol wide) and says
+    converged there."""
+    from femhotspot.studies import threshold as thr
+
+    at = {8: 150.0, 16: 151.8, 32: 151.8, 64: 151.8}
+
+    def probe(cfg, *args):
+        up, nr = cfg["wave"]["up"], cfg["hotspot"]["nr"]
+        return {"status": "ok", "summary": {"ignited": up >= at[nr], "t_ignition": None,
+                                            "T_peak": 1.0}}
+
+    monkeypatch.setattr(thr, "run_case", probe)
+    base = load_config(None, ["kinetics.preset=henson", "hotspot.nr=8"])
+    res = thr.ignition_threshold(base, up_lo=100.0, up_hi=300.0, rtol=0.01, max_nr=64)
+    assert [g["nr"] for g in res.grids] == [8, 16, 32] and res.converged
+    assert all((g["up_hi"] - g["up_lo"]) <= 0.0025 * g["up_hi"] for g in res.grids)
+    assert res.up_threshold == pytest.approx(151.8, rel=0.0025)
+
+
+@pytest.mark.parametrize("kw, match", [
+    (dict(rtol="0.1"), "rtol must be a number"),                                # TH07
+    (dict(width=0), r"width = 0 is out of range"),                              # TH08
+    (dict(width=-5), r"width = -5 is out of range"),                            # TH09
+    (dict(max_rounds=-1), r"max_rounds = -1 is out of range"),                  # TH10
+    (dict(rtol=10.0), r"rtol = 10.0 is out of range"),                          # TH11
+    (dict(rtol=2.0), r"rtol = 2.0 is out of range"),                            # IT21
+    (dict(max_nr=-1, grid_check=True), r"max_nr = -1 is out of range"),         # TT06
+])
+def test_threshold_loop_settings_are_checked_before_any_probe(kw, match, monkeypatch):
+    from femhotspot.studies import threshold as thr
+
+    monkeypatch.setattr(thr, "run_case", lambda *a: pytest.fail("a probe ran"))
+    base = load_config(None, ["kinetics.preset=henson", "hotspot.nr=20"])
+    args = dict(up_hi=300.0, rtol=0.5, grid_check=False)
+    args.update(kw)
+    with pytest.raises(InputError, match=match):
+        thr.ignition_threshold(base, **args)
+    with pytest.raises(InputError, match="base must be a RunConfig"):          # TH14
+        thr.ignition_threshold({"kinetics": {"preset": "henson"}}, up_hi=300.0)
+
+
+def test_a_bracket_short_of_rtol_after_max_rounds_is_noted(monkeypatch):
+    """TT10: rtol 1e-300 ended on the round cap with no word."""
+    from femhotspot.studies import threshold as thr
+
+    monkeypatch.setattr(thr, "run_case", lambda cfg, *a: {
+        "status": "ok", "summary": {"ignited": cfg["wave"]["up"] > 150.0,
+                                    "t_ignition": None, "T_peak": 1.0}})
+    base = load_config(None, ["kinetics.preset=henson", "hotspot.nr=8"])
+    res = thr.ignition_threshold(base, up_lo=100.0, up_hi=300.0, rtol=1e-12,
+                                 max_rounds=3, grid_check=False)
+    assert res.notes and "after max_rounds = 3 rounds" in res.notes[0]

@@ -29,7 +29,10 @@ Grain grid.  The threshold depends on the grain grid (nr = 16 put the 25 um bed 
 searched again on a grid twice as fine, in a narrow bracket around the first, until
 two successive grids agree within ``grid_rtol`` (1 %) or ``max_nr`` is reached; the
 result is the finest grid's, with every grid's bracket in ``grids`` and ``converged``
-saying whether the last two agreed.
+saying whether the last two agreed.  "Agree" means for certain: each grid's bracket
+is narrowed to a quarter of grid_rtol (:data:`GRID_BRACKETS`; tighter than ``rtol``
+where that is wider) and the largest difference the two brackets allow must be within
+grid_rtol (:func:`grids_agree`).
 
 :func:`threshold_map` repeats it over grain radii R0 and volume fractions phi0.
 """
@@ -57,13 +60,18 @@ from .sweep import (
     shutdown_executor,
 )
 
-__all__ = ["ignition_threshold", "ThresholdResult", "threshold_map", "START_FRACTION"]
+__all__ = ["ignition_threshold", "ThresholdResult", "threshold_map", "START_FRACTION",
+           "GRID_BRACKETS", "grids_agree"]
 
 #: Where the default search starts: u_y + START_FRACTION (up_min - u_y).  The plastic
 #: wave weakens to nothing as up -> u_y and its length diverges (0.08 m at 20 m/s, 0.29 m
 #: at 16 m/s, 65 m and a budget-stopped integration at 14.42 m/s), so the search starts
 #: a little above u_y, at 16.2 m/s for phi0 = 0.81.
 START_FRACTION = 0.02
+#: With a grid check every bracket is narrowed to this fraction of ``grid_rtol``, so
+#: that the test whether two grids agree (:func:`grids_agree`) is not decided by the
+#: brackets' widths.
+GRID_BRACKETS = 0.25
 
 
 @dataclass
@@ -98,6 +106,9 @@ class ThresholdResult:
         ``"two-wave"`` or ``"single"``: the structure at the threshold.
     mut : float or None
         The no-load relaxation time of every probe [s].
+    notes : list of str
+        What the search did not reach (a bracket wider than asked after
+        ``max_rounds``).
     probes : list of dict
         Every probe: ``up`` [m/s], ``ignited``, ``t_ignition`` [s], ``T_peak`` [K],
         ``status``.
@@ -119,6 +130,7 @@ class ThresholdResult:
     grids: list = field(default_factory=list)
     regime: str | None = None
     mut: float | None = None
+    notes: list = field(default_factory=list)
 
     def as_row(self) -> dict[str, Any]:
         """One CSV row."""
@@ -198,6 +210,9 @@ def ignition_threshold(base: RunConfig, up_lo: float | None = None, up_hi: float
     from ..steady.endstate import yield_state
 
     t0 = time.perf_counter()
+    if not isinstance(base, RunConfig):
+        raise InputError(f"base must be a RunConfig (femhotspot.config.load_config(...)), "
+                         f"got {type(base).__name__}")
     if base.kinetics.inert:
         raise InputError("ignition-threshold needs reacting kinetics, and kinetics is inert "
                          "(Z = 0): set kinetics.preset (e.g. 'henson'), or leave it unset "
@@ -205,10 +220,21 @@ def ignition_threshold(base: RunConfig, up_lo: float | None = None, up_hi: float
     if base.hotspot.model == "none":
         raise InputError("ignition-threshold needs a grain model: hotspot.model = 'fem' or "
                          "'fd'")
-    if not (rtol > 0 and math.isfinite(rtol)):
-        raise InputError(f"rtol = {rtol!r} must be a number > 0")
-    if not (grid_rtol > 0 and math.isfinite(grid_rtol)):
-        raise InputError(f"grid_rtol = {grid_rtol!r} must be a number > 0")
+    rtol = _loop_setting("rtol", rtol, float, 0.0, 1.0,
+                         "a relative bracket width in (0, 1), e.g. 0.01")
+    grid_rtol = _loop_setting("grid_rtol", grid_rtol, float, 0.0, 1.0,
+                              "a relative tolerance in (0, 1), e.g. 0.01")
+    max_rounds = _loop_setting("max_rounds", max_rounds, int, 1, None,
+                               "an integer >= 1 (rounds of the k-section)")
+    max_nr = _loop_setting("max_nr", max_nr, int, 1, None, "an integer >= 1")
+    if grid_check and max_nr < 2 * int(base.hotspot.nr):
+        raise InputError(f"max_nr = {max_nr} leaves no finer grid to check hotspot.nr = "
+                         f"{base.hotspot.nr} against (the check needs max_nr >= "
+                         f"{2 * int(base.hotspot.nr)}); raise max_nr, or turn the grid "
+                         "check off (grid_check=False, --no-grid-check)")
+    if width is not None:
+        width = _loop_setting("width", width, int, 1, None,
+                              "an integer >= 1 (speeds probed per round)")
     phi0 = base.wave.phi0
     base, mut = _relaxation_base(base)
     limit = single_wave_limit(phi0=phi0, material=base.material)
@@ -270,9 +296,11 @@ def ignition_threshold(base: RunConfig, up_lo: float | None = None, up_hi: float
             out.append(p["ignited"])
         return out
 
-    def narrow(lo, hi, cfg_base):
+    notes: list[str] = []
+
+    def narrow(lo, hi, cfg_base, tol=rtol):
         for _round in range(max_rounds):
-            if hi - lo <= rtol * hi:
+            if hi - lo <= tol * hi:
                 break
             speeds = list(np.linspace(lo, hi, width + 2)[1:-1])
             got = run(speeds, cfg_base)
@@ -283,6 +311,11 @@ def ignition_threshold(base: RunConfig, up_lo: float | None = None, up_hi: float
             if bar is not None:
                 bar.set_postfix_str(f"bracket [{lo:.2f}, {hi:.2f}] m/s, nr "
                                     f"{cfg_base.hotspot.nr}")
+        if hi - lo > tol * hi:
+            notes.append(f"nr {cfg_base.hotspot.nr}: the bracket is {hi - lo:.3g} m/s wide "
+                         f"({(hi - lo) / hi:.2g} of up_hi) after max_rounds = {max_rounds} "
+                         f"rounds, short of the {tol:g} asked for; raise max_rounds or "
+                         "rtol")
         return lo, hi
 
     def regime_at(u):
@@ -308,14 +341,17 @@ def ignition_threshold(base: RunConfig, up_lo: float | None = None, up_hi: float
                 R0=representative_radius(base.grain.R0), probes=probes,
                 seconds=time.perf_counter() - t0,
                 nr=nr, mut=mut)
-        lo, hi = narrow(lo, hi, base)
+        # with a grid check the brackets are narrowed to a quarter of grid_rtol, so
+        # that two grids can be told apart from two brackets' widths (module docstring)
+        tol = min(rtol, GRID_BRACKETS * grid_rtol) if grid_check else rtol
+        lo, hi = narrow(lo, hi, base, tol)
         grids.append({"nr": nr, "up_lo": lo, "up_hi": hi})
         cfg = base
         while grid_check and 2 * nr <= max_nr:
             nr *= 2
             cfg = apply_overrides(base, [f"hotspot.nr={nr}"])
             # a bracket a few widths around the coarser grid's, widened until it holds
-            span = max(hi - lo, rtol * hi)
+            span = max(hi - lo, tol * hi)
             a, b = max(lo - 2 * span, start), hi + 2 * span
             for _ in range(20):
                 fa, fb = run([a, b], cfg)
@@ -325,9 +361,9 @@ def ignition_threshold(base: RunConfig, up_lo: float | None = None, up_hi: float
                 span *= 4
             else:  # pragma: no cover - ignition is monotone in up
                 raise NumericalError(f"no ignition bracket on the nr = {nr} grid")
-            lo2, hi2 = narrow(a, b, cfg)
+            lo2, hi2 = narrow(a, b, cfg, tol)
             grids.append({"nr": nr, "up_lo": lo2, "up_hi": hi2})
-            converged = abs(hi2 / hi - 1.0) <= grid_rtol
+            converged = grids_agree((lo, hi), (lo2, hi2), grid_rtol)
             lo, hi = lo2, hi2
             if converged:
                 break
@@ -341,7 +377,36 @@ def ignition_threshold(base: RunConfig, up_lo: float | None = None, up_hi: float
                            below_steady_range=False, phi0=phi0,
                            R0=representative_radius(base.grain.R0),
                            probes=probes, seconds=time.perf_counter() - t0, nr=nr,
-                           converged=converged, grids=grids, regime=regime_at(hi), mut=mut)
+                           converged=converged, grids=grids, regime=regime_at(hi), mut=mut,
+                           notes=notes)
+
+
+def grids_agree(a: tuple[float, float], b: tuple[float, float], rtol: float) -> bool:
+    """Whether two grids' thresholds, known only to lie in the brackets ``a`` and
+    ``b`` [m/s], certainly agree within ``rtol`` [-]: the largest difference the two
+    brackets allow, |mid_b - mid_a| + (width_a + width_b) / 2, is at most rtol x mid_b.
+
+    Comparing the brackets' upper ends at the brackets' own width (1 % and 1 %, as
+    before) said "converged" for thresholds up to twice the tolerance apart, and missed
+    agreement as often; with the brackets narrowed to ``GRID_BRACKETS`` x rtol the
+    test has room to decide."""
+    ma, mb = 0.5 * (a[0] + a[1]), 0.5 * (b[0] + b[1])
+    worst = abs(mb - ma) + 0.5 * ((a[1] - a[0]) + (b[1] - b[0]))
+    return worst <= rtol * mb
+
+
+def _loop_setting(name: str, value: Any, kind: type, lo: float, hi: float | None,
+                  hint: str):
+    """A loop setting of the search checked: its type, finite, and lo < value (< hi)
+    for floats, lo <= value for integers; InputError naming it and the range."""
+    from .._fields import as_int, as_real
+
+    v = as_int(name, value) if kind is int else as_real(name, value)
+    ok = (v >= lo) if kind is int else (math.isfinite(v) and lo < v and
+                                         (hi is None or v < hi))
+    if not ok:
+        raise InputError(f"{name} = {value!r} is out of range: {hint}")
+    return v
 
 
 def _r0_text(R0: Any) -> str:
