@@ -233,3 +233,44 @@ def test_lindemann_refuses_a_non_positive_density_and_warns_past_its_turn():
             lindemann_tm(520.0, bad, 1900.0, 2100.0)
     with pytest.warns(fh.ExtrapolationWarning, match="turns over"):               # TC10
         assert lindemann_tm(520.0, 1e5, 1900.0, 2100.0) < 520.0
+
+
+# ------------------------------------------------------------------ sourced laws
+def test_mcguire_tarver_explodes_at_constant_volume_as_eoslib_integrates_it():
+    """issue 31 item 6: the shipped McGuire-Tarver set (LX-10) in a uniform, insulated
+    sphere at 1000 K (no melting, Cv constant; the endothermic first step cools it to
+    734 K before the second and third run away, at 37.9 us) against an independent integration of
+    EOSlib's own equations (ThreeStepReactionTime.C: species lambda0..3, rates
+    lambda_j k_j, dT/dt = sum Q_j rate_j / Cv; its constants in its units, kcal/mol
+    with R = 1.987e-3 and cal/g with 4.1868 J): the time at which half the mass is final
+    product agrees within 0.1 %."""
+    from scipy.integrate import solve_ivp
+
+    from femhotspot.grain.reaction import MCGUIRE_TARVER_Q, SequentialRate
+
+    law = SequentialRate.mcguire_tarver()
+    kin = fh.KINETICS["henson"].replace(Q=MCGUIRE_TARVER_Q)
+    T0, Cv = 1000.0, fh.HMX.solid.Cv
+    r = fh.hotspot_ignition(T0, 10e-6, 10e-6, T_ambient=T0, kinetics=kin, nr=8,
+                            t_end=1e-3, tol=1e-14, rate_law=law, criterion="local",
+                            melting=False)
+    R, cal = 1.987e-3, 4186.8
+    Ta = [52.7 / R, 44.1 / R, 34.1 / R]
+    lnZ = [48.7, 37.3, 28.1]
+    Q = [-100.0 * cal, 300.0 * cal, 1200.0 * cal]
+
+    def rhs(t, y):
+        T, l1, l2, l3 = y
+        k = [math.exp(z - ta / T) for z, ta in zip(lnZ, Ta)]
+        r1, r2, r3 = (1 - l1 - l2 - l3) * k[0], l1 * k[1], l2 * k[2]
+        return [(Q[0] * r1 + Q[1] * r2 + Q[2] * r3) / Cv, r1 - r2, r2 - r3, r3]
+
+    def half(t, y):
+        return y[3] - 0.5
+
+    half.terminal = True
+    ode = solve_ivp(rhs, (0.0, 1e-3), [T0, 0.0, 0.0, 0.0], method="Radau", rtol=1e-11,
+                    atol=1e-14, events=half)
+    exact = float(ode.t_events[0][0])
+    assert r.ignited and abs(r.t_ignition / exact - 1.0) < 1e-3, (r.t_ignition, exact)
+    assert law.heat == pytest.approx((-1 / 14, 3 / 14, 12 / 14), rel=1e-12)

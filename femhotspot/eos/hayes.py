@@ -6,9 +6,16 @@ With x = rhos / rhos0, t3 = Cv Ts0 gov / rhos0 and t4 = akto / (rhos0 N (N - 1))
     es(rhos, T) = Cv (T - Ts0) - t3 (1 - 1/x) + t4 (x^(N-1) - (N-1)(1 - 1/x) - 1)
 
 so the cold curve is Pc = (akto/N)(x^N - 1), ec = -t3 (1 - 1/x) + t4 (...).  The pair
-is thermodynamically consistent, and the Grueneisen coefficient is gov / rhos.  LANL
-EOSlib's ``Hayes=HMX`` entry (DATA/HMX.data) has the same K0 = 13.5 GPa, N = 9.8,
-Cv = 1.5 kJ/(kg K) and Gamma0 = 1.1 up to rounding (2100/1900 = 1.105).
+is thermodynamically consistent, and the Grueneisen coefficient is gov / rhos.
+
+Which N: the thesis (Appendix 1 and its listing) uses N = 9.8, and so does this
+default, whose results docs/validation.md compares with the thesis'.  LANL EOSlib's
+``Hayes=HMX`` entry (DATA/HMX.data) has the same K0 = 13.5 GPa, Cv = 1.5 kJ/(kg K) and
+Gamma0 = 1.1 (2100/1900 = 1.105 here, up to rounding) but N = 9.3, "K0 & N from
+hydrostatic data" (Olinger's, Proc. Int. Symp. on High Dynamic Pressures, 1978).  The
+thesis does not say where its 9.8 comes from.  ``HayesEOS(N=9.3)`` is EOSlib's fit;
+N sets how fast the cold pressure stiffens (at 1.1 x rhos0 the cold pressure is 2.7 %
+lower with 9.3: 2.07 against 2.13 GPa).
 """
 
 from __future__ import annotations

@@ -65,6 +65,7 @@ from .base import GAMMA, RadialModel, per_sphere
 from .enthalpy import Enthalpy
 
 __all__ = ["Reaction", "RateLaw", "ArrheniusRate", "SequentialRate", "ActivationVolumeRate",
+           "CheckedRateLaw", "MCGUIRE_TARVER_Q",
            "local_reacted", "react",
            "reaction_weights", "HMIN", "CRITERIA",
            "progress", "progress_axis", "with_rate_law", "check_rate_law", "march_threshold",
@@ -315,8 +316,9 @@ class SequentialRate(RateLaw):
     so an iterate slightly out of order, x_j > x_{j-1}, is solved consistently too).
     Its step hint is the largest Ta_j / T^2.
 
-    No HMX parameters are shipped: we hold no sourced set (the Reaction's q is the
-    total heat; ``heat`` its split).
+    The Reaction's q is the total heat; ``heat`` its split.  One HMX set is shipped,
+    :meth:`mcguire_tarver` (LX-10, Tarver, Chidester and Nichols 1996, as LANL
+    EOSlib transcribes it), with its total heat :data:`MCGUIRE_TARVER_Q`.
 
     Parameters
     ----------
@@ -363,6 +365,42 @@ class SequentialRate(RateLaw):
             raise InputError(f"SequentialRate.heat = {self.heat} sums to "
                              f"{sum(self.heat):.15g}; the steps' fractions of the heat of "
                              "reaction must sum to 1 (scale the Reaction's q instead)")
+
+    @classmethod
+    def mcguire_tarver(cls) -> SequentialRate:
+        """The McGuire-Tarver three-step decomposition of HMX, for LX-10 (94.5 % HMX,
+        5.5 % Viton): Tarver, Chidester and Nichols, *Critical conditions for impact-
+        and shock-induced hot spots in solid explosives*, J. Phys. Chem. 100 (1996)
+        5794-5799, as transcribed in LANL EOSlib, src/Applications/
+        ThreeStepReactionTime.C (in its history before commit 84f38b6):
+
+        ====  ==============  ============  =================
+        step  E [kcal/mol]    ln(Z [1/s])   Q [cal/g]
+        ====  ==============  ============  =================
+        1     52.7            48.7          -100 (endothermic)
+        2     44.1            37.3          +300
+        3     34.1            28.1          +1200
+        ====  ==============  ============  =================
+
+        Ta = E / R with EOSlib's R = 1.987e-3 kcal/(mol K) (26522, 22194, 17162 K);
+        the heat fractions are Q_j / 1400 cal/g; use it with a Kinetics whose Q is
+        :data:`MCGUIRE_TARVER_Q` (1400 cal/g = 5.8615 MJ/kg, EOSlib's calorie
+        4.1868 J), e.g. ``KINETICS["henson"].replace(Q=MCGUIRE_TARVER_Q)`` (the law
+        replaces the one-step rate; only Q is taken from the kinetics).
+
+        Order: every step first order, as EOSlib codes it.  McGuire and Tarver's
+        original scheme (7th Detonation Symposium, 1981) is usually quoted with a
+        second-order third step (2 C -> D); the 1996 paper itself could not be
+        reached here to check which its Table 1 uses, and :class:`SequentialRate` is a
+        chain of first-order steps, so what is shipped is EOSlib's first-order form.
+        Its constant-volume adiabatic explosion is checked against an independent
+        integration of EOSlib's equations (tests/test_user_objects.py).
+        """
+        R = 1.987e-3
+        E = (52.7, 44.1, 34.1)
+        Q = (-100.0, 300.0, 1200.0)
+        return cls(lnZ=(48.7, 37.3, 28.1), Ta=tuple(e / R for e in E),
+                   heat=tuple(q / sum(Q) for q in Q))
 
     @property
     def n_progress(self) -> int:
@@ -417,6 +455,11 @@ class SequentialRate(RateLaw):
     def step_ratio(self, q, dl, T_lo, lam, dlnk, dlambda):
         heat = q * np.abs(dl @ np.asarray(self.heat)) * self.dlnk_dT(T_lo, lam)
         return np.maximum(heat / dlnk, np.abs(dl).max(axis=-1) / dlambda)
+
+
+#: Total heat of the McGuire-Tarver three-step HMX law [J/kg]: 1400 cal/g with
+#: EOSlib's calorie (4.1868 J); :meth:`SequentialRate.mcguire_tarver`.
+MCGUIRE_TARVER_Q = 1400.0 * 4186.8
 
 
 @dataclass(frozen=True)
