@@ -14,7 +14,8 @@ import tempfile
 from pathlib import Path
 
 __all__ = ["atomic_write_bytes", "atomic_write_text", "OutputFolder", "json_default",
-           "save_result_npz", "read_result_npz"]
+           "save_result_npz", "read_result_npz", "check_result_arrays",
+           "check_result_scalars"]
 
 
 def atomic_write_bytes(path: Path, data: bytes) -> None:
@@ -368,3 +369,80 @@ def read_result_npz(path, fmt: str) -> tuple[dict, dict, str]:
         raise InputError(f"{name} is not a {fmt} file"
                          + (f" (it holds a {kind})" if isinstance(kind, str) else ""))
     return arrays, meta, name
+
+
+def check_result_arrays(name: str, arrays: dict, spec: dict) -> None:
+    """Refuse a loaded result whose arrays do not fit together (a damaged or hand-edited
+    file), naming the file and the array.
+
+    ``spec`` maps an array's name to ``(dims, finite, required)``: ``dims`` a tuple of
+    dimension names (every array that names a dimension must agree on its length; a
+    trailing ``"..."`` allows more axes), ``finite`` whether every value must be finite,
+    ``required`` whether the array must be there.
+    """
+    import numpy as np
+
+    from .errors import InputError
+
+    sizes: dict[str, tuple[int, str]] = {}
+    for key, (dims, finite, required) in spec.items():
+        a = arrays.get(key)
+        if a is None:
+            if required:
+                raise InputError(f"{name} is damaged: it lacks the array {key!r}; re-run "
+                                 "the case to recreate it")
+            continue
+        a = np.asarray(a)
+        if not np.issubdtype(a.dtype, np.number) or np.issubdtype(a.dtype, np.complexfloating):
+            raise InputError(f"{name} is damaged: its array {key!r} holds {a.dtype} values, "
+                             "not numbers; re-run the case to recreate it")
+        open_end = bool(dims) and dims[-1] == "..."
+        named = dims[:-1] if open_end else dims
+        if a.ndim < len(named) or (not open_end and a.ndim != len(named)):
+            raise InputError(f"{name} is damaged: its array {key!r} has shape {a.shape}, "
+                             f"expected ({', '.join(named)}); re-run the case to "
+                             "recreate it")
+        for d, n in zip(named, a.shape):
+            if d not in sizes:
+                sizes[d] = (n, key)
+            elif sizes[d][0] != n:
+                raise InputError(f"{name} is damaged: its array {key!r} has shape "
+                                 f"{a.shape}, but {sizes[d][1]!r} gives {d} = "
+                                 f"{sizes[d][0]}; re-run the case to recreate it")
+        if finite and not np.all(np.isfinite(a)):
+            raise InputError(f"{name} is damaged: its array {key!r} holds non-finite "
+                             "values; re-run the case to recreate it")
+
+
+def check_result_scalars(name: str, meta: dict, spec: dict) -> None:
+    """Refuse a loaded result whose metadata scalars are not what they must be:
+    ``spec`` maps a key to ``"real"`` (a finite number, not a flag), ``"real?"`` (that
+    or None), ``"int"``, ``"bool"`` or ``"dict"``; a key absent from ``meta`` is left
+    to the caller (a default or a missing-field error)."""
+    import math
+    import numbers
+
+    from .errors import InputError
+
+    for key, kind in spec.items():
+        if key not in meta:
+            continue
+        v = meta[key]
+        if kind == "real?" and v is None:
+            continue
+        if kind in ("real", "real?"):
+            ok = (isinstance(v, numbers.Real) and not isinstance(v, bool)
+                  and math.isfinite(v))
+            what = "a finite number"
+        elif kind == "int":
+            ok = isinstance(v, numbers.Integral) and not isinstance(v, bool)
+            what = "an integer"
+        elif kind == "bool":
+            ok = isinstance(v, bool)
+            what = "a flag (true or false)"
+        else:
+            ok = isinstance(v, dict)
+            what = "a mapping"
+        if not ok:
+            raise InputError(f"{name} is damaged: {key!r} is {v!r}, not {what}; re-run "
+                             "the case to recreate it")

@@ -157,10 +157,34 @@ def _check_loaded(cls: type, arrays: dict, meta: dict, name: str) -> None:
         elif f.name in meta:
             v = meta[f.name]
             want = bool if str(f.type) == "bool" else numbers.Real
-            if not isinstance(v, want):
+            # a flag is no number (bool is an int to Python: D = true loaded as 1 m/s)
+            if not isinstance(v, want) or (want is not bool and isinstance(v, bool)):
                 raise InputError(f"{name} is damaged: {f.name!r} is {v!r}, not a "
                                  f"{'flag' if want is bool else 'number'}; re-run the "
                                  "case to recreate it")
+            if f.name in _FINITE and not math.isfinite(v):
+                raise InputError(f"{name} is damaged: {f.name!r} is {v!r}, not a finite "
+                                 "number; re-run the case to recreate it")
+    from ..files import check_result_arrays
+
+    # the grain field on (grain_xi, grain_r), the march's records on march_xi, the
+    # dwell's on dwell_t (an export of a grain T of the wrong shape failed in meshio)
+    grid = ("grain_xi", "grain_r")
+    check_result_arrays(name, arrays, {
+        "grain_xi": (("grain_xi",), True, False), "grain_r": (("grain_r",), True, False),
+        **{k: (grid, False, False) for k in ("T", "H", "liquid_fraction")},
+        "reacted": (grid + ("...",), False, False),
+        "march_xi": (("march",), True, False),
+        **{k: (("march",), False, False) for k in ("march_T_max", "march_liquid_fraction",
+                                                   "march_energy_error",
+                                                   "march_reacted_max")},
+        "dwell_t": (("dwell",), True, False),
+        **{k: (("dwell",), False, False) for k in ("dwell_T_max", "dwell_reacted_max",
+                                                   "dwell_energy_error")}})
+
+
+#: Scalars of a WaveResult file that are always finite (a NaN D loaded and exported).
+_FINITE = ("D", "up", "muc", "Csonic", "D_min")
 
 
 @dataclass(frozen=True)

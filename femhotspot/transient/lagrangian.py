@@ -95,6 +95,28 @@ from .piston import peak_speed, piston_history
 __all__ = ["PistonResult", "solve_piston", "solve_piston_config", "relaxation_time",
            "PISTON_UNITS"]
 
+def _check_piston_file(arrays: dict, meta: dict, name: str) -> None:
+    """Refuse a damaged PistonResult file on load, naming what is wrong (its arrays'
+    shapes and values, its scalars' kinds), instead of a crash in summary() later."""
+    from ..files import check_result_arrays, check_result_scalars
+
+    state = ("t", "nc")
+    check_result_arrays(name, arrays, {
+        "t": (("t",), True, True), "m": (("nc",), True, True),
+        **{k: (state, True, True) for k in ("x", "u", "phi", "phit", "rhos", "Ps", "P",
+                                             "T_bulk")},
+        **{k: (state, True, False) for k in ("T_grain_max", "T_peak_history",
+                                             "reacted_max")},
+        "t_ignition": (("nc",), False, False),
+        "class_R0": (("classes",), True, False),
+        "class_mass_fraction": (("classes",), True, False),
+        "class_T_peak": (("classes", "nc"), True, False),
+        "class_t_ignition": (("classes", "nc"), False, False)})
+    check_result_scalars(name, meta, {
+        "energy_error": "real", "mass_error": "real", "seconds": "real", "mut": "real",
+        "phi0": "real", "steps": "int", "reached_right": "bool", "info": "dict"})
+
+
 #: Unit of every key of :meth:`PistonResult.summary` ("-" dimensionless, "" flags).
 PISTON_UNITS = {"wave_speed": "m/s", "precursor_speed": "m/s", "phi_between": "-",
                 "phi_plateau": "-", "Ps_plateau": "Pa", "energy_error": "-",
@@ -206,6 +228,7 @@ class PistonResult:
         from ..files import read_result_npz
 
         arrays, meta, name = read_result_npz(path, "femhotspot.PistonResult")
+        _check_piston_file(arrays, meta, name)
         kw = {}
         for f in dataclasses.fields(cls):
             if f.name in arrays:
