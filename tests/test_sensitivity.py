@@ -263,3 +263,42 @@ def test_sensitivity_on_a_scheduler_in_its_own_process(tmp_path):
         for proc in reversed(procs):
             proc.kill()
             proc.wait(timeout=30)
+
+
+# ------------------------------------------------------------------ issue 31 item 5
+_U = {"x1": ("uniform", 0.0, 1.0), "x2": ("uniform", 0.0, 1.0)}
+
+
+@pytest.mark.parametrize("kw, match", [
+    (dict(seed=-1), r"seed = -1 must be an integer >= 0"),                            # SE25
+    (dict(model=lambda p: [1.0]), r"returned list \[1.0\] at the sample"),           # SE18
+    (dict(model=lambda p: 1 / 0), r"model raised ZeroDivisionError: division by zero "
+                                  r"at the sample \{'x1'"),                           # SE17
+    (dict(outputs="nope"), r"returned no output 'nope' at any sample \(it returns 'y'\)"),
+])
+def test_a_user_model_is_checked(kw, match):
+    args = dict(distributions=_U, outputs="y", n=8, model=lambda p: {"y": p["x1"]})
+    args.update(kw)
+    with pytest.raises(fh.InputError, match=match):
+        sensitivity(**args)
+
+
+def test_an_unknown_solver_output_is_refused_before_any_run(monkeypatch):
+    """SE13: refused after the whole sweep (41 s for 4 runs) before."""
+    import femhotspot.studies.sweep as sw
+
+    monkeypatch.setattr(sw, "sweep", lambda *a, **k: pytest.fail("the sweep ran"))
+    base = apply_overrides(load_config(None), ["wave.up=300", "hotspot.model=none"])
+    with pytest.raises(fh.InputError, match=r"output 'T_peek' .*did you mean 'T_peak'"):
+        sensitivity(base, {"compaction.sigma0": ("uniform", 5e6, 7e6)}, outputs="T_peek",
+                    method="mc", n=4)
+
+
+def test_a_samples_file_with_a_repeated_column_is_refused(tmp_path):
+    """SC13: the two columns were merged into 40 'joint samples'."""
+    f = tmp_path / "s.csv"
+    f.write_text("compaction.sigma0,compaction.sigma0\n" + "\n".join(
+        f"{6e6 + i},{12e6 + i}" for i in range(20)) + "\n")
+    with pytest.raises(fh.InputError, match="'compaction.sigma0' appears 2 times"):
+        sensitivity(samples=str(f), distributions={}, outputs="y", method="mc", n=4,
+                    model=lambda p: {"y": 1.0})

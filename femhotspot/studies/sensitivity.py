@@ -217,6 +217,11 @@ def _read_samples_csv(path: Path) -> dict[str, list]:
     if len(rows) < 3:
         raise InputError(f"samples file {str(path)!r} needs a header and at least 2 rows")
     head = [h.strip() for h in rows[0]]
+    twice = sorted({h for h in head if head.count(h) > 1})
+    if twice:
+        raise InputError(f"samples file {str(path)!r}: the column {twice[0]!r} appears "
+                         f"{head.count(twice[0])} times; give each parameter once (the "
+                         "columns were merged into one before)")
     cols: dict[str, list] = {h: [] for h in head}
     for i, r in enumerate(rows[1:], 2):
         if len(r) != len(head):
@@ -274,8 +279,20 @@ def _as_float(v: Any) -> float:
 
 
 def _run_model(args):
+    """One call of a user's model, checked: an exception of its own is an InputError
+    naming the sample (the study was lost with a bare ZeroDivisionError), and what it
+    returns must be a mapping output -> value."""
     fn, params = args
-    return fn(params)
+    try:
+        out = fn(params)
+    except Exception as exc:  # noqa: BLE001 - the model is the user's code
+        raise InputError(f"the model raised {type(exc).__name__}: {exc} at the sample "
+                         f"{params}") from exc
+    if not isinstance(out, Mapping):
+        raise InputError(f"the model returned {type(out).__name__} {out!r} at the sample "
+                         f"{params}; it must return a mapping output -> value, e.g. "
+                         "{'T_peak': 812.0}")
+    return out
 
 
 #: The output that is not a summary key: the critical piston speed of each sample.
@@ -303,6 +320,27 @@ class ThresholdModel:
                 else float(r.up_threshold)}
 
 
+def _check_solver_outputs(outputs: list, base: RunConfig) -> None:
+    """Refuse an output the solver's runs do not have, before any run (the docstring's
+    promise; it was found after the whole sweep): the sweep's table has the steady
+    wave's or the piston's summary keys, the ignition keys with reacting kinetics, and
+    :data:`THRESHOLD_OUTPUT`."""
+    from .sweep import IGNITION_KEYS, PISTON_KEYS, SUMMARY_KEYS
+
+    known = set(PISTON_KEYS if base.piston.transient else SUMMARY_KEYS)
+    if not base.kinetics.inert:
+        known |= set(IGNITION_KEYS)
+    known.add(THRESHOLD_OUTPUT)
+    bad = [o for o in outputs if o not in known]
+    if bad:
+        import difflib
+
+        near = difflib.get_close_matches(bad[0], sorted(known), n=1)
+        hint = f"; did you mean {near[0]!r}?" if near else ""
+        raise InputError(f"output {bad[0]!r} is not a summary key of these runs{hint} "
+                         f"(they have {', '.join(sorted(known))})")
+
+
 def _run_models(model, X, names, executor) -> list:
     from .sweep import make_executor, shutdown_executor
 
@@ -310,7 +348,7 @@ def _run_models(model, X, names, executor) -> list:
     ex, owned = make_executor(executor)
     try:
         return (list(ex.map(_run_model, [(model, p) for p in params], chunksize=64))
-                if ex is not None else [model(p) for p in params])
+                if ex is not None else [_run_model((model, p)) for p in params])
     finally:
         if owned:
             shutdown_executor(ex, kill=False)
@@ -401,7 +439,11 @@ def sensitivity(base: RunConfig | None = None, distributions: Mapping[str, Any] 
     if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 2:
         raise InputError(f"n = {n!r}: give an integer >= 2")
     n = int(n)
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+        raise InputError(f"seed = {seed!r} must be an integer >= 0")
     base = base if base is not None else load_config(None)
+    if model is None:
+        _check_solver_outputs(outputs, base)
     problem = _problem(dists)
     X = _sample(problem, dists, n, method, seed) if dists else np.zeros((n, 0))
     if joint:
@@ -430,6 +472,10 @@ def sensitivity(base: RunConfig | None = None, distributions: Mapping[str, Any] 
         solver_outputs = [o for o in outputs if o != THRESHOLD_OUTPUT]
     if model is not None:
         got = _run_models(model, X, names, executor)
+        for o in outputs:
+            if got and all(o not in g for g in got):
+                raise InputError(f"the model returned no output {o!r} at any sample (it "
+                                 f"returns {', '.join(map(repr, got[0])) or 'nothing'})")
         for i, g in enumerate(got):
             for o in outputs:
                 Y[o][i] = _as_float(g.get(o, math.nan))
