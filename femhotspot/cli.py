@@ -339,16 +339,20 @@ def _cmd_export(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+#: The piston command's flags and the settings they set.
+_PISTON_FLAGS = {"up": "wave.up", "phi0": "wave.phi0", "omega": "wave.omega",
+                 "t_end": "piston.t_end", "omega_speed": "wave.omega_speed",
+                 "mut": "wave.mut", "length": "piston.length", "ncells": "piston.ncells",
+                 "right": "piston.right", "snapshots": "piston.snapshots",
+                 "grain": "piston.grain", "nr": "piston.nr", "element": "hotspot.element",
+                 "kinetics": "kinetics.preset", "rise": "piston.rise"}
+
+
 def _piston_config(args: argparse.Namespace):
     """Defaults -> --config file -> the piston flags given -> --set overrides."""
     from .config import load_config
 
-    flags = {"up": "wave.up", "phi0": "wave.phi0", "omega": "wave.omega",
-             "t_end": "piston.t_end", "omega_speed": "wave.omega_speed",
-             "mut": "wave.mut", "length": "piston.length", "ncells": "piston.ncells",
-             "right": "piston.right", "snapshots": "piston.snapshots",
-             "grain": "piston.grain", "nr": "piston.nr", "element": "hotspot.element",
-             "kinetics": "kinetics.preset", "rise": "piston.rise"}
+    flags = _PISTON_FLAGS
     extra = [f"{key}={getattr(args, name)!r}" for name, key in flags.items()
              if getattr(args, name) is not None]
     if args.no_melting:
@@ -399,6 +403,17 @@ def _cmd_piston(args: argparse.Namespace) -> int:
     r = solve_piston_config(cfg, up=up, progress=not args.quiet)
     s = r.summary()
     settings = {k: v for k, v in vars(args).items() if k not in ("func",)}
+    # the flags as they ran: a --set or --config that overrides a flag wins in the run,
+    # and piston.json must not contradict config.toml (it kept --right wall while free
+    # ran); what was typed is kept apart
+    settings["given"] = {k: settings[k] for k in _PISTON_FLAGS if settings.get(k) is not None}
+    for name, key in _PISTON_FLAGS.items():
+        sec, field_name = key.split(".")
+        section = getattr(cfg, sec, None)
+        if key == "kinetics.preset":
+            settings[name] = cfg.kinetics.name
+        elif section is not None and hasattr(section, field_name):
+            settings[name] = getattr(section, field_name)
     with out as tmp:
         names = export_piston(r, tmp, cfg, netcdf=args.netcdf)
         atomic_write_text(tmp / "piston.json", json.dumps(settings, indent=2,
@@ -1373,7 +1388,15 @@ def _main(argv: list[str], debug: bool) -> int:
             note = missing_numba_note()
             if note:
                 print(f"femhotspot: note: {note}", file=sys.stderr)
-        return args.func(args)
+        rc = args.func(args)
+        sys.stdout.flush()          # a closed pipe shows here, inside the handler
+        return rc
+    except BrokenPipeError:
+        # a reader that stops early (`femhotspot endstate --json | head`) is not an
+        # error: no message; stdout goes to devnull so that the interpreter's own flush
+        # at exit does not fail again; 141 = 128 + SIGPIPE, what a shell tool gives
+        _silence_stdout()
+        return EXIT_PIPE
     except (KeyboardInterrupt, _Terminated) as exc:
         return _report_interruption(type(exc), getattr(args, "command", None))
     except Exception as exc:
@@ -1381,6 +1404,20 @@ def _main(argv: list[str], debug: bool) -> int:
         if kind is not None:
             return _report_interruption(kind, getattr(args, "command", None))
         return _report_error(exc, debug)
+
+
+#: Exit status when stdout was closed by its reader (128 + SIGPIPE).
+EXIT_PIPE = 141
+
+
+def _silence_stdout() -> None:
+    import os
+
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+    except (OSError, ValueError, AttributeError):  # stdout without a descriptor (a test)
+        pass
 
 
 def _report_error(exc: Exception, debug: bool) -> int:

@@ -101,3 +101,32 @@ def test_help_has_a_description_and_defaults():
     assert r.returncode == 0
     assert "end state for a wave speed D or piston speed up." in r.stdout
     assert "initial solid volume fraction (default: 0.81)" in r.stdout
+
+
+def test_a_reader_that_stops_early_is_not_an_error():
+    """W14: `endstate --json | head` sometimes printed 'femhotspot: error: [Errno 32]
+    Broken pipe'.  The reader here closes the pipe before anything is written."""
+    import subprocess
+    import sys
+
+    p = subprocess.Popen([sys.executable, "-m", "femhotspot.cli", "endstate", "--D",
+                          "748.0", "--json"], stdout=subprocess.PIPE,
+                         stderr=subprocess.PIPE)
+    p.stdout.close()
+    err = p.stderr.read().decode()
+    rc = p.wait(timeout=120)
+    assert err == "" and rc in (0, 141), (rc, err)
+
+
+def test_piston_json_records_the_settings_that_ran(tmp_path):
+    """RC18: --right wall --set piston.right=free ran free, and piston.json said wall."""
+    import json
+
+    from femhotspot.cli import main
+
+    out = tmp_path / "o"
+    assert main(["piston", "--quiet", "--out", str(out), "--up", "200", "--t-end", "2e-7",
+                 "--right", "wall", "--set", "piston.right=free"]) == 0
+    d = json.loads((out / "piston.json").read_text())
+    assert d["right"] == "free" and d["given"]["right"] == "wall"
+    assert 'right = "free"' in (out / "config.toml").read_text()
