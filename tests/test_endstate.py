@@ -129,3 +129,61 @@ def test_up_below_single_wave_limit_names_the_limit():
         fh.wave_speed(up=80.0)
     assert "two-wave" in str(ei.value)
     assert fh.end_state(up=80.0).regime == "two-wave"
+
+
+# ------------------------------------------------------- near the regime limits (TW, EL)
+def test_the_yield_speed_itself_is_the_elastic_wave_to_the_yield_state():
+    """TW12/EL02: up = u_y exactly was refused as 'outside the two-wave regime (14.404,
+    106.072)', which reads as inside."""
+    y = fh.yield_state(0.81)
+    es = fh.end_state(up=y.u)
+    assert es.regime == "elastic" and es.up == y.u
+    assert abs(es.phi - y.phi) < 1e-9 and abs(es.D / fh.minimum_wave_speed(0.81) - 1) < 1e-9
+
+
+def test_just_above_the_yield_speed_is_refused_in_words_or_solved():
+    """TW13/EL01/EL06/EL08: 1e-9 above u_y raised SciPy's bracket error; within 1e-6 it
+    is now an InputError that says why, and from 2e-6 on the two-wave state solves."""
+    from femhotspot.steady.endstate import YIELD_GAP
+
+    u_y = fh.yield_state(0.81).u
+    with pytest.raises(fh.InputError, match=r"within 1e-06 of the yield state's particle"):
+        fh.end_state(up=u_y * (1 + 1e-9))
+    with pytest.raises(fh.InputError, match="within 1e-06"):
+        fh.solve_wave(up=u_y * (1 + 1e-9), mut=1e-9)
+    es = fh.end_state(up=u_y * (1 + 2 * YIELD_GAP))
+    assert es.regime == "two-wave" and es.plastic.phi > es.precursor.phi
+
+
+def test_just_below_the_single_wave_limit_is_two_waves():
+    """TW16/EL04: u_min (1 - 1e-12) was 'outside the two-wave regime (14.404,
+    106.072)'; it is the merged structure, continuous with the single wave."""
+    um = fh.single_wave_limit(0.81)
+    a, b = fh.end_state(up=um * (1 - 1e-12)), fh.end_state(up=um)
+    assert a.regime == "two-wave" and b.regime == "single"
+    assert abs(a.D / b.D - 1) < 1e-6 and abs(a.phi / b.phi - 1) < 1e-6
+
+
+def test_an_extreme_relaxation_time_is_named():
+    """TW21: mut = 1e-30 s gave 'no unstable direction' with no word of mut."""
+    with pytest.raises(fh.IntegrationError, match=r"Omega = 1\.99e\+23.*check mut"):
+        fh.solve_wave(up=50.0, mut=1e-30)
+
+
+def test_threshold_refuses_a_lower_end_within_the_yield_gap():
+    """EL07: exit 3 after the first probe failed."""
+    from femhotspot.config import load_config
+    from femhotspot.studies.threshold import ignition_threshold
+
+    base = load_config(None, ["kinetics.preset=henson", "hotspot.nr=20"])
+    u_y = fh.yield_state(0.81).u
+    with pytest.raises(fh.InputError, match="not above the yield state's particle speed"):
+        ignition_threshold(base, up_lo=u_y * (1 + 1e-9), up_hi=300.0, grid_check=False)
+
+
+def test_a_steady_plastic_wave_too_weak_to_integrate_says_why():
+    """EL03: 1e-6 above u_y the end state solves but the structure does not: the
+    message now says the plastic wave vanishes there."""
+    u_y = fh.yield_state(0.81).u
+    with pytest.raises(fh.IntegrationError, match="nearly no wave"):
+        fh.solve_wave(up=u_y * (1 + 1e-6), omega_speed=fh.minimum_wave_speed(0.81))

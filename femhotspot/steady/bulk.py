@@ -241,8 +241,13 @@ def _unstable_slope(sc: WaveScales, material: Material, omega: float, phi: float
     w, V = np.linalg.eig(J)
     k = int(np.argmin(w.real))
     if not w[k].real < 0.0 or V[0, k] == 0.0:
+        hint = (f" at Omega = {omega:.3g}, far outside the 0.1-1e4 the thesis uses: a "
+                "relaxation time mut (or Omega) that extreme leaves the state no direction "
+                "to relax along in double precision; check mut / omega" if not
+                1e-6 <= omega <= 1e12 else "")
         raise IntegrationError("the upstream state of the wave has no unstable direction "
-                               "(no wave leaves it)", xi=0.0, message="stable upstream")
+                               f"(no wave leaves it){hint}", xi=0.0,
+                               message="stable upstream")
     return float((V[1, k] / V[0, k]).real)
 
 

@@ -37,6 +37,7 @@ from .rayleigh import call_cold, density_newton, energy_line, solve_density
 
 __all__ = [
     "RootState",
+    "YIELD_GAP",
     "EndState",
     "end_state",
     "end_state_roots",
@@ -361,6 +362,11 @@ def wave_speed(*, up: float, phi0: float = 0.81, material: Material | str = HMX)
     up_yield = roots_y[0].up if roots_y else 0.0
     if up < up_yield:
         return _elastic_wave_speed(up, phi0, material, dmin)
+    if up <= yield_state(phi0, material).u:
+        # up = u_y (to the last digits): the elastic wave that just reaches the yield
+        # state, at D_min (it was refused as "outside the two-wave regime"); a hair
+        # below it, where that wave's root is the first (at D_min itself it merges)
+        return dmin * (1 - 1e-12)
     upmin = final_root(dmin * (1 + 1e-12), phi0, material).up
     if up < upmin:
         raise InputError(
@@ -462,7 +468,15 @@ def plastic_wave(D2: float, upstream: WaveState, material: Material) -> WaveStat
         cc, b = sc.line(p)
         return cc - b / x - sc.sig * x * p * h
 
-    phi2 = float(brentq(g1, grid[i], grid[i + 1], xtol=1e-15, rtol=1e-15, maxiter=200))
+    a, b = grid[i], grid[i + 1]
+    f = g1
+    if g1(b) * g1(a) > 0.0:
+        # a wave so weak (up within ~1e-7 of u_y) that its residual at the bracket is
+        # round-off: the scalar Newton and the vectorised scan differ in its sign there
+        # (SciPy's bracket error reached the user); the scan's own residual brackets it
+        def f(p):
+            return float(g(p)[0][0])
+    phi2 = float(brentq(f, a, b, xtol=1e-15, rtol=1e-15, maxiter=200))
     _, x, Bs = g(phi2)
     x, Bs = float(x[0]), float(Bs[0])
     cc, b = sc.line(phi2)
@@ -473,6 +487,11 @@ def plastic_wave(D2: float, upstream: WaveState, material: Material) -> WaveStat
     return WaveState(D=D2, phi=phi2, phit=float(cmp.f(phi2, c)), rhos=x * s.rhos0, Ps=Ps,
                      P=phi2 * Ps, u=D2 + v2, T_bulk=float(s.temperature(x * s.rhos0, es)),
                      e=es + B)
+
+
+#: Closest relative distance above the yield state's particle speed u_y at which a
+#: two-wave end state is computed (closer, the plastic wave's jump is round-off).
+YIELD_GAP = 1e-6
 
 
 def two_wave_state(*, up: float, phi0: float = 0.81, material: Material | str = HMX
@@ -489,13 +508,26 @@ def two_wave_state(*, up: float, phi0: float = 0.81, material: Material | str = 
     up = check_speed("up", up)
     phi0 = check_phi0(phi0, material)
     pre = yield_state(phi0, material)
+    upmin = single_wave_limit(phi0, material)
+    if not (pre.u <= up <= upmin * (1.0 + 1e-12)):
+        raise InputError(f"up = {up:.10g} m/s is outside the two-wave regime "
+                         f"[{pre.u:.10g}, {upmin:.10g}) m/s for phi0 = {phi0}: below it "
+                         "the bed does not yield (one elastic wave), above it one "
+                         "compaction wave runs (end_state(up=...) takes either)")
+    if up < pre.u * (1.0 + YIELD_GAP):
+        raise InputError(
+            f"up = {up:.10g} m/s is within {YIELD_GAP:g} of the yield state's particle "
+            f"speed u_y = {pre.u:.10g} m/s (phi0 = {phi0}): the plastic wave's jump "
+            "vanishes there (phi rises by less than 3e-8 above the yield state) and its "
+            "structure is infinitely long (65 m at 14.42 m/s); give up <= u_y for the "
+            f"elastic wave, or up >= {pre.u * (1.0 + YIELD_GAP):.10g} m/s")
     hi = pre.D * (1.0 - 1e-9)
     top = plastic_wave(hi, pre, material)
-    if top is None or not (pre.u < up <= top.u * (1 + 1e-9)):
-        upmin = top.u if top is not None else float("nan")
-        raise InputError(f"up = {up:g} m/s is outside the two-wave regime ({pre.u:.3f}, "
-                         f"{upmin:.3f}) m/s for phi0 = {phi0}")
+    if top is None:  # pragma: no cover - the limit always has its plastic wave
+        raise NumericalError(f"no plastic wave at the single-wave limit for phi0 = {phi0}")
     if up >= top.u:
+        # between the last plastic wave resolved (D a hair below D_min) and the limit
+        # itself: the merged structure (both waves at D_min), continuous there
         return pre, top
 
     def res(D2):
@@ -570,7 +602,7 @@ def end_state(*, D: float | None = None, up: float | None = None, phi0: float = 
         up = check_speed("up", up)
         pre = yield_state(phi0, material)
         upmin = single_wave_limit(phi0, material)
-        if pre.u <= up < upmin:
+        if pre.u < up < upmin:
             return _snap_up(_two_wave_end_state(up, phi0, material), up)
         D = wave_speed(up=up, phi0=phi0, material=material)
     D = check_speed("D", D)

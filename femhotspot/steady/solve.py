@@ -15,7 +15,7 @@ from typing import Any
 import numpy as np
 
 from ..config import BulkNumerics, HotspotNumerics, RunConfig, WaveSettings
-from ..errors import InputError, NumericalError
+from ..errors import InputError, IntegrationError, NumericalError
 from ..grain import RadialModel, grain_settings
 from ..material.localization import geometry, volumetric_rates
 from ..material.params import HMX, Material, resolve_material
@@ -242,8 +242,24 @@ def solve_bulk(config: RunConfig) -> Bulk:
     if two:
         from .twowave import integrate_two_wave
 
-        sol: Any = integrate_two_wave(end=es, phi0=w.phi0, material=material, omega=omega,
-                                      numerics=config.bulk)
+        try:
+            sol: Any = integrate_two_wave(end=es, phi0=w.phi0, material=material,
+                                          omega=omega, numerics=config.bulk)
+        except IntegrationError as exc:
+            u_y = es.precursor.u
+            gap = (es.up - u_y) / u_y
+            if gap >= 0.01:
+                raise
+            # the plastic wave vanishes as up -> u_y and its structure grows without
+            # bound: say so, rather than only what the integrator met (EL03)
+            raise IntegrationError(
+                f"{exc}; the plastic wave of up = {es.up:.10g} m/s, {gap:.2g} above the "
+                f"yield speed u_y = {u_y:.10g} m/s, is nearly no wave: its jump vanishes "
+                "and its structure grows without bound as up -> u_y (0.29 m at 16 m/s, "
+                "65 m at 14.42 m/s); end_state(up=...) gives its end state, and the "
+                "steady structure needs a faster piston (ignition-threshold starts at "
+                "u_y + 2 % of the two-wave range)", xi=exc.xi,
+                message=exc.message) from None
     else:
         sol = integrate_bulk(phi0=w.phi0, material=material, omega=omega,
                              numerics=config.bulk, end=es)

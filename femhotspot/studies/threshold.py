@@ -51,7 +51,7 @@ import numpy as np
 from ..config import RunConfig, apply_overrides
 from ..errors import InputError, NumericalError
 from ..material.sizes import GrainSizes, representative_radius
-from ..steady.endstate import single_wave_limit
+from ..steady.endstate import YIELD_GAP, single_wave_limit
 from .sweep import (
     children_ignore_sigint,
     describe_failure,
@@ -245,11 +245,12 @@ def ignition_threshold(base: RunConfig, up_lo: float | None = None, up_hi: float
     if not (math.isfinite(lo) and math.isfinite(hi) and 0 < lo < hi):
         raise InputError(f"the speed bracket [{lo:g}, {hi:g}] m/s must satisfy "
                          "0 < up_lo < up_hi")
-    if lo <= u_y:
-        raise InputError(f"up_lo = {lo:g} m/s is not above the yield state's particle "
-                         f"speed {u_y:.4f} m/s at phi0 = {phi0:g}: slower pistons do not "
-                         "make the bed yield (no plastic work heats the grains); use a "
-                         "larger up_lo, or leave it unset")
+    if lo <= u_y * (1.0 + YIELD_GAP):
+        raise InputError(f"up_lo = {lo:.10g} m/s is not above the yield state's particle "
+                         f"speed {u_y:.10g} m/s at phi0 = {phi0:g} by {YIELD_GAP:g} or "
+                         "more: slower pistons do not make the bed yield (no plastic work "
+                         "heats the grains), and just above it the plastic wave is "
+                         "infinitely long; use a larger up_lo, or leave it unset")
     ex, owned = make_executor(executor)
     if width is None:
         width = executor if isinstance(executor, int) and not isinstance(executor, bool) \
