@@ -274,3 +274,10 @@ def test_mcguire_tarver_explodes_at_constant_volume_as_eoslib_integrates_it():
     exact = float(ode.t_events[0][0])
     assert r.ignited and abs(r.t_ignition / exact - 1.0) < 1e-3, (r.t_ignition, exact)
     assert law.heat == pytest.approx((-1 / 14, 3 / 14, 12 / 14), rel=1e-12)
+
+
+def test_a_held_pressure_beyond_any_eos_warns():
+    """RL23: 1e15 Pa, 2e4 x HMX's detonation pressure, ran without a word."""
+    law = RX.ActivationVolumeRate(lnZ=29.35, Ta=17921.0, dV=1e-6)
+    with pytest.warns(fh.ExtrapolationWarning, match="pressure = 1e\\+15 Pa is beyond"):
+        ig(rate_law=law, pressure=1e15, t_end=1e-9)

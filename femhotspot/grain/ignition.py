@@ -273,6 +273,17 @@ def hotspot_ignition(T_hot: float, r_hot: float, R: float, T_ambient: float = 30
             pressure = as_real("pressure", pressure, "Pa")
             if not (math.isfinite(pressure) and pressure >= 0.0):
                 raise InputError(f"pressure = {pressure!r} [Pa] must be a finite number >= 0")
+            from ..checks import P_EXTRAPOLATED
+
+            if pressure > P_EXTRAPOLATED:
+                import warnings
+
+                from ..errors import ExtrapolationWarning
+
+                warnings.warn(f"pressure = {pressure:.3g} Pa is beyond {P_EXTRAPOLATED:.3g} "
+                              "Pa (HMX's detonation pressure is ~39 GPa; no decomposition "
+                              "rate has been measured there): the rate law extrapolates",
+                              ExtrapolationWarning, stacklevel=2)
     theta_amb = float(law.enthalpy(T_ambient))
     theta_hot = float(law.enthalpy(T_hot))
     if model == "fd":
