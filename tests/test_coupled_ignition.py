@@ -186,6 +186,12 @@ def test_sweep_csv_carries_the_ignition_columns(tmp_path):
     assert [bool(r["ignited"]) for r in rows] == [s["ignited"] for s in
                                                   (rec["summary"] for rec in
                                                    (res.records[c.key] for c in res.cases))]
+    # what "ignited" means travels with it, and the head-measured time is monotone
+    assert all(r["ignition_criterion"] == "local" and r["ignition_threshold"] == 0.5
+               for r in rows)
+    assert "ignition_criterion" in text.splitlines()[0]
+    lit = [r for r in rows if r["ignited"]]
+    assert lit and all(r["t_ignition_from_head"] >= r["t_ignition"] for r in lit)
 
 
 def test_piston_cells_ignite_and_keep_their_ledger():

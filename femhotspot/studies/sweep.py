@@ -73,9 +73,15 @@ SUMMARY_KEYS = ("D", "up", "phi0", "omega", "muc", "supersonic", "phi_end", "phi
 #: Summary fields of piston cases (``piston.t_end`` set), written to summary.csv.
 PISTON_KEYS = ("wave_speed", "precursor_speed", "phi_between", "phi_plateau", "Ps_plateau",
                "T_peak", "energy_error", "mass_error", "ncells", "steps", "reached_right")
-#: Added to summary.csv when some case ran reacting kinetics.
-IGNITION_KEYS = ("ignited", "t_ignition", "xi_ignition", "r_ignition", "reacted_max",
-                 "x_ignition", "t_ignition_all", "x_ignition_all", "ignition_delay")
+#: Added to summary.csv when some case ran reacting kinetics.  ``ignited`` means the
+#: case's criterion was met, and criteria differ between solvers' defaults ("local" in
+#: the marches, "runaway" for a single hot spot): the criterion and its threshold go
+#: into every row beside it.  The head-measured times are monotone in piston speed
+#: (the reference point moves from the plastic wave to the single wave at u_min).
+IGNITION_KEYS = ("ignited", "ignition_criterion", "ignition_threshold", "t_ignition",
+                 "t_ignition_from_head", "xi_ignition", "xi_ignition_from_head",
+                 "r_ignition", "reacted_max", "x_ignition", "t_ignition_all",
+                 "x_ignition_all", "ignition_delay")
 
 
 #: Largest number of cases of one sweep: each is a folder and a record; a sweep beyond
