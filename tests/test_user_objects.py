@@ -125,7 +125,7 @@ def test_the_steady_wave_names_a_bad_law_too(law):
 
 @pytest.mark.parametrize("kwargs, match", [
     (dict(lnZ=math.nan, Ta=17921.0), r"ArrheniusRate.lnZ = nan must be finite"),   # RL03
-    (dict(lnZ=29.35, Ta=-17921.0), r"ArrheniusRate.Ta = -17921.0 must be > 0"),    # RL04
+    (dict(lnZ=29.35, Ta=-17921.0), r"ArrheniusRate.Ta = -17921.0 must be >= 0"),   # RL04
     (dict(lnZ=29.35, Ta=17921.0, order=-1.0), r"order = -1.0 must be >= 0"),       # RL05
     (dict(lnZ="29.35", Ta=17921.0), r"ArrheniusRate.lnZ must be a number"),        # RL06
     (dict(lnZ=math.inf, Ta=17921.0), r"lnZ = inf must be finite"),                 # RL07

@@ -128,13 +128,15 @@ def step_factor(ratio, ok, failed):
 
 
 def _check_fields(law, fields: dict) -> None:
-    """Check a shipped law's scalar fields: real numbers (not text, not flags), finite,
-    and ``"> 0"`` / ``">= 0"`` where so marked; InputError naming law and field."""
+    """Check a shipped law's scalar fields: real numbers (not text, not flags), finite
+    (``"< inf"``: or -inf), and ``"> 0"`` / ``">= 0"`` where so marked; InputError
+    naming law and field."""
     name = type(law).__name__
     for f, (unit, sign) in fields.items():
         v = as_real(f"{name}.{f}", getattr(law, f), unit)
-        if not math.isfinite(v):
-            raise InputError(f"{name}.{f} = {v!r} must be finite")
+        if not (math.isfinite(v) or (sign == "< inf" and v == -math.inf)):
+            raise InputError(f"{name}.{f} = {v!r} must be finite"
+                             + (" (or -inf: Z = 0, no reaction)" if sign == "< inf" else ""))
         if (sign == "> 0" and not v > 0) or (sign == ">= 0" and not v >= 0):
             raise InputError(f"{name}.{f} = {v!r} must be {sign}"
                              + (f" [{unit}]" if unit not in ("-", "1") else ""))
@@ -268,8 +270,11 @@ class ArrheniusRate(RateLaw):
     seed: float = 0.0
 
     def __post_init__(self) -> None:
-        _check_fields(self, {"lnZ": ("1", None), "Ta": ("K", "> 0"), "order": ("-", ">= 0"),
-                             "m": ("-", ">= 0"), "seed": ("-", ">= 0")})
+        # lnZ = -inf is Z = 0, the inert law (Reaction.rate_law of inert kinetics);
+        # Ta = 0 a rate that does not depend on temperature
+        _check_fields(self, {"lnZ": ("1", "< inf"), "Ta": ("K", ">= 0"),
+                             "order": ("-", ">= 0"), "m": ("-", ">= 0"),
+                             "seed": ("-", ">= 0")})
 
     def rate(self, T, lam):
         return reaction_rate(T, lam, self.lnZ, self.Ta, self.order, self.m, self.seed)
