@@ -419,7 +419,7 @@ def _cmd_piston(args: argparse.Namespace) -> int:
         atomic_write_text(tmp / "piston.json", json.dumps(settings, indent=2,
                                                           default=str) + "\n")
     if args.json:
-        from .transient.lagrangian import PISTON_UNITS
+        from .transient.result import PISTON_UNITS
 
         _print_json(s, PISTON_UNITS)
     elif not args.quiet:

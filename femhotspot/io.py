@@ -273,7 +273,7 @@ def export_piston(result, folder: Path, config=None, figures: bool = True,
 
     from ._version import __version__
     from .config import save_config
-    from .transient.lagrangian import PISTON_UNITS
+    from .transient.result import PISTON_UNITS
 
     folder = Path(folder)
     s = result.summary()

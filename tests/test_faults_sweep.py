@@ -131,8 +131,24 @@ def _free_port():
         return s.getsockname()[1]
 
 
+def _case_seconds(tmp_path) -> float:
+    """Wall time of one SLOW case on this machine now, as a process of its own (its
+    imports included): the baseline that the stall timeout of a test is scaled to, so
+    that a busy machine (load 10-25: no case finished within a fixed 15 s) does not
+    fail the test."""
+    t0 = time.monotonic()
+    subprocess.run([sys.executable, "-m", "femhotspot.cli", "run", "--up", "150",
+                    "--quiet", "--no-figures", "--out", str(tmp_path / "baseline"), *SLOW],
+                   cwd=tmp_path, env=SLOW_ENV, check=True, capture_output=True,
+                   timeout=600)
+    return time.monotonic() - t0
+
+
 def test_lost_dask_scheduler_is_an_infrastructure_failure(tmp_path):
     pytest.importorskip("distributed")
+    # the stall timeout several cases long, measured: the sweep must not give up before
+    # its first case finishes, however busy the machine
+    stall = max(15.0, 4.0 * _case_seconds(tmp_path))
     port = _free_port()
     addr = f"tcp://127.0.0.1:{port}"
     env = {**SLOW_ENV, "DASK_DISTRIBUTED__WORKER__DAEMON": "False"}
@@ -147,10 +163,11 @@ def test_lost_dask_scheduler_is_an_infrastructure_failure(tmp_path):
     try:
         folder = tmp_path / "sw"
         p = start_sweep(folder, "--up", "150:600:10", "--scheduler", addr,
-                        "--stall-timeout", "15", *SLOW, cwd=tmp_path)
-        assert wait_for(lambda: list(folder.glob("*/case.json")), 90), p.communicate()[1]
+                        "--stall-timeout", f"{stall:.0f}", *SLOW, cwd=tmp_path)
+        assert wait_for(lambda: list(folder.glob("*/case.json")), 6 * stall), \
+            p.communicate()[1]
         sched.kill()
-        _, err = p.communicate(timeout=120)
+        _, err = p.communicate(timeout=120 + 2 * stall)
         assert p.returncode == 4, err
         assert "infrastructure" in err
         # one paragraph, not distributed's asyncio traceback (trials DK05, SP06)

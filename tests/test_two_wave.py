@@ -369,14 +369,14 @@ def test_steady_two_wave_structure_matches_the_transient_piston_at_90():
 def test_reacting_transient_pistons_bracket_the_steady_threshold():
     """issue 19 item 3: the steady threshold of a 100 um bed (two-wave regime, FE P1
     nr 16, the grid of the transient spheres) is bracketed by the reacting transient
-    solver: a smoothly ramped piston (0.5 us) at 1.25x ignites a settled parcel within
-    40 us, one at 0.8x does not; the igniting parcel's delay after the plastic wave
-    reached it is the steady wave's t_ignition shortened by the start-up's heat, which
-    that parcel (the nearest settled one) still carries (measured -28 % at 65 m/s;
-    bounded here by the steady value and half of it).  At 0.8x the cells at the piston
-    face do ignite (the start-up's fast compaction) and the plastic wave has not yet
-    reached start_length in 40 us: the check there covers what the window holds
-    (docs/validation.md)."""
+    solver: a smoothly ramped piston (0.5 us) at 1.25x ignites a developed parcel (past
+    start_length, 9.7 mm) within 40 us; one at 0.8x ignites none in a window long
+    enough for the plastic wave to pass its start_length (17.6 mm, from the reference
+    point): 60 us in a 48 mm bed (issue 31 item 4: in the 40 us window before, the wave
+    never reached start_length, so the 0.8x side could not fail; it now reports
+    ignited None there, which this test would catch).  A run stopped at its first
+    ignition reports no developed delay (the nearest developed parcel's is the
+    start-up's: measured -28 % at 65 m/s before)."""
     from femhotspot.config import load_config
     from femhotspot.studies.threshold import ignition_threshold
     from femhotspot.transient import ramp, solve_piston
@@ -386,14 +386,14 @@ def test_reacting_transient_pistons_bracket_the_steady_threshold():
     thr = ignition_threshold(base, rtol=0.01, up_hi=300.0, executor=2, grid_check=False)
     assert thr.regime == "two-wave"
     mat = fh.HMX.replace(grain__R0=100e-6)
-    for f, want in ((1.25, True), (0.8, False)):
+    for f, want, t_end, length, ncells in ((1.25, True, 4e-5, 3.2e-2, 1100),
+                                           (0.8, False, 6e-5, 4.8e-2, 1650)):
         up = f * thr.up_threshold
-        r = solve_piston(ramp(up, 5e-7, smooth=True), t_end=4e-5, omega_speed=DMIN,
-                         length=3.2e-2, ncells=1100, grain="fem", nr=16,
+        r = solve_piston(ramp(up, 5e-7, smooth=True), t_end=t_end, omega_speed=DMIN,
+                         length=length, ncells=ncells, grain="fem", nr=16,
                          kinetics="henson", material=mat, stop_at_ignition=True)
         s = r.summary()
-        assert s["ignited"] is want, f"{up:.2f} m/s"
+        assert s["ignited"] is want, (f"{up:.2f} m/s", s.get("ignition_note"))
         if want:
-            steady = fh.solve_wave(up=up, omega_speed=DMIN, grain="fem", nr=16,
-                                   kinetics="henson", material=mat).summary()
-            assert 0.5 * steady["t_ignition"] < s["ignition_delay"] < steady["t_ignition"]
+            assert s["x_ignition"] >= s["start_length"]
+            assert s["ignition_delay"] is None and s["ignition_delay_note"]
