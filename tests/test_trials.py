@@ -335,3 +335,21 @@ def test_mie_grueneisen_end_state_beyond_its_range_is_bad_input():          # EM
                         solid=fh.MieGruneisenEOS(c0=2423.0, s=1.883))
     with pytest.raises(InputError, match="fastest wave with an end state"):
         fh.end_state(up=1e5, material=mg)
+
+
+def test_a_one_off_stall_does_not_project_a_long_run(monkeypatch):
+    """issue 34 item 7: the first grain or reacting step compiles its kernel (~20 s);
+    one slow window projected 27 min for a run that took 45 s.  A stall of 1000 s in
+    the first window and a fast pace after it: no warning."""
+    import itertools
+    import types
+    import warnings
+
+    from femhotspot.transient import lagrangian
+
+    clock = itertools.chain([0.0, 0.0, 0.0, 1000.0], itertools.count(1000.0, 1e-4))
+    monkeypatch.setattr(lagrangian, "time", types.SimpleNamespace(
+        perf_counter=lambda: float(next(clock))))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", RuntimeWarning)
+        solve_piston(300.0, 3e-7, ncells=100, length=1e-3)

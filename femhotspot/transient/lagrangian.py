@@ -888,7 +888,7 @@ class _Controller:
         stepper = self.stepper = make_stepper()
         stepper.piston[1] = bed.u[0]    # the piston's speed at t = 0, in contact with the face
         t_loop, t_first = time.perf_counter(), 0.0
-        warned_long = False
+        warned_long = slow_before = False
         t = 0.0
         while k_out < out_t.size:
             dt = min(stepper.cfl_dt(), out_t[k_out] - t)
@@ -936,7 +936,17 @@ class _Controller:
                 raise NumericalError(f"the run needs more than {max_steps} steps; shorten "
                                      "t_end or coarsen")
             if not warned_long and self.steps % 64 == 0:
-                warned_long = self._warn_long(time.perf_counter() - t_loop, t, t_first, dt)
+                now = time.perf_counter()
+                if now - t_loop > 5.0:
+                    # the pace of the last window of at least 5 s; a warning needs two
+                    # windows in a row that project a long run, so that a one-off
+                    # stall (the grain or reacting kernel compiling at its first call,
+                    # ~20 s) does not project 27 min for a run of 45 s
+                    total = self._projected(now - t_loop, t, t_first)
+                    if total > 120.0 and slow_before:
+                        warned_long = self._warn_long(total, t, dt)
+                    slow_before = total > 120.0
+                    t_loop, t_first = now, t
         if bar is not None:
             bar.close()
 
@@ -954,16 +964,17 @@ class _Controller:
                              f"({type(exc).__name__}: {exc})") from exc
         return check_end_value(r, v, t)
 
-    def _warn_long(self, elapsed: float, t: float, t_first: float, dt: float) -> bool:
-        """Warn (once) when the steps since the first (``elapsed`` [s] of wall time
-        from t_first to t [s]) project a run of over two minutes; a bound would be
-        loose: the step follows the hottest, most compressed cell."""
-        t_end = self.t_end
+    def _projected(self, elapsed: float, t: float, t_first: float) -> float:
+        """The run's remaining wall time [s] at the pace of a window (``elapsed`` [s]
+        from t_first to t [s]); 0 when the window made no progress."""
         if not t > t_first:
-            return False
-        total = elapsed * (t_end - t_first) / (t - t_first)
-        if not (elapsed > 5.0 and total > 120.0):
-            return False
+            return 0.0
+        return elapsed * (self.t_end - t) / (t - t_first)
+
+    def _warn_long(self, total: float, t: float, dt: float) -> bool:
+        """Warn (once) that the run projects ``total`` [s] more of wall time; a bound
+        would be loose: the step follows the hottest, most compressed cell."""
+        t_end = self.t_end
         import warnings
 
         warnings.warn(RuntimeWarning(
