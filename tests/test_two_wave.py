@@ -365,7 +365,7 @@ def test_steady_two_wave_structure_matches_the_transient_piston_at_90():
 
 @pytest.mark.long
 @pytest.mark.skipif(not __import__("os").environ.get("FEMHOTSPOT_LONG"),
-                    reason="~6 min: FEMHOTSPOT_LONG=1 python -m pytest -m long")
+                    reason="~2-6 min: FEMHOTSPOT_LONG=1 python -m pytest -m long")
 def test_reacting_transient_pistons_bracket_the_steady_threshold():
     """issue 19 item 3: the steady threshold of a 100 um bed (two-wave regime, FE P1
     nr 16, the grid of the transient spheres) is bracketed by the reacting transient
