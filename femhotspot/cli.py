@@ -37,7 +37,11 @@ class _Parser(argparse.ArgumentParser):
     """argparse, but a usage error is one line and exit status 2."""
 
     def error(self, message: str) -> None:  # type: ignore[override]
-        raise InputError(f"{self.prog}: {message} (see {self.prog} --help)")
+        # the report adds "femhotspot: error: "; a subcommand's parser names itself
+        # ("endstate: ..."), the top-level one does not repeat the program's name
+        sub = self.prog[len("femhotspot"):].strip() if self.prog.startswith("femhotspot") \
+            else self.prog
+        raise InputError(f"{sub + ': ' if sub else ''}{message} (see {self.prog} --help)")
 
 
 class _Formatter(argparse.HelpFormatter):
@@ -286,7 +290,7 @@ def _finish(args, result, names: list[str]) -> None:
                 print(f"  no ignition ({s['kinetics']}): largest reacted fraction "
                       f"{s['reacted_max']:.3g}" + (f" after a dwell of {s['dwell']:g} s"
                                                    if s.get("dwell") else ""))
-        print(f"  wrote {args.out}/: {', '.join(names)}")
+        print(f"  wrote {Path(args.out)}/: {', '.join(names)}")
 
 
 def _formats(args) -> tuple[str, ...]:
@@ -452,7 +456,7 @@ def _cmd_piston(args: argparse.Namespace) -> int:
                   "--length for an open bed)")
         for note in r.steady_check(cfg.material):
             print(f"  note: {note}")
-        print(f"  wrote {args.out}/: {', '.join(names + ['piston.json'])}")
+        print(f"  wrote {Path(args.out)}/: {', '.join(names + ['piston.json'])}")
     return EXIT_OK
 
 
@@ -597,7 +601,7 @@ def _cmd_calibrate(args: argparse.Namespace) -> int:
         _print_json(res.summary())
     elif not args.quiet:
         print(repr(res))
-        print(f"  wrote {args.out}/: {', '.join(names)} (femhotspot run --config "
+        print(f"  wrote {Path(args.out)}/: {', '.join(names)} (femhotspot run --config "
               f"{args.out}/calibrated.toml runs the calibrated model)")
     return EXIT_OK
 
@@ -631,7 +635,7 @@ def _cmd_sensitivity(args: argparse.Namespace) -> int:
         _print_json(res.summary())
     elif not args.quiet:
         print(repr(res))
-        print(f"  wrote {args.out}/: {', '.join(names)}")
+        print(f"  wrote {Path(args.out)}/: {', '.join(names)}")
     return EXIT_OK
 
 
@@ -688,7 +692,7 @@ def _cmd_fit_quasistatic(args: argparse.Namespace) -> int:
         print(f"sigma0 = {fit.sigma0 * 1e-6:.4f} +- {fit.stderr_sigma0 * 1e-6:.4f} MPa, "
               f"kappa = {fit.kappa:.5f} +- {fit.stderr_kappa:.5f}  (fp = {fit.fp:.4f}, "
               f"cf = {fit.cf:.4f}, {fit.n} points, rms log residual {fit.rms_log:.3f})")
-        print(f"wrote {args.out}/fit.json, compaction.toml, reduced.csv, fit.png")
+        print(f"wrote {Path(args.out)}/fit.json, compaction.toml, reduced.csv, fit.png")
     return EXIT_OK
 
 
@@ -719,7 +723,7 @@ def _cmd_compare(args: argparse.Namespace) -> int:
                      "convergence": {k: c.__dict__ for k, c in conv.items()}})
     elif not args.quiet:
         print(text)
-        print(f"wrote {args.out}/compare.csv, compare.txt, convergence.png, config.toml")
+        print(f"wrote {Path(args.out)}/compare.csv, compare.txt, convergence.png, config.toml")
     return EXIT_OK
 
 

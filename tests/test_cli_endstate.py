@@ -130,3 +130,24 @@ def test_piston_json_records_the_settings_that_ran(tmp_path):
     d = json.loads((out / "piston.json").read_text())
     assert d["right"] == "free" and d["given"]["right"] == "wall"
     assert 'right = "free"' in (out / "config.toml").read_text()
+
+
+def test_a_usage_error_names_the_program_once(capsys):
+    """issue 34 item 12: 'femhotspot: error: femhotspot: unrecognized arguments'."""
+    from femhotspot.cli import main
+
+    assert main(["endstate", "--quiet", "--D", "748"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("femhotspot: error: unrecognized arguments: --quiet")
+    assert err.count("femhotspot:") == 1
+
+
+def test_an_out_folder_with_a_slash_is_printed_once(tmp_path, capsys, monkeypatch):
+    """issue 34 item 12: '--out weak/' printed 'wrote weak//'."""
+    from femhotspot.cli import main
+
+    monkeypatch.chdir(tmp_path)
+    assert main(["run", "--up", "300", "--set", "hotspot.model=none", "--no-figures",
+                 "--out", "weak/"]) == 0
+    out = capsys.readouterr().out
+    assert "weak//" not in out and "wrote weak/" in out

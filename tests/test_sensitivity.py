@@ -302,3 +302,15 @@ def test_a_samples_file_with_a_repeated_column_is_refused(tmp_path):
     with pytest.raises(fh.InputError, match="'compaction.sigma0' appears 2 times"):
         sensitivity(samples=str(f), distributions={}, outputs="y", method="mc", n=4,
                     model=lambda p: {"y": 1.0})
+
+
+def test_sobol_says_when_n_is_too_small():
+    """issue 34 item 12: S1 > ST (impossible for the exact indices) gave no hint.  The
+    Ishigami function at n = 4 (seed 2: S1 of x2 1.1 against ST 0.44) gets a note; at
+    n = 1024 none."""
+    dists = {k: ("uniform", -math.pi, math.pi) for k in ("x1", "x2", "x3")}
+    small = sensitivity(distributions=dists, outputs=["y"], n=4, model=_ishigami, seed=2)
+    assert small.notes and "n = 4 is too small" in small.notes[0]
+    assert "note: " in repr(small) and small.summary()["notes"] == small.notes
+    big = sensitivity(distributions=dists, outputs=["y"], n=1024, model=_ishigami)
+    assert big.notes == []

@@ -99,6 +99,9 @@ class SensitivityResult:
         Messages of the runs that failed.
     seconds : float
         Wall time [s].
+    notes : list of str
+        What the estimates say about themselves (Sobol: an S1 above its ST beyond
+        their intervals, so n is too small).
     """
 
     names: list
@@ -111,13 +114,14 @@ class SensitivityResult:
     failed: list = field(default_factory=list)
     seconds: float = 0.0
     distributions: dict = field(default_factory=dict)
+    notes: list = field(default_factory=list)
 
     def summary(self) -> dict[str, Any]:
         """Plain-JSON dict (the samples apart)."""
         return {"method": self.method, "names": self.names, "outputs": self.outputs,
                 "runs": int(self.X.shape[0]), "indices": self.indices, "stats": self.stats,
                 "failed": self.failed, "seconds": self.seconds,
-                "distributions": self.distributions}
+                "distributions": self.distributions, "notes": self.notes}
 
     def __repr__(self) -> str:
         lines = [f"SensitivityResult ({self.method}, {self.X.shape[0]} runs, "
@@ -133,6 +137,7 @@ class SensitivityResult:
                         f"{n} {v:.3g}" + (f" +- {conf[n]:.2g}" if n in conf else "")
                         for n, v in self.indices[out][key].items())
                     lines.append(f"    {key}: {vals}")
+        lines += [f"  note: {n}" for n in self.notes]
         return "\n".join(lines)
 
     def save(self, folder: str | Path) -> list[str]:
@@ -523,11 +528,29 @@ def sensitivity(base: RunConfig | None = None, distributions: Mapping[str, Any] 
             raise NumericalError(f"{int((~ok).sum())} of {y.size} runs have no {o}: the "
                                  f"{method} estimator needs every run; first: {first}")
         indices[o] = _analyse(problem, X, y, method, seed, names)
+    notes = [note for o in outputs for note in _sobol_notes(o, indices[o], n)] \
+        if method == "sobol" else []
     return SensitivityResult(names=names, outputs=outputs, method=method, X=X, Y=Y,
-                             indices=indices, stats=stats, failed=failed,
+                             indices=indices, stats=stats, failed=failed, notes=notes,
                              seconds=time.perf_counter() - t0,
                              distributions={**{k: list(v) for k, v in dists.items()},
                                             **{k: ["samples", len(joint[k])] for k in joint}})
+
+
+def _sobol_notes(output: str, ind: dict, n: int) -> list[str]:
+    """Say when the sample is too small for its Sobol estimates: a first-order index
+    above the total one by more than half their two intervals (S1 <= ST always holds
+    for the exact indices; the estimators cross by a little at any n, the Ishigami
+    function's x2 at n = 1024 in 3 of 8 seeds, and by that much only when n is small:
+    at n = 4 and 8 on it, never from 16 on)."""
+    out = []
+    for nm, s1 in ind.get("S1", {}).items():
+        st = ind["ST"][nm]
+        if s1 - st > 0.5 * (ind["S1_conf"][nm] + ind["ST_conf"][nm]):
+            out.append(f"{output}: S1 of {nm} ({s1:.3g}) exceeds its ST ({st:.3g}) by "
+                       "more than half their 95 % intervals: n = "
+                       f"{n} is too small for these indices; double n until they agree")
+    return out
 
 
 def _analyse(problem, X, y, method, seed, names) -> dict:
