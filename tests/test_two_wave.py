@@ -397,3 +397,17 @@ def test_reacting_transient_pistons_bracket_the_steady_threshold():
         if want:
             assert s["x_ignition"] >= s["start_length"]
             assert s["ignition_delay"] is None and s["ignition_delay_note"]
+
+
+def test_compare_runs_a_two_wave_impact():
+    """issue 34 item 5: `femhotspot compare` refused a two-wave impact although its
+    --omega-speed help describes that case; its coarsest FE P1 run is now the steady
+    two-wave run of the same grid, to the bit."""
+    from femhotspot.config import load_config
+    from femhotspot.studies.compare import compare
+
+    cfg = load_config(None, ["wave.up=60.0", f"wave.omega_speed={DMIN!r}"])
+    rows = compare(cfg, [10, 20], models=(("FE P1", "fem", "P1"),))
+    w = fh.solve_wave(up=60.0, omega_speed=DMIN, grain="fem", nr=10).summary()
+    assert rows[0].T_peak == w["T_peak"] and rows[0].xi_T_peak == w["xi_T_peak"]
+    assert rows[1].nr == 20 and abs(rows[1].T_peak / rows[0].T_peak - 1) < 0.05

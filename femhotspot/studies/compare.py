@@ -37,9 +37,7 @@ import numpy as np
 
 from ..config import RunConfig
 from ..errors import InputError
-from ..steady.bulk import integrate_bulk
 from ..steady.coupling import march
-from ..steady.endstate import end_state
 
 __all__ = ["CompareRow", "compare", "observed_orders", "convergence", "Convergence",
            "MODELS"]
@@ -110,10 +108,13 @@ def compare(config: RunConfig, nrs: list[int], models=MODELS,
                          "'fixed'")
     if not nrs or any(isinstance(n, bool) or not isinstance(n, int) or n < 2 for n in nrs):
         raise InputError(f"--nr must be a comma list of integers >= 2, got {nrs!r}")
-    w = config.wave
-    es = end_state(D=w.D, up=w.up, phi0=w.phi0, material=config.material)
-    sol = integrate_bulk(phi0=w.phi0, material=config.material, omega=w.omega,
-                         numerics=config.bulk, end=es)
+    from ..steady.solve import solve_bulk
+
+    # the bulk as a run of this configuration has it: one wave, or the two-wave
+    # structure of a weak impact (with its omega_speed or mut), integrated once
+    bulk = solve_bulk(config)
+    sol = bulk.sol
+    keep = (sol.xi_junction,) if bulk.two else ()
     runs = [(m, n) for m in models for n in sorted(set(nrs))]
     it = runs
     if progress:
@@ -133,7 +134,7 @@ def compare(config: RunConfig, nrs: list[int], models=MODELS,
         with warnings.catch_warnings():
             # the FD ledger error is expected (and reported in the table)
             warnings.simplefilter("ignore")
-            g = march(sol, hs)
+            g = march(sol, hs, keep=keep)
         a = g.arrays
         i = int(np.argmax(a["march_T_max"]))
         rows.append(CompareRow(
