@@ -410,4 +410,9 @@ def test_compare_runs_a_two_wave_impact():
     rows = compare(cfg, [10, 20], models=(("FE P1", "fem", "P1"),))
     w = fh.solve_wave(up=60.0, omega_speed=DMIN, grain="fem", nr=10).summary()
     assert rows[0].T_peak == w["T_peak"] and rows[0].xi_T_peak == w["xi_T_peak"]
-    assert rows[1].nr == 20 and abs(rows[1].T_peak / rows[0].T_peak - 1) < 0.05
+    from femhotspot.config import apply_overrides
+
+    # the finer row: the march steps split with the grid (time_refinement "with-space")
+    fine = fh.solve(apply_overrides(cfg, ["hotspot.model=fem", "hotspot.nr=20",
+                                          "hotspot.refine=2"])).summary()
+    assert rows[1].refine == 2 and rows[1].T_peak == fine["T_peak"]
