@@ -821,7 +821,10 @@ def _add_piston_command(sub) -> None:
                     help="smooth rise time of the piston to --up [s] (default 0: impulsive; "
                          "its wall heating can ignite the first parcels early)")
     pp.add_argument("--stop-at-ignition", action="store_true",
-                    help="end a reacting run when the first parcel ignites")
+                    help="end a reacting run at the first snapshot after a developed "
+                         "parcel ignites (one that started beyond start_length, the "
+                         "start-up region); the piston-face cells, which the impulsive "
+                         "start ignites earlier (t_ignition_all), do not stop it")
     pp.add_argument("--config", metavar="FILE.toml",
                     help="configuration (TOML; [piston], [wave], material sections)")
     pp.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE",
