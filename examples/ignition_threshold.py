@@ -42,9 +42,12 @@ def main() -> None:
         res = ignition_threshold(base, rtol=0.02 if small else 0.01,
                                  grid_check=not small, executor=None if small else 2)
         rows.append(res)
+        conv = ("converged" if res.converged else "NOT converged" if res.converged
+                is not None else "no grid check (--small): not converged in the grid")
         print(f"R0 = {R0 * 1e6:g} um: threshold {res.up_threshold:.3f} m/s, bracket "
               f"[{res.up_lo:.3f}, {res.up_hi:.3f}] m/s ({res.regime}), grain grids nr "
-              f"{', '.join(str(g['nr']) for g in res.grids)}, {len(res.probes)} probes")
+              f"{', '.join(str(g['nr']) for g in res.grids)} ({conv}), "
+              f"{len(res.probes)} probes")
     threshold_figure(rows, args.out / "threshold.png")
 
     # the grain: critical temperature of a hot spot against its radius
