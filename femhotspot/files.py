@@ -286,6 +286,12 @@ def optional_module(name: str, extra: str = "data"):
                           f"install {name})") from None
 
 
+def cf_units(unit: str) -> str:
+    """A unit as CF / UDUNITS (and pint-xarray) spell it: "1" for a dimensionless
+    quantity (femhotspot's tables write "-"), "" for a flag, the rest as it is."""
+    return "1" if unit == "-" else unit
+
+
 def netcdf_attrs(values: dict) -> dict:
     """Scalars that netCDF attributes can hold: numbers and strings (booleans become
     "true"/"false"; None and containers are left out)."""

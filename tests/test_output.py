@@ -299,6 +299,8 @@ def test_labelled_arrays_and_tables(tmp_path):
     assert np.array_equal(back["T"].values, w.T) and back["T"].attrs["units"] == "K"
     assert np.array_equal(back["xi"].values, w.xi) and back["Ps"].attrs["units"] == "Pa"
     assert back.attrs["T_peak"] == w.summary()["T_peak"] and back.attrs["units_D"] == "m/s"
+    # dimensionless as CF / UDUNITS and pint-xarray spell it (issue 34 item 10)
+    assert back["phi"].attrs["units"] == "1" and back.attrs["units_phi_end"] == "1"
     assert "[solid]" in back.attrs["config_toml"]
     back.close()
     df = sweep({"up": [200.0, 300.0]}, apply_overrides(RunConfig(), ["hotspot.nr=8"])
@@ -309,6 +311,7 @@ def test_labelled_arrays_and_tables(tmp_path):
                  "--ncells", "80", "--netcdf", "--quiet", "--out", str(out)]) == 0
     with xr.open_dataset(out / "piston.nc", engine="scipy") as p:
         assert p["phi"].dims == ("t", "m") and p["Ps"].attrs["units"] == "Pa"
+        assert p["phi"].attrs["units"] == "1"
         assert p.sizes["m"] == 80
 
 

@@ -355,12 +355,12 @@ class WaveResult:
         ``ds.to_netcdf("wave.nc")`` writes it for any netCDF tool.
         """
 
-        from ..files import netcdf_attrs, optional_module
+        from ..files import cf_units, netcdf_attrs, optional_module
 
         xr = optional_module("xarray")
         coords = {"xi": ("xi", np.asarray(self.xi), {"units": "m",
                                                      "long_name": "position in the wave frame"})}
-        data = {k: ("xi", np.asarray(getattr(self, k)), {"units": u})
+        data = {k: ("xi", np.asarray(getattr(self, k)), {"units": cf_units(u)})
                 for k, u in BULK_FIELDS.items() if k != "xi" and getattr(self, k, None)
                 is not None}
         if self.T is not None:
@@ -376,10 +376,11 @@ class WaveResult:
                         ("march_xi",) if k.startswith("march_") else
                         ("grain_xi",) if v.size == self.grain_xi.size else None)
                 if dims is not None:
-                    data[k] = (dims, v, {"units": u})
+                    data[k] = (dims, v, {"units": cf_units(u)})
         s = self.summary()
         attrs = netcdf_attrs(s)
-        attrs.update({f"units_{k}": SUMMARY_UNITS[k] for k in attrs if k in SUMMARY_UNITS})
+        attrs.update({f"units_{k}": cf_units(SUMMARY_UNITS[k]) for k in attrs
+                      if k in SUMMARY_UNITS})
         if self.config is not None:
             import tomli_w
 

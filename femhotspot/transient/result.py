@@ -249,19 +249,21 @@ class PistonResult:
         """
         import json
 
-        from ..files import netcdf_attrs, optional_module
+        from ..files import cf_units, netcdf_attrs, optional_module
 
         xr = optional_module("xarray")
-        units = {"x": "m", "u": "m/s", "phi": "-", "phit": "-", "rhos": "kg/m3",
+        # CF / UDUNITS spell a dimensionless unit "1" (the tables' "-")
+        units = {"x": "m", "u": "m/s", "phi": "1", "phit": "1", "rhos": "kg/m3",
                  "Ps": "Pa", "P": "Pa", "T_bulk": "K", "T_grain_max": "K",
-                 "T_peak_history": "K", "reacted_max": "-"}
+                 "T_peak_history": "K", "reacted_max": "1"}
         data = {k: (("t", "m"), np.asarray(getattr(self, k)), {"units": u})
                 for k, u in units.items() if getattr(self, k) is not None}
         if self.t_ignition is not None:
             data["t_ignition"] = ("m", np.asarray(self.t_ignition), {"units": "s"})
         s = self.summary()
         attrs = netcdf_attrs({**s, "mut": self.mut, "phi0": self.phi0})
-        attrs.update({f"units_{k}": PISTON_UNITS[k] for k in attrs if k in PISTON_UNITS})
+        attrs.update({f"units_{k}": cf_units(PISTON_UNITS[k]) for k in attrs
+                      if k in PISTON_UNITS})
         attrs["summary_json"] = json.dumps(s, default=str)
         coords = {"t": ("t", self.t, {"units": "s"}),
                   "m": ("m", self.m, {"units": "kg/m2",
