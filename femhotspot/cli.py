@@ -223,8 +223,11 @@ def _companion(result, args=None):
 
 
 def _r0_label(R0) -> str:
-    """A grain radius [m] or a distribution, for a message."""
-    return R0.label() if hasattr(R0, "label") else f"{R0:g} m"
+    """A grain radius [m] or a distribution, for a message: the radius the model takes
+    and the diameter a bed is quoted by (R0 = 25e-6 is a 50 um grain)."""
+    if hasattr(R0, "label"):
+        return R0.label()
+    return f"{1e6 * R0:.4g} um (radius; diameter {2e6 * R0:.4g} um)"
 
 
 def _rc_text(s: dict) -> str:
@@ -460,7 +463,7 @@ def _cmd_piston(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
-SWEEP_AXES = ("up", "D", "phi0", "omega", "muc", "R0")
+SWEEP_AXES = ("up", "D", "phi0", "omega", "muc", "R0", "d50")
 
 
 def _cmd_sweep(args: argparse.Namespace) -> int:
@@ -479,7 +482,7 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
         axes[k.strip()] = parse_axis(v)
     if not axes:
         raise InputError("sweep: give at least one axis (--up, --D, --phi0, --omega, --muc, "
-                         "--R0 or --axis section.key=VALUES)")
+                         "--R0, --d50 or --axis section.key=VALUES)")
     if args.workers is not None and args.workers < 1:
         raise InputError(f"--workers {args.workers}: give a number of worker processes >= 1 "
                          "(1 runs the cases one after another)")
@@ -839,9 +842,10 @@ def _add_piston_command(sub) -> None:
 def _add_sweep_command(sub) -> None:
     """The ``femhotspot sweep`` command's options."""
     w = sub.add_parser("sweep", help="parametric sweep (Figures 4.14-4.17); resumable")
-    for name, unit in zip(SWEEP_AXES, ("m/s", "m/s", "-", "-", "kg/(m s)", "m")):
+    what = {"R0": "grain radius", "d50": "grain diameter (R0 = d50 / 2)"}
+    for name, unit in zip(SWEEP_AXES, ("m/s", "m/s", "-", "-", "kg/(m s)", "m", "m")):
         w.add_argument(f"--{name}", dest=f"ax_{name}", metavar="VALUES",
-                       help=f"{name} [{unit}]: a,b,c or START:STOP:COUNT")
+                       help=f"{what.get(name, name)} [{unit}]: a,b,c or START:STOP:COUNT")
     w.add_argument("--axis", action="append", default=[], metavar="SECTION.KEY=VALUES",
                    help="any other setting as an axis (repeatable)")
     w.add_argument("--zip", action="store_true", help="take the axes side by side")
@@ -960,6 +964,9 @@ def _add_ignition_threshold_command(sub) -> None:
     it.add_argument("--phi0", default="0.81", metavar="PHI[,PHI...]",
                     help="initial solid volume fraction(s)")
     it.add_argument("--R0", metavar="R[,R...]", help="grain radius/radii [m]")
+    it.add_argument("--d50", metavar="D[,D...]",
+                    help="grain diameter(s) [m], as a bed is quoted ('a 100 um bed': "
+                         "--d50 100e-6, the same as --R0 50e-6)")
     it.add_argument("--kinetics", metavar="PRESET",
                     help="kinetics preset (default henson; see femhotspot.KINETICS)")
     it.add_argument("--dwell", type=float, metavar="SECONDS",
@@ -1161,7 +1168,11 @@ def _cmd_ignition_threshold(args: argparse.Namespace) -> int:
     from .studies.threshold import ignition_threshold
 
     phis = _float_list(args.phi0, "--phi0")
-    R0s = _float_list(args.R0, "--R0") if args.R0 else [None]
+    if args.R0 and args.d50:
+        raise InputError("ignition-threshold: give --R0 (radii) or --d50 (diameters), not "
+                         "both")
+    R0s = (_float_list(args.R0, "--R0") if args.R0 else
+           [0.5 * d for d in _float_list(args.d50, "--d50")] if args.d50 else [None])
     sets = list(args.overrides)
     if args.kinetics:
         sets.insert(0, f"kinetics.preset={args.kinetics}")

@@ -10,6 +10,7 @@ equation of state (``"hayes"``, the default, or ``"mie-gruneisen"``).
 from __future__ import annotations
 
 import dataclasses
+import math
 import sys
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -558,6 +559,31 @@ def _coerce(cls: type, kv: dict[str, Any]) -> dict[str, Any]:
     return out
 
 
+#: ``grain.d50``: the grain diameter [m], as the field quotes a bed ("a 100 um HMX"
+#: means particles 100 um across); the model's parameter is the radius R0 = d50 / 2,
+#: which is what is stored (and what config.toml writes back).
+DIAMETER_KEY = "d50"
+
+
+def _diameter_to_radius(kv: dict[str, Any], where: str) -> dict[str, Any]:
+    """A ``[grain]`` table with ``d50`` [m] replaced by ``R0`` = d50 / 2 (both given,
+    or a d50 that is not a positive number, is an InputError)."""
+    if DIAMETER_KEY not in kv:
+        return kv
+    out = dict(kv)
+    d = out.pop(DIAMETER_KEY)
+    if "R0" in out and out["R0"] is not None:
+        raise InputError(f"{where}: give grain.R0 (the radius [m]) or grain.d50 (the "
+                         "diameter [m]), not both")
+    if isinstance(d, bool) or not isinstance(d, (int, float)) or not (math.isfinite(d)
+                                                                      and d > 0):
+        raise InputError(f"{where}: grain.d50 = {d!r} must be a diameter > 0 [m] (e.g. "
+                         "100e-6 for a 100 um bed; R0 = d50 / 2); a size distribution is "
+                         "given by its radii, grain.R0 = {...}")
+    out["R0"] = 0.5 * float(d)
+    return out
+
+
 def _from_dict(cls: type, data: dict[str, Any]) -> Any:
     if not isinstance(data, dict):
         raise InputError("a configuration must be a table of [section] tables")
@@ -567,6 +593,8 @@ def _from_dict(cls: type, data: dict[str, Any]) -> Any:
         check_section(sec, sections)
         if not isinstance(kv, dict):
             raise InputError(f"[{sec}] must be a table of key = value pairs")
+        if sec == "grain":
+            kv = _diameter_to_radius(kv, "[grain]")
         sec_cls = _section_type(sec, kv, sections[sec])
         check_keys(sec, {k: v for k, v in kv.items()
                          if not (sec_cls is Kinetics and k == "preset")}, sec_cls)
@@ -671,6 +699,12 @@ def apply_overrides(config: RunConfig, overrides: list[str] | tuple[str, ...]) -
                 data["solid"] = {}
         if sec == "kinetics" and key == "preset":
             data["kinetics"] = dataclasses.asdict(resolve_kinetics(value))
+            continue
+        if sec == "grain" and key == DIAMETER_KEY:
+            # the diameter sets the radius (an override replaces an earlier R0)
+            data.setdefault("grain", {})
+            data["grain"]["R0"] = _diameter_to_radius({DIAMETER_KEY: value},
+                                                      f"override {item!r}")["R0"]
             continue
         data.setdefault(sec, {})
         cls = _section_type(sec, data[sec], _SECTION_TYPES[sec])

@@ -261,10 +261,11 @@ class GrainSizes:
             check(r)
 
     def label(self) -> str:
-        """A short description, e.g. ``"3 classes 25-100 um"``."""
+        """A short description, e.g. ``"3 classes of radius 25-100 um"`` (radii, as
+        everywhere in the model; a bed is quoted by its diameters, twice these)."""
         if self.classes == 1:
-            return f"{1e6 * self.radii[0]:.4g} um"
-        return (f"{self.classes} classes {1e6 * self.radii[0]:.3g}-"
+            return f"radius {1e6 * self.radii[0]:.4g} um"
+        return (f"{self.classes} classes of radius {1e6 * self.radii[0]:.3g}-"
                 f"{1e6 * self.radii[-1]:.3g} um")
 
 

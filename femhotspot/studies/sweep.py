@@ -60,6 +60,7 @@ __all__ = ["ALIASES", "Case", "SweepResult", "sweep", "parse_axis", "make_cases"
 ALIASES = {
     "up": "wave.up", "D": "wave.D", "phi0": "wave.phi0", "omega": "wave.omega",
     "muc": "compaction.muc", "sigma0": "compaction.sigma0", "R0": "grain.R0",
+    "d50": "grain.d50",
     "nr": "hotspot.nr", "element": "hotspot.element", "model": "hotspot.model",
     "melting": "hotspot.melting", "mesh": "hotspot.mesh",
 }

@@ -411,7 +411,7 @@ def _loop_setting(name: str, value: Any, kind: type, lo: float, hi: float | None
 
 
 def _r0_text(R0: Any) -> str:
-    return R0.label() if isinstance(R0, GrainSizes) else f"{1e6 * R0:g} um"
+    return R0.label() if isinstance(R0, GrainSizes) else f"radius {1e6 * R0:g} um"
 
 
 def threshold_map(base: RunConfig, R0: list[float], phi0: list[float],
