@@ -106,8 +106,30 @@ def convergence_figure(conv, path: str | Path, title: str = "") -> None:
     save_figure(fig, path)
 
 
-def _xi_mm(r):
-    return r.xi * 1e3
+#: The origin of every position and time in the wave figures: the wave's reference
+#: point, where phi has completed 1 % of its rise (the plastic wave's, for two waves),
+#: as the printed numbers and summary.json measure them; the head is where the
+#: integration's perturbation placed it, a numerical choice (docs/validation.md).
+XI_LABEL = r"$\xi$ from the wave's 1 % point [mm]"
+T_LABEL = r"time since the wave's 1 % point [$\mu$s]"
+
+
+def _xi_ref(r) -> float:
+    return float(getattr(r, "xi_reference", 0.0) or 0.0)
+
+
+def _t_ref(r) -> float:
+    return float((getattr(r, "info", None) or {}).get("t_reference", 0.0) or 0.0)
+
+
+def _xi_mm(r, xi=None):
+    """Positions [mm] from the reference point: the wave's, or ``xi`` [m] given."""
+    return ((r.xi if xi is None else np.asarray(xi)) - _xi_ref(r)) * 1e3
+
+
+def _t_us(r, xi):
+    """The material time [us] at positions ``xi`` [m], from the reference point."""
+    return (np.interp(-np.asarray(xi), -r.xi, r.t) - _t_ref(r)) * 1e6
 
 
 def _case(r) -> str:
@@ -122,7 +144,7 @@ def _mark_waves(axes, r, label: bool = True) -> None:
     and the plastic wave, as a dotted line on every axis (labelled on the first)."""
     if getattr(r, "regime", "single") != "two-wave":
         return
-    x = r.xi_yield * 1e3
+    x = float(_xi_mm(r, r.xi_yield))
     for k, a in enumerate(np.atleast_1d(axes).ravel()):
         a.axvline(x, color="0.4", ls=":", lw=1.0)
         if k == 0 and label:
@@ -167,7 +189,8 @@ def bulk_figure(r, path: str | Path) -> None:
     x = _xi_mm(r)
     a = ax.ravel()
     up = _upstream(r)
-    ahead = np.array([0.0, 0.06 * max(float(-x.min()), 1e-12)])
+    head = float(_xi_mm(r, 0.0))
+    ahead = head + np.array([0.0, 0.06 * max(float(head - x.min()), 1e-12)])
     sc, sc_text = _sci_scale(r.nc)
     panels = [("phi", 1.0), ("Ps", 1e-6), ("rhos", 1.0), ("u", 1.0), ("nc", sc),
               ("T_bulk", 1.0)]
@@ -179,11 +202,11 @@ def bulk_figure(r, path: str | Path) -> None:
         if up is not None and up[name] is not None:
             # the shock: the ambient state ahead, a jump at the head
             a[k].plot(ahead, [up[name] * f] * 2, "k-")
-            a[k].plot([0.0, 0.0], [up[name] * f, getattr(r, name)[0] * f], "k:", lw=1.0)
+            a[k].plot([head, head], [up[name] * f, getattr(r, name)[0] * f], "k:", lw=1.0)
             if name == "phi":
                 a[k].plot(ahead, [up["phit"]] * 2, "r--")
     if up is not None:
-        a[1].annotate("shock", (0.0, 0.5 * r.Ps[0] * 1e-6), xytext=(-40, 0),
+        a[1].annotate("shock", (head, 0.5 * r.Ps[0] * 1e-6), xytext=(-40, 0),
                       textcoords="offset points", fontsize=8, va="center",
                       arrowprops={"arrowstyle": "->", "color": "0.3"})
     a[0].set_ylabel(r"volume fraction [-]")
@@ -197,7 +220,7 @@ def bulk_figure(r, path: str | Path) -> None:
         axk.set_title(f"({'abcdef'[k]})", loc="left")
         axk.grid(alpha=0.3)
     for axk in ax[-1]:
-        axk.set_xlabel(r"$\xi$ [mm]")
+        axk.set_xlabel(XI_LABEL)
     _mark_waves(a, r)
     fig.suptitle(f"bulk wave structure: {_case(r)}"
                  + (" (supersonic: a shock, then relaxation)" if up is not None else ""))
@@ -217,7 +240,7 @@ def heating_figure(r, path: str | Path) -> None:
                label="compression (thermal part)")
     a.semilogy(x, np.maximum(np.abs(r.S_compression_work), floor), "b:",
                label="compressive work (listing)")
-    a.set_xlabel(r"$\xi$ [mm]")
+    a.set_xlabel(XI_LABEL)
     a.set_ylabel("heating rate [W/m$^3$]")
     a.set_ylim(bottom=max(floor, 1e-6 * r.S_compaction.max()))
     a.legend()
@@ -235,7 +258,7 @@ def radii_figure(r, path: str | Path) -> None:
     a.plot(x, r.R * 1e6, "k-", label="grain radius R")
     a.plot(x, r.r0 * 1e6, "b--", label="localization sphere r0")
     a.plot(x, r.rc * 1e6, "r-", label="localization centre rc")
-    a.set_xlabel(r"$\xi$ [mm]")
+    a.set_xlabel(XI_LABEL)
     a.set_ylabel(r"radius [$\mu$m]")
     # outside the axes: inside, it covered the R line
     a.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8)
@@ -268,18 +291,19 @@ def _grain_panel(a, r, fig, vmax=None):
         fine = np.linspace(rr[0], rr[-1], FIGURE_ROWS)
         T = np.array([np.interp(fine, rr, row) for row in T])
         rr = fine
-    pc = a.pcolormesh(r.grain_xi * 1e3, rr * 1e6, T.T, shading="gouraud",
+    pc = a.pcolormesh(_xi_mm(r, r.grain_xi), rr * 1e6, T.T, shading="gouraud",
                       cmap="inferno", vmin=min(r.T.min(), r.T_bulk[0]), vmax=vmax)
     fig.colorbar(pc, ax=a, label="grain temperature [K]")
-    a.set_xlabel(r"$\xi$ [mm]")
+    a.set_xlabel(XI_LABEL)
     a.set_ylabel(r"$r$ (0 = contact) [$\mu$m]")
     i = int(np.argmax(r.march_T_max))
-    a.annotate(f"peak {r.march_T_max[i]:.1f} K", (r.march_xi[i] * 1e3, 0),
+    a.annotate(f"peak {r.march_T_max[i]:.1f} K", (float(_xi_mm(r, r.march_xi[i])), 0),
                xytext=(0.02, 0.9), textcoords="axes fraction", color="w",
                arrowprops={"arrowstyle": "->", "color": "w"})
     if getattr(r, "regime", "single") == "two-wave":
-        a.axvline(r.xi_yield * 1e3, color="w", ls=":", lw=1.0)
-        a.annotate("yield state", (r.xi_yield * 1e3, 0.5), xycoords=("data", "axes fraction"),
+        xy = float(_xi_mm(r, r.xi_yield))
+        a.axvline(xy, color="w", ls=":", lw=1.0)
+        a.annotate("yield state", (xy, 0.5), xycoords=("data", "axes fraction"),
                    rotation=90, color="w", fontsize=7, ha="right", va="center")
 
 
@@ -297,14 +321,15 @@ def melting_figure(without, with_, path: str | Path) -> None:
     _grain_panel(b, with_, fig, vmax)
     b.set_title(f"(b) with melting (Tm = {with_.config.grain.Tm:g} K)"
                 if with_.config is not None else "(b) with melting", loc="left")
-    lo = min(float(without.xi.min()), float(with_.xi.min())) * 1e3
-    b.set_xlim(lo, 0.0)
+    lo = min(float(_xi_mm(without).min()), float(_xi_mm(with_).min()))
+    b.set_xlim(lo, max(float(_xi_mm(without, 0.0)), float(_xi_mm(with_, 0.0))))
     title = f"{_case(with_)}\npeak drop from melting " \
         f"{without.march_T_max.max() - with_.march_T_max.max():.1f} K"
     stops = [(n, r) for n, r in (("a", without), ("b", with_))
              if r.info.get("ignited")]
     if stops:
-        where = ", ".join(f"({n}) at {r.march_xi[-1] * 1e3:.3g} mm" for n, r in stops)
+        where = ", ".join(f"({n}) at {float(_xi_mm(r, r.march_xi[-1])):.3g} mm"
+                          for n, r in stops)
         title = (f"{_case(with_)}\nreacting: the march stops at ignition {where}; an "
                  "ignited grain's peak is its runaway's")
     fig.suptitle(title, fontsize=10)
@@ -529,15 +554,15 @@ def sweep_figures(rows, axes, folder: Path, results: dict | None = None,
             lab = rf"$\Omega$ = {r['omega']:g}" + "".join(
                 f", {k} = {r[k]:g}" for k in axes if k != "omega" and isinstance(
                     r.get(k), (int, float)))
-            x = res.xi * 1e3
+            x = _xi_mm(res)
             ax[0, 0].plot(x, res.phi, label=lab)
             ax[0, 1].semilogy(x, np.maximum(res.S_compaction, 1.0), label=lab)
             ax[1, 0].plot(x, res.rc * 1e6, label=lab)
             if res.has_grain:
-                ax[1, 1].plot(res.march_xi * 1e3, res.march_T_max, label=lab)
+                ax[1, 1].plot(_xi_mm(res, res.march_xi), res.march_T_max, label=lab)
         for a, lab in zip(ax.ravel(), (r"$\phi$ [-]", "compaction heating [W/m$^3$]",
                                         r"$r_c$ [$\mu$m]", "peak grain temperature [K]")):
-            a.set_xlabel(r"$\xi$ [mm]")
+            a.set_xlabel(XI_LABEL)
             a.set_ylabel(lab)
             a.grid(alpha=0.3)
             a.legend(fontsize=7)
@@ -700,8 +725,9 @@ def threshold_figure(rows, path: str | Path) -> None:
 
 def ignition_figure(r, path: str | Path) -> None:
     """The reacting grain: hottest node and largest reacted fraction against the time
-    since the wave head [s] (the dwell after the zone included), and the radial profiles
-    of T [K] and reacted [-] at the last stored station (the igniting one if it ignited).
+    since the wave's 1 % point [us] (the origin of the summary's ``t_ignition``; the
+    dwell after the zone included), and the radial profiles of T [K] and reacted [-] at
+    the last stored station (the igniting one if it ignited).
 
     Temperature is red on the left axis, the reacted fraction blue on the right (each
     axis coloured as its curves); the criterion's level is drawn on the axis it belongs
@@ -709,21 +735,23 @@ def ignition_figure(r, path: str | Path) -> None:
     """
     plt = _plt()
     fig, (a, b) = plt.subplots(1, 2, figsize=(11, 4))
-    t = np.interp(-r.march_xi, -r.xi, r.t)
+    t = _t_us(r, r.march_xi)
+    dwell = None if r.dwell_t is None else (r.dwell_t - _t_ref(r)) * 1e6
     s = r.summary()
     crit, thr = s.get("ignition_criterion", "local"), s.get("ignition_threshold", 0.5)
-    lines = a.plot(t * 1e6, r.march_T_max, color="C3", label="hottest node T")
-    if r.dwell_t is not None:
-        lines += a.plot(r.dwell_t * 1e6, r.dwell_T_max, color="C3", ls="--",
+    lines = a.plot(t, r.march_T_max, color="C3", label="hottest node T")
+    if dwell is not None:
+        lines += a.plot(dwell, r.dwell_T_max, color="C3", ls="--",
                         label="T, dwell after the zone")
-    a.set_xscale("symlog", linthresh=max(float(t[-1]) * 1e6 * 1e-3, 1e-9))
-    a.set_xlabel(r"time since the wave head [$\mu$s]")
+    # a linear axis from the reference point (the symlog one from the head spent most
+    # of its width on the head's numerical approach)
+    a.set_xlabel(T_LABEL)
     a.set_ylabel("T [K]", color="C3")
     a.tick_params(axis="y", colors="C3")
     a2 = a.twinx()
-    lines += a2.plot(t * 1e6, r.march_reacted_max, color="C0", label="largest reacted")
-    if r.dwell_t is not None:
-        lines += a2.plot(r.dwell_t * 1e6, r.dwell_reacted_max, color="C0", ls="--",
+    lines += a2.plot(t, r.march_reacted_max, color="C0", label="largest reacted")
+    if dwell is not None:
+        lines += a2.plot(dwell, r.dwell_reacted_max, color="C0", ls="--",
                          label="reacted, dwell")
     if crit == "runaway":
         lines.append(a.axhline(thr, color="C3", lw=0.8, ls=":",
@@ -736,8 +764,10 @@ def ignition_figure(r, path: str | Path) -> None:
     a2.tick_params(axis="y", colors="C0")
     a2.set_ylim(0, 1.02)
     a.legend(lines, [ln.get_label() for ln in lines], fontsize=8, loc="upper left")
-    a.set_title("ignited at t = {:.3g} s ({})".format(s["t_ignition"], crit)
-                if s.get("ignited") else f"not ignited ({crit})")
+    a.set_title("ignited {:.4g} us after the 1 % point ({})".format(
+        1e6 * s["t_ignition"], crit) if s.get("ignited") else f"not ignited ({crit})")
+    if s.get("ignited"):
+        a.axvline(1e6 * s["t_ignition"], color="0.4", lw=0.8, ls="--")
     rr = r.grain_r * 1e6
     pl = b.plot(rr, r.T[-1], color="C3", label="T")
     b.set_xlabel(r"r from the contact [$\mu$m]")
@@ -749,7 +779,8 @@ def ignition_figure(r, path: str | Path) -> None:
     b2.tick_params(axis="y", colors="C0")
     b2.set_ylim(0, 1.02)
     b.legend(pl, [ln.get_label() for ln in pl], fontsize=8, loc="upper right")
-    b.set_title(f"last stored station, xi = {r.grain_xi[-1] * 1e3:.4g} mm")
+    b.set_title(f"last stored station, {float(_xi_mm(r, r.grain_xi[-1])):.4g} mm from "
+                "the 1 % point")
     fig.suptitle(f"{_case(r)}; kinetics {r.info.get('kinetics', '?')}")
     fig.tight_layout()
     save_figure(fig, path)
@@ -846,7 +877,8 @@ def sensitivity_figure(result, path: str | Path) -> None:
 
 def bed_figure(result, path: str | Path) -> None:
     """A bed of several grain sizes: each class's hottest grain node along the wave
-    (left, against the time since the head, one line per class, R0 in um) and, against
+    (left, against the time since the wave's 1 % point, one line per class, R0 in um)
+    and, against
     R0 with the mass fractions as grey bars (right), the classes' peak grain
     temperature or, with reacting kinetics, their ignition times (a class that does not
     ignite is a triangle at the top; the peak temperature of an ignited grain is its
@@ -857,10 +889,9 @@ def bed_figure(result, path: str | Path) -> None:
     for i, (r, row) in enumerate(zip(result.classes, rows)):
         if not r.has_grain:
             continue
-        t = np.interp(-r.march_xi, -r.xi, r.t)
-        a.plot(t * 1e6, r.march_T_max, color=f"C{i % 10}",
+        a.plot(_t_us(r, r.march_xi), r.march_T_max, color=f"C{i % 10}",
                label=f"R0 = {1e6 * row['R0']:.3g} um ({100 * row['mass_fraction']:.3g} %)")
-    a.set_xlabel(r"time since the wave head [$\mu$s]")
+    a.set_xlabel(T_LABEL)
     a.set_ylabel("hottest grain node T [K]")
     if result.has_grain:
         a.legend(fontsize=8)

@@ -364,18 +364,21 @@ def test_supersonic_bulk_figure_draws_the_shock(tmp_path, monkeypatch):
     assert r.supersonic
     plot.bulk_figure(r, tmp_path / "b.png")
     ax_ps = figs[0].axes[1]
-    jumps = [ln for ln in ax_ps.lines if list(ln.get_xdata()) == [0.0, 0.0]]
+    # the head (the shock) where the figures' origin, the 1 % point, puts it
+    h = -1e3 * r.xi_reference
+    assert 0.0 <= h < 0.01 * (-1e3 * r.xi[-1])     # a hair ahead of the 1 % point (0.5 %)
+    jumps = [ln for ln in ax_ps.lines if list(ln.get_xdata()) == [h, h]]
     assert len(jumps) == 1
     lo, hi = sorted(jumps[0].get_ydata())
     assert lo == 0.0 and hi == pytest.approx(r.Ps[0] * 1e-6, rel=1e-12)
     ax_rho = figs[0].axes[2]
-    ahead = [ln for ln in ax_rho.lines if min(ln.get_xdata()) >= 0.0 and
-             max(ln.get_xdata()) > 0.0]
+    ahead = [ln for ln in ax_rho.lines if min(ln.get_xdata()) >= h and
+             max(ln.get_xdata()) > h]
     # mass through the shock: phi rhos (D - u) is the ambient phi0 rhos0 D
     assert ahead[0].get_ydata()[0] == pytest.approx(fh.HMX.solid.rhos0, rel=1e-6)
     subsonic = fh.solve_wave(up=200.0)
     plot.bulk_figure(subsonic, tmp_path / "s.png")
-    assert not [ln for ln in figs[1].axes[1].lines if list(ln.get_xdata()) == [0.0, 0.0]]
+    assert not [ln for ln in figs[1].axes[1].lines if len(set(ln.get_xdata())) == 1]
 
 
 def test_figure_panels_do_not_overlap(tmp_path):
@@ -423,3 +426,38 @@ def test_steady_and_piston_results_share_one_file_format(tmp_path):
         fh.PistonResult.load(tmp_path / "wave.npz")
     with pytest.raises(fh.InputError, match="does not exist"):
         fh.PistonResult.load(tmp_path / "missing.npz")
+
+
+def test_figures_measure_from_the_same_origin_as_the_printed_numbers(tmp_path,
+                                                                   monkeypatch):
+    """issue 34 item 2: printed numbers and summary.json measure from the wave's 1 %
+    point, the figures measured from the head (at 60 m/s T_peak printed at -5.52 mm,
+    its arrow near -16.5 mm; ignition.png titled 2.21 us, its runaway near 3.2 us on its
+    own axis).  Every wave figure now puts its origin at the reference point."""
+    from femhotspot import plot
+
+    figs = []
+    monkeypatch.setattr(plot, "save_figure", lambda fig, path: figs.append(fig))
+    w = fh.solve_wave(up=60.0, omega_speed=fh.minimum_wave_speed(0.81), grain="fem",
+                      nr=12)
+    s = w.summary()
+    plot.grain_field_figure(w, tmp_path / "g.png")
+    (ax,) = [a for a in figs[-1].axes if a.get_xlabel()]
+    assert "1 % point" in ax.get_xlabel()
+    peak = [t for t in ax.texts if t.get_text().startswith("peak")][0]
+    assert peak.xy[0] == pytest.approx(1e3 * s["xi_T_peak"], rel=1e-9)
+    plot.bulk_figure(w, tmp_path / "b.png")
+    assert all("1 % point" in a.get_xlabel() for a in figs[-1].axes[-2:])
+    r = fh.solve_wave(up=400.0, grain="fem", nr=12, kinetics="henson")
+    si = r.summary()
+    assert si["ignited"]
+    plot.ignition_figure(r, tmp_path / "i.png")
+    a = figs[-1].axes[0]
+    assert a.get_xlabel() == plot.T_LABEL and f"{1e6 * si['t_ignition']:.4g} us" in \
+        a.get_title()
+    # the criterion is met on this axis at the title's time: the largest reacted
+    # fraction crosses 0.5 at the first stored station past it (0.1785 us against
+    # 0.1782 us; the head origin put it 0.148 us later)
+    t, lam = (np.asarray(v) for v in figs[-1].axes[2].lines[0].get_data())  # twin of a
+    cross = t[np.argmax(lam >= 0.5)]
+    assert cross == pytest.approx(1e6 * si["t_ignition"], rel=0.01)
