@@ -281,3 +281,43 @@ def test_a_held_pressure_beyond_any_eos_warns():
     law = RX.ActivationVolumeRate(lnZ=29.35, Ta=17921.0, dV=1e-6)
     with pytest.warns(fh.ExtrapolationWarning, match="pressure = 1e\\+15 Pa is beyond"):
         ig(rate_law=law, pressure=1e15, t_end=1e-9)
+
+
+class TwoVar(RX.RateLaw):
+    """A user's two-variable law that is SequentialRate's, method by method: every
+    method the checked wrapper delegates."""
+
+    n_progress = 2
+
+    def __init__(self):
+        self.seq = RX.SequentialRate((29.35, 28.0), (17921.0, 16000.0), (0.5, 0.5))
+
+    def rate(self, T, lam):
+        return self.seq.rate(T, lam)
+
+    def derivative(self, T, lam):
+        return self.seq.derivative(T, lam)
+
+    def local_solve(self, a, h, T):
+        return self.seq.local_solve(a, h, T)
+
+    def released(self, lam):
+        return self.seq.released(lam)
+
+    def reacted(self, lam):
+        return self.seq.reacted(lam)
+
+    def heat_rate(self, T, lam):
+        return self.seq.heat_rate(T, lam)
+
+    def dlnk_dT(self, T, lam):
+        return self.seq.dlnk_dT(T, lam)
+
+    def step_ratio(self, *args):
+        return self.seq.step_ratio(*args)
+
+
+def test_a_users_multistep_law_through_the_checks_is_the_shipped_one_to_the_bit():
+    a, b = ig(rate_law=TwoVar()), ig(rate_law=TwoVar().seq)
+    assert a.ignited and a.t_ignition == b.t_ignition
+    assert np.array_equal(a.T, b.T)

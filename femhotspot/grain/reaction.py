@@ -663,19 +663,19 @@ class CheckedRateLaw(RateLaw):
         lam = self._check("local_solve (lambda)", lam, np.shape(a), T)
         return lam, self._check("local_solve (d released / dT)", d, np.shape(T), T)
 
-    def released(self, lam):
-        if not self._own("released"):
-            return RateLaw.released(self, lam)
+    def _per_node(self, name: str, lam):
+        """``released`` or ``reacted``: one value per node, (...) from lam (..., p)."""
+        if not self._own(name):
+            return getattr(RateLaw, name)(self, lam)
         lam = np.asarray(lam)
         shape = lam.shape[:-1] if self.n_progress > 1 else lam.shape
-        return self._check("released", self._call("released", None, lam), shape, None)
+        return self._check(name, self._call(name, None, lam), shape, None)
+
+    def released(self, lam):
+        return self._per_node("released", lam)
 
     def reacted(self, lam):
-        if not self._own("reacted"):
-            return RateLaw.reacted(self, lam)
-        lam = np.asarray(lam)
-        shape = lam.shape[:-1] if self.n_progress > 1 else lam.shape
-        return self._check("reacted", self._call("reacted", None, lam), shape, None)
+        return self._per_node("reacted", lam)
 
     def heat_rate(self, T, lam):
         if not self._own("heat_rate"):
