@@ -283,7 +283,7 @@ def test_a_held_pressure_beyond_any_eos_warns():
         ig(rate_law=law, pressure=1e15, t_end=1e-9)
 
 
-class TwoVar(RX.RateLaw):
+class SeqByHand(RX.RateLaw):
     """A user's two-variable law that is SequentialRate's, method by method: every
     method the checked wrapper delegates."""
 
@@ -318,6 +318,6 @@ class TwoVar(RX.RateLaw):
 
 
 def test_a_users_multistep_law_through_the_checks_is_the_shipped_one_to_the_bit():
-    a, b = ig(rate_law=TwoVar()), ig(rate_law=TwoVar().seq)
+    a, b = ig(rate_law=SeqByHand()), ig(rate_law=SeqByHand().seq)
     assert a.ignited and a.t_ignition == b.t_ignition
     assert np.array_equal(a.T, b.T)
