@@ -470,6 +470,65 @@ def _ignition_run_figure(ok, axes, folder: Path) -> str:
     return name
 
 
+def _steady_ignition_figure(ok, axis, axes, folder: Path, units: dict, logx: bool) -> str:
+    """A reacting steady sweep: the time to ignition against ``axis``, from the wave's
+    1 % point (``t_ignition``, filled) and from the head (``t_ignition_from_head``,
+    open: monotone through the single-wave limit, where the 1 % point moves from the
+    plastic wave to the single wave); the cases that did not ignite in the zone (and
+    dwell) are triangles along the top, so every case is on the figure."""
+    plt = _plt()
+    others, groups = _groups(ok, axis, axes)
+    fig, a = plt.subplots(figsize=(7, 4.2))
+    def flag(r):
+        v = r.get("ignited")
+        return bool(v) if isinstance(v, (bool, np.bool_)) else None
+
+    top = max([1e6 * r["t_ignition_from_head"] for r in ok
+               if flag(r) and _finite(r.get("t_ignition_from_head"))]
+              + [1e6 * r["t_ignition"] for r in ok
+                 if flag(r) and _finite(r.get("t_ignition"))],
+              default=1.0) * 1.3
+    for n, (gkey, rs) in enumerate(groups.items()):
+        rs = sorted(rs, key=lambda r: r[axis])
+        lab = _label(others, gkey)
+        lit = [r for r in rs if flag(r) and _finite(r.get("t_ignition"))]
+        dark = [r for r in rs if flag(r) is False]
+        if lit:
+            a.plot([r[axis] for r in lit], [1e6 * r["t_ignition"] for r in lit], "o-",
+                   color=f"C{n}", ms=4, label=(f"{lab}: " if lab else "")
+                   + "from the 1 % point")
+            head = [r for r in lit if _finite(r.get("t_ignition_from_head"))]
+            if head:
+                a.plot([r[axis] for r in head],
+                       [1e6 * r["t_ignition_from_head"] for r in head], "o--",
+                       color=f"C{n}", ms=4, mfc="none",
+                       label=(f"{lab}: " if lab else "") + "from the head")
+        if dark:
+            a.plot([r[axis] for r in dark], [top] * len(dark), "v", color=f"C{n}",
+                   ms=6, label=(f"{lab}: " if lab else "") + "not ignited")
+    a.set_xlabel(_axis_label(axis, units))
+    a.set_ylabel(r"time to ignition [$\mu$s]")
+    if logx:
+        a.set_xscale("log")
+    a.set_yscale("log")
+    from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter
+
+    # plain numbers at 1, 2, 5 x 10^k (not 6x10^0)
+    a.yaxis.set_major_locator(LogLocator(subs=(1.0, 2.0, 5.0)))
+    a.yaxis.set_major_formatter(FuncFormatter(lambda v, _: f"{v:g}"))
+    a.yaxis.set_minor_formatter(NullFormatter())
+    a.grid(alpha=0.3, which="both")
+    a.legend(fontsize=7)
+    crit = next((r.get("ignition_criterion") for r in ok if r.get("ignition_criterion")),
+                None)
+    a.set_title("steady wave, reacting hot spots"
+                + (f" (criterion {crit})" if isinstance(crit, str) else ""), fontsize=9)
+    fig.tight_layout()
+    name = f"ignition_vs_{axis}.png"
+    save_figure(fig, folder / name)
+    return name
+
+
 def sweep_figures(rows, axes, folder: Path, results: dict | None = None,
                   units: dict | None = None) -> list[str]:
     """Figures 4.14-4.17 from a sweep's tidy rows; returns the file names written.
@@ -544,6 +603,8 @@ def sweep_figures(rows, axes, folder: Path, results: dict | None = None,
         name = f"sweep_hotspot_vs_{axis}.png"
         save_figure(fig, folder / name)
         written.append(name)
+        if any(isinstance(r.get("ignited"), (bool, np.bool_)) for r in ok):
+            written.append(_steady_ignition_figure(ok, axis, axes, folder, units, logx))
     if results and "omega" in axes:
         fig, ax = plt.subplots(2, 2, figsize=(11, 8))
         for r in ok:

@@ -410,3 +410,33 @@ def test_a_bracket_short_of_rtol_after_max_rounds_is_noted(monkeypatch):
     res = thr.ignition_threshold(base, up_lo=100.0, up_hi=300.0, rtol=1e-12,
                                  max_rounds=3, grid_check=False)
     assert res.notes and "after max_rounds = 3 rounds" in res.notes[0]
+
+
+def test_a_reacting_steady_sweep_draws_its_time_to_ignition(tmp_path, monkeypatch):
+    """issue 34 item 4: a reacting steady sweep had no time-to-ignition figure and did
+    not mark the cases that did not ignite.  Rows stand in for the runs (the figure is
+    what is tested): the ignited ones are on two lines (from the 1 % point, from the
+    head), the others triangles along the top."""
+    from femhotspot import plot
+
+    figs = {}
+    monkeypatch.setattr(plot, "save_figure", lambda fig, path: figs.__setitem__(
+        path.name, fig))
+    rows = []
+    for up, t in ((80.0, None), (120.0, 4e-6), (200.0, 1e-6), (400.0, 2e-7)):
+        rows.append({"status": "ok", "case": f"c{up}", "up": up, "D": 600.0 + up,
+                     "phi_end": 0.95, "Ps_end": 1e9, "rhos_end": 1950.0,
+                     "zone_length": 1e-3, "S_compaction_max": 1e9,
+                     "plastic_strain_end": 0.1, "liquid_fraction_max": 0.0,
+                     "T_peak": 900.0, "T_bulk_end": 320.0, "ignited": t is not None,
+                     "ignition_criterion": "local",
+                     "t_ignition": t if t else float("nan"),
+                     "t_ignition_from_head": 1.5 * t if t else float("nan")})
+    names = plot.sweep_figures(rows, ["up"], tmp_path, units={"up": "m/s"})
+    assert "ignition_vs_up.png" in names
+    a = figs["ignition_vs_up.png"].axes[0]
+    lines = {ln.get_label(): ln for ln in a.lines}
+    assert list(lines["from the 1 % point"].get_xdata()) == [120.0, 200.0, 400.0]
+    assert list(lines["from the head"].get_ydata()) == pytest.approx([6.0, 1.5, 0.3])
+    assert list(lines["not ignited"].get_xdata()) == [80.0]
+    assert "time to ignition" in a.get_ylabel() and "local" in a.get_title()
