@@ -33,6 +33,12 @@ def test_summary_does_not_move_when_the_bed_is_longer():
     for k, v in a.items():
         if k in ("ncells", "seconds"):
             continue
+        if k in ("energy_error", "mass_error"):
+            # the scheme's round-off diagnostics, relative to the bed's whole energy:
+            # 2.37e-15 against 2.38e-15 with numpy 1.24; what they say is that they are
+            # round-off, in either bed
+            assert v < 1e-12 and b[k] < 1e-12, k
+            continue
         if isinstance(v, float):
             assert b[k] == pytest.approx(v, rel=1e-9, abs=1e-300), k
         else:
