@@ -192,6 +192,9 @@ def test_sweep_csv_carries_the_ignition_columns(tmp_path):
     assert "ignition_criterion" in text.splitlines()[0]
     lit = [r for r in rows if r["ignited"]]
     assert lit and all(r["t_ignition_from_head"] >= r["t_ignition"] for r in lit)
+    # a table of steady waves has no piston-only columns (they were all NaN)
+    assert not {"x_ignition", "t_ignition_all", "ignition_delay"} & set(rows[0])
+    assert "x_ignition" not in text.splitlines()[0]
 
 
 def test_piston_cells_ignite_and_keep_their_ledger():

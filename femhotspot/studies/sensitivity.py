@@ -330,11 +330,18 @@ def _check_solver_outputs(outputs: list, base: RunConfig) -> None:
     promise; it was found after the whole sweep): the sweep's table has the steady
     wave's or the piston's summary keys, the ignition keys with reacting kinetics, and
     :data:`THRESHOLD_OUTPUT`."""
-    from .sweep import IGNITION_KEYS, PISTON_KEYS, SUMMARY_KEYS
+    from .sweep import (
+        IGNITION_KEYS,
+        PISTON_IGNITION_ONLY,
+        PISTON_KEYS,
+        STEADY_IGNITION_ONLY,
+        SUMMARY_KEYS,
+    )
 
     known = set(PISTON_KEYS if base.piston.transient else SUMMARY_KEYS)
     if not base.kinetics.inert:
-        known |= set(IGNITION_KEYS)
+        other = STEADY_IGNITION_ONLY if base.piston.transient else PISTON_IGNITION_ONLY
+        known |= set(IGNITION_KEYS) - set(other)
     known.add(THRESHOLD_OUTPUT)
     bad = [o for o in outputs if o not in known]
     if bad:

@@ -83,6 +83,12 @@ IGNITION_KEYS = ("ignited", "ignition_criterion", "ignition_threshold", "t_ignit
                  "t_ignition_from_head", "xi_ignition", "xi_ignition_from_head",
                  "r_ignition", "reacted_max", "x_ignition", "t_ignition_all",
                  "x_ignition_all", "ignition_delay")
+#: The ignition keys only one kind of case has: a table of steady waves alone has no
+#: piston columns (they were all NaN), one of pistons alone no steady-wave columns.
+STEADY_IGNITION_ONLY = ("t_ignition_from_head", "xi_ignition", "xi_ignition_from_head",
+                        "r_ignition")
+PISTON_IGNITION_ONLY = ("x_ignition", "t_ignition_all", "x_ignition_all",
+                        "ignition_delay")
 
 
 #: Largest number of cases of one sweep: each is a folder and a record; a sweep beyond
@@ -329,7 +335,9 @@ class SweepResult:
         keys = (SUMMARY_KEYS if False in kinds else ()) + (PISTON_KEYS if True in kinds
                                                           else ())
         if any("ignited" in r.get("summary", {}) for r in self.records.values()):
-            keys = keys + IGNITION_KEYS
+            skip = (() if True in kinds else PISTON_IGNITION_ONLY) + \
+                (() if False in kinds else STEADY_IGNITION_ONLY)
+            keys = keys + tuple(k for k in IGNITION_KEYS if k not in skip)
         for c in self.cases:
             rec = self.records.get(c.key, {"status": "missing"})
             row: dict[str, Any] = {"case": c.folder_name}
