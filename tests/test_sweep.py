@@ -133,3 +133,25 @@ def test_killed_sweep_resumes(tmp_path):
     assert len(rows) == 4 and all(row["status"] == "ok" for row in rows)
     assert {p.parent.name for p in out.glob("up=*/case.json")} >= finished
     assert not list(out.glob(".*.partial"))
+
+
+def test_a_sweep_folder_reads_back_as_its_result(tmp_path):
+    """issue 34 item 10: SweepResult.load(folder) gives the rows the sweep returned,
+    without running anything; a case whose files were damaged is 'missing'."""
+    from femhotspot.errors import InputError
+    from femhotspot.studies.sweep import SweepResult
+
+    base = apply_overrides(RunConfig(), ["hotspot.nr=8"])
+    folder = tmp_path / "s"
+    ran = sweep({"up": [200.0, 300.0]}, base, folder=folder)
+    back = SweepResult.load(folder)
+    assert back.rows() == ran.rows()
+    # a damaged result file: that case is no longer taken as finished
+    npz = next(folder.glob("*/result.npz"))
+    npz.write_bytes(b"damaged")
+    statuses = sorted(r["status"] for r in SweepResult.load(folder).rows())
+    assert statuses == ["missing", "ok"]
+    with pytest.raises(InputError, match="holds no sweep.json"):
+        SweepResult.load(tmp_path)
+    with pytest.raises(InputError, match="does not exist"):
+        SweepResult.load(tmp_path / "nope")

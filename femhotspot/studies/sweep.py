@@ -300,6 +300,45 @@ class SweepResult:
     records: dict[str, dict] = field(default_factory=dict)
     results: dict[str, Any] = field(default_factory=dict)
 
+    @classmethod
+    def load(cls, folder: str | Path) -> SweepResult:
+        """The sweep a folder holds, read back without running anything: its cases from
+        ``sweep.json`` (the axes and base settings), each case's record from its
+        ``case.json`` where that record and its files are intact (the same check a
+        rerun makes before reusing a case); a case without one is ``"missing"`` in
+        :meth:`rows`.  ``results`` stays empty (each case's ``result.npz`` loads with
+        :meth:`femhotspot.WaveResult.load` or :meth:`femhotspot.PistonResult.load`).
+
+        Raises
+        ------
+        InputError
+            The folder does not exist or holds no readable ``sweep.json``.
+        """
+        from ..config import RunConfig
+
+        root = Path(folder)
+        mpath = root / "sweep.json"
+        if not root.is_dir():
+            raise InputError(f"sweep folder {str(root)!r} does not exist (or is not a "
+                             "folder)")
+        try:
+            manifest = json.loads(mpath.read_text())
+            axes, zip_axes = manifest["axes"], bool(manifest["zip"])
+            base = RunConfig.from_dict(manifest["base"])
+        except FileNotFoundError:
+            raise InputError(f"{str(root)!r} holds no sweep.json: not a sweep folder "
+                             "(femhotspot sweep --out writes one)") from None
+        except (OSError, ValueError, KeyError, TypeError) as exc:
+            raise InputError(f"{str(mpath)!r} is damaged ({type(exc).__name__}: {exc}); "
+                             "re-run the sweep into a new folder") from None
+        cases = make_cases(axes, base, zip_axes)
+        records = {}
+        for c in cases:
+            rec = _load_case(root, c)
+            if rec is not None:
+                records[c.key] = rec
+        return cls(cases=cases, records=records)
+
     @property
     def failed(self) -> list[Case]:
         """Cases that did not succeed (model failures and lost cases)."""
