@@ -380,6 +380,45 @@ def test_the_grid_check_narrows_its_brackets_and_does_not_pass_a_1p2_percent_cha
     assert res.up_threshold == pytest.approx(151.8, rel=0.0025)
 
 
+def test_the_threshold_progress_bar_keeps_its_total(monkeypatch):
+    """issue 34 item 12: the bar's total counted the first grid's probes only, so the
+    grid check ran it past 100 %.  Now each grid's stage extends it, the count never
+    passes it, and a finished search ends at its total."""
+    import tqdm as tqdm_module
+
+    from femhotspot.studies import threshold as thr
+
+    at = {8: 150.0, 16: 151.8, 32: 151.8, 64: 151.8}
+    monkeypatch.setattr(thr, "run_case", lambda cfg, *a: {
+        "status": "ok", "summary": {"ignited": cfg["wave"]["up"] >= at[cfg["hotspot"]["nr"]],
+                                    "t_ignition": None, "T_peak": 1.0}})
+    seen = []
+
+    class Bar:
+        def __init__(self, total, **kw):
+            self.total, self.n = total, 0
+
+        def update(self, k):
+            self.n += k
+            seen.append((self.n, self.total))
+
+        def set_description_str(self, *a):
+            pass
+
+        set_postfix_str = refresh = set_description_str
+
+        def close(self):
+            seen.append(("closed", self.n, self.total))
+
+    monkeypatch.setattr(tqdm_module, "tqdm", Bar)
+    base = load_config(None, ["kinetics.preset=henson", "hotspot.nr=8"])
+    res = thr.ignition_threshold(base, up_lo=100.0, up_hi=300.0, rtol=0.01, max_nr=64,
+                                 progress=True)
+    assert [g["nr"] for g in res.grids] == [8, 16, 32]
+    assert all(n <= total for n, total in seen[:-1])
+    assert seen[-1] == ("closed", len(res.probes), len(res.probes))
+
+
 @pytest.mark.parametrize("kw, match", [
     (dict(rtol="0.1"), "rtol must be a number"),                                # TH07
     (dict(width=0), r"width = 0 is out of range"),                              # TH08

@@ -257,15 +257,25 @@ def ignition_threshold(base: RunConfig, up_lo: float | None = None, up_hi: float
             else (1 if ex is None else 2)
     probes: list[dict] = []
     bar = None
+    # with a grid check the brackets are narrowed to a quarter of grid_rtol, so
+    # that two grids can be told apart from two brackets' widths (module docstring)
+    tol = min(rtol, GRID_BRACKETS * grid_rtol) if grid_check else rtol
     if progress:
         from tqdm import tqdm
 
-        # the two ends, then width probes per round until the bracket is rtol wide
-        # (relative to its upper end, which ends near the threshold: lo is the guess)
-        rounds = max(0, math.ceil(math.log(max((hi - lo) / (rtol * lo), 1.0))
-                                  / math.log(width + 1)))
-        bar = tqdm(total=2 + width * rounds, unit="probe", file=sys.stderr,
+        bar = tqdm(total=_stage_probes(lo, hi, tol, width), unit="probe",
+                   file=sys.stderr,
                    desc=f"threshold phi0 = {phi0:g}, R0 = {_r0_text(base.grain.R0)}")
+
+    def expect(n: int, what: str) -> None:
+        """The bar's total: the probes done plus ``n`` still expected for the stage
+        that starts (a grid's bracket and narrowing), so that it neither runs past its
+        total nor stops short of it."""
+        if bar is not None:
+            bar.total = bar.n + n
+            bar.set_description_str(f"threshold phi0 = {phi0:g}, R0 = "
+                                    f"{_r0_text(base.grain.R0)}, {what}")
+            bar.refresh()
 
     def run(speeds, cfg_base):
         cfgs = [_probe_config(cfg_base, u) for u in speeds]
@@ -283,6 +293,8 @@ def ignition_threshold(base: RunConfig, up_lo: float | None = None, up_hi: float
                                          f"{describe_failure(exc)}") from None
         out = []
         if bar is not None:
+            # a bracket widened more often than planned: the total follows
+            bar.total = max(bar.total, bar.n + len(recs))
             bar.update(len(recs))
         for u, rec in zip(speeds, recs):
             if rec.get("status") != "ok":
@@ -342,9 +354,6 @@ def ignition_threshold(base: RunConfig, up_lo: float | None = None, up_hi: float
                 R0=representative_radius(base.grain.R0), probes=probes,
                 seconds=time.perf_counter() - t0,
                 nr=nr, mut=mut)
-        # with a grid check the brackets are narrowed to a quarter of grid_rtol, so
-        # that two grids can be told apart from two brackets' widths (module docstring)
-        tol = min(rtol, GRID_BRACKETS * grid_rtol) if grid_check else rtol
         lo, hi = narrow(lo, hi, base, tol)
         grids.append({"nr": nr, "up_lo": lo, "up_hi": hi})
         cfg = base
@@ -354,6 +363,7 @@ def ignition_threshold(base: RunConfig, up_lo: float | None = None, up_hi: float
             # a bracket a few widths around the coarser grid's, widened until it holds
             span = max(hi - lo, tol * hi)
             a, b = max(lo - 2 * span, start), hi + 2 * span
+            expect(_stage_probes(a, b, tol, width), f"grid nr {nr}")
             for _ in range(20):
                 fa, fb = run([a, b], cfg)
                 if not fa and fb:
@@ -371,6 +381,9 @@ def ignition_threshold(base: RunConfig, up_lo: float | None = None, up_hi: float
         clean = True
     finally:
         if bar is not None:
+            if clean:
+                bar.total = bar.n       # done: the bar ends full, at the probes run
+                bar.refresh()
             bar.close()
         if owned:
             shutdown_executor(ex, kill=not clean)
@@ -380,6 +393,15 @@ def ignition_threshold(base: RunConfig, up_lo: float | None = None, up_hi: float
                            probes=probes, seconds=time.perf_counter() - t0, nr=nr,
                            converged=converged, grids=grids, regime=regime_at(hi), mut=mut,
                            notes=notes)
+
+
+def _stage_probes(lo: float, hi: float, tol: float, width: int) -> int:
+    """Probes a bisection stage takes: its two ends, then ``width`` per round until the
+    bracket is ``tol`` wide relative to its upper end (which ends near the threshold;
+    ``lo`` is the estimate)."""
+    rounds = max(0, math.ceil(math.log(max((hi - lo) / (tol * lo), 1.0))
+                              / math.log(width + 1)))
+    return 2 + width * rounds
 
 
 def grids_agree(a: tuple[float, float], b: tuple[float, float], rtol: float) -> bool:
