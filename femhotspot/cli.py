@@ -812,7 +812,8 @@ def _add_piston_command(sub) -> None:
                     "velocity:U [m/s] or impedance:Z [Pa s/m]")
     pp.add_argument("--snapshots", type=int, help="stored snapshots (200)")
     pp.add_argument("--netcdf", action="store_true",
-                    help="also write the history as piston.nc (netCDF; needs xarray)")
+                    help="also write the history as piston.nc (NetCDF-4 with h5netcdf, "
+                         "else NetCDF-3; needs xarray)")
     pp.add_argument("--grain", choices=("none", "fem", "fd"),
                     help="a hot spot in every cell (none)")
     pp.add_argument("--nr", type=int, help="radial cells of each sphere (50)")

@@ -308,6 +308,54 @@ def netcdf_attrs(values: dict) -> dict:
     return out
 
 
+def summary_dataset_parts(summary: dict, units: dict, taken) -> tuple[dict, dict]:
+    """A summary as CF wants it in a dataset: ``(variables, attrs)``.
+
+    Each finite number becomes a 0-d variable with its ``units`` (so that pint-xarray,
+    ncdump and ParaView read the unit with the value; before, ~80 global attributes
+    ``units_<key>`` stood beside bare numbers), named as its key, or ``<key>_summary``
+    where an array of the dataset (``taken``) has that name; words and flags stay
+    global attributes ("true"/"false" for a flag)."""
+    variables: dict = {}
+    attrs: dict = {}
+    for k, v in netcdf_attrs(summary).items():
+        if isinstance(v, str):
+            attrs[k] = v
+            continue
+        name = f"{k}_summary" if k in taken else k
+        unit = units.get(k)
+        meta = {"long_name": f"summary: {k}"}
+        if unit:
+            meta["units"] = cf_units(unit)
+        variables[name] = ((), v, meta)
+    return variables, attrs
+
+
+def write_netcdf(ds, path) -> str:
+    """Write an xarray dataset to ``path`` whole or not at all; returns the format.
+
+    NetCDF-4 (HDF5, each variable zlib-compressed) through h5netcdf when it is
+    installed (``femhotspot[data]`` brings it), else NetCDF-3 (64-bit offset) through
+    SciPy, which every netCDF reader opens too."""
+    try:
+        import h5netcdf  # noqa: F401
+        import h5py  # noqa: F401  (h5netcdf >= 1.4 leaves its backend to an extra)
+
+        engine, fmt = "h5netcdf", "NETCDF4"
+        encoding = {k: {"zlib": True, "complevel": 4} for k, v in ds.data_vars.items()
+                    if v.ndim > 0}
+    except ImportError:
+        engine, fmt, encoding = "scipy", "NETCDF3_64BIT", None
+    path = Path(path)
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    try:
+        ds.to_netcdf(tmp, engine=engine, format=fmt, encoding=encoding)
+        os.replace(tmp, path)
+    finally:
+        tmp.unlink(missing_ok=True)
+    return fmt
+
+
 def save_result_npz(obj, path, fmt: str) -> None:
     """Write a dataclass result as one lossless ``.npz``, whole or not at all.
 

@@ -264,9 +264,10 @@ def export_piston(result, folder: Path, config=None, figures: bool = True,
 
     Files: ``summary.json`` (summary, units, diagnostics, version), ``config.toml``
     (with ``config``), ``result.npz``, the ParaView series ``piston_series.pvd`` (+ its
-    folder), with ``netcdf`` the history as ``piston.nc`` (netCDF-3 through xarray's
-    SciPy engine, :meth:`PistonResult.to_xarray`; readable by xarray, ncdump and any
-    netCDF library) and, with ``figures``, the x-t diagrams and profiles
+    folder), with ``netcdf`` the history as ``piston.nc`` (:meth:`PistonResult.to_xarray`
+    through :func:`femhotspot.files.write_netcdf`: NetCDF-4, compressed, with h5netcdf;
+    NetCDF-3 without; readable by xarray, ncdump, ParaView and any netCDF library)
+    and, with ``figures``, the x-t diagrams and profiles
     (:func:`femhotspot.plot.piston_figures`).  Returns the names written.
     """
     import json
@@ -289,7 +290,9 @@ def export_piston(result, folder: Path, config=None, figures: bool = True,
     write_piston_series(result, folder)
     names += ["result.npz", "piston_series.pvd", "piston_series/"]
     if netcdf:
-        result.to_xarray().to_netcdf(folder / "piston.nc", engine="scipy")
+        from .files import write_netcdf
+
+        write_netcdf(result.to_xarray(), folder / "piston.nc")
         names.append("piston.nc")
     if figures:
         from .plot import piston_figures

@@ -132,26 +132,38 @@ def _t_us(r, xi):
     return (np.interp(-np.asarray(xi), -r.xi, r.t) - _t_ref(r)) * 1e6
 
 
-def _case(r) -> str:
+def _case(r, grain: bool = True) -> str:
+    """The wave of a figure's title; with ``grain`` and a grain model, its grain size
+    (radius and diameter) and, for a size class of a bed, which class."""
     if getattr(r, "regime", "single") == "two-wave":
-        return (f"phi0 = {r.phi0:g}, up = {r.up:.1f} m/s: precursor {r.D_precursor:.1f} m/s,"
-                f" plastic wave {r.D:.1f} m/s (Omega {r.omega:.3g})")
-    return f"phi0 = {r.phi0:g}, D = {r.D:.1f} m/s, up = {r.up:.1f} m/s, Omega = {r.omega:g}"
+        text = (f"phi0 = {r.phi0:g}, up = {r.up:.1f} m/s: precursor {r.D_precursor:.1f} "
+                f"m/s, plastic wave {r.D:.1f} m/s (Omega {r.omega:.3g})")
+    else:
+        text = (f"phi0 = {r.phi0:g}, D = {r.D:.1f} m/s, up = {r.up:.1f} m/s, "
+                f"Omega = {r.omega:g}")
+    R0 = getattr(getattr(getattr(r, "config", None), "grain", None), "R0", None)
+    if grain and getattr(r, "has_grain", False) and isinstance(R0, float):
+        text += f"\ngrain radius R0 = {1e6 * R0:.3g} um (diameter {2e6 * R0:.3g} um)"
+        if r.info.get("size_class"):
+            text += f", {r.info['size_class']}"
+    return text
 
 
 def _mark_waves(axes, r, label: bool = True) -> None:
     """A two-wave structure: the yield state between the precursor (right, xi near 0)
-    and the plastic wave, as a dotted line on every axis (labelled on the first)."""
+    and the plastic wave, as a dotted line on every axis, named in the first axis'
+    legend (a label box in the axes hid the curves under it: 10 mm of the grain
+    radius at 60 m/s); draw that legend after this."""
     if getattr(r, "regime", "single") != "two-wave":
         return
     x = float(_xi_mm(r, r.xi_yield))
     for k, a in enumerate(np.atleast_1d(axes).ravel()):
-        a.axvline(x, color="0.4", ls=":", lw=1.0)
-        if k == 0 and label:
-            a.annotate("yield state\n<- plastic | precursor ->", (x, 0.97),
-                       xycoords=("data", "axes fraction"), ha="center", va="top",
-                       fontsize=7, color="0.3",
-                       bbox={"boxstyle": "round", "fc": "white", "ec": "none", "alpha": 0.8})
+        a.axvline(x, color="0.4", ls=":", lw=1.0,
+                  label=YIELD_LABEL if k == 0 and label else None)
+
+
+#: The legend entry of the yield state's line in a two-wave structure.
+YIELD_LABEL = "yield state (plastic wave left, precursor right)"
 
 
 def _upstream(r) -> dict | None:
@@ -210,7 +222,6 @@ def bulk_figure(r, path: str | Path) -> None:
                       textcoords="offset points", fontsize=8, va="center",
                       arrowprops={"arrowstyle": "->", "color": "0.3"})
     a[0].set_ylabel(r"volume fraction [-]")
-    a[0].legend()
     a[1].set_ylabel(r"solid pressure $P_s$ [MPa]")
     a[2].set_ylabel(r"solid density $\rho_s$ [kg/m$^3$]")
     a[3].set_ylabel(r"particle velocity $u$ [m/s]")
@@ -222,6 +233,9 @@ def bulk_figure(r, path: str | Path) -> None:
     for axk in ax[-1]:
         axk.set_xlabel(XI_LABEL)
     _mark_waves(a, r)
+    # the compacted end (left) is high in both fractions, the bed ahead (right) low:
+    # the lower left is clear of the curves
+    a[0].legend(fontsize=8, loc="lower left")
     fig.suptitle(f"bulk wave structure: {_case(r)}"
                  + (" (supersonic: a shock, then relaxation)" if up is not None else ""))
     fig.align_ylabels(ax)
@@ -230,23 +244,29 @@ def bulk_figure(r, path: str | Path) -> None:
 
 
 def heating_figure(r, path: str | Path) -> None:
-    """Figures 4.8 / 4.12: compaction and compressive heating rates per unit volume."""
+    """Figures 4.8 / 4.12: compaction and compressive heating rates per unit volume.
+
+    The third curve is the Appendix 3 listing's ``S_compression``: the whole
+    compressive work rate, its cold (elastic) part included."""
     plt = _plt()
-    fig, a = plt.subplots(figsize=(7, 4.5))
+    fig, a = plt.subplots(figsize=(9.5, 4.5))
     x = _xi_mm(r)
     floor = 1e-12 * max(r.S_compaction.max(), 1.0)
     a.semilogy(x, np.maximum(r.S_compaction, floor), "k-", label="compaction dissipation")
     a.semilogy(x, np.maximum(np.abs(r.S_compression), floor), "r--",
                label="compression (thermal part)")
     a.semilogy(x, np.maximum(np.abs(r.S_compression_work), floor), "b:",
-               label="compressive work (listing)")
+               label=r"whole compressive work $\rho P_s\,d(1/\rho_s)/dt$" "\n"
+               "(cold elastic part included)")
     a.set_xlabel(XI_LABEL)
     a.set_ylabel("heating rate [W/m$^3$]")
     a.set_ylim(bottom=max(floor, 1e-6 * r.S_compaction.max()))
-    a.legend()
     a.grid(alpha=0.3, which="both")
-    _mark_waves(a, r, label=False)
+    _mark_waves(a, r)
+    # outside the axes: inside, it sat on the curves
+    a.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8)
     a.set_title(_case(r), fontsize=9)
+    fig.tight_layout()
     save_figure(fig, path)
 
 
@@ -260,10 +280,10 @@ def radii_figure(r, path: str | Path) -> None:
     a.plot(x, r.rc * 1e6, "r-", label="localization centre rc")
     a.set_xlabel(XI_LABEL)
     a.set_ylabel(r"radius [$\mu$m]")
-    # outside the axes: inside, it covered the R line
-    a.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8)
     a.grid(alpha=0.3)
     _mark_waves(a, r)
+    # outside the axes: inside, it covered the R line
+    a.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8)
     a.set_title(_case(r), fontsize=9)
     fig.tight_layout()
     save_figure(fig, path)
@@ -364,22 +384,49 @@ def _groups(rows, axis, axes):
     return others, groups
 
 
-def _label(others, key):
-    return ", ".join(_value_text(o, v) for o, v in zip(others, key)) or None
+def _label(others, key, units=None):
+    return ", ".join(_value_text(o, v, units) for o, v in zip(others, key)) or None
 
 
-def _value_text(name: str, value) -> str:
-    """``name = value`` for a legend; a grain radius [m] in um, as the field says it."""
-    if isinstance(value, float):
-        if name.split(".")[-1] == "R0":
+#: Axis names a figure spells out (a sweep's column -> what it is).
+_AXIS_NAMES = {"R0": "grain radius R0", "d50": "grain diameter d50",
+               "up": "piston speed up", "D": "wave speed D", "phi0": "phi0",
+               "omega": "Omega", "muc": "compaction viscosity muc"}
+
+
+def _axis_scale(axis: str, units: dict | None) -> tuple[float, str]:
+    """``(factor, unit)`` in which a figure gives an axis' values: grain sizes and
+    other lengths in um (as the field quotes them; 0.0001 m runs together on a tick
+    line), the column's own unit otherwise ('-' for a dimensionless or unknown one)."""
+    unit = (units or {}).get(axis) or "-"
+    if unit == "m" and axis.split(".")[-1] in ("R0", "d50", "R", "r0", "rc"):
+        return 1e6, "um"
+    return 1.0, unit
+
+
+def _value_text(name: str, value, units: dict | None = None) -> str:
+    """``name = value unit`` for a legend (``up = 60 m/s``, ``R0 = 100 um``); a
+    grain size in um as the field says it, a dimensionless value bare."""
+    short = name.split(".")[-1]
+    if isinstance(value, (int, float)) and not isinstance(value, bool):
+        if units is None and short in ("R0", "d50"):
             return f"{name} = {1e6 * value:g} um"
-        return f"{name} = {value:g}"
+        scale, unit = _axis_scale(name, units)
+        return f"{name} = {scale * value:g}" + ("" if unit == "-" else f" {unit}")
     return f"{name} = {value}"
 
 
 def _axis_label(axis: str, units: dict) -> str:
-    """``axis [unit]``; a dimensionless or unknown axis gets ``[-]``."""
-    return f"{axis} [{units.get(axis) or '-'}]"
+    """``axis [unit]``, in the unit :func:`_axis_scale` gives (``[-]`` for a
+    dimensionless or unknown axis)."""
+    _, unit = _axis_scale(axis, units)
+    return f"{_AXIS_NAMES.get(axis, axis)} [{unit}]"
+
+
+def _xs(rows, axis, units) -> list[float]:
+    """The ``axis`` values of ``rows`` in the figure's unit (:func:`_axis_scale`)."""
+    scale, _ = _axis_scale(axis, units)
+    return [scale * r[axis] for r in rows]
 
 
 def _piston_sweep_figures(ok, axes, folder: Path, units: dict) -> list[str]:
@@ -404,20 +451,20 @@ def _piston_sweep_figures(ok, axes, folder: Path, units: dict) -> list[str]:
         for a, (key, lab, scale) in zip(ax.ravel(), panels):
             for gkey, rs in groups.items():
                 rs = sorted(rs, key=lambda r: r[axis])
-                a.plot([r[axis] for r in rs], [r[key] * scale for r in rs], "o-", ms=3,
-                       label=_label(others, gkey))
+                a.plot(_xs(rs, axis, units), [r[key] * scale for r in rs], "o-", ms=3,
+                       label=_label(others, gkey, units))
             a.set_xlabel(_axis_label(axis, units))
             a.set_ylabel(lab)
             a.grid(alpha=0.3)
         if any(_label(others, g) for g in groups):
             ax.ravel()[0].legend(fontsize=7)
-        fig.suptitle(f"piston runs against {axis}")
+        fig.suptitle(f"piston runs against {_AXIS_NAMES.get(axis, axis)}")
         fig.tight_layout()
         name = f"sweep_piston_vs_{axis}.png"
         save_figure(fig, folder / name)
         written.append(name)
     if "up" in axes and any(_finite(r.get("t_ignition")) for r in ok):
-        written.append(_ignition_run_figure(ok, axes, folder))
+        written.append(_ignition_run_figure(ok, axes, folder, units))
     return written
 
 
@@ -425,7 +472,7 @@ def _finite(v) -> bool:
     return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
 
 
-def _ignition_run_figure(ok, axes, folder: Path) -> str:
+def _ignition_run_figure(ok, axes, folder: Path, units: dict | None = None) -> str:
     """Time and distance to ignition against piston speed, log-log (the form of
     run-to-detonation data): one colour per group of the other axes (e.g. R0); solid,
     the first ignition among the settled parcels (``t_ignition``, ``x_ignition``: those
@@ -437,7 +484,7 @@ def _ignition_run_figure(ok, axes, folder: Path) -> str:
     others, groups = _groups(ok, "up", axes)
     fig, (a, b) = plt.subplots(1, 2, figsize=(9, 3.8))
     for n, (gkey, rs) in enumerate(groups.items()):
-        lab = _label(others, gkey)
+        lab = _label(others, gkey, units)
         for tk, xk, style, what in (("t_ignition", "x_ignition", "o-", "settled parcels"),
                                     ("t_ignition_all", "x_ignition_all", "s--",
                                      "first anywhere")):
@@ -490,21 +537,21 @@ def _steady_ignition_figure(ok, axis, axes, folder: Path, units: dict, logx: boo
               default=1.0) * 1.3
     for n, (gkey, rs) in enumerate(groups.items()):
         rs = sorted(rs, key=lambda r: r[axis])
-        lab = _label(others, gkey)
+        lab = _label(others, gkey, units)
         lit = [r for r in rs if flag(r) and _finite(r.get("t_ignition"))]
         dark = [r for r in rs if flag(r) is False]
         if lit:
-            a.plot([r[axis] for r in lit], [1e6 * r["t_ignition"] for r in lit], "o-",
+            a.plot(_xs(lit, axis, units), [1e6 * r["t_ignition"] for r in lit], "o-",
                    color=f"C{n}", ms=4, label=(f"{lab}: " if lab else "")
                    + "from the 1 % point")
             head = [r for r in lit if _finite(r.get("t_ignition_from_head"))]
             if head:
-                a.plot([r[axis] for r in head],
+                a.plot(_xs(head, axis, units),
                        [1e6 * r["t_ignition_from_head"] for r in head], "o--",
                        color=f"C{n}", ms=4, mfc="none",
                        label=(f"{lab}: " if lab else "") + "from the head")
         if dark:
-            a.plot([r[axis] for r in dark], [top] * len(dark), "v", color=f"C{n}",
+            a.plot(_xs(dark, axis, units), [top] * len(dark), "v", color=f"C{n}",
                    ms=6, label=(f"{lab}: " if lab else "") + "not ignited")
     a.set_xlabel(_axis_label(axis, units))
     a.set_ylabel(r"time to ignition [$\mu$s]")
@@ -563,8 +610,8 @@ def sweep_figures(rows, axes, folder: Path, results: dict | None = None,
             a = ax.ravel()[k]
             for gkey, rs in groups.items():
                 rs = sorted(rs, key=lambda r: r[axis])
-                a.plot([r[axis] for r in rs], [r[key] * scale for r in rs], "o-",
-                       ms=3, label=_label(others, gkey))
+                a.plot(_xs(rs, axis, units), [r[key] * scale for r in rs], "o-",
+                       ms=3, label=_label(others, gkey, units))
             a.set_xlabel(_axis_label(axis, units))
             a.set_ylabel(lab)
             if log:
@@ -575,7 +622,8 @@ def sweep_figures(rows, axes, folder: Path, results: dict | None = None,
         ax.ravel()[-1].axis("off")
         if any(_label(others, g) for g in groups):
             ax.ravel()[0].legend(fontsize=7)
-        fig.suptitle(f"bulk model against {axis} (Figures 4.14, 4.16)")
+        fig.suptitle(f"bulk model against {_AXIS_NAMES.get(axis, axis)} "
+                     "(Figures 4.14, 4.16)")
         name = f"sweep_bulk_vs_{axis}.png"
         save_figure(fig, folder / name)
         written.append(name)
@@ -589,7 +637,8 @@ def sweep_figures(rows, axes, folder: Path, results: dict | None = None,
                 rs = sorted(rs, key=lambda r: r[axis])
                 y = [(r["T_peak"] / r["T_bulk_end"]) if key == "T_ratio" else r[key]
                      for r in rs]
-                a.plot([r[axis] for r in rs], y, "o-", ms=3, label=_label(others, gkey))
+                a.plot(_xs(rs, axis, units), y, "o-", ms=3,
+                       label=_label(others, gkey, units))
             a.set_xlabel(_axis_label(axis, units))
             a.set_ylabel(lab)
             if log:
@@ -599,7 +648,8 @@ def sweep_figures(rows, axes, folder: Path, results: dict | None = None,
             a.grid(alpha=0.3)
         if any(_label(others, g) for g in groups):
             ax.ravel()[0].legend(fontsize=7)
-        fig.suptitle(f"localization against {axis} (Figure 4.15)")
+        fig.suptitle(f"localization against {_AXIS_NAMES.get(axis, axis)} "
+                     "(Figure 4.15)")
         name = f"sweep_hotspot_vs_{axis}.png"
         save_figure(fig, folder / name)
         written.append(name)
@@ -613,8 +663,8 @@ def sweep_figures(rows, axes, folder: Path, results: dict | None = None,
                 continue
             # a 2-D sweep repeats each Omega: name the other axes too
             lab = rf"$\Omega$ = {r['omega']:g}" + "".join(
-                f", {k} = {r[k]:g}" for k in axes if k != "omega" and isinstance(
-                    r.get(k), (int, float)))
+                f", {_value_text(k, r[k], units)}" for k in axes if k != "omega"
+                and isinstance(r.get(k), (int, float)))
             x = _xi_mm(res)
             ax[0, 0].plot(x, res.phi, label=lab)
             ax[0, 1].semilogy(x, np.maximum(res.S_compaction, 1.0), label=lab)
@@ -664,66 +714,167 @@ def quasistatic_figure(phi, beta, fit, path: str | Path, noload=None) -> None:
     save_figure(fig, path)
 
 
+#: Colour of an ignited parcel's cells after its ignition in the x-t diagram of the
+#: hottest grain node: the reaction is switched off there, so the field would show the
+#: parcel cooling as if it had quenched.
+IGNITED_COLOUR = "0.55"
+
+
+def _steady_fronts(r, material, up_end) -> list:
+    """The steady fronts ``[(D [m/s], label)]`` of a constant piston: the precursor at
+    D_min and the plastic wave in the two-wave regime, else the one wave."""
+    from .steady.endstate import end_state
+
+    try:
+        es = end_state(up=up_end, phi0=r.phi0, material=material)
+    except Exception:  # noqa: BLE001 - a figure's overlay, not a result
+        return []
+    if es.precursor is not None:
+        return [(es.precursor.D, "precursor D$_{min}$"), (es.D, "plastic wave")]
+    return [(es.D, "steady wave D")]
+
+
+def _piston_face(r) -> np.ndarray:
+    """The piston face's position [m] at each snapshot: the first cell's left face."""
+    if r.x.shape[1] < 2:
+        return r.x[:, 0]
+    return r.x[:, 0] - 0.5 * (r.x[:, 1] - r.x[:, 0])
+
+
+def _ignition_marks(r) -> dict | None:
+    """Where and when the parcels ignite on an x-t diagram: every ignited parcel's
+    (x [mm], t [us]) at its ignition (x interpolated along its path), the first
+    developed one (the summary's ``t_ignition``), and the path of the parcel that
+    started at ``start_length`` (the developed parcels start to its right)."""
+    if r.t_ignition is None:
+        return None
+    t_ign = np.asarray(r.t_ignition, float)
+    lit = np.flatnonzero(np.isfinite(t_ign))
+    x_ign = np.array([np.interp(t_ign[i], r.t, r.x[:, i]) for i in lit])
+    s = r.summary()
+    first = None
+    if s.get("t_ignition") is not None:
+        i = int(np.argmin(np.abs(r.m - s["m_ignition"])))
+        first = (float(np.interp(s["t_ignition"], r.t, r.x[:, i])) * 1e3,
+                 s["t_ignition"] * 1e6)
+    L0 = r.info.get("start_length")
+    path = None
+    x0 = r._x0()
+    if L0 is not None and x0[-1] > L0:
+        j = int(np.searchsorted(x0, L0))
+        path = r.x[:, j] * 1e3
+    return {"x": x_ign * 1e3, "t": t_ign[lit] * 1e6, "first": first, "path": path,
+            "criterion": s.get("ignition_criterion", "local"), "L0": L0}
+
+
+def _draw_ignition(ax, marks, t_us) -> None:
+    if marks is None:
+        return
+    if marks["path"] is not None:
+        ax.plot(marks["path"], t_us, color="w", ls="-.", lw=0.8,
+                label=f"parcel from start_length {1e3 * marks['L0']:.3g} mm "
+                "(developed to its right)")
+    if marks["x"].size:
+        ax.plot(marks["x"], marks["t"], ".", color="C3", ms=2,
+                label=f"a parcel ignites ({marks['criterion']})")
+    if marks["first"] is not None:
+        ax.plot(*marks["first"], "*", color="C3", mec="w", ms=12,
+                label=rf"first developed ignition, t = {marks['first'][1]:.3g} $\mu$s")
+
+
+def _xt_diagram(r, name, data, label, scale, fronts, marks, speed):
+    """One x-t diagram: the field over Eulerian x [mm] and t [us], its colour scale
+    ending at the 99.5th percentile (the start-up spike at the piston face would wash
+    out the waves), the piston drawn as a grey region left of its face, the steady
+    fronts and the ignitions over it."""
+    plt = _plt()
+    from matplotlib.patches import Patch
+
+    t_us = r.t * 1e6
+    fig, ax = plt.subplots(figsize=(7.5, 4.8))
+    X = r.x * 1e3
+    Tt = np.repeat(t_us[:, None], X.shape[1], axis=1)
+    Z = np.ma.masked_invalid(data * scale)
+    handles = []
+    cmap = plt.get_cmap("viridis")
+    if name == "T_grain" and marks is not None:
+        after = Tt * 1e-6 > np.where(np.isfinite(r.t_ignition), r.t_ignition, np.inf)
+        Z = np.ma.masked_where(after, Z)
+        cmap = cmap.with_extremes(bad=IGNITED_COLOUR)
+        if after.any():
+            handles.append(Patch(color=IGNITED_COLOUR, label="ignited (its reaction "
+                                 "stops there: not drawn)"))
+    shown = Z.compressed()
+    vmax = float(np.percentile(shown, 99.5)) if shown.size else None
+    pc = ax.pcolormesh(X, Tt, Z, shading="auto", cmap=cmap, vmax=vmax)
+    fig.colorbar(pc, ax=ax, label=label + " (scale to 99.5 %)", extend="max")
+    face = _piston_face(r) * 1e3
+    left = min(0.0, float(np.min(face)))
+    ax.fill_betweenx(t_us, left, face, color="0.85", lw=0)
+    ax.plot(face, t_us, color="k", lw=1.0)
+    ax.annotate("piston", (0.5 * (left + face[-1]), 0.97 * t_us[-1]), ha="center",
+                va="top", fontsize=8, rotation=90 if face[-1] - left < 0.15 *
+                (float(np.max(X)) - left) else 0)
+    x0 = float(face[0]) * 1e-3
+    for k, (D, lab) in enumerate(fronts):
+        ax.plot((x0 + D * r.t) * 1e3, t_us, color="w", ls=("--", ":")[k % 2], lw=1,
+                label=f"{lab} {D:.1f} m/s")
+    _draw_ignition(ax, marks, t_us)
+    ax.set_xlim(left, float(np.max(X)))
+    ax.set_ylim(0.0, float(t_us[-1]))
+    h, _ = ax.get_legend_handles_labels()
+    if h or handles:
+        ax.legend(handles=h + handles, fontsize=7, loc="lower right", framealpha=0.8)
+    ax.set_xlabel("x from the piston's start [mm]")
+    ax.set_ylabel(r"t from impact [$\mu$s]")
+    ax.set_title(f"x-t diagram: {label.split(' [')[0]}" + (f", {speed}" if speed
+                                                             else ""), fontsize=10)
+    return fig
+
+
 def piston_figures(r, folder: Path, times: int = 4, material=None) -> list[str]:
-    """x-t diagrams (Eulerian x [mm] against t [us]) of phi, Ps, T_bulk and, with hot
-    spots, each parcel's peak grain temperature; profiles at ``times`` snapshot times.
+    """x-t diagrams (Eulerian x from the piston's start [mm] against t from impact
+    [us]) of phi, Ps, T_bulk and, with hot spots, each parcel's peak grain
+    temperature; profiles at ``times`` snapshot times.
 
     The titles name the piston speed.  For a constant piston and a ``material``, the
     steady waves' fronts (x = D t from the piston's start, the precursor at D_min in the
-    two-wave regime) are drawn over the diagrams.  Temperature colour scales end at the
-    99.5th percentile (the colour bar says so), so that the start-up spike at the piston
-    does not wash out the waves; pressures are in MPa below 1 GPa.
+    two-wave regime) are drawn over the diagrams.  Colour scales end at the 99.5th
+    percentile (the colour bar says so), so that the start-up spike at the piston
+    does not wash out the waves; pressures are in MPa below 1 GPa.  The piston is the
+    grey region left of its face.  With reacting kinetics every parcel's ignition is a
+    red dot, the first developed one (the summary's ``t_ignition``) a star, and the
+    path of the parcel that started at ``start_length`` a dash-dotted line; in the grain
+    diagram an ignited parcel is grey after its ignition (its reaction is switched off
+    there, and its cooling is not a quench).
     """
-    plt = _plt()
     written = []
-    t_us = r.t * 1e6
     gpa = float(np.nanmax(r.Ps)) >= 1e9
     p_lab, p_scale = ("GPa", 1e-9) if gpa else ("MPa", 1e-6)
-    fields = [("phi", r.phi, r"solid volume fraction $\phi$ [-]", 1.0, False),
-              ("Ps", r.Ps, f"solid pressure Ps [{p_lab}]", p_scale, False),
-              ("T_bulk", r.T_bulk, "bulk temperature [K]", 1.0, True)]
+    fields = [("phi", r.phi, r"solid volume fraction $\phi$ [-]", 1.0),
+              ("Ps", r.Ps, f"solid pressure Ps [{p_lab}]", p_scale),
+              ("T_bulk", r.T_bulk, "bulk temperature [K]", 1.0)]
     if r.T_peak_history is not None:
-        fields.append(("T_grain", r.T_grain_max, "hottest grain node [K]", 1.0, True))
+        fields.append(("T_grain", r.T_grain_max, "hottest grain node [K]", 1.0))
     up_max, up_end = r.info.get("up_max"), r.info.get("up_end")
     constant = bool(up_max) and up_end is not None and np.isclose(up_max, up_end)
     speed = (f"up = {up_end:g} m/s" if constant else
              f"up up to {up_max:g} m/s" if up_max else "")
-    fronts = []
-    if constant and material is not None:
-        from .steady.endstate import end_state
-
-        try:
-            es = end_state(up=up_end, phi0=r.phi0, material=material)
-        except Exception:  # noqa: BLE001 - a figure's overlay, not a result
-            es = None
-        if es is not None:
-            if es.precursor is not None:
-                fronts = [(es.precursor.D, "precursor D$_{min}$"), (es.D, "plastic wave")]
-            else:
-                fronts = [(es.D, "steady wave D")]
-    x0 = float(r.x[0, 0] - 0.5 * (r.x[0, 1] - r.x[0, 0])) if r.x.shape[1] > 1 else 0.0
-    for name, data, label, scale, robust in fields:
-        fig, ax = plt.subplots(figsize=(7, 4.5))
-        X = r.x * 1e3
-        Tt = np.repeat(t_us[:, None], X.shape[1], axis=1)
-        vmax = float(np.nanpercentile(data, 99.5)) * scale if robust else None
-        pc = ax.pcolormesh(X, Tt, data * scale, shading="auto", cmap="viridis",
-                           vmax=vmax)
-        fig.colorbar(pc, ax=ax, label=label + (" (scale to 99.5 %)" if robust else ""),
-                     extend="max" if robust else "neither")
-        for k, (D, lab) in enumerate(fronts):
-            ax.plot((x0 + D * r.t) * 1e3, t_us, color="w", ls=("--", ":")[k % 2], lw=1,
-                    label=f"{lab} {D:.1f} m/s")
-        if fronts:
-            ax.set_xlim(float(np.min(X)), float(np.max(X)))
-            ax.legend(fontsize=7, loc="lower right")
-        ax.set_xlabel("x [mm]")
-        ax.set_ylabel(r"t [$\mu$s]")
-        ax.set_title(f"x-t diagram: {label.split(' [')[0]}" + (f", {speed}" if speed
-                                                                 else ""), fontsize=10)
+    fronts = _steady_fronts(r, material, up_end) if constant and material else []
+    marks = _ignition_marks(r)
+    for name, data, label, scale in fields:
+        fig = _xt_diagram(r, name, data, label, scale, fronts, marks, speed)
         fname = f"xt_{name}.png"
         save_figure(fig, folder / fname)
         written.append(fname)
+    written.append(_profiles_figure(r, folder, times, speed, p_lab, p_scale))
+    return written
+
+
+def _profiles_figure(r, folder, times, speed, p_lab, p_scale) -> str:
+    """phi, Ps, T_bulk and (with hot spots) each parcel's running peak grain
+    temperature against x [mm] at ``times`` snapshot times."""
+    plt = _plt()
     ks = np.unique(np.linspace(0, r.t.size - 1, times + 1).round().astype(int))[1:]
     n = 4 if r.T_peak_history is not None else 3
     fig, ax = plt.subplots(n, 1, figsize=(8, 2.6 * n), sharex=True)
@@ -734,21 +885,22 @@ def piston_figures(r, folder: Path, times: int = 4, material=None) -> list[str]:
         ax[2].plot(r.x[k] * 1e3, r.T_bulk[k], label=lab)
         if n == 4:
             ax[3].plot(r.x[k] * 1e3, r.T_peak_history[k], label=lab)
-    labels = [r"$\phi$ [-]", f"$P_s$ [{p_lab}]", "bulk $T$ [K]", "parcel peak grain $T$ [K]"]
+    labels = [r"$\phi$ [-]", f"$P_s$ [{p_lab}]", "bulk $T$ [K]",
+              "parcel's peak grain $T$ so far [K]"]
     for a, lab in zip(ax, labels):
         a.set_ylabel(lab)
         a.grid(alpha=0.3)
     ax[0].legend(fontsize=7)
     ax[0].set_title(f"profiles, {speed}" if speed else "profiles", fontsize=10)
-    ax[-1].set_xlabel("x [mm]")
+    ax[-1].set_xlabel("x from the piston's start [mm]")
     save_figure(fig, folder / "profiles.png")
-    written.append("profiles.png")
-    return written
+    return "profiles.png"
 
 
 def threshold_figure(rows, path: str | Path) -> None:
-    """Threshold piston speed [m/s] against grain radius R0 [um], one line per phi0
-    (the band is the final bisection bracket, on the finest grain grid).  The
+    """Threshold piston speed [m/s] against grain radius R0 [um] (and diameter, on the
+    top axis), one colour per phi0, markers with the final bisection bracket (on the
+    finest grain grid) as error bar.  The
     single-wave limit of each phi0 is a dashed line: thresholds below it come from the
     two-wave structure.  A bed whose weakest plastic wave already ignites has its
     threshold below the yield state's particle speed: a downward triangle there (its
@@ -763,10 +915,13 @@ def threshold_figure(rows, path: str | Path) -> None:
         sel = sorted((r for r in rows if r.phi0 == p), key=lambda r: r.R0)
         found = [r for r in sel if r.up_threshold is not None]
         x = [r.R0 * 1e6 for r in found]
-        ax.plot(x, [r.up_threshold for r in found], "o-", color=color,
-                label=rf"$\phi_0$ = {p:g}")
-        ax.fill_between(x, [r.up_lo for r in found], [r.up_hi for r in found],
-                        color=color, alpha=0.2)
+        # markers, no line: a line between radii would read as an interpolation the
+        # bisection never made
+        thr = np.array([r.up_threshold for r in found])
+        ax.errorbar(x, thr, yerr=[thr - [r.up_lo for r in found],
+                                  [r.up_hi for r in found] - thr],
+                    fmt="o", color=color, capsize=3,
+                    label=rf"$\phi_0$ = {p:g} (bar: the final bracket)")
         ax.axhline(single_wave_limit(p), color=color, ls="--", lw=0.8,
                    label=rf"$\phi_0$ = {p:g}: single-wave limit (two waves below)")
         below = [r for r in sel if r.up_threshold is None and r.below_steady_range]
@@ -778,6 +933,8 @@ def threshold_figure(rows, path: str | Path) -> None:
             ax.plot([r.R0 * 1e6 for r in none], [r.up_lo for r in none], "^",
                     color=color, ms=8, label=rf"$\phi_0$ = {p:g}: none up to the top")
     ax.set_xlabel(r"grain radius $R_0$ [$\mu$m]")
+    top = ax.secondary_xaxis("top", functions=(lambda v: 2.0 * v, lambda v: 0.5 * v))
+    top.set_xlabel(r"grain diameter $d$ = 2 $R_0$ [$\mu$m]")
     ax.set_ylabel(r"threshold piston speed $u_p$ [m/s]")
     ax.set_title("slowest steady wave (or two-wave structure) that ignites", fontsize=10)
     ax.legend(fontsize=8)
@@ -855,15 +1012,43 @@ _CONTROL_LABELS = {"wave.up": "piston speed up [m/s]", "wave.phi0": "phi0 [-]",
                    "phi": "phi on the loading curve [-]", "wave.D": "wave speed D [m/s]"}
 
 
+def _param_text(result, n: str) -> str:
+    """``name = value +- stderr unit`` for a fitted parameter (its unit from the
+    setting's metadata)."""
+    from .studies.sweep import axis_unit
+
+    unit = axis_unit(n)
+    unit = "" if unit in ("", "-") else f" {unit}"
+    se = result.stderr[n]
+    return (f"{n.split('.')[-1]} = {result.best[n]:.4g}"
+            + (f" +- {se:.2g}{unit}" if se is not None else f"{unit} (no error bar)"))
+
+
+def _residual_label(rs) -> str:
+    """What a panel's weighted residual is: by the rows' sigmas when every row gives
+    one, relative to the observation when none does (the fit's weights)."""
+    given = [r["sigma"] is not None for r in rs]
+    if all(given):
+        return "(model - observed) / sigma [-]"
+    if not any(given):
+        return "(model - observed) / observed [-]"
+    return "weighted residual [-]"
+
+
 def calibration_figure(result, path: str | Path) -> None:
-    """Data against the calibrated model, one panel per observed quantity: the
-    observations with their sigma (where given) and the model with its first-order
-    95 % band, against the control that varies most among that quantity's rows (the
-    row number when none does)."""
+    """Data against the calibrated model, one column per observed quantity: top, the
+    observations (error bars: the sigma the rows give, +- 1 sigma) and the model (error
+    bars: its first-order 95 % band from the parameters' covariance); bottom, the
+    weighted residuals the fit minimised (by sigma, or relative to the observation
+    where no sigma is given).  The x axis is the control that varies most among that
+    quantity's rows (the row number when none does).  The title gives each parameter
+    with its standard error (1 sigma) and unit."""
     plt = _plt()
     qs = list(dict.fromkeys(r["quantity"] for r in result.residuals))
-    fig, axes = plt.subplots(1, len(qs), figsize=(3.8 * len(qs), 3.6), squeeze=False)
-    for ax, q in zip(axes.ravel(), qs):
+    fig, axes = plt.subplots(2, len(qs), figsize=(max(6.0, 4.2 * len(qs)), 5.6), squeeze=False,
+                             sharex="col", gridspec_kw={"height_ratios": [2.2, 1.0]})
+    for k, q in enumerate(qs):
+        ax, rx = axes[0, k], axes[1, k]
         rs = [r for r in result.residuals if r["quantity"] == q]
         keys = sorted({k for r in rs for k in r["controls"]})
         spread = {k: np.ptp([r["controls"].get(k, np.nan) for r in rs]) for k in keys}
@@ -876,23 +1061,37 @@ def calibration_figure(result, path: str | Path) -> None:
         mod = np.array([r["model"] for r in rs]) * sc
         band = np.array([r["band95"] if r["band95"] is not None else 0.0 for r in rs]) * sc
         ax.errorbar(x, obs, yerr=sig if sig.any() else None, fmt="o", color="k", ms=4,
-                    capsize=2, label="observed")
+                    capsize=2, label="observed" + (" +- 1 sigma (given)" if sig.any()
+                                                   else " (no sigma given)"))
         order = np.argsort(x)
         ax.errorbar(x[order], mod[order], yerr=band[order] if band.any() else None,
-                    fmt="s-", color="C3", ms=3, capsize=2, alpha=0.8,
-                    label="model, 95 % band")
-        ax.set_xlabel(_CONTROL_LABELS.get(xkey, xkey) if xkey else "row")
+                    fmt="s", color="C3", ms=3, capsize=2, alpha=0.8,
+                    label="model" + (", 95 % band (first order)" if band.any() else ""))
         ax.set_ylabel(f"{lab} [{unit}]")
         if q == "beta" and np.all(obs > 0) and np.all(mod > 0):
             ax.set_yscale("log")    # quasi-static stresses span decades
         ax.grid(alpha=0.3, which="both")
-    axes.ravel()[0].legend(fontsize=7)
-    fit = ", ".join(f"{n.split('.')[-1]} = {result.best[n]:.4g}"
-                    + (f" +- {result.stderr[n]:.2g}" if result.stderr[n] is not None
-                       else " (no error bar)") for n in result.names)
-    fig.suptitle(f"calibration: {fit}", fontsize=9)
+        w = np.array([r["weighted_residual"] for r in rs])
+        rx.plot(x, w, "o", color="C0", ms=4)
+        rx.axhline(0.0, color="k", lw=0.8)
+        rx.set_ylabel(_residual_label(rs), fontsize=8)
+        rx.set_xlabel(_CONTROL_LABELS.get(xkey, xkey) if xkey else "row")
+        rx.grid(alpha=0.3)
+    axes[0, 0].legend(fontsize=7)
+    fit = ", ".join(_param_text(result, n) for n in result.names)
+    fig.suptitle(f"calibration, chi2 {result.chi2:.3g} with {result.dof} dof "
+                 f"(+- 1 standard error):\n{fit}", fontsize=9)
     fig.tight_layout()
     save_figure(fig, path)
+
+
+def _output_unit(name: str) -> str:
+    """The unit of a steady or piston summary key ('-' dimensionless; '' unknown: a
+    user's output)."""
+    from .steady.result import SUMMARY_UNITS
+    from .transient.result import PISTON_UNITS
+
+    return SUMMARY_UNITS.get(name) or PISTON_UNITS.get(name) or ""
 
 
 def sensitivity_figure(result, path: str | Path) -> None:
@@ -928,8 +1127,11 @@ def sensitivity_figure(result, path: str | Path) -> None:
         y = y[np.isfinite(y)]
         if y.size:
             hx.hist(y, bins=min(40, max(5, y.size // 10)), color="C2", alpha=0.8)
-        hx.set_xlabel(o)
+        unit = _output_unit(o)
+        hx.set_xlabel(f"{o} [{unit}]" if unit else f"{o} (unit not known)")
         hx.set_ylabel("runs")
+        ax.set_ylabel(f"mu* [{unit or '?'}]" if pairs[0][0] == "mu_star" else
+                      "index [-]", fontsize=8)
         hx.grid(alpha=0.3)
     fig.suptitle(f"sensitivity ({result.method}, {result.X.shape[0]} runs)", fontsize=9)
     fig.tight_layout()
@@ -989,7 +1191,8 @@ def bed_figure(result, path: str | Path) -> None:
     b.set_xticklabels([f"{v:.3g}" for v in R])
     b.set_xlabel(r"grain radius R0 [$\mu$m]")
     s = result.summary()
-    title = f"{_case(result.classes[0])}; {result.sizes.label()}, partition {s['partition']}"
+    title = (f"{_case(result.classes[0], grain=False)}; {result.sizes.label()}, "
+             f"partition {s['partition']}")
     if "ignited_mass_fraction" in s:
         title += f"; ignited mass fraction {s['ignited_mass_fraction']:.3g}"
     fig.suptitle(title)

@@ -290,6 +290,7 @@ def test_labelled_arrays_and_tables(tmp_path):
     pandas table of a sweep, and piston.nc from the CLI."""
     xr = pytest.importorskip("xarray")
     pytest.importorskip("pandas")
+    from femhotspot.files import write_netcdf
     from femhotspot.studies.sweep import sweep
 
     w = fh.solve_wave(up=300.0, grain="fem", nr=12)
@@ -298,21 +299,56 @@ def test_labelled_arrays_and_tables(tmp_path):
     back = xr.open_dataset(tmp_path / "w.nc", engine="scipy")
     assert np.array_equal(back["T"].values, w.T) and back["T"].attrs["units"] == "K"
     assert np.array_equal(back["xi"].values, w.xi) and back["Ps"].attrs["units"] == "Pa"
-    assert back.attrs["T_peak"] == w.summary()["T_peak"] and back.attrs["units_D"] == "m/s"
+    # the summary's numbers are 0-d variables carrying their units (issue 34 item 10:
+    # ~80 global attributes units_<key> stood beside bare numbers); words stay attributes
+    assert back["T_peak"].ndim == 0 and float(back["T_peak"]) == w.summary()["T_peak"]
+    assert back["T_peak"].attrs["units"] == "K" and back["D"].attrs["units"] == "m/s"
+    assert not [k for k in back.attrs if k.startswith("units_")]
+    assert back.attrs["grain_model"] == w.summary()["grain_model"]
     # dimensionless as CF / UDUNITS and pint-xarray spell it (issue 34 item 10)
-    assert back["phi"].attrs["units"] == "1" and back.attrs["units_phi_end"] == "1"
+    assert back["phi"].attrs["units"] == "1" and back["phi_end"].attrs["units"] == "1"
     assert "[solid]" in back.attrs["config_toml"]
     back.close()
+    # NetCDF-4 (HDF5, compressed) where h5netcdf is installed, NetCDF-3 otherwise
+    assert write_netcdf(ds, tmp_path / "w4.nc") == "NETCDF4"
+    assert (tmp_path / "w4.nc").read_bytes()[:4] == b"\x89HDF"
+    with xr.open_dataset(tmp_path / "w4.nc") as b4:
+        assert np.array_equal(b4["T"].values, w.T) and b4["T_peak"].attrs["units"] == "K"
+    assert not [f for f in tmp_path.iterdir() if f.name.endswith(".tmp")]
     df = sweep({"up": [200.0, 300.0]}, apply_overrides(RunConfig(), ["hotspot.nr=8"])
                ).to_pandas()
     assert list(df["up"]) == [200.0, 300.0] and df.attrs["units"]["T_peak"] == "K"
     out = tmp_path / "p"
     assert main(["piston", "--up", "300", "--t-end", "2e-7", "--length", "1e-3",
                  "--ncells", "80", "--netcdf", "--quiet", "--out", str(out)]) == 0
-    with xr.open_dataset(out / "piston.nc", engine="scipy") as p:
+    with xr.open_dataset(out / "piston.nc") as p:
         assert p["phi"].dims == ("t", "m") and p["Ps"].attrs["units"] == "Pa"
         assert p["phi"].attrs["units"] == "1"
         assert p.sizes["m"] == 80
+        assert p["wave_speed"].attrs["units"] == "m/s" and p["mut"].attrs["units"] == "s"
+
+
+def test_netcdf_falls_back_to_netcdf3_without_h5netcdf(tmp_path, monkeypatch):
+    """Without h5netcdf the same dataset is written as NetCDF-3 through SciPy."""
+    import builtins
+
+    xr = pytest.importorskip("xarray")
+    from femhotspot.files import write_netcdf
+
+    real = builtins.__import__
+
+    def no_h5(name, *a, **kw):
+        if name in ("h5netcdf", "h5py"):
+            raise ImportError(name)
+        return real(name, *a, **kw)
+
+    monkeypatch.setattr(builtins, "__import__", no_h5)
+    ds = fh.solve_piston(300.0, 2e-7, ncells=80, length=1e-3).to_xarray()
+    assert write_netcdf(ds, tmp_path / "p.nc") == "NETCDF3_64BIT"
+    monkeypatch.setattr(builtins, "__import__", real)
+    assert (tmp_path / "p.nc").read_bytes()[:4] == b"CDF\x02"
+    with xr.open_dataset(tmp_path / "p.nc", engine="scipy") as back:
+        assert back["wave_speed"].ndim == 0 and back["wave_speed"].attrs["units"] == "m/s"
 
 
 def test_sweep_figures_scale_their_axes(tmp_path, monkeypatch):
@@ -351,6 +387,54 @@ def test_piston_diagrams_name_the_speed_and_draw_the_steady_fronts(tmp_path, mon
     assert "MPa" in figs[1].axes[1].get_ylabel()                 # the Ps colour bar
     mesh = figs[2].axes[0].collections[0]                        # T_bulk
     assert mesh.norm.vmax < float(np.max(r.T_bulk))
+
+
+def test_piston_diagrams_mark_ignition_and_the_piston(tmp_path, monkeypatch):
+    """issue 34 items 8-9: the x-t diagrams mark every parcel's ignition and the first
+    developed one (the summary's t_ignition, at its parcel's position then), draw the
+    path of the parcel at start_length, paint an ignited parcel grey after its ignition
+    in the grain diagram (its reaction is off: it would seem to quench), end the
+    pressure scale below the start-up spike, and label the piston region."""
+    import warnings
+
+    from femhotspot import plot
+
+    figs = []
+    monkeypatch.setattr(plot, "save_figure", lambda fig, path: figs.append(fig))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)     # the first step's pace
+        r = fh.solve_piston(500.0, 0.5e-6, kinetics="henson", grain="fem", nr=8,
+                            length=1.5e-3, ncells=300, snapshots=30)
+    s = r.summary()
+    assert s["ignited"]
+    plot.piston_figures(r, tmp_path, material=fh.HMX)
+    names = ["phi", "Ps", "T_bulk", "T_grain"]
+    for fig, name in zip(figs, names):
+        ax = fig.axes[0]
+        assert "piston" in [t.get_text() for t in ax.texts], name
+        assert "from impact" in ax.get_ylabel() and "piston's start" in ax.get_xlabel()
+        labels = {ln.get_label(): ln for ln in ax.lines}
+        star = [ln for lab, ln in labels.items() if lab.startswith("first developed")]
+        assert len(star) == 1, name
+        xs, ts = (float(v[0]) for v in star[0].get_data())
+        assert ts == pytest.approx(1e6 * s["t_ignition"], rel=1e-12)
+        i = int(np.argmin(np.abs(r.m - s["m_ignition"])))
+        assert xs == pytest.approx(1e3 * np.interp(s["t_ignition"], r.t, r.x[:, i]))
+        dots = [ln for lab, ln in labels.items() if lab.startswith("a parcel ignites")]
+        assert len(dots[0].get_xdata()) == int(np.isfinite(r.t_ignition).sum())
+        assert any(lab.startswith("parcel from start_length") for lab in labels)
+    # the pressure's colour scale ends below the start-up spike at the piston face
+    ps = figs[1].axes[0].collections[0]
+    assert ps.norm.vmax < 1e-9 * float(np.max(r.Ps))
+    # after its ignition a parcel's cells are masked (drawn grey), before it they are not
+    grain = [c for c in figs[3].axes[0].collections if hasattr(c, "get_array")
+             and c.get_array() is not None and np.ndim(c.get_array()) >= 1][0]
+    mask = np.ma.getmaskarray(grain.get_array()).reshape(r.x.shape)
+    lit = np.isfinite(r.t_ignition)
+    after = r.t[:, None] > np.where(lit, r.t_ignition, np.inf)[None, :]
+    assert after.any() and np.array_equal(mask, after)
+    assert "not drawn" in " ".join(t.get_text() for t in
+                                   figs[3].axes[0].get_legend().get_texts())
 
 
 def test_supersonic_bulk_figure_draws_the_shock(tmp_path, monkeypatch):
@@ -461,3 +545,137 @@ def test_figures_measure_from_the_same_origin_as_the_printed_numbers(tmp_path,
     t, lam = (np.asarray(v) for v in figs[-1].axes[2].lines[0].get_data())  # twin of a
     cross = t[np.argmax(lam >= 0.5)]
     assert cross == pytest.approx(1e6 * si["t_ignition"], rel=0.01)
+
+
+@pytest.fixture
+def captured(monkeypatch):
+    """``(plot, figs)``: the plot module with save_figure capturing the figures, which
+    are closed afterwards."""
+    import matplotlib.pyplot as plt
+
+    from femhotspot import plot
+
+    figs = []
+    monkeypatch.setattr(plot, "save_figure", lambda fig, path: figs.append(fig))
+    yield plot, figs
+    for f in figs:
+        plt.close(f)
+
+
+def _inside(fig, artist, ax) -> bool:
+    """Whether ``artist``'s drawn box overlaps the axes' plotting area."""
+    fig.canvas.draw()
+    r = fig.canvas.get_renderer()
+    a, b = artist.get_window_extent(r), ax.get_window_extent(r)
+    return a.x0 < b.x1 and a.x1 > b.x0 and a.y0 < b.y1 and a.y1 > b.y0
+
+
+def test_sweep_figures_give_grain_sizes_in_um_and_legends_their_units(tmp_path,
+                                                                     captured):
+    """issue 34 item 9: an R0 axis was in metres (0.00010 ticks running together) and
+    the legends said 'up = 60' without a unit."""
+    plot, figs = captured
+    rows = [{"status": "ok", "case": f"c{k}", "up": up, "R0": R0, "D": 555.0 + up,
+             "phi_end": 0.9, "Ps_end": 6.1e7, "rhos_end": 1907.0, "zone_length": 1e-2,
+             "S_compaction_max": 1e9, "plastic_strain_end": 0.1,
+             "liquid_fraction_max": 0.0, "T_peak": 500.0 + 1e6 * R0, "T_bulk_end": 302.0}
+            for k, (up, R0) in enumerate((u, R) for u in (150.0, 200.0)
+                                         for R in (50e-6, 100e-6, 200e-6))]
+    plot.sweep_figures(rows, ["up", "R0"], tmp_path, units={"up": "m/s", "R0": "m"})
+    by_title = {f._suptitle.get_text(): f for f in figs}
+    vs_r0 = by_title["bulk model against grain radius R0 (Figures 4.14, 4.16)"]
+    a = vs_r0.axes[0]
+    assert a.get_xlabel() == "grain radius R0 [um]"
+    assert sorted(a.lines[0].get_xdata()) == pytest.approx([50.0, 100.0, 200.0])
+    assert [t.get_text() for t in a.get_legend().get_texts()] == ["up = 150 m/s",
+                                                                  "up = 200 m/s"]
+    vs_up = by_title["bulk model against piston speed up (Figures 4.14, 4.16)"]
+    assert vs_up.axes[0].get_xlabel() == "piston speed up [m/s]"
+    assert "R0 = 50 um" in [t.get_text() for t in vs_up.axes[0].get_legend().get_texts()]
+
+
+def test_wave_figures_keep_their_labels_off_the_curves(tmp_path, captured):
+    """issue 34 item 9: the two-wave radii.png's label box hid 10 mm of the grain
+    radius, the heating legend sat on the curves and named one '(listing)'."""
+    plot, figs = captured
+    w = fh.solve_wave(up=60.0, omega_speed=fh.minimum_wave_speed(0.81))
+    plot.radii_figure(w, tmp_path / "r.png")
+    plot.heating_figure(w, tmp_path / "h.png")
+    for fig in figs:
+        ax = fig.axes[0]
+        assert not ax.texts                       # no label box in the plotting area
+        legend = ax.get_legend()
+        texts = [t.get_text() for t in legend.get_texts()]
+        assert plot.YIELD_LABEL in texts          # the yield state is named there
+        assert not _inside(fig, legend, ax)
+        assert not any("listing" in t for t in texts)
+
+
+def test_threshold_figure_does_not_join_radii_and_gives_diameters(tmp_path, captured):
+    """issue 34 item 9: threshold.png joined two radii by a line (an interpolation the
+    bisection never made)."""
+    from types import SimpleNamespace as NS
+
+    plot, figs = captured
+    rows = [NS(phi0=0.81, R0=R, up_threshold=u, up_lo=u - 1, up_hi=u + 1,
+               below_steady_range=False) for R, u in ((25e-6, 108.8), (100e-6, 72.0))]
+    plot.threshold_figure(rows, tmp_path / "t.png")
+    ax = figs[0].axes[0]
+    joined = [ln for ln in ax.lines if len(ln.get_xdata()) > 1
+              and ln.get_linestyle() not in ("None", "", " ")
+              and len(set(np.round(ln.get_ydata(), 9))) > 1]
+    assert not joined
+    tops = [c for c in ax.child_axes if "diameter" in c.get_xlabel()]
+    assert len(tops) == 1
+
+
+def test_calibration_figure_has_units_residuals_and_says_what_its_bars_are(
+        tmp_path, captured):
+    """issue 34 item 9: calibration.png's title had no unit, there was no residual
+    panel, and what the error bars meant was not said."""
+    from types import SimpleNamespace as NS
+
+    plot, figs = captured
+    res = [{"row": k, "quantity": "D", "observed": 400.0 + k, "model": 401.0 + 0.5 * k,
+            "sigma": 5.0, "weighted_residual": (1.0 - 0.5 * k) / 5.0, "band95": 3.0,
+            "controls": {"wave.up": 100.0 + 10 * k}} for k in range(4)]
+    result = NS(residuals=res, names=["compaction.muc"], best={"compaction.muc": 70.5},
+                stderr={"compaction.muc": 7.4}, chi2=1.2, dof=3)
+    plot.calibration_figure(result, tmp_path / "c.png")
+    fig = figs[0]
+    title = fig._suptitle.get_text()
+    assert "muc = 70.5 +- 7.4 kg/(m s)" in title and "1 standard error" in title
+    data, resid = fig.axes[0], fig.axes[1]
+    texts = [t.get_text() for t in data.get_legend().get_texts()]
+    assert "observed +- 1 sigma (given)" in texts
+    assert "model, 95 % band (first order)" in texts
+    assert resid.get_ylabel() == "(model - observed) / sigma [-]"
+    (pts,) = [ln for ln in resid.lines if len(ln.get_xdata()) == 4]
+    assert list(pts.get_ydata()) == pytest.approx([r["weighted_residual"] for r in res])
+
+
+def test_sensitivity_histograms_carry_the_output_unit(tmp_path, captured):
+    """issue 34 item 9: the sensitivity histogram's axis had no unit."""
+    from types import SimpleNamespace as NS
+
+    plot, figs = captured
+    rng = np.random.default_rng(1)
+    result = NS(outputs=["T_peak", "my_output"], names=["compaction.muc"],
+                indices={o: {"spearman": {"compaction.muc": 0.5}} for o in
+                         ("T_peak", "my_output")},
+                Y={"T_peak": rng.normal(500, 5, 50), "my_output": rng.normal(0, 1, 50)},
+                X=np.zeros((50, 1)), method="montecarlo")
+    plot.sensitivity_figure(result, tmp_path / "s.png")
+    labels = [a.get_xlabel() for a in figs[0].axes]
+    assert "T_peak [K]" in labels and "my_output (unit not known)" in labels
+
+
+def test_size_class_figures_name_their_class(tmp_path, captured):
+    """issue 34 item 9: a size class's own figures did not say which class they show."""
+    plot, figs = captured
+    bed = fh.solve_wave(up=300.0, grain="fem", nr=8, material=fh.HMX.replace(
+        grain__R0=fh.GrainSizes.table([20e-6, 10e-6], [0.3, 0.7])))
+    plot.radii_figure(bed.classes[1], tmp_path / "r.png")
+    title = figs[0].axes[0].get_title()
+    assert "grain radius R0 = 20 um (diameter 40 um)" in title
+    assert "size class 2 of 2, mass fraction 30 %" in title

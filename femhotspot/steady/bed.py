@@ -241,9 +241,13 @@ def solve_classes(config: Any, bulk: Any, progress: bool = False, grain_model: A
     classes = []
     for i in range(sizes.classes):
         cfg_i = dataclasses.replace(config, grain=config.grain.size_class(i))
-        classes.append(assemble(cfg_i, bulk, progress=progress, grain_model=grain_model,
-                                stacklevel=stacklevel + 1, factor=float(factors[i]),
-                                rate_law=rate_law))
+        r = assemble(cfg_i, bulk, progress=progress, grain_model=grain_model,
+                     stacklevel=stacklevel + 1, factor=float(factors[i]),
+                     rate_law=rate_law)
+        # the class's own figures and files name it (radius ascending, 1-based)
+        r.info["size_class"] = (f"size class {i + 1} of {sizes.classes}, mass fraction "
+                                f"{100 * float(sizes.mass_fractions[i]):.3g} %")
+        classes.append(r)
     info = {"classes": sizes.classes, "partition": sizes.partition,
             "seconds": time.perf_counter() - t0, "bulk_seconds": bulk.seconds}
     return BedResult(sizes=sizes, classes=classes, config=config, info=info)

@@ -350,12 +350,14 @@ class WaveResult:
         Bulk arrays on the coordinate ``xi`` [m]; with a grain model the fields ``T``,
         ``H``, ``liquid_fraction`` (and ``reacted``) on (``grain_xi``, ``grain_r``) and
         the march's records on ``march_xi``.  Every variable has its ``units``
-        attribute; the dataset's attributes are the summary's scalars (units in
-        ``units_<key>``) and the configuration as TOML (``config_toml``).
-        ``ds.to_netcdf("wave.nc")`` writes it for any netCDF tool.
+        attribute (CF's "1" for a dimensionless one); the summary's numbers are 0-d
+        variables with their units (``ds["T_peak"]``), its words and flags the
+        dataset's attributes, with the configuration as TOML (``config_toml``) and the
+        whole summary as JSON (``summary_json``).  :func:`femhotspot.files.write_netcdf`
+        writes it for any netCDF tool (NetCDF-4 with h5netcdf, else NetCDF-3).
         """
 
-        from ..files import cf_units, netcdf_attrs, optional_module
+        from ..files import cf_units, optional_module, summary_dataset_parts
 
         xr = optional_module("xarray")
         coords = {"xi": ("xi", np.asarray(self.xi), {"units": "m",
@@ -378,9 +380,8 @@ class WaveResult:
                 if dims is not None:
                     data[k] = (dims, v, {"units": cf_units(u)})
         s = self.summary()
-        attrs = netcdf_attrs(s)
-        attrs.update({f"units_{k}": cf_units(SUMMARY_UNITS[k]) for k in attrs
-                      if k in SUMMARY_UNITS})
+        scalars, attrs = summary_dataset_parts(s, SUMMARY_UNITS, {**coords, **data})
+        data.update(scalars)
         if self.config is not None:
             import tomli_w
 

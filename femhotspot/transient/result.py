@@ -244,12 +244,14 @@ class PistonResult:
         Snapshots on (``t`` [s], ``m`` [kg/m2], the Lagrangian mass coordinate of the
         cells): ``x, u, phi, phit, rhos, Ps, P, T_bulk`` and, with grains,
         ``T_grain_max, T_peak_history`` (``reacted_max``, and ``t_ignition`` on ``m``,
-        when reacting); every variable with its ``units``; the summary's scalars as
-        attributes.  ``ds.to_netcdf("piston.nc")`` writes a netCDF file.
+        when reacting); every variable with its ``units``; the summary's numbers as
+        0-d variables with their units (``reacted_max_summary`` beside the array
+        ``reacted_max``), its words and flags as attributes, all of it as JSON
+        (``summary_json``).  :func:`femhotspot.files.write_netcdf` writes a netCDF file.
         """
         import json
 
-        from ..files import cf_units, netcdf_attrs, optional_module
+        from ..files import optional_module, summary_dataset_parts
 
         xr = optional_module("xarray")
         # CF / UDUNITS spell a dimensionless unit "1" (the tables' "-")
@@ -261,13 +263,14 @@ class PistonResult:
         if self.t_ignition is not None:
             data["t_ignition"] = ("m", np.asarray(self.t_ignition), {"units": "s"})
         s = self.summary()
-        attrs = netcdf_attrs({**s, "mut": self.mut, "phi0": self.phi0})
-        attrs.update({f"units_{k}": cf_units(PISTON_UNITS[k]) for k in attrs
-                      if k in PISTON_UNITS})
-        attrs["summary_json"] = json.dumps(s, default=str)
         coords = {"t": ("t", self.t, {"units": "s"}),
                   "m": ("m", self.m, {"units": "kg/m2",
                                       "long_name": "Lagrangian mass coordinate"})}
+        scalars, attrs = summary_dataset_parts(
+            {**s, "mut": self.mut, "phi0": self.phi0},
+            {**PISTON_UNITS, "mut": "s", "phi0": "-"}, {**coords, **data})
+        data.update(scalars)
+        attrs["summary_json"] = json.dumps(s, default=str)
         return xr.Dataset(data, coords=coords, attrs=attrs)
 
     def steady_check(self, material: Material | str = HMX, tol: float = 0.02) -> list[str]:
