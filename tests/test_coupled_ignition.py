@@ -405,7 +405,7 @@ def test_the_threshold_progress_bar_keeps_its_total(monkeypatch):
         def set_description_str(self, *a):
             pass
 
-        set_postfix_str = refresh = set_description_str
+        refresh = set_description_str
 
         def close(self):
             seen.append(("closed", self.n, self.total))

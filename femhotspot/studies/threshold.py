@@ -267,14 +267,12 @@ def ignition_threshold(base: RunConfig, up_lo: float | None = None, up_hi: float
                    file=sys.stderr,
                    desc=f"threshold phi0 = {phi0:g}, R0 = {_r0_text(base.grain.R0)}")
 
-    def expect(n: int, what: str) -> None:
+    def expect(n: int) -> None:
         """The bar's total: the probes done plus ``n`` still expected for the stage
         that starts (a grid's bracket and narrowing), so that it neither runs past its
-        total nor stops short of it."""
+        total nor stops short of it (the postfix names the grid)."""
         if bar is not None:
             bar.total = bar.n + n
-            bar.set_description_str(f"threshold phi0 = {phi0:g}, R0 = "
-                                    f"{_r0_text(base.grain.R0)}, {what}")
             bar.refresh()
 
     def run(speeds, cfg_base):
@@ -322,8 +320,10 @@ def ignition_threshold(base: RunConfig, up_lo: float | None = None, up_hi: float
             first = flags.index(True)
             lo, hi = grid[first - 1], grid[first]
             if bar is not None:
-                bar.set_postfix_str(f"bracket [{lo:.2f}, {hi:.2f}] m/s, nr "
-                                    f"{cfg_base.hotspot.nr}")
+                # on the left, where an 80-column line does not cut it off
+                bar.set_description_str(f"threshold {_r0_text(base.grain.R0)}: bracket "
+                                        f"[{lo:.2f}, {hi:.2f}] m/s nr "
+                                        f"{cfg_base.hotspot.nr}")
         if hi - lo > tol * hi:
             notes.append(f"nr {cfg_base.hotspot.nr}: the bracket is {hi - lo:.3g} m/s wide "
                          f"({(hi - lo) / hi:.2g} of up_hi) after max_rounds = {max_rounds} "
@@ -363,7 +363,7 @@ def ignition_threshold(base: RunConfig, up_lo: float | None = None, up_hi: float
             # a bracket a few widths around the coarser grid's, widened until it holds
             span = max(hi - lo, tol * hi)
             a, b = max(lo - 2 * span, start), hi + 2 * span
-            expect(_stage_probes(a, b, tol, width), f"grid nr {nr}")
+            expect(_stage_probes(a, b, tol, width))
             for _ in range(20):
                 fa, fb = run([a, b], cfg)
                 if not fa and fb:
