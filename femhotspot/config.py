@@ -49,6 +49,7 @@ def _optional(unit: str, lo: float, hi: float, doc: str, integer: bool = False) 
 
 
 __all__ = [
+    "setting_unit",
     "WaveSettings",
     "BulkNumerics",
     "HotspotNumerics",
@@ -714,3 +715,20 @@ def apply_overrides(config: RunConfig, overrides: list[str] | tuple[str, ...]) -
             data["wave"]["up" if key == "D" else "D"] = None
         data[sec][key] = value
     return RunConfig.from_dict(data)
+
+
+def setting_unit(key: str) -> str:
+    """The unit of a setting ``section.key`` from its field's metadata ("" for a word,
+    a flag or an unknown name; "-" for a dimensionless number)."""
+    if "." not in key:
+        return ""
+    sec, field_name = key.split(".", 1)
+    cfg = RunConfig()
+    classes = {"wave": [type(cfg.wave)], "bulk": [type(cfg.bulk)],
+               "hotspot": [type(cfg.hotspot)], "compaction": [type(cfg.compaction)],
+               "grain": [type(cfg.grain)], "solid": list(EOS_KINDS.values())}
+    for cls in classes.get(sec, []):
+        for f in dataclasses.fields(cls):
+            if f.name == field_name:
+                return f.metadata.get("unit", "")
+    return ""

@@ -1015,9 +1015,9 @@ _CONTROL_LABELS = {"wave.up": "piston speed up [m/s]", "wave.phi0": "phi0 [-]",
 def _param_text(result, n: str) -> str:
     """``name = value +- stderr unit`` for a fitted parameter (its unit from the
     setting's metadata)."""
-    from .studies.sweep import axis_unit
+    from .config import setting_unit
 
-    unit = axis_unit(n)
+    unit = setting_unit(n)
     unit = "" if unit in ("", "-") else f" {unit}"
     se = result.stderr[n]
     return (f"{n.split('.')[-1]} = {result.best[n]:.4g}"

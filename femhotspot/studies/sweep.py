@@ -432,23 +432,9 @@ class SweepResult:
 
 def axis_unit(name: str) -> str:
     """The unit of a sweep axis (alias or ``section.key``) from the field metadata."""
-    import dataclasses
+    from ..config import setting_unit
 
-    from ..eos import EOS_KINDS
-
-    key = ALIASES.get(name, name)
-    if "." not in key:
-        return ""
-    sec, field_name = key.split(".", 1)
-    classes = {"wave": [type(RunConfig().wave)], "bulk": [type(RunConfig().bulk)],
-               "hotspot": [type(RunConfig().hotspot)],
-               "compaction": [type(RunConfig().compaction)],
-               "grain": [type(RunConfig().grain)], "solid": list(EOS_KINDS.values())}
-    for cls in classes.get(sec, []):
-        for f in dataclasses.fields(cls):
-            if f.name == field_name:
-                return f.metadata.get("unit", "")
-    return ""
+    return setting_unit(ALIASES.get(name, name))
 
 
 def _header(column: str, units: dict[str, str]) -> str:
