@@ -187,3 +187,62 @@ def test_a_steady_plastic_wave_too_weak_to_integrate_says_why():
     u_y = fh.yield_state(0.81).u
     with pytest.raises(fh.IntegrationError, match="nearly no wave"):
         fh.solve_wave(up=u_y * (1 + 1e-6), omega_speed=fh.minimum_wave_speed(0.81))
+
+
+SCAN_MATERIALS = {"hmx": fh.HMX,
+                  "soft": fh.HMX.replace(compaction__sigma0=2e5, compaction__kap=0.05),
+                  "stiff": fh.HMX.replace(compaction__sigma0=5e6, compaction__muc=30.0)}
+
+
+@pytest.mark.skipif(not __import__("femhotspot._jit", fromlist=["x"]).HAVE_NUMBA,
+                    reason="the compiled scan needs numba")
+@pytest.mark.parametrize("name", sorted(SCAN_MATERIALS))
+def test_the_compiled_scan_finds_the_array_formulas_roots(name, monkeypatch):
+    """issue 32 item 4: the end-state scan runs compiled (the scalar g_point, a top-down
+    search for the final root) and must find the roots of the array formulas: every
+    root of every (phi0, D) to 1e-12 in phi (the states to 1e-9: a root a hair above
+    phi0 has up ~ phi - phi0, which round-off in phi moves relatively more), and the
+    same end states for piston speeds either side of the single-wave limit."""
+    from femhotspot.steady import endstate
+
+    m = SCAN_MATERIALS[name]
+
+    def attempt(fn):
+        try:
+            return fn()
+        except (fh.InputError, fh.NumericalError) as exc:   # beyond the model: alike
+            return str(exc)[:40]
+
+    def states():
+        out = {}
+        for phi0 in (0.73, 0.81, 0.9):
+            for D in (748.0, 900.0, 1500.0, 5000.0):
+                out[phi0, D] = [(r.phi, r.up, r.Ps, r.T_bulk)
+                                for r in endstate.end_state_roots(D=D, phi0=phi0,
+                                                                  material=m)]
+                out[phi0, "final", D] = attempt(lambda D=D, phi0=phi0: endstate.piston_speed(
+                    D=D, phi0=phi0, material=m))
+            for up in (60.0, 200.0, 1200.0):
+                out[phi0, "up", up] = attempt(lambda up=up, phi0=phi0: [
+                    (es.D, es.phi, es.Ps, es.T_bulk) for es in
+                    [endstate.end_state(up=up, phi0=phi0, material=m)]])
+        return out
+
+    fast = states()
+    monkeypatch.setattr(endstate, "SCAN_BACKEND", "numpy")
+    endstate._minimum_wave_speed.cache_clear()
+    ref = states()
+    endstate._minimum_wave_speed.cache_clear()
+    assert fast.keys() == ref.keys()
+    for key, want in ref.items():
+        got = fast[key]
+        if isinstance(want, str):
+            assert got == want, key
+            continue
+        if isinstance(want, float):
+            assert got == pytest.approx(want, rel=1e-9), key
+            continue
+        assert len(got) == len(want), key
+        for a, b in zip(got, want):
+            assert a[0] == pytest.approx(b[0], rel=1e-12), key
+            assert a == pytest.approx(b, rel=1e-9, abs=1e-6), key

@@ -20,7 +20,7 @@ LAYERS = [
     ["material.params"],
     ["checks", "material.compaction", "material.scaling", "config"],
     ["steady.rayleigh", "material.localization", "grain"],
-    ["steady.endstate"],
+    ["steady.endstate", "steady._endstate_kernel"],
     ["steady.hugoniot", "steady.bulk", "steady._bulk_kernel"],
     ["steady.twowave"],
     ["steady.coupling", "transient"],

@@ -28,12 +28,21 @@ from functools import lru_cache
 import numpy as np
 from scipy.optimize import brentq
 
+from .._jit import jitable
 from ..checks import check_phi0, check_speed, warn_extrapolated
 from ..errors import InputError, NumericalError
 from ..material import compaction as cmp
+from ..material.compaction import h_integral_scalar
 from ..material.params import HMX, Material, resolve_material
 from ..material.scaling import WaveScales
-from .rayleigh import call_cold, density_newton, energy_line, solve_density
+from .rayleigh import (
+    call_cold,
+    density_newton,
+    density_scalar,
+    energy_line,
+    line_terms,
+    solve_density,
+)
 
 __all__ = [
     "RootState",
@@ -228,9 +237,60 @@ def _endstate_g(phi: np.ndarray, sc: WaveScales, material: Material):
     return Ps - beta, x, phit
 
 
-def _root_state(phi: float, sc: WaveScales, material: Material) -> RootState:
-    g, x, phit = _endstate_g(np.array([phi]), sc, material)
-    x, phit = float(x[0]), float(phit[0])
+def g_consts(sc: WaveScales, material: Material) -> tuple[float, ...]:
+    """The constants of :func:`g_point`: (phi0, fp, cf, kap, ln kap, sig, mass, mom,
+    h0, g0, a3)."""
+    c = material.compaction
+    return (float(sc.phi0), float(c.fp), float(c.cf), float(c.kap), math.log(c.kap),
+            float(sc.sig), float(sc.mass), float(sc.mom), float(sc.h0), float(sc.g0),
+            float(sc.a3))
+
+
+@jitable
+def start_right(p, k, cold, cp):
+    """A density ratio right of the subsonic root at phi = p for B = 0's line: 1.5,
+    grown by 1.25 until F > 0 on the rising branch (:func:`solve_density`'s start)."""
+    c = k[7] / p
+    m = k[6] / p
+    x = 1.5
+    for _ in range(200):
+        pc, dpc, ec = cold(x, cp)
+        F, dF, _ = line_terms(x, c, m * m, k[8], 0.0, k[9], k[10], pc, dpc, ec)
+        if F > 0 and dF > 0:
+            break
+        x = x * 1.25
+    return x
+
+
+@jitable
+def g_point(p, x0, k, cold, cp):
+    """(g, rhos*) at one phi = p: :func:`_endstate_g` on floats, the density by the
+    scalar Newton solve from ``x0`` (right of the subsonic root); the constants
+    ``k`` of :func:`g_consts`, the cold curve ``cold(x, cp)``."""
+    phit = max(k[0], k[1] + k[2] * (p - k[1]))
+    pe = p - phit
+    kap = k[3]
+    Bs = h_integral_scalar(pe, kap, k[4]) * k[5]
+    x = density_newton(p, Bs, k[6], k[7], k[8], k[9], k[10], x0, cold, cp)
+    c = k[7] / p
+    m = k[6] / p
+    return (c - m * m / x) - k[5] * x * p * (-pe * math.log(kap - pe) / (kap - pe)), x
+
+
+def _root_state(phi: float, sc: WaveScales, material: Material,
+                x0: float | None = None) -> RootState:
+    """The state at an end-state root phi, its density by the scalar Newton solve from
+    ``x0`` (right of the subsonic root; default :func:`start_right`'s), by the array
+    solve where that fails."""
+    c = material.compaction
+    phit = max(sc.phi0, float(c.fp + c.cf * (phi - c.fp)))
+    if x0 is None:
+        x0 = start_right(phi, g_consts(sc, material), call_cold, sc.cold)
+    Bs = cmp.h_integral_scalar(phi - phit, float(c.kap), math.log(c.kap)) * sc.sig
+    x = density_scalar(phi, Bs, sc, x0)
+    if not math.isfinite(x):
+        _, xa, pa = _endstate_g(np.array([phi]), sc, material)
+        x, phit = float(xa[0]), float(pa[0])
     cc, b = sc.line(phi)
     Ps = cc - b / x
     v = -math.sqrt(b) / x
@@ -243,15 +303,19 @@ def _root_state(phi: float, sc: WaveScales, material: Material) -> RootState:
         branch="elastic" if phit <= sc.phi0 else "plastic")
 
 
+@lru_cache(maxsize=64)
 def _scan_grid(phi0: float, phiy: float, phimax: float) -> np.ndarray:
-    """Abscissae dense near phi0, on both sides of phi_y, and near phi_max."""
+    """Abscissae dense near phi0, on both sides of phi_y, and near phi_max (cached, and
+    read-only: a wave-speed solve scans one bed's grid ~15 times)."""
     d = np.geomspace(1e-13, 1.0, 400)
     el = phiy - (phiy - phi0) * d[::-1]
     pl = phiy + (phimax - phiy) * d
     top = phimax - (phimax - phiy) * d
     lin = np.linspace(phi0, phimax, 2001)[1:-1]
     grid = np.unique(np.concatenate([phi0 + (phiy - phi0) * d, el, [phiy], pl, top, lin]))
-    return grid[(grid > phi0) & (grid < phimax)]
+    grid = grid[(grid > phi0) & (grid < phimax)]
+    grid.setflags(write=False)
+    return grid
 
 
 def end_state_roots(*, D: float, phi0: float = 0.81,
@@ -260,31 +324,117 @@ def end_state_roots(*, D: float, phi0: float = 0.81,
     material = resolve_material(material)
     D = check_speed("D", D)
     phi0 = check_phi0(phi0, material)
+    return tuple(_roots(D, phi0, material))
+
+
+#: Suffix lengths of the scan grid that :func:`_roots` tries, with ``last_only``, before
+#: the whole grid: the final (plastic) root lies near the top of phi.
+SUFFIXES = (96, 400, 1200)
+
+
+def _roots(D: float, phi0: float, material: Material, last_only: bool = False
+           ) -> list[RootState]:
+    """The end-state roots at D on the scan grid (:func:`_scan_grid`), each polished by
+    Brent's method; with ``last_only`` only the largest, found on the shortest suffix
+    of the grid that holds a sign change (the largest sign change of a suffix that has
+    one is the whole grid's: g is evaluated point by point, so the same points give the
+    same values and the same root), which spares most of the scan's cost for the
+    callers that want the final state (the wave-speed solve calls it ~10 times).
+
+    With numba and the Hayes solid the scan is compiled (:mod:`._endstate_kernel`, the
+    formulas :func:`g_point` and :func:`start_right` inlined): its g agrees with the
+    array formulas to round-off, so the sign changes and the roots are theirs
+    (tests/test_endstate.py compares the two)."""
     c = material.compaction
     sc = WaveScales.of(D, phi0, material)
     phiy = cmp.yield_fraction(phi0, c)
     phimax = min(cmp.max_fraction(c), 1.0) * (1 - 1e-12)
     grid = _scan_grid(phi0, phiy, phimax)
-    g, _, _ = _endstate_g(grid, sc, material)
-    fin = np.isfinite(g)
-    grid, g = grid[fin], g[fin]
-    roots = []
-    idx = np.nonzero(np.sign(g[:-1]) * np.sign(g[1:]) < 0)[0]
+    kern, k, cp = _point_kernel(sc, material)
+    if last_only and kern is not None:
+        i, j, gi, gj, xi, xj = kern.last_change(grid, k, cp)
+        if i < 0:
+            return []
+        return [_polish(0, grid[[i, j]], np.array([gi, gj]), np.array([xi, xj]), sc,
+                        material, (kern, k, cp))]
+    sizes = [n for n in SUFFIXES if n < grid.size] + [grid.size] if last_only \
+        else [grid.size]
+    for n in sizes:
+        sub = grid[grid.size - n:]
+        if kern is not None:
+            g, xs = kern.scan(sub, k, cp)
+        else:
+            g, xs, _ = _endstate_g(sub, sc, material)
+        fin = np.isfinite(g)
+        sub, g, xs = sub[fin], g[fin], xs[fin]
+        idx = np.nonzero(np.sign(g[:-1]) * np.sign(g[1:]) < 0)[0]
+        if idx.size:
+            break
+    return [_polish(i, sub, g, xs, sc, material, (kern, k, cp))
+            for i in (idx[-1:] if last_only else idx)]
 
-    def gs(p):
+
+#: ``backend`` of the end-state scan: "auto" (compiled for the Hayes solid when numba
+#: is installed), "numpy" (the array formulas, the reference) or "numba".
+SCAN_BACKEND = "auto"
+
+
+def _point_kernel(sc: WaveScales, material: Material):
+    """``(kernel module or None, g_consts, cold-curve constants)`` for the scan."""
+    from .._jit import use_numba
+    from ..eos.hayes import HayesEOS
+
+    k = g_consts(sc, material)
+    if use_numba(SCAN_BACKEND, isinstance(material.solid, HayesEOS),
+                 "supports the Hayes solid only", what="end-state scan backend"):
+        from . import _endstate_kernel
+
+        return _endstate_kernel, k, material.solid.cold_nd_params(sc.D)
+    return None, k, sc.cold
+
+
+def _polish(i: int, grid: np.ndarray, g: np.ndarray, xs: np.ndarray, sc: WaveScales,
+            material: Material, point=None) -> RootState:
+    """The root in the scan's bracket (grid[i], grid[i + 1]), by Brent's method to
+    1e-15 on the scalar formula :func:`g_point` (compiled with the scan's kernel;
+    microseconds a call, not the millisecond of a one-element array solve)."""
+    kern, k, cp = point if point is not None else _point_kernel(sc, material)
+
+    if kern is not None:
+        def gs(p, x0):
+            return kern.g_at(p, x0, k, cp)
+    else:
+        def gs(p, x0):
+            return g_point(p, x0, k, call_cold, cp)[0]
+
+    def gv(p, _x0):
         return float(_endstate_g(np.array([p]), sc, material)[0][0])
 
-    for i in idx:
-        r = brentq(gs, grid[i], grid[i + 1], xtol=1e-15, rtol=1e-15, maxiter=200)
-        roots.append(_root_state(r, sc, material))
-    return tuple(roots)
+    # Newton from the right of the convex energy line finds its subsonic root
+    x0 = 1.01 * float(max(xs[i], xs[i + 1]))
+    a, b = float(grid[i]), float(grid[i + 1])
+    # where g is at round-off over the bracket (a root at the yield point, where two
+    # merge) the polish's formulas may not see the scan's sign change: the array
+    # formulas then, and where neither does, the bracket end nearer zero is the root
+    # to working precision
+    for fn in (gs, gv):
+        if np.sign(fn(a, x0)) * np.sign(fn(b, x0)) < 0:
+            r = brentq(fn, a, b, args=(x0,), xtol=1e-15, rtol=1e-15, maxiter=200)
+            break
+    else:
+        r = a if abs(g[i]) <= abs(g[i + 1]) else b
+    return _root_state(r, sc, material, x0 if fn is gs else None)
 
 
 def _yield_residual(D: float, phi0: float, material: Material) -> float:
+    """g at the yield point for wave speed D: zero at D_min (the scalar formula,
+    compiled with the scan's kernel; NaN where the flow would be choked)."""
     sc = WaveScales.of(D, phi0, material)
     phiy = cmp.yield_fraction(phi0, material.compaction)
-    g, _, _ = _endstate_g(np.array([phiy]), sc, material)
-    return float(g[0])
+    kern, k, cp = _point_kernel(sc, material)
+    if kern is not None:
+        return float(kern.g_at(phiy, kern.start(phiy, k, cp), k, cp))
+    return float(g_point(phiy, start_right(phiy, k, call_cold, cp), k, call_cold, cp)[0])
 
 
 def minimum_wave_speed(phi0: float = 0.81, material: Material | str = HMX) -> float:
@@ -318,7 +468,9 @@ def _minimum_wave_speed(phi0: float, material: Material) -> float:
 
 
 def final_root(D: float, phi0: float, material: Material) -> RootState:
-    roots = end_state_roots(D=D, phi0=phi0, material=material)
+    """The fully compacted end state (the largest-phi root) at D [m/s]."""
+    roots = _roots(check_speed("D", D), check_phi0(phi0, material), material,
+                   last_only=True)
     if not roots:
         c = material.compaction
         full = (1.0 - c.cf) * (1.0 - c.fp)
@@ -380,7 +532,7 @@ def wave_speed(*, up: float, phi0: float = 0.81, material: Material | str = HMX)
     hi = max(2.0 * dmin, 4.0 * up)
     lo_ok = dmin * (1 + 1e-12)
     while True:
-        roots = end_state_roots(D=hi, phi0=phi0, material=material)
+        roots = _roots(hi, phi0, material, last_only=True)
         if not roots:
             if hi <= 2.0 * lo_ok:
                 break
@@ -388,7 +540,7 @@ def wave_speed(*, up: float, phi0: float = 0.81, material: Material | str = HMX)
             continue
         if roots[-1].up >= up:
             break
-        if not end_state_roots(D=2.0 * hi, phi0=phi0, material=material):
+        if not _roots(2.0 * hi, phi0, material, last_only=True):
             # the fastest wave with an end state is slower than this piston needs
             up_top = roots[-1].up
             raise InputError(
