@@ -182,6 +182,17 @@ def numba_threads(n: int | None) -> Iterator[None]:
         _numba.set_num_threads(old)
 
 
+def _cores_busy(threads: int) -> bool:
+    """Whether the machine's 1-minute load average says the other processes keep
+    ``threads`` - 1 cores busy (it counts this process's one running thread too);
+    False where there is no load average (Windows)."""
+    try:
+        load = os.getloadavg()[0]
+    except (OSError, AttributeError):
+        return False
+    return load >= threads - 0.5
+
+
 class ThreadTuner:
     """The thread count of a repeated compiled kernel call, chosen by measurement.
 
@@ -189,21 +200,45 @@ class ThreadTuner:
     machine (a sweep beside other work, a laptop) a descheduled thread makes the others
     wait a scheduler quantum, and a 1200-cell piston run took 10-40x longer on 2
     threads than on one (TRIALS.md; seen again here: 24.6 s against 0.59 s).  The
-    tuner times the calls: it runs ``probe`` calls on all threads and ``probe`` on one,
-    keeps the faster for the next ``period`` calls, and probes again, so that a run is
-    never much slower than its best thread count, whatever else the machine does.  The
-    results do not depend on the thread count (tests/test_kernel.py).
+    tuner times the calls: it runs ``probe`` calls on one thread, then up to ``probe``
+    on all, keeps the faster for the next ``period`` calls, and probes again, so that a
+    run is never much slower than its best thread count, whatever else the machine
+    does.  The results do not depend on the thread count (tests/test_kernel.py).
+
+    What the probe itself costs on a busy machine is bounded (issue 32 item 5: the
+    probes alone left a run 1.6-2.5x slower than one thread): the one-thread probe
+    comes first, and the all-thread probe stops after ``EARLY`` calls whose mean is
+    already ``LOSE`` x the one-thread mean, or at once after one that stalled
+    (``STALL`` x), so that a busy machine's probes make one slow call per ``period``;
+    where the load average already shows every core busy there is no probe at all.
+    The period does not grow while one thread keeps winning: a piston run's work grows
+    with the wave (its first calls compute a few cells, where one thread wins), and a
+    longer period kept it on one thread long after two had become faster (9.5 s
+    against 5.3 s for the 200 m/s steady-limit run).
 
     Use: ``n = tuner.start()`` before the call (it sets numba's thread count for this
     thread), ``tuner.stop()`` after it, in a ``finally`` (it restores the count).
     """
 
-    def __init__(self, probe: int = 32, period: int = 2048) -> None:
+    #: calls on one thread before the first probe: a run this short stays on one, as
+    #: its few all-thread calls would not earn back what they cost (a 0.5 us,
+    #: 1200-cell piston run, ~1000 calls, was 17 % slower on 2 threads on an idle
+    #: machine, 3 % faster with the warm-up)
+    WARM = 256
+    #: all-thread probe calls after which a clear loss ends the probe
+    EARLY = 4
+    #: "clearly slower": the all-thread mean over the one-thread mean
+    LOSE = 1.2
+    #: one all-thread call this many times the one-thread mean is a stall (a thread
+    #: descheduled for a quantum, ~20 ms against 0.2 ms): the probe ends at once
+    STALL = 10.0
+    def __init__(self, probe: int = 32, period: int = 2048, warm: int | None = None) -> None:
         self.most = int(_numba.get_num_threads()) if _numba is not None else 1
         self.probe, self.period = int(probe), int(period)
         self.calls = 0
         self.n = self.most
-        self.plan: list[int] = []            # thread counts of the calls to come
+        warm = self.WARM if warm is None else int(warm)
+        self.plan: list[int] = [1] * warm if self.most > 1 else []
         self.timing: dict[int, list[float]] = {}
         self._t0 = 0.0
         self.history: list[int] = []         # the count chosen at each decision
@@ -221,21 +256,38 @@ class ThreadTuner:
         return self.n
 
     def stop(self) -> None:
-        """Record the call's time."""
+        """Record the call's time (and end an all-thread probe that is clearly lost)."""
         import time
 
         if self.most > 1:
             self.timing.setdefault(self.n, []).append(time.perf_counter() - self._t0)
             _numba.set_num_threads(self.most)
+            many = self.timing.get(self.most, [])
+            ones = self.timing.get(1, [])
+            if self.n == self.most and self.plan and len(ones) >= self.probe:
+                one = float(np.mean(ones))
+                if (many[-1] > self.STALL * one or len(many) >= self.EARLY
+                        and np.mean(many) > self.LOSE * one):
+                    self.plan = []      # lost: the decision comes at the next start
 
     def _decide(self) -> None:
-        probing = all(len(self.timing.get(n, [])) >= self.probe for n in (1, self.most))
-        if probing:
-            # the median is robust against the odd slow call of either count
-            med = {n: float(np.median(self.timing[n][-self.probe:])) for n in (1, self.most)}
-            best = 1 if med[1] <= med[self.most] else self.most
+        ones, many = self.timing.get(1, []), self.timing.get(self.most, [])
+        if len(ones) >= self.probe and many:
+            # the mean, not the median: a run's time is the sum of its calls, and on a
+            # busy machine the all-thread calls' cost is in their tail (a descheduled
+            # thread stalls a call by a scheduler quantum), which a median ignores
+            best = 1 if float(np.mean(ones)) <= float(np.mean(many)) else self.most
             self.history.append(best)
             self.timing = {}
             self.plan = [best] * self.period
+        elif _cores_busy(self.most):
+            # every core already has a runnable process besides this one: all threads
+            # would wait for a descheduled one; not even a probe
+            self.history.append(1)
+            self.timing = {}
+            self.plan = [1] * self.period
         else:
-            self.plan = [self.most] * self.probe + [1] * self.probe
+            # one thread first: on a busy machine the all-thread calls are the slow ones;
+            # the warm-up's calls do not count (a growing wave's first calls are cheap)
+            self.timing = {}
+            self.plan = [1] * self.probe + [self.most] * self.probe

@@ -240,11 +240,14 @@ def test_thread_tuner_keeps_the_faster_thread_count(monkeypatch):
     import time
 
     numba = pytest.importorskip("numba")
+    from femhotspot import _jit
     from femhotspot._jit import ThreadTuner
 
     if numba.get_num_threads() < 2:
         pytest.skip("one thread only")
-    tuner = ThreadTuner(probe=4, period=10)
+    assert ThreadTuner().plan == [1] * ThreadTuner.WARM      # a short run: one thread
+    monkeypatch.setattr(_jit, "_cores_busy", lambda n: False)   # this test's own clock
+    tuner = ThreadTuner(probe=4, period=10, warm=0)
     clock = [0.0]
     monkeypatch.setattr(time, "perf_counter", lambda: clock[0])
     chosen = []
@@ -255,5 +258,51 @@ def test_thread_tuner_keeps_the_faster_thread_count(monkeypatch):
         tuner.stop()
         chosen.append(n)
         assert numba.get_num_threads() == tuner.most
-    assert chosen[:8] == [tuner.most] * 4 + [1] * 4          # the probe
-    assert chosen[8:18] == [1] * 10 and tuner.history[0] == 1
+    # the probe, one thread first; the all-thread call stalls (100x): the probe ends
+    assert chosen[:5] == [1] * 4 + [tuner.most]
+    assert chosen[5:15] == [1] * 10 and tuner.history[0] == 1
+
+
+def test_thread_tuner_bounds_what_its_probes_cost(monkeypatch):
+    """issue 32 item 5: on a busy machine the probes themselves left a run 1.6-2.5x
+    slower than one thread.  One thread is probed first, a stalled all-thread call
+    (STALL x the one-thread mean) ends the probe at once and a merely slower probe
+    after EARLY calls; where all threads win, they run the period; where the load
+    average shows every core busy, there is no probe."""
+    import time
+
+    numba = pytest.importorskip("numba")
+    from femhotspot import _jit
+    from femhotspot._jit import ThreadTuner
+
+    if numba.get_num_threads() < 2:
+        pytest.skip("one thread only")
+    busy_cores = [False]
+    monkeypatch.setattr(_jit, "_cores_busy", lambda n: busy_cores[0])
+    clock = [0.0]
+    monkeypatch.setattr(time, "perf_counter", lambda: clock[0])
+
+    def run(tuner, calls, cost):
+        chosen = []
+        for _ in range(calls):
+            n = tuner.start()
+            clock[0] += cost(n)
+            tuner.stop()
+            chosen.append(n)
+        return chosen
+
+    stalled = ThreadTuner(probe=16, period=10, warm=0)
+    chosen = run(stalled, 2 * (16 + 1 + 10), lambda n: 0.01 if n == 1 else 0.5)
+    assert [k for k, n in enumerate(chosen) if n != 1] == [16, 43]  # one call a probe
+    assert stalled.history == [1, 1]
+    slower = ThreadTuner(probe=16, period=10, warm=0)
+    chosen = run(slower, 2 * (16 + 4 + 10), lambda n: 0.01 if n == 1 else 0.015)
+    assert [k for k, n in enumerate(chosen) if n != 1] == [16, 17, 18, 19, 46, 47, 48, 49]
+    busy_cores[0] = True
+    loaded = ThreadTuner(probe=4, period=10, warm=0)
+    assert set(run(loaded, 40, lambda n: 0.01)) == {1} and loaded.history == [1] * 4
+    busy_cores[0] = False
+    idle = ThreadTuner(probe=4, period=10, warm=0)
+    chosen = run(idle, 4 + 4 + 10 + 4 + 4 + 10, lambda n: 0.02 if n == 1 else 0.01)
+    assert chosen[8:18] == [idle.most] * 10 and chosen[26:36] == [idle.most] * 10
+    assert idle.history == [idle.most, idle.most]
