@@ -151,3 +151,27 @@ def test_an_out_folder_with_a_slash_is_printed_once(tmp_path, capsys, monkeypatc
                  "--out", "weak/"]) == 0
     out = capsys.readouterr().out
     assert "weak//" not in out and "wrote weak/" in out
+
+
+def test_every_command_module_imports_what_its_commands_call(tmp_path, capsys):
+    """The CLI is a package (issue 32 item 3): a command's lazy import of the library
+    resolves inside femhotspot.cli only when it runs, so each command group runs one
+    cheap command here (compare and fit-quasistatic had no CLI test of their own)."""
+    import ast
+    from pathlib import Path
+
+    import femhotspot.cli as cli
+
+    local = {"_common", "wave", "piston", "analysis"}
+    for f in Path(cli.__file__).parent.glob("*.py"):
+        for node in ast.walk(ast.parse(f.read_text())):
+            if isinstance(node, ast.ImportFrom) and node.level == 1 and node.module:
+                assert node.module.split(".")[0] in local, (f.name, node.lineno,
+                                                            node.module)
+    assert main(["compare", "--up", "300", "--nr", "8,16", "--quiet",
+                 "--out", str(tmp_path / "c")]) == 0
+    assert (tmp_path / "c" / "compare.csv").is_file()
+    data = tmp_path / "q.csv"
+    data.write_text("phi,beta\n0.75,1.2e7\n0.81,2.6e7\n0.94,1.2e8\n0.95,1.3e8\n")
+    assert main(["fit-quasistatic", str(data), "--quiet", "--out",
+                 str(tmp_path / "q")]) == 0

@@ -210,7 +210,7 @@ def _cmd_fit_quasistatic(args: argparse.Namespace) -> int:
     import tomli_w
 
     from ..io import OutputFolder, atomic_write_text, write_csv
-    from .studies import quasistatic as qs
+    from ..studies import quasistatic as qs
 
     cols = qs.read_csv_columns(args.data)
     out = OutputFolder(args.out, force=args.force)

@@ -130,7 +130,7 @@ def _cmd_export(args: argparse.Namespace) -> int:
 
 def _cmd_compare(args: argparse.Namespace) -> int:
     from ..io import OutputFolder, atomic_write_text
-    from .studies import compare as cmpmod
+    from ..studies import compare as cmpmod
 
     cfg = config_from_args(args)
     out = OutputFolder(args.out, force=args.force)
