@@ -168,10 +168,10 @@ def test_results_do_not_depend_on_the_number_of_threads():
 
 def _captured_bed(monkeypatch, at_step, **kw):
     """The compiled stepper's state before step ``at_step`` of a run, as copies."""
-    from femhotspot.transient import lagrangian
+    from femhotspot.transient import steppers
 
     seen = {}
-    real = lagrangian._JitStepper.step
+    real = steppers.JitStepper.step
 
     def spy(self, dt, pending, relax_after, u_piston, right_value):
         self.calls = getattr(self, "calls", 0) + 1
@@ -182,7 +182,7 @@ def _captured_bed(monkeypatch, at_step, **kw):
                         **{k: getattr(b, k).copy() for k in ("v", "e", "phi", "phit")})
         return real(self, dt, pending, relax_after, u_piston, right_value)
 
-    monkeypatch.setattr(lagrangian._JitStepper, "step", spy)
+    monkeypatch.setattr(steppers.JitStepper, "step", spy)
     solve_piston(**kw, snapshots=2, backend="numba")
     return seen
 

@@ -307,11 +307,12 @@ def test_a_long_piston_run_says_how_long_early(monkeypatch):                 # X
     import itertools
     import types
 
-    from femhotspot.transient import lagrangian
+    from femhotspot.transient import controller, lagrangian
 
     clock = itertools.count(0.0, 100.0)
-    monkeypatch.setattr(lagrangian, "time", types.SimpleNamespace(
-        perf_counter=lambda: float(next(clock))))
+    fake = types.SimpleNamespace(perf_counter=lambda: float(next(clock)))
+    for module in (lagrangian, controller):     # the driver's and the controller's clock
+        monkeypatch.setattr(module, "time", fake)
     with pytest.warns(RuntimeWarning, match=r"this piston run will take about .* min at "
                                             r"its present pace \(\d+ steps to t ="):
         solve_piston(300.0, 3e-7, ncells=100, length=1e-3)
@@ -345,11 +346,12 @@ def test_a_one_off_stall_does_not_project_a_long_run(monkeypatch):
     import types
     import warnings
 
-    from femhotspot.transient import lagrangian
+    from femhotspot.transient import controller, lagrangian
 
     clock = itertools.chain([0.0, 0.0, 0.0, 1000.0], itertools.count(1000.0, 1e-4))
-    monkeypatch.setattr(lagrangian, "time", types.SimpleNamespace(
-        perf_counter=lambda: float(next(clock))))
+    fake = types.SimpleNamespace(perf_counter=lambda: float(next(clock)))
+    for module in (lagrangian, controller):     # the driver's and the controller's clock
+        monkeypatch.setattr(module, "time", fake)
     with warnings.catch_warnings():
         warnings.simplefilter("error", RuntimeWarning)
         solve_piston(300.0, 3e-7, ncells=100, length=1e-3)

@@ -2,7 +2,7 @@
 one-sided contact is :func:`.boundary.piston_face`).
 
 The grains' separation is one root, found the
-same way on each backend's own cell thermodynamics (``_Bed.separate``,
+same way on each backend's own cell thermodynamics (``Bed.separate``,
 ``_kernel._separate``): f(phi) = phi Ps + tension at fixed (v, e), which rises as phi
 falls (the solid is compressed back and the stored energy released), is bracketed by
 [0.8^k phi, phi] and solved by the Illinois variant of regula falsi (superlinear,

@@ -1,6 +1,6 @@
 """The compiled bulk step of the piston solver (optional, numba).
 
-The same scheme as the numpy path of :mod:`.lagrangian` (``_Bed``), cell by cell in one
+The same scheme as the numpy path of :mod:`.lagrangian` (``Bed``), cell by cell in one
 pass instead of one numpy call per operation: at 4000 cells a step there costs ~150
 array calls (~2.5 ms); here the cells stream through the cache once.  Every formula is
 the jitable one the numpy path calls (the scheme's, :mod:`.scheme`; the solid's,
@@ -101,7 +101,7 @@ def _thermo_B(eos, v, e, phi, kB):
 
 @njit(fastmath=FAST)
 def _thermo_parts(eos, cmp, v, e, phi, phit):
-    """(rhos, Ps, T, dPc/drhos, Pc, ec, B) of one cell, as ``_Bed.thermo``: with the
+    """(rhos, Ps, T, dPc/drhos, Pc, ec, B) of one cell, as ``Bed.thermo``: with the
     parts that the next relaxation's first Newton iterate reuses."""
     kB = _kB(eos, cmp, max(phi - phit, 0.0))
     r = _thermo_B(eos, v, e, phi, kB)
@@ -110,7 +110,7 @@ def _thermo_parts(eos, cmp, v, e, phi, phit):
 
 @njit(fastmath=FAST)
 def _thermo(eos, cmp, v, e, phi, phit):
-    """(rhos, Ps, T, dPc/drhos) of one cell, as ``_Bed.thermo``."""
+    """(rhos, Ps, T, dPc/drhos) of one cell, as ``Bed.thermo``."""
     r = _thermo_parts(eos, cmp, v, e, phi, phit)
     return r[0], r[1], r[2], r[3]
 
@@ -141,7 +141,7 @@ def _lim_u(visc, u, i, n):
 
 @njit(fastmath=FAST)
 def _psi(du, i):
-    """The monotonic limiter of ``_Bed.viscosity`` at cell i (one-sided at the ends)."""
+    """The monotonic limiter of ``Bed.viscosity`` at cell i (one-sided at the ends)."""
     n = du.size
     dl = du[i - 1] if i > 0 else du[i + 1]
     dr = du[i + 1] if i < n - 1 else du[i - 1]
@@ -151,7 +151,7 @@ def _psi(du, i):
 @njit(fastmath=FAST)
 def _q_cs(visc, v, d, lim, cs):
     """von Neumann-Richtmyer q of a cell with velocity jump d, limiter factor lim
-    (1 - psi) and sound speed cs, as ``_Bed.viscosity``."""
+    (1 - psi) and sound speed cs, as ``Bed.viscosity``."""
     return viscosity(visc[0], visc[1], v, d, lim, cs)
 
 
@@ -193,7 +193,7 @@ def _es(eos, cmp, e, pe):
 
 @njit(fastmath=FAST)
 def _rate(eos, cmp, p, phit, dphit, v, e):
-    """(g, dg/dphi) of the compaction rate at phi = p, as ``_Bed._rate``."""
+    """(g, dg/dphi) of the compaction rate at phi = p, as ``Bed._rate``."""
     pe, dpe = _pe(cmp, p, phit, dphit)
     rhos = 1.0 / (v * p)
     pc, dpc, ec = _cold(eos, rhos)
@@ -221,7 +221,7 @@ def _phie_kind(cmp, p, phit):
 @njit(fastmath=FAST)
 def _separate(eos, cmp, v, e, p, pt):
     """phi of a cell whose mixture stress phi Ps is below -tension (``cmp[7]``) [Pa]:
-    the grains separate at fixed (v, e) until it is -tension, as ``_Bed.separate``
+    the grains separate at fixed (v, e) until it is -tension, as ``Bed.separate``
     (:mod:`._contact`: the same bracket and iteration, so the same bits)."""
     ten = cmp[7]
     hi = p
@@ -271,7 +271,7 @@ def _relax_cell(eos, cmp, dt, mut, E, trap, v, e, pn, pt, pc_n, dpc_n, ec_n, kB_
 @njit(fastmath=FAST)
 def _relax_cell_bound(eos, cmp, dt, mut, E, trap, v, e, pn, pt, pc_n, dpc_n, ec_n, kB_n,
                       taylor):
-    """One cell's relaxation of dt, as ``_Bed.relax``: (phi, phit, converged) and the
+    """One cell's relaxation of dt, as ``Bed.relax``: (phi, phit, converged) and the
     end state's thermodynamics (rhos, Ps, T, dPc/drhos, Pc, ec, B).
 
     (pc_n, dpc_n, ec_n, kB_n) are :func:`_thermo_parts` of the start state.  The first
@@ -355,7 +355,7 @@ def _relax_cell_bound(eos, cmp, dt, mut, E, trap, v, e, pn, pt, pc_n, dpc_n, ec_
 @njit(fastmath=FAST)
 def _dissipation(eos, cmp, v, pa, pta, pb, ptb, ra, Pa, rb, Pb):
     """Compaction dissipation [J/kg] of a relaxation from (pa, pta) to (pb, ptb), with
-    the two states' rhos and Ps, as ``_Bed.dissipation``."""
+    the two states' rhos and Ps, as ``Bed.dissipation``."""
     return dissipation(Pa, Pb, _beta(eos, cmp, v, pa, pta), _beta(eos, cmp, v, pb, ptb),
                        ra, rb, pa, pb, pta, ptb)
 

@@ -36,7 +36,7 @@ relaxes back elastically.  A granular bed carries (almost) no tension: ``tension
 [Pa] (default 0) is the largest tensile mixture stress -phi Ps it holds.  A cell that
 the relaxation leaves below it separates at once, at fixed (v, e): phi falls (below
 phit: the grains part, phie = 0, no intergranular stress and no stored energy, whose
-share of e the solid takes over) until phi Ps = -tension (``_Bed.separate``).  phit
+share of e the solid takes over) until phi Ps = -tension (``Bed.separate``).  phit
 keeps its value (compaction is irreversible).  A separated cell compressed again
 closes its gaps by the compaction law, phi (1 - phi) Ps / muc, its solid loaded
 meanwhile: the model has no contact-free closing, so such a cell is stiffer than the
@@ -72,25 +72,20 @@ import numpy as np
 
 from .._fields import as_int, as_real
 from ..checks import check_omega, check_phi0, check_positive
-from ..errors import FemhotspotError, InputError, NumericalError
-from ..material import compaction as cmp
+from ..errors import FemhotspotError, InputError
 from ..material.kinetics import resolve_kinetics
 from ..material.params import HMX, Material, resolve_material
 from ..material.scaling import relaxation_time
 from ..steady.endstate import end_state, yield_state
-from . import scheme
-from ._contact import SEPARATION_ITERATIONS, SEPARATION_RESIDUAL, SEPARATION_ULPS
+from .bed import Bed
 from .boundary import (
-    VELOCITY,
     Boundary,
-    check_end_value,
-    end_node,
-    end_work,
-    piston_face,
     resolve_boundary,
 )
+from .controller import Controller, step_limit
 from .piston import peak_speed, piston_history
 from .result import PISTON_UNITS, PistonResult
+from .steppers import JitStepper, NumpyStepper
 
 __all__ = ["PistonResult", "solve_piston", "solve_piston_config", "relaxation_time",
            "PISTON_UNITS"]
@@ -98,351 +93,6 @@ __all__ = ["PistonResult", "solve_piston", "solve_piston_config", "relaxation_ti
 #: Largest CFL number accepted [-]: the step is explicit, beyond 1 it fails (tests
 #: raise it to see the failure reported).
 CFL_MAX = 1.0
-
-
-def _illinois_steps(lo, flo, hi, fhi):
-    """:func:`._contact.illinois_step` on arrays (the same operations)."""
-    m = (lo * fhi - hi * flo) / (fhi - flo)
-    return np.where((lo < m) & (m < hi), m, 0.5 * (lo + hi))
-
-
-class _Bed:
-    """State arrays and the constitutive evaluations of the bed."""
-
-    def __init__(self, material: Material, phi0: float, ncells: int, length: float,
-                 mut: float, q_quad: float, q_lin: float, q_limiter: bool = True,
-                 tension: float = 0.0):
-        s, c = material.solid, material.compaction
-        self.s, self.c = s, c
-        self.rho0 = phi0 * s.rhos0
-        self.dm = np.full(ncells, self.rho0 * length / ncells)
-        self.mnode = np.empty(ncells + 1)
-        self.mnode[1:-1] = 0.5 * (self.dm[1:] + self.dm[:-1])
-        self.mnode[0], self.mnode[-1] = 0.5 * self.dm[0], 0.5 * self.dm[-1]
-        self.x = np.linspace(0.0, length, ncells + 1)
-        self.u = np.zeros(ncells + 1)
-        self.v = np.full(ncells, 1.0 / self.rho0)
-        self.e = np.zeros(ncells)
-        self.phi = np.full(ncells, phi0)
-        self.phit = np.full(ncells, phi0)
-        self.mut = mut
-        self.q_quad, self.q_lin, self.q_limiter = q_quad, q_lin, bool(q_limiter)
-        self.kap_cap = c.kap * (1.0 - 1e-6)
-        self.tension = float(tension)
-
-    def beta(self, v, phi, phit):
-        """Intergranular stress sigma0 h(phie) / (rhos0 v) [Pa] (rhos phi = 1/v)."""
-        c = self.c
-        pe = np.clip(phi - phit, 0.0, self.kap_cap)
-        return scheme.intergranular_stress(c.sigma0, self.s.rhos0, cmp.h(pe, c.kap), v)
-
-    def thermo(self, v, e, phi, phit):
-        """(rhos, es, Ps, T, P) of cell states (vectorised)."""
-        s, c = self.s, self.c
-        rhos = 1.0 / (v * phi)
-        pe = np.maximum(phi - phit, 0.0)
-        es = e - cmp.B(pe, c, s.rhos0)
-        Ps = s.pressure_from_energy(rhos, es)
-        return rhos, es, Ps, s.temperature(rhos, es), phi * Ps
-
-    def viscosity(self, v, du, rhos, T):
-        """von Neumann-Richtmyer q [Pa] on compressing cells (du < 0).
-
-        With the limiter (default) q is scaled by 1 - psi, psi in [0, 1] from the
-        ratios of the cell's velocity jump to its neighbours' (the monotonic limiter of
-        Christensen 1990, as in ALE codes): psi -> 1 where the velocity is smooth on
-        the grid, so the O(h) viscous pressure of the linear term vanishes from a
-        dispersed compaction wave, and psi -> 0 at a shock, which keeps its capture.
-        """
-        cs = self.s.sound_speed(rhos, np.maximum(T, 1.0))
-        lim = self.limiter(du) if self.q_limiter else 1.0
-        return scheme.viscosity(self.q_quad, self.q_lin, v, du, lim, cs)
-
-    @staticmethod
-    def limiter(du):
-        """The viscosity's factor 1 - psi per cell from the cells' velocity jumps du
-        (:func:`.scheme.limiter`, one-sided at the two ends; 1 where du = 0)."""
-        nonzero = du != 0.0
-        safe = np.where(nonzero, du, 1.0)
-        dl, dr = np.empty_like(du), np.empty_like(du)
-        dl[1:], dr[:-1] = du[:-1], du[1:]
-        dl[0], dr[-1] = du[1], du[-2]          # one-sided at the two ends
-        return 1.0 - np.where(nonzero, scheme.limiter(dl, safe, dr), 0.0)
-
-    def dissipation(self, v, e, phi_a, phit_a, phi_b, phit_b):
-        """Compaction dissipation [J/kg] of a relaxation from (phi_a, phit_a) to
-        (phi_b, phit_b) at the fixed (v, e) where it happened: (Ps - beta) dphi +
-        beta dphit over rhos phi, by the midpoint rule (second order, as the step)."""
-        ra, _, Pa, _, _ = self.thermo(v, e, phi_a, phit_a)
-        rb, _, Pb, _, _ = self.thermo(v, e, phi_b, phit_b)
-        ba, bb = self.beta(v, phi_a, phit_a), self.beta(v, phi_b, phit_b)
-        return scheme.dissipation(Pa, Pb, ba, bb, ra, rb, phi_a, phi_b, phit_a, phit_b)
-
-    def _rate(self, p, phit, dphit, v, e):
-        """g = dphi/dt = phi (1 - phi) (Ps - beta) / muc at fixed (v, e) [1/s] and its
-        derivative dg/dphi, with phit(phi) of slope ``dphit`` (vectorised)."""
-        s, c = self.s, self.c
-        pe, dpe = scheme.elastic_fraction(p, phit, dphit, self.kap_cap)
-        rhos = 1.0 / (v * p)
-        es = e - (c.sigma0 / s.rhos0) * cmp.h_integral(pe, c.kap)
-        Ps = s.pressure_from_energy(rhos, es)
-        dPr, dPe = s.pressure_derivatives(rhos, es)
-        g, dg, _ = scheme.compaction_rate(p, Ps, dPr, dPe, rhos, v, cmp.h(pe, c.kap),
-                                          cmp.dh(pe, c.kap), dpe, c.sigma0, s.rhos0, c.muc)
-        return g, dg
-
-    def _phit_end(self, dt, p, p_n, phit_n, E, kind):
-        """phit at the end of the step and d phit / d phi (end value), vectorised
-        (:func:`.scheme.yield_end`; ``kind`` "trapezoid" or "euler")."""
-        c = self.c
-        return scheme.yield_end(c.fp, c.cf, self.mut, dt, p, p_n, phit_n, E,
-                                kind != "euler")
-
-    def relax(self, dt: float, v, e, phi_n, phit_n, kind: str = "trapezoid"):
-        """phi, phit at the end of a relaxation step of dt at fixed (v, e).
-
-        ``"trapezoid"``: phi by the trapezoidal rule (second order, A-stable; phi's own
-        relaxation is only mildly stiff: dt |dg/dphi| = 0.035-0.089 measured in the wave at
-        the default resolution), phit
-        exactly for phi linear over the step.  ``"euler"``: backward Euler for phi,
-        phit exactly for phi held at its end value (first order, L-stable).  Newton runs
-        only on the cells that have not converged.
-        """
-        E = math.exp(-dt / self.mut) if self.mut > 0 else 0.0
-        trap = kind == "trapezoid"
-        if trap:
-            g_n, _ = self._rate(phi_n, phit_n, np.zeros_like(phi_n), v, e)
-        phi = phi_n.copy()
-        idx = np.arange(phi.size)
-        for _ in range(60):
-            p, pn, pt, vv, ee = phi[idx], phi_n[idx], phit_n[idx], v[idx], e[idx]
-            phit, dphit = self._phit_end(dt, p, pn, pt, E, kind)
-            g, dg = self._rate(p, phit, dphit, vv, ee)
-            new, _ = scheme.newton_update(p, pn, g, g_n[idx] if trap else 0.0, dg, dt,
-                                          trap, phit, self.kap_cap)
-            moved = np.abs(new - p) > 1e-15
-            phi[idx] = new
-            idx = idx[moved]
-            if idx.size == 0:
-                break
-        else:
-            raise NumericalError("the compaction relaxation did not converge in 60 Newton "
-                                 "iterations (a time step far above the relaxation time "
-                                 "of a cell near the elastic limit?)")
-        phit, _ = self._phit_end(dt, phi, phi_n, phit_n, E, kind)
-        return self.separate(v, e, phi, phit), phit
-
-    def separate(self, v, e, phi, phit):
-        """The tension cut-off: cells whose mixture stress phi Ps is below -tension
-        [Pa] separate at fixed (v, e), phi falling (below phit: the grains part, phie =
-        0) until it is -tension (:mod:`._contact`; ``_kernel._separate`` runs the same
-        iteration cell by cell)."""
-        ten = self.tension
-
-        def f(p, i):
-            return p * self.thermo(v[i], e[i], p, phit[i])[2] + ten
-
-        P = self.thermo(v, e, phi, phit)[4]
-        bad = np.nonzero(P < -ten)[0]
-        if bad.size == 0:
-            return phi
-        hi = phi[bad].copy()
-        fhi = f(hi, bad)
-        lo = np.maximum(0.8 * hi, 1e-6)
-        flo = f(lo, bad)
-        for _ in range(40):
-            widen = (flo < 0.0) & (lo > 1e-6)
-            if not widen.any():
-                break
-            w = np.nonzero(widen)[0]
-            hi[w], fhi[w] = lo[w], flo[w]
-            lo[w] = np.maximum(0.8 * lo[w], 1e-6)
-            flo[w] = f(lo[w], bad[w])
-        side = np.zeros(bad.size, dtype=int)
-        go = np.arange(bad.size)
-        stop = -SEPARATION_RESIDUAL * fhi
-        for _ in range(SEPARATION_ITERATIONS):
-            go = go[(hi[go] - lo[go] > SEPARATION_ULPS * 2.220446049250313e-16 * hi[go])
-                    & (flo[go] > stop[go])]
-            if go.size == 0:
-                break
-            m = _illinois_steps(lo[go], flo[go], hi[go], fhi[go])
-            fm = f(m, bad[go])
-            neg = fm < 0.0
-            g, k = go[neg], go[~neg]
-            hi[g], fhi[g] = m[neg], fm[neg]
-            flo[g] = np.where(side[g] == -1, 0.5 * flo[g], flo[g])
-            side[g] = -1
-            lo[k], flo[k] = m[~neg], fm[~neg]
-            fhi[k] = np.where(side[k] == 1, 0.5 * fhi[k], fhi[k])
-            side[k] = 1
-        out = phi.copy()
-        out[bad] = lo
-        return out
-
-
-class _NumpyStepper:
-    """One step of the scheme (module docstring) on whole arrays: the reference path."""
-
-    def __init__(self, bed: _Bed, strang: bool, relaxation: str, right: Boundary,
-                 cfl: float, grain: bool):
-        self.bed, self.strang, self.relaxation, self.right = bed, strang, relaxation, right
-        self.cfl, self.grain = cfl, grain
-        self.energy = 0.0
-        self.work_right = 0.0       # work done on the bed through its right end [J/m2]
-        self.cell_steps = 0
-        self.piston = np.zeros(2)   # the piston's position [m] and speed [m/s] (contact)
-
-    def cfl_dt(self) -> float:
-        """The CFL time step [s] of the current state (kept for :meth:`step`)."""
-        bed = self.bed
-        rhos, es, Ps, T, P = bed.thermo(bed.v, bed.e, bed.phi, bed.phit)
-        du = np.diff(bed.u)
-        q = bed.viscosity(bed.v, du, rhos, T)
-        cs = bed.s.sound_speed(rhos, np.maximum(T, 1.0))
-        dx = np.diff(bed.x)
-        self._start = P, q, du
-        return self.cfl * float(np.min(scheme.cfl_bound(dx, cs, bed.q_quad, du)))
-
-    def step(self, dt: float, pending: float, relax_after: bool, u_piston: float,
-             right_value: float):
-        """Advance by dt; returns (piston work [J/m2], dEc [J/kg], rhos, T_bulk) with the
-        last three per cell after the step (None without grains).  ``right_value`` is
-        the right end's :meth:`.Boundary.value` for this step."""
-        bed, strang = self.bed, self.strang
-        P, q, du = self._start
-        dEc = 0.0       # compaction dissipation of this step [J/kg], for the grains
-        if strang:
-            # Strang: relax dt/2, hydro dt, relax dt/2; the second half of the last step
-            # and the first half of this one are one relaxation (as in FSAL schemes),
-            # so a step costs one relaxation; the halves are kept apart at snapshots
-            phi_a, phit_a = bed.phi, bed.phit
-            bed.phi, bed.phit = bed.relax(pending + 0.5 * dt, bed.v, bed.e, bed.phi,
-                                          bed.phit)
-            if self.grain:
-                dEc = bed.dissipation(bed.v, bed.e, phi_a, phit_a, bed.phi, bed.phit)
-            rhos, es, Ps, T, P = bed.thermo(bed.v, bed.e, bed.phi, bed.phit)
-            q = bed.viscosity(bed.v, du, rhos, T)
-        # predictor: the half-step pressure
-        xh = bed.x + 0.5 * dt * bed.u
-        vh = np.diff(xh) / bed.dm
-        eh = bed.e - (P + q) * (vh - bed.v)
-        rh, _, _, Th, Ph = bed.thermo(vh, eh, bed.phi, bed.phit)
-        qh = bed.viscosity(vh, du, rh, Th)
-        Pi = Ph + qh
-        # corrector: forces and work with the same Pi
-        u_new = bed.u.copy()
-        u_new[1:-1] = bed.u[1:-1] + dt * (Pi[:-1] - Pi[1:]) / bed.mnode[1:-1]
-        r = self.right
-        kind, Z = r.kind, float(r.impedance)
-        u_new[-1], ub_end = end_node(kind, float(bed.u[-1]), float(Pi[-1]),
-                                     float(bed.mnode[-1]), dt, right_value, Z)
-        u_new[0], ub0, x0, xp = piston_face(float(bed.u[0]), float(bed.x[0]), float(Pi[0]),
-                                            float(bed.mnode[0]), dt, float(self.piston[0]),
-                                            float(self.piston[1]), float(u_piston))
-        self.piston[:] = xp, u_piston
-        ubar = 0.5 * (bed.u + u_new)
-        ubar[0], ubar[-1] = ub0, ub_end
-        x_new = bed.x + dt * ubar
-        x_new[0] = x0
-        v_new = np.diff(x_new) / bed.dm
-        e_new = bed.e - dt * Pi * np.diff(ubar) / bed.dm
-        if np.any(v_new <= 0.0):
-            raise NumericalError("a cell inverted: lower cfl or refine")
-        work = dt * Pi[0] * ub0 + 0.5 * bed.mnode[0] * (u_new[0] ** 2 - bed.u[0] ** 2)
-        self.work_right += end_work(kind, float(bed.u[-1]), float(u_new[-1]), ub_end,
-                                    float(Pi[-1]), float(bed.mnode[-1]), dt, right_value, Z)
-        bed.x, bed.u, bed.v, bed.e = x_new, u_new, v_new, e_new
-        if relax_after:
-            phi_a, phit_a = bed.phi, bed.phit
-            bed.phi, bed.phit = bed.relax(0.5 * dt if strang else dt, bed.v, bed.e,
-                                          bed.phi, bed.phit, self.relaxation)
-            if self.grain:
-                dEc = dEc + bed.dissipation(bed.v, bed.e, phi_a, phit_a, bed.phi, bed.phit)
-        self.energy = float(bed.dm @ bed.e + 0.5 * bed.mnode @ (bed.u ** 2))
-        self.cell_steps += bed.v.size
-        if not self.grain:
-            return work, None, None, None
-        rb, _, _, Tb, _ = bed.thermo(bed.v, bed.e, bed.phi, bed.phit)
-        return work, dEc, rb, Tb
-
-
-class _JitStepper:
-    """The same step compiled (:mod:`._kernel`, numba), in place on the bed's arrays."""
-
-    def __init__(self, bed: _Bed, strang: bool, relaxation: str, right: Boundary,
-                 cfl: float, grain: bool):
-        from .._jit import ThreadTuner
-        from . import _kernel
-
-        self.tuner = ThreadTuner()          # the kernel deals its blocks to the threads
-        self.k, self.bed, self.strang, self.cfl, self.grain = _kernel, bed, strang, cfl, grain
-        c = bed.c
-        self.eos = bed.s.kernel_params()
-        self.cmp = (float(c.sigma0), float(c.kap), float(bed.kap_cap), float(c.muc),
-                    float(c.fp), float(c.cf), math.log(c.kap), float(bed.tension))
-        self.visc = (float(bed.q_quad), float(bed.q_lin), 1.0 if bed.q_limiter else 0.0)
-        self.right = right
-        self.work_right = 0.0       # work done on the bed through its right end [J/m2]
-        self.trap_after = relaxation == "trapezoid"
-        n = bed.v.size
-        for name in ("x", "u", "v", "e", "phi", "phit"):
-            setattr(bed, name, np.ascontiguousarray(getattr(bed, name), dtype=float).copy())
-        self.du, self.lim = np.empty(n), np.empty(n)
-        self.Pq, self.Pi = np.empty(n), np.empty(n)
-        self.ubar = np.empty(n + 1)
-        self.dEc, self.rb, self.Tb = np.zeros(n), np.empty(n), np.empty(n)
-        self.cache = np.empty((4, n))   # each cell's (Pc, dPc/drhos, ec, es), for the relax
-        self.next_dt = None             # the CFL bound the last step left [s], or None
-        self.esum = np.empty((2, -(-n // _kernel.BLOCK)))   # per-block energy sums
-        self.energy = 0.0
-        # a free surface is pushed by the (round-off) pressure of the bed at rest, and
-        # any end but a wall may move from the start: then every cell computes from
-        # the first step; else only the moving cells do
-        self.act = np.array([n if right.moves else 0], dtype=np.int64)
-        self.piston = np.zeros(2)   # the piston's position [m] and speed [m/s] (contact)
-        self.cell_steps = 0         # cells computed, summed over the steps
-        self.Prest, self.rest_cfl = np.empty(n), np.empty(n + 1)
-        _kernel.rest_state(self.eos, self.cmp, bed.x, bed.v, bed.e, bed.phi, bed.phit,
-                           self.Prest, self.rest_cfl, self.rb, self.Tb)
-
-    def cfl_dt(self) -> float:
-        # the step computes the next step's bound on its end state; only the first
-        # step (or one after a failed step) evaluates it here
-        if self.next_dt is None:
-            b = self.bed
-            self.next_dt = self.k.cfl_dt(self.eos, self.cmp, self.visc, self.act, b.x, b.u,
-                                         b.v, b.e, b.phi, b.phit, self.du, self.lim,
-                                         self.Pq, self.rest_cfl, self.cache)
-        return self.cfl * self.next_dt
-
-    def step(self, dt: float, pending: float, relax_after: bool, u_piston: float,
-             right_value: float):
-        b, k, r = self.bed, self.k, self.right
-        self.next_dt = None
-        nt = self.tuner.start()
-        try:
-            code, work, work_right, self.energy, next_dt = k.step(
-                self.eos, self.cmp, self.visc, float(b.mut), float(dt), float(pending),
-                self.strang, bool(relax_after), self.trap_after, float(u_piston),
-                (float(r.kind), float(right_value), float(r.impedance)), self.grain,
-                self.act, b.x, b.u, b.v, b.e, b.phi, b.phit, b.dm,
-                b.mnode, self.du, self.lim, self.Pq, self.Pi, self.ubar, self.dEc, self.rb,
-                self.Tb, self.cache, self.Prest, self.rest_cfl, self.esum, nt, self.piston)
-        finally:
-            self.tuner.stop()
-        if code == k.NO_CONVERGENCE:
-            raise NumericalError("the compaction relaxation did not converge in 60 Newton "
-                                 "iterations (a time step far above the relaxation time "
-                                 "of a cell near the elastic limit?)")
-        if code == k.INVERTED:
-            raise NumericalError("a cell inverted: lower cfl or refine")
-        self.next_dt = next_dt
-        self.work_right += work_right
-        self.cell_steps += int(self.act[0])
-        if not self.grain:
-            return work, None, None, None
-        return work, self.dEc.copy(), self.rb.copy(), self.Tb.copy()
 
 
 def _check_budget(history, t_end: float, phi0: float, length: float, ncells: int,
@@ -480,7 +130,7 @@ def _check_budget(history, t_end: float, phi0: float, length: float, ncells: int
     # speed and dx at most the initial cell: a lower bound of the step count
     cs0 = material.solid.ambient_sound_speed()
     steps_min = t_end * cs0 / (cfl * length / ncells)
-    max_steps = _max_steps(ncells)
+    max_steps = step_limit(ncells)
     if steps_min > max_steps:
         raise InputError(f"the run needs at least {steps_min:.3g} steps ({ncells} cells of "
                          f"{length / ncells:.3g} m, CFL on the sound speed {cs0:.4g} m/s), "
@@ -504,11 +154,6 @@ def _check_budget(history, t_end: float, phi0: float, length: float, ncells: int
                          f"speed {c_end:.4g} m/s over cells compressed {comp:.3g}x), more "
                          f"than the {max_steps} allowed; shorten t_end, use fewer cells, or "
                          "a slower piston")
-
-
-def _max_steps(ncells: int) -> int:
-    """The step budget of a run of ``ncells`` cells (a bound on its cost)."""
-    return 50_000_000 // max(1, ncells // 100)
 
 
 def _start_length(es, phi0: float, mut: float, material: Material) -> float | None:
@@ -673,7 +318,7 @@ def solve_piston(up: Any, t_end: float, phi0: float = 0.81, material: Material |
         cells (0.05 left +-20 % post-shock oscillations in Ps that would feed the hot
         spots); the subsonic 500 m/s structure is unchanged by it (tests).
     q_limiter : bool
-        Scale q by the monotonic limiter of :meth:`_Bed.viscosity`: q vanishes where the
+        Scale q by the monotonic limiter of :meth:`Bed.viscosity`: q vanishes where the
         velocity is smooth on the grid (second order in a dispersed wave) and stays
         whole at a shock.
     relaxation : {"trapezoid", "euler"}
@@ -776,7 +421,7 @@ def solve_piston(up: Any, t_end: float, phi0: float = 0.81, material: Material |
                          "the default, for a granular bed)")
     if not isinstance(stop_at_ignition, (bool, np.bool_)):
         raise InputError(f"stop_at_ignition = {stop_at_ignition!r} must be True or False")
-    bed = _Bed(material, phi0, ncells, length, mut, q_quad, q_lin, q_limiter, tension)
+    bed = Bed(material, phi0, ncells, length, mut, q_quad, q_lin, q_limiter, tension)
     hs = None
     start_length = None
     if grain is not None:
@@ -809,8 +454,8 @@ def solve_piston(up: Any, t_end: float, phi0: float = 0.81, material: Material |
         # it: then no ignition summary() reports can happen, and the run goes on)
         x0 = (np.cumsum(bed.dm) - 0.5 * bed.dm) / (phi0 * material.solid.rhos0)
         watch = x0 >= start_length if start_length is not None else np.ones(x0.size, bool)
-    stepper = (_JitStepper if use_jit else _NumpyStepper)
-    ctrl = _Controller(bed, hs, history, t_end, snapshots, progress, stop_at_ignition, watch,
+    stepper = (JitStepper if use_jit else NumpyStepper)
+    ctrl = Controller(bed, hs, history, t_end, snapshots, progress, stop_at_ignition, watch,
                        right)
     ctrl.run(lambda: stepper(bed, strang, relaxation, right, cfl, hs is not None), strang)
     return _piston_result(ctrl, material, phi0, mut, u_max, t_end, length, L, D_ref,
@@ -818,178 +463,7 @@ def solve_piston(up: Any, t_end: float, phi0: float = 0.81, material: Material |
                           heat_capacity, time.perf_counter() - t0_wall)
 
 
-class _Controller:
-    """The time loop of a piston run: output times, snapshots, the progress bar, the
-    energy account and the stops (PyClaw's controller).
-
-    :func:`solve_piston` checks the input and sets up the state (``_Bed``, the
-    grains) and the solver (a stepper: ``step(dt, ...)`` and ``cfl_dt()``); the
-    controller advances them to ``t_end`` and keeps what the result needs.
-    """
-
-    KEYS = ("x", "u", "phi", "phit", "rhos", "Ps", "P", "T_bulk", "T_grain_max",
-            "T_peak_history", "reacted_max")
-
-    def __init__(self, bed, hs, history, t_end, snapshots, progress, stop_at_ignition,
-                 watch, right):
-        self.bed, self.hs, self.history, self.right = bed, hs, history, right
-        self.t_end = t_end
-        self.out_t = np.linspace(0.0, t_end, snapshots)
-        self.store: dict[str, list] = {k: [] for k in self.KEYS}
-        self.progress = progress
-        self.stop_at_ignition, self.watch = stop_at_ignition, watch
-        self.mass0 = float(bed.dm.sum())
-        self.work = self.E0 = self.err = self.t = 0.0
-        self.steps = 0
-        self.stopped = False
-        self.stepper = None
-
-    def snapshot(self) -> None:
-        """Store the bed's state (and its grains') at the present time."""
-        bed, hs, store = self.bed, self.hs, self.store
-        rhos, _, Ps, T, P = bed.thermo(bed.v, bed.e, bed.phi, bed.phit)
-        store["x"].append(0.5 * (bed.x[1:] + bed.x[:-1]))
-        store["u"].append(0.5 * (bed.u[1:] + bed.u[:-1]))
-        store["phi"].append(bed.phi.copy())
-        store["phit"].append(bed.phit.copy())
-        store["rhos"].append(rhos)
-        store["Ps"].append(Ps)
-        store["P"].append(P)
-        store["T_bulk"].append(T)
-        if hs is not None:
-            store["T_grain_max"].append(hs.T_max.copy())
-            store["T_peak_history"].append(hs.T_peak.copy())
-            if hs.reacting:
-                store["reacted_max"].append(hs.reacted_max())
-
-    def run(self, make_stepper, strang: bool) -> None:
-        """Advance from rest at t = 0 to the last output time (or to the ignition that
-        stops a ``stop_at_ignition`` run)."""
-        bed, hs, history, out_t = self.bed, self.hs, self.history, self.out_t
-        t_end, ncells = self.t_end, bed.phi.size
-        bar = None
-        if self.progress:
-            from tqdm import tqdm
-
-            bar = tqdm(total=round(t_end * 1e9), desc="piston", unit="ns", leave=False,
-                       delay=1.0)
-        bed.u[0] = history(0.0)
-        if self.right.kind == VELOCITY:
-            # a prescribed end starts impulsively, as the piston does
-            bed.u[-1] = self._right_value(0.0, 0.0)
-        T_prev = np.full(ncells, bed.s.Ts0)
-        # an impulsive start moves the end nodes
-        self.E0 = float(0.5 * bed.mnode[0] * bed.u[0] ** 2
-                        + 0.5 * bed.mnode[-1] * bed.u[-1] ** 2)
-        self.snapshot()
-        k_out = 1
-        max_steps = _max_steps(ncells)
-        pending = 0.0       # relaxation time [s] owed to the bed (merged Strang halves)
-        stepper = self.stepper = make_stepper()
-        stepper.piston[1] = bed.u[0]    # the piston's speed at t = 0, in contact with the face
-        t_loop, t_first = time.perf_counter(), 0.0
-        warned_long = slow_before = False
-        t = 0.0
-        while k_out < out_t.size:
-            dt = min(stepper.cfl_dt(), out_t[k_out] - t)
-            if not (dt > 0.0 and math.isfinite(dt)):
-                raise NumericalError(f"the time step collapsed at t = {t:.6g} s (step "
-                                     f"{self.steps})")
-            due = t + dt >= out_t[k_out] * (1 - 1e-14)
-            relax_after = not strang or due
-            rv = self._right_value(t, dt)
-            try:
-                dwork, dEc, rb, Tb = stepper.step(dt, pending, relax_after, history(t + dt),
-                                                  rv)
-            except NumericalError as exc:
-                raise NumericalError(f"{exc} (at t = {t:.6g} s, step {self.steps})") from None
-            self.work += dwork
-            pending = 0.0 if relax_after else 0.5 * dt
-            t += dt
-            self.t = t
-            self.steps += 1
-            if self.steps == 1:
-                # the pace is measured from the end of the first step: that one may
-                # include compiling the kernel (~20 s when its cache was dropped)
-                t_loop, t_first = time.perf_counter(), t
-            if hs is not None:
-                hs.add(dt, dEc, Tb - T_prev, rb, force=due, t_now=t)
-                T_prev = Tb
-            if bar is not None:
-                bar.update(round(t * 1e9) - bar.n)
-            E = stepper.energy
-            wr = stepper.work_right
-            scale = abs(self.work) + abs(wr) + abs(self.E0)
-            if scale > 0.0:
-                self.err = max(self.err, abs(E - self.E0 - self.work - wr) / scale)
-            if due:
-                self.snapshot()
-                k_out += 1
-                if self.stop_at_ignition and bool(np.isfinite(
-                        hs.t_ignition[self.watch]).any()):
-                    # the grains are synchronised at a snapshot (force=due): the stop
-                    # leaves a whole, consistent state, the relaxation's half-steps paid
-                    self.stopped = True
-                    self.out_t = out_t[:k_out]
-                    break
-            if self.steps > max_steps:
-                raise NumericalError(f"the run needs more than {max_steps} steps; shorten "
-                                     "t_end or coarsen")
-            if not warned_long and self.steps % 64 == 0:
-                now = time.perf_counter()
-                if now - t_loop > 5.0:
-                    # the pace of the last window of at least 5 s; a warning needs two
-                    # windows in a row that project a long run, so that a one-off
-                    # stall (the grain or reacting kernel compiling at its first call,
-                    # ~20 s) does not project 27 min for a run of 45 s
-                    total = self._projected(now - t_loop, t, t_first)
-                    if total > 120.0 and slow_before:
-                        warned_long = self._warn_long(total, t, dt)
-                    slow_before = total > 120.0
-                    t_loop, t_first = now, t
-        if bar is not None:
-            bar.close()
-
-    def _right_value(self, t: float, dt: float) -> float:
-        """The right end's value for the step from t (:meth:`.Boundary.value`), checked."""
-        bed, r = self.bed, self.right
-        if r.constant is not None:
-            return r.constant
-        try:
-            v = float(r.value(t, dt, float(bed.x[-1]), float(bed.u[-1])))
-        except NumericalError:
-            raise
-        except Exception as exc:     # a user's boundary: say where it failed
-            raise InputError(f"the right boundary {r!r} failed at t = {t:.6g} s "
-                             f"({type(exc).__name__}: {exc})") from exc
-        return check_end_value(r, v, t)
-
-    def _projected(self, elapsed: float, t: float, t_first: float) -> float:
-        """The run's remaining wall time [s] at the pace of a window (``elapsed`` [s]
-        from t_first to t [s]); 0 when the window made no progress."""
-        if not t > t_first:
-            return 0.0
-        return elapsed * (self.t_end - t) / (t - t_first)
-
-    def _warn_long(self, total: float, t: float, dt: float) -> bool:
-        """Warn (once) that the run projects ``total`` [s] more of wall time; a bound
-        would be loose: the step follows the hottest, most compressed cell."""
-        t_end = self.t_end
-        import warnings
-
-        warnings.warn(RuntimeWarning(
-            f"this piston run will take about {total / 60:.3g} min "
-            f"at its present pace ({self.steps} steps to t = {t:.3g} s of {t_end:.3g} "
-            f"s, step {dt:.3g} s, {self.bed.phi.size} cells)"
-            + (", less if a parcel ignites first (stop_at_ignition)"
-               if self.stop_at_ignition else "")
-            + "; interrupt it (Ctrl-C) and shorten t_end or use fewer cells if "
-            "that is not what you meant"),
-            stacklevel=4)
-        return True
-
-
-def _piston_result(ctrl: _Controller, material, phi0, mut, u_max, t_end, length, L,
+def _piston_result(ctrl: Controller, material, phi0, mut, u_max, t_end, length, L,
                    D_ref, relaxation, q_limiter, tension, use_jit, start_length,
                    heat_capacity, seconds) -> PistonResult:
     """The :class:`PistonResult` of a finished run."""

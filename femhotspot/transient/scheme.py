@@ -1,7 +1,7 @@
 """The piston solver's per-cell formulas, each written once.
 
 Every function here is a formula of one cell (or node) on floats or on numpy arrays of
-cells: the numpy path (:mod:`.lagrangian`, ``_Bed``) calls it on whole arrays, the
+cells: the numpy path (:mod:`.bed`, ``Bed``) calls it on whole arrays, the
 compiled step (:mod:`._kernel`) inlines it cell by cell
 (:func:`femhotspot._jit.jitable`).  A branch is written as
 :func:`femhotspot._jit.select` (np.where on arrays, a plain branch when compiled) and a

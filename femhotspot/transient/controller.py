@@ -1,0 +1,192 @@
+"""The piston solver's controller: output times and snapshots, the progress bar and the
+pace warning, the energy account, and the stops (the end time, ``stop_at_ignition``).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+
+from ..errors import InputError, NumericalError
+from .boundary import (
+    VELOCITY,
+    check_end_value,
+)
+
+
+def step_limit(ncells: int) -> int:
+    """The step budget of a run of ``ncells`` cells (a bound on its cost)."""
+    return 50_000_000 // max(1, ncells // 100)
+
+
+class Controller:
+    """The time loop of a piston run: output times, snapshots, the progress bar, the
+    energy account and the stops (PyClaw's controller).
+
+    :func:`solve_piston` checks the input and sets up the state (``Bed``, the
+    grains) and the solver (a stepper: ``step(dt, ...)`` and ``cfl_dt()``); the
+    controller advances them to ``t_end`` and keeps what the result needs.
+    """
+
+    KEYS = ("x", "u", "phi", "phit", "rhos", "Ps", "P", "T_bulk", "T_grain_max",
+            "T_peak_history", "reacted_max")
+
+    def __init__(self, bed, hs, history, t_end, snapshots, progress, stop_at_ignition,
+                 watch, right):
+        self.bed, self.hs, self.history, self.right = bed, hs, history, right
+        self.t_end = t_end
+        self.out_t = np.linspace(0.0, t_end, snapshots)
+        self.store: dict[str, list] = {k: [] for k in self.KEYS}
+        self.progress = progress
+        self.stop_at_ignition, self.watch = stop_at_ignition, watch
+        self.mass0 = float(bed.dm.sum())
+        self.work = self.E0 = self.err = self.t = 0.0
+        self.steps = 0
+        self.stopped = False
+        self.stepper = None
+
+    def snapshot(self) -> None:
+        """Store the bed's state (and its grains') at the present time."""
+        bed, hs, store = self.bed, self.hs, self.store
+        rhos, _, Ps, T, P = bed.thermo(bed.v, bed.e, bed.phi, bed.phit)
+        store["x"].append(0.5 * (bed.x[1:] + bed.x[:-1]))
+        store["u"].append(0.5 * (bed.u[1:] + bed.u[:-1]))
+        store["phi"].append(bed.phi.copy())
+        store["phit"].append(bed.phit.copy())
+        store["rhos"].append(rhos)
+        store["Ps"].append(Ps)
+        store["P"].append(P)
+        store["T_bulk"].append(T)
+        if hs is not None:
+            store["T_grain_max"].append(hs.T_max.copy())
+            store["T_peak_history"].append(hs.T_peak.copy())
+            if hs.reacting:
+                store["reacted_max"].append(hs.reacted_max())
+
+    def run(self, make_stepper, strang: bool) -> None:
+        """Advance from rest at t = 0 to the last output time (or to the ignition that
+        stops a ``stop_at_ignition`` run)."""
+        bed, hs, history, out_t = self.bed, self.hs, self.history, self.out_t
+        t_end, ncells = self.t_end, bed.phi.size
+        bar = None
+        if self.progress:
+            from tqdm import tqdm
+
+            bar = tqdm(total=round(t_end * 1e9), desc="piston", unit="ns", leave=False,
+                       delay=1.0)
+        bed.u[0] = history(0.0)
+        if self.right.kind == VELOCITY:
+            # a prescribed end starts impulsively, as the piston does
+            bed.u[-1] = self._right_value(0.0, 0.0)
+        T_prev = np.full(ncells, bed.s.Ts0)
+        # an impulsive start moves the end nodes
+        self.E0 = float(0.5 * bed.mnode[0] * bed.u[0] ** 2
+                        + 0.5 * bed.mnode[-1] * bed.u[-1] ** 2)
+        self.snapshot()
+        k_out = 1
+        max_steps = step_limit(ncells)
+        pending = 0.0       # relaxation time [s] owed to the bed (merged Strang halves)
+        stepper = self.stepper = make_stepper()
+        stepper.piston[1] = bed.u[0]    # the piston's speed at t = 0, in contact with the face
+        t_loop, t_first = time.perf_counter(), 0.0
+        warned_long = slow_before = False
+        t = 0.0
+        while k_out < out_t.size:
+            dt = min(stepper.cfl_dt(), out_t[k_out] - t)
+            if not (dt > 0.0 and math.isfinite(dt)):
+                raise NumericalError(f"the time step collapsed at t = {t:.6g} s (step "
+                                     f"{self.steps})")
+            due = t + dt >= out_t[k_out] * (1 - 1e-14)
+            relax_after = not strang or due
+            rv = self._right_value(t, dt)
+            try:
+                dwork, dEc, rb, Tb = stepper.step(dt, pending, relax_after, history(t + dt),
+                                                  rv)
+            except NumericalError as exc:
+                raise NumericalError(f"{exc} (at t = {t:.6g} s, step {self.steps})") from None
+            self.work += dwork
+            pending = 0.0 if relax_after else 0.5 * dt
+            t += dt
+            self.t = t
+            self.steps += 1
+            if self.steps == 1:
+                # the pace is measured from the end of the first step: that one may
+                # include compiling the kernel (~20 s when its cache was dropped)
+                t_loop, t_first = time.perf_counter(), t
+            if hs is not None:
+                hs.add(dt, dEc, Tb - T_prev, rb, force=due, t_now=t)
+                T_prev = Tb
+            if bar is not None:
+                bar.update(round(t * 1e9) - bar.n)
+            E = stepper.energy
+            wr = stepper.work_right
+            scale = abs(self.work) + abs(wr) + abs(self.E0)
+            if scale > 0.0:
+                self.err = max(self.err, abs(E - self.E0 - self.work - wr) / scale)
+            if due:
+                self.snapshot()
+                k_out += 1
+                if self.stop_at_ignition and bool(np.isfinite(
+                        hs.t_ignition[self.watch]).any()):
+                    # the grains are synchronised at a snapshot (force=due): the stop
+                    # leaves a whole, consistent state, the relaxation's half-steps paid
+                    self.stopped = True
+                    self.out_t = out_t[:k_out]
+                    break
+            if self.steps > max_steps:
+                raise NumericalError(f"the run needs more than {max_steps} steps; shorten "
+                                     "t_end or coarsen")
+            if not warned_long and self.steps % 64 == 0:
+                now = time.perf_counter()
+                if now - t_loop > 5.0:
+                    # the pace of the last window of at least 5 s; a warning needs two
+                    # windows in a row that project a long run, so that a one-off
+                    # stall (the grain or reacting kernel compiling at its first call,
+                    # ~20 s) does not project 27 min for a run of 45 s
+                    total = self._projected(now - t_loop, t, t_first)
+                    if total > 120.0 and slow_before:
+                        warned_long = self._warn_long(total, t, dt)
+                    slow_before = total > 120.0
+                    t_loop, t_first = now, t
+        if bar is not None:
+            bar.close()
+
+    def _right_value(self, t: float, dt: float) -> float:
+        """The right end's value for the step from t (:meth:`.Boundary.value`), checked."""
+        bed, r = self.bed, self.right
+        if r.constant is not None:
+            return r.constant
+        try:
+            v = float(r.value(t, dt, float(bed.x[-1]), float(bed.u[-1])))
+        except NumericalError:
+            raise
+        except Exception as exc:     # a user's boundary: say where it failed
+            raise InputError(f"the right boundary {r!r} failed at t = {t:.6g} s "
+                             f"({type(exc).__name__}: {exc})") from exc
+        return check_end_value(r, v, t)
+
+    def _projected(self, elapsed: float, t: float, t_first: float) -> float:
+        """The run's remaining wall time [s] at the pace of a window (``elapsed`` [s]
+        from t_first to t [s]); 0 when the window made no progress."""
+        if not t > t_first:
+            return 0.0
+        return elapsed * (self.t_end - t) / (t - t_first)
+
+    def _warn_long(self, total: float, t: float, dt: float) -> bool:
+        """Warn (once) that the run projects ``total`` [s] more of wall time; a bound
+        would be loose: the step follows the hottest, most compressed cell."""
+        t_end = self.t_end
+        import warnings
+
+        warnings.warn(RuntimeWarning(
+            f"this piston run will take about {total / 60:.3g} min "
+            f"at its present pace ({self.steps} steps to t = {t:.3g} s of {t_end:.3g} "
+            f"s, step {dt:.3g} s, {self.bed.phi.size} cells)"
+            + (", less if a parcel ignites first (stop_at_ignition)"
+               if self.stop_at_ignition else "")
+            + "; interrupt it (Ctrl-C) and shorten t_end or use fewer cells if "
+            "that is not what you meant"),
+            stacklevel=4)
+        return True

@@ -1,0 +1,184 @@
+"""The piston solver's steppers: one step of the scheme on the bed (:mod:`.bed`), on whole
+arrays (:class:`NumpyStepper`) or compiled (:class:`JitStepper`, :mod:`._kernel`), the
+same operations in the same order on the same formulas (:mod:`.scheme`).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..errors import NumericalError
+from . import scheme
+from .bed import Bed
+from .boundary import (
+    Boundary,
+    end_node,
+    end_work,
+    piston_face,
+)
+
+
+class NumpyStepper:
+    """One step of the scheme (module docstring) on whole arrays: the reference path."""
+
+    def __init__(self, bed: Bed, strang: bool, relaxation: str, right: Boundary,
+                 cfl: float, grain: bool):
+        self.bed, self.strang, self.relaxation, self.right = bed, strang, relaxation, right
+        self.cfl, self.grain = cfl, grain
+        self.energy = 0.0
+        self.work_right = 0.0       # work done on the bed through its right end [J/m2]
+        self.cell_steps = 0
+        self.piston = np.zeros(2)   # the piston's position [m] and speed [m/s] (contact)
+
+    def cfl_dt(self) -> float:
+        """The CFL time step [s] of the current state (kept for :meth:`step`)."""
+        bed = self.bed
+        rhos, es, Ps, T, P = bed.thermo(bed.v, bed.e, bed.phi, bed.phit)
+        du = np.diff(bed.u)
+        q = bed.viscosity(bed.v, du, rhos, T)
+        cs = bed.s.sound_speed(rhos, np.maximum(T, 1.0))
+        dx = np.diff(bed.x)
+        self._start = P, q, du
+        return self.cfl * float(np.min(scheme.cfl_bound(dx, cs, bed.q_quad, du)))
+
+    def step(self, dt: float, pending: float, relax_after: bool, u_piston: float,
+             right_value: float):
+        """Advance by dt; returns (piston work [J/m2], dEc [J/kg], rhos, T_bulk) with the
+        last three per cell after the step (None without grains).  ``right_value`` is
+        the right end's :meth:`.Boundary.value` for this step."""
+        bed, strang = self.bed, self.strang
+        P, q, du = self._start
+        dEc = 0.0       # compaction dissipation of this step [J/kg], for the grains
+        if strang:
+            # Strang: relax dt/2, hydro dt, relax dt/2; the second half of the last step
+            # and the first half of this one are one relaxation (as in FSAL schemes),
+            # so a step costs one relaxation; the halves are kept apart at snapshots
+            phi_a, phit_a = bed.phi, bed.phit
+            bed.phi, bed.phit = bed.relax(pending + 0.5 * dt, bed.v, bed.e, bed.phi,
+                                          bed.phit)
+            if self.grain:
+                dEc = bed.dissipation(bed.v, bed.e, phi_a, phit_a, bed.phi, bed.phit)
+            rhos, es, Ps, T, P = bed.thermo(bed.v, bed.e, bed.phi, bed.phit)
+            q = bed.viscosity(bed.v, du, rhos, T)
+        # predictor: the half-step pressure
+        xh = bed.x + 0.5 * dt * bed.u
+        vh = np.diff(xh) / bed.dm
+        eh = bed.e - (P + q) * (vh - bed.v)
+        rh, _, _, Th, Ph = bed.thermo(vh, eh, bed.phi, bed.phit)
+        qh = bed.viscosity(vh, du, rh, Th)
+        Pi = Ph + qh
+        # corrector: forces and work with the same Pi
+        u_new = bed.u.copy()
+        u_new[1:-1] = bed.u[1:-1] + dt * (Pi[:-1] - Pi[1:]) / bed.mnode[1:-1]
+        r = self.right
+        kind, Z = r.kind, float(r.impedance)
+        u_new[-1], ub_end = end_node(kind, float(bed.u[-1]), float(Pi[-1]),
+                                     float(bed.mnode[-1]), dt, right_value, Z)
+        u_new[0], ub0, x0, xp = piston_face(float(bed.u[0]), float(bed.x[0]), float(Pi[0]),
+                                            float(bed.mnode[0]), dt, float(self.piston[0]),
+                                            float(self.piston[1]), float(u_piston))
+        self.piston[:] = xp, u_piston
+        ubar = 0.5 * (bed.u + u_new)
+        ubar[0], ubar[-1] = ub0, ub_end
+        x_new = bed.x + dt * ubar
+        x_new[0] = x0
+        v_new = np.diff(x_new) / bed.dm
+        e_new = bed.e - dt * Pi * np.diff(ubar) / bed.dm
+        if np.any(v_new <= 0.0):
+            raise NumericalError("a cell inverted: lower cfl or refine")
+        work = dt * Pi[0] * ub0 + 0.5 * bed.mnode[0] * (u_new[0] ** 2 - bed.u[0] ** 2)
+        self.work_right += end_work(kind, float(bed.u[-1]), float(u_new[-1]), ub_end,
+                                    float(Pi[-1]), float(bed.mnode[-1]), dt, right_value, Z)
+        bed.x, bed.u, bed.v, bed.e = x_new, u_new, v_new, e_new
+        if relax_after:
+            phi_a, phit_a = bed.phi, bed.phit
+            bed.phi, bed.phit = bed.relax(0.5 * dt if strang else dt, bed.v, bed.e,
+                                          bed.phi, bed.phit, self.relaxation)
+            if self.grain:
+                dEc = dEc + bed.dissipation(bed.v, bed.e, phi_a, phit_a, bed.phi, bed.phit)
+        self.energy = float(bed.dm @ bed.e + 0.5 * bed.mnode @ (bed.u ** 2))
+        self.cell_steps += bed.v.size
+        if not self.grain:
+            return work, None, None, None
+        rb, _, _, Tb, _ = bed.thermo(bed.v, bed.e, bed.phi, bed.phit)
+        return work, dEc, rb, Tb
+
+
+class JitStepper:
+    """The same step compiled (:mod:`._kernel`, numba), in place on the bed's arrays."""
+
+    def __init__(self, bed: Bed, strang: bool, relaxation: str, right: Boundary,
+                 cfl: float, grain: bool):
+        from .._jit import ThreadTuner
+        from . import _kernel
+
+        self.tuner = ThreadTuner()          # the kernel deals its blocks to the threads
+        self.k, self.bed, self.strang, self.cfl, self.grain = _kernel, bed, strang, cfl, grain
+        c = bed.c
+        self.eos = bed.s.kernel_params()
+        self.cmp = (float(c.sigma0), float(c.kap), float(bed.kap_cap), float(c.muc),
+                    float(c.fp), float(c.cf), math.log(c.kap), float(bed.tension))
+        self.visc = (float(bed.q_quad), float(bed.q_lin), 1.0 if bed.q_limiter else 0.0)
+        self.right = right
+        self.work_right = 0.0       # work done on the bed through its right end [J/m2]
+        self.trap_after = relaxation == "trapezoid"
+        n = bed.v.size
+        for name in ("x", "u", "v", "e", "phi", "phit"):
+            setattr(bed, name, np.ascontiguousarray(getattr(bed, name), dtype=float).copy())
+        self.du, self.lim = np.empty(n), np.empty(n)
+        self.Pq, self.Pi = np.empty(n), np.empty(n)
+        self.ubar = np.empty(n + 1)
+        self.dEc, self.rb, self.Tb = np.zeros(n), np.empty(n), np.empty(n)
+        self.cache = np.empty((4, n))   # each cell's (Pc, dPc/drhos, ec, es), for the relax
+        self.next_dt = None             # the CFL bound the last step left [s], or None
+        self.esum = np.empty((2, -(-n // _kernel.BLOCK)))   # per-block energy sums
+        self.energy = 0.0
+        # a free surface is pushed by the (round-off) pressure of the bed at rest, and
+        # any end but a wall may move from the start: then every cell computes from
+        # the first step; else only the moving cells do
+        self.act = np.array([n if right.moves else 0], dtype=np.int64)
+        self.piston = np.zeros(2)   # the piston's position [m] and speed [m/s] (contact)
+        self.cell_steps = 0         # cells computed, summed over the steps
+        self.Prest, self.rest_cfl = np.empty(n), np.empty(n + 1)
+        _kernel.rest_state(self.eos, self.cmp, bed.x, bed.v, bed.e, bed.phi, bed.phit,
+                           self.Prest, self.rest_cfl, self.rb, self.Tb)
+
+    def cfl_dt(self) -> float:
+        # the step computes the next step's bound on its end state; only the first
+        # step (or one after a failed step) evaluates it here
+        if self.next_dt is None:
+            b = self.bed
+            self.next_dt = self.k.cfl_dt(self.eos, self.cmp, self.visc, self.act, b.x, b.u,
+                                         b.v, b.e, b.phi, b.phit, self.du, self.lim,
+                                         self.Pq, self.rest_cfl, self.cache)
+        return self.cfl * self.next_dt
+
+    def step(self, dt: float, pending: float, relax_after: bool, u_piston: float,
+             right_value: float):
+        b, k, r = self.bed, self.k, self.right
+        self.next_dt = None
+        nt = self.tuner.start()
+        try:
+            code, work, work_right, self.energy, next_dt = k.step(
+                self.eos, self.cmp, self.visc, float(b.mut), float(dt), float(pending),
+                self.strang, bool(relax_after), self.trap_after, float(u_piston),
+                (float(r.kind), float(right_value), float(r.impedance)), self.grain,
+                self.act, b.x, b.u, b.v, b.e, b.phi, b.phit, b.dm,
+                b.mnode, self.du, self.lim, self.Pq, self.Pi, self.ubar, self.dEc, self.rb,
+                self.Tb, self.cache, self.Prest, self.rest_cfl, self.esum, nt, self.piston)
+        finally:
+            self.tuner.stop()
+        if code == k.NO_CONVERGENCE:
+            raise NumericalError("the compaction relaxation did not converge in 60 Newton "
+                                 "iterations (a time step far above the relaxation time "
+                                 "of a cell near the elastic limit?)")
+        if code == k.INVERTED:
+            raise NumericalError("a cell inverted: lower cfl or refine")
+        self.next_dt = next_dt
+        self.work_right += work_right
+        self.cell_steps += int(self.act[0])
+        if not self.grain:
+            return work, None, None, None
+        return work, self.dEc.copy(), self.rb.copy(), self.Tb.copy()
