@@ -10,9 +10,10 @@ Run:  python benchmarks/bench_endstate.py [--n 40] [--numpy]
 Against main, in one run (a ratio holds when the machine's speed drifts):
     farm-bench --vs 'git -C MAIN_CHECKOUT ... python benchmarks/bench_endstate.py' \\
         -- python benchmarks/bench_endstate.py
-Measured 2026-12-22 (2 cores, the test suite running beside it): median 19.5 ms, fastest
-9.6 ms, against 210-265 ms and 83-86 ms on the commit before (a941181); alone on the
-machine see the closing note of issue 32.
+Measured 2026-12-22 on the idle 2-core machine: median 6.0 ms (fastest 5.5 ms) compiled,
+36.6 ms on the numpy path, against 105 ms (fastest 84 ms) on a941181, the main before
+this work, in the same session (with the test suite running beside it: 19.5 ms against
+210-265 ms, before the warm-started scan).
 """
 
 from __future__ import annotations
