@@ -344,12 +344,12 @@ def test_piston_command_writes_what_paraview_and_numpy_read(tmp_path):
     import meshio
 
     r = _cli("--up", "500", "--t-end", "0.3e-6", "--length", "1.0e-3", "--grain", "fem",
-             "--nr", "10", "--snapshots", "12", "--quiet", cwd=tmp_path)
+             "--nr", "10", "--snapshots", "12", "--netcdf", "--quiet", cwd=tmp_path)
     assert r.returncode == 0, r.stderr
     out = tmp_path / "femhotspot-piston"
     for name in ("summary.json", "piston.json", "result.npz", "piston_series.pvd",
                  "xt_phi.png", "xt_Ps.png", "xt_T_bulk.png", "xt_T_grain.png",
-                 "profiles.png"):
+                 "profiles.png", "piston.nc"):
         assert (out / name).exists(), name
     s = json.loads((out / "summary.json").read_text())
     res = fh.PistonResult.load(out / "result.npz")
@@ -370,6 +370,12 @@ def test_piston_command_writes_what_paraview_and_numpy_read(tmp_path):
     assert got["n"] == 12 and math.isclose(got["t1"], res.t[-1], rel_tol=1e-9)
     assert got["points"] == res.m.size
     assert math.isclose(got["phi"][1], float(res.phi[-1].max()), rel_tol=1e-12)
+    # piston.nc (NetCDF-4) in ParaView's NetCDF reader, dimensions (t, m): an image of
+    # the cells by the snapshots carrying the history's fields (ParaView's default
+    # guess for a .nc is its CAM reader, which finds nothing: README says which to pick)
+    assert {"phi", "Ps", "T_bulk", "x"} <= set(got["nc_arrays"]), got
+    assert got["nc_dims"] == [res.m.size, res.t.size]
+    assert math.isclose(got["nc_phi"][1], float(res.phi.max()), rel_tol=1e-12)
 
 
 @pytest.mark.parametrize("args, match", [
