@@ -19,7 +19,8 @@ import numpy as np
 
 import femhotspot as fh
 from femhotspot.material.localization import geometry
-from femhotspot.plot import _plt, save_figure
+from femhotspot.plot import pyplot as _plt
+from femhotspot.plot import save_figure
 from femhotspot.studies.quasistatic import read_csv_columns
 
 

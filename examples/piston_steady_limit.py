@@ -15,7 +15,8 @@ end state from the jump conditions.
 import numpy as np
 
 import femhotspot as fh
-from femhotspot.plot import _plt, save_figure
+from femhotspot.plot import pyplot as _plt
+from femhotspot.plot import save_figure
 from femhotspot.transient import solve_piston
 
 from _common import parse

@@ -462,7 +462,7 @@ def test_a_reacting_steady_sweep_draws_its_time_to_ignition(tmp_path, monkeypatc
     from femhotspot import plot
 
     figs = {}
-    monkeypatch.setattr(plot, "save_figure", lambda fig, path: figs.__setitem__(
+    monkeypatch.setattr(plot._common, "save_figure", lambda fig, path: figs.__setitem__(
         path.name, fig))
     rows = []
     for up, t in ((80.0, None), (120.0, 4e-6), (200.0, 1e-6), (400.0, 2e-7)):

@@ -260,7 +260,7 @@ def test_grain_field_figure_resamples_fine_grids(monkeypatch, tmp_path):
     from femhotspot import plot
 
     r = fh.solve_wave(D=3500.0, grain="fem", nr=30, n_store=12)
-    monkeypatch.setattr(plot, "FIGURE_ROWS", 16)
+    monkeypatch.setattr(plot.wave, "FIGURE_ROWS", 16)
     plt = plot._plt()
     fig, a = plt.subplots()
     plot._grain_panel(a, r, fig)
@@ -357,7 +357,7 @@ def test_sweep_figures_scale_their_axes(tmp_path, monkeypatch):
     from femhotspot import plot
 
     figs = []
-    monkeypatch.setattr(plot, "save_figure", lambda fig, path: figs.append(fig))
+    monkeypatch.setattr(plot._common, "save_figure", lambda fig, path: figs.append(fig))
     rows = [{"status": "ok", "case": f"c{k}", "omega": om, "up": 60.0, "D": 555.0,
              "phi_end": 0.9, "Ps_end": 6.1e7, "rhos_end": 1907.0, "zone_length": 1e-2,
              "S_compaction_max": 1e9, "plastic_strain_end": 0.1,
@@ -376,7 +376,7 @@ def test_piston_diagrams_name_the_speed_and_draw_the_steady_fronts(tmp_path, mon
     from femhotspot import plot
 
     figs = []
-    monkeypatch.setattr(plot, "save_figure", lambda fig, path: figs.append(fig))
+    monkeypatch.setattr(plot._common, "save_figure", lambda fig, path: figs.append(fig))
     r = fh.solve_piston(60.0, 2e-7, ncells=60, length=6e-4, omega_speed=748.2)
     plot.piston_figures(r, tmp_path, material=fh.HMX)
     titles = [f.axes[0].get_title() for f in figs]
@@ -400,7 +400,7 @@ def test_piston_diagrams_mark_ignition_and_the_piston(tmp_path, monkeypatch):
     from femhotspot import plot
 
     figs = []
-    monkeypatch.setattr(plot, "save_figure", lambda fig, path: figs.append(fig))
+    monkeypatch.setattr(plot._common, "save_figure", lambda fig, path: figs.append(fig))
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)     # the first step's pace
         r = fh.solve_piston(500.0, 0.5e-6, kinetics="henson", grain="fem", nr=8,
@@ -443,7 +443,7 @@ def test_supersonic_bulk_figure_draws_the_shock(tmp_path, monkeypatch):
     from femhotspot import plot
 
     figs = []
-    monkeypatch.setattr(plot, "save_figure", lambda fig, path: figs.append(fig))
+    monkeypatch.setattr(plot._common, "save_figure", lambda fig, path: figs.append(fig))
     r = fh.solve_wave(up=900.0)
     assert r.supersonic
     plot.bulk_figure(r, tmp_path / "b.png")
@@ -521,7 +521,7 @@ def test_figures_measure_from_the_same_origin_as_the_printed_numbers(tmp_path,
     from femhotspot import plot
 
     figs = []
-    monkeypatch.setattr(plot, "save_figure", lambda fig, path: figs.append(fig))
+    monkeypatch.setattr(plot._common, "save_figure", lambda fig, path: figs.append(fig))
     w = fh.solve_wave(up=60.0, omega_speed=fh.minimum_wave_speed(0.81), grain="fem",
                       nr=12)
     s = w.summary()
@@ -556,7 +556,7 @@ def captured(monkeypatch):
     from femhotspot import plot
 
     figs = []
-    monkeypatch.setattr(plot, "save_figure", lambda fig, path: figs.append(fig))
+    monkeypatch.setattr(plot._common, "save_figure", lambda fig, path: figs.append(fig))
     yield plot, figs
     for f in figs:
         plt.close(f)

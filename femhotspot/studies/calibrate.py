@@ -497,7 +497,7 @@ def calibrate(observations: Any, fit: Any, base: RunConfig | None = None,
     """
     from scipy.optimize import least_squares
 
-    from .sweep import make_executor, shutdown_executor
+    from .workers import make_executor, shutdown_executor
 
     t0 = time.perf_counter()
     base = base if base is not None else load_config(None)

@@ -354,7 +354,7 @@ def _check_solver_outputs(outputs: list, base: RunConfig) -> None:
 
 
 def _run_models(model, X, names, executor) -> list:
-    from .sweep import make_executor, shutdown_executor
+    from .workers import make_executor, shutdown_executor
 
     params = [dict(zip(names, map(float, row))) for row in X]
     ex, owned = make_executor(executor)

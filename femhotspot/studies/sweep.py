@@ -39,8 +39,6 @@ import hashlib
 import itertools
 import json
 import math
-import os
-import shutil
 import sys
 import time
 from collections.abc import Iterable, Mapping, Sequence
@@ -52,6 +50,13 @@ import numpy as np
 
 from ..config import RunConfig, apply_overrides
 from ..errors import FemhotspotError, InputError, SweepLostError
+from .records import default_write, file_hashes, load_case, lock_folder, write_record
+from .workers import (
+    children_ignore_sigint,
+    describe_failure,
+    make_executor,
+    shutdown_executor,
+)
 
 __all__ = ["ALIASES", "Case", "SweepResult", "sweep", "parse_axis", "make_cases",
            "SUMMARY_KEYS", "PISTON_KEYS"]
@@ -245,33 +250,6 @@ def run_case(config_dict: dict, pack: bool = False, threads: int | None = None) 
                 "seconds": time.perf_counter() - t0}
 
 
-def _watch_parent(parent: int) -> None:
-    """Pool worker initializer: exit when the sweep process ``parent`` is gone, and leave
-    SIGINT to the parent.
-
-    A SIGKILLed parent cannot shut its pool down; without this its workers would run on,
-    orphaned, holding the caller's pipes open.  The parent's pid is passed in (not read
-    here) because a worker may be orphaned before its initializer even runs.
-    """
-    import signal
-    import threading
-
-    if os.getppid() != parent:
-        os._exit(1)
-    # Ctrl-C reaches the whole process group: the sweep (the parent) handles it and
-    # stops its workers; a worker that took it too would print a KeyboardInterrupt
-    # traceback for every case it was running
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-
-    def watch():
-        while True:
-            time.sleep(0.5)
-            if os.getppid() != parent:
-                os._exit(1)
-
-    threading.Thread(target=watch, daemon=True, name="femhotspot-parent-watch").start()
-
-
 def _pack(res) -> bytes:
     import io
 
@@ -334,7 +312,7 @@ class SweepResult:
         cases = make_cases(axes, base, zip_axes)
         records = {}
         for c in cases:
-            rec = _load_case(root, c)
+            rec = load_case(root, c)
             if rec is not None:
                 records[c.key] = rec
         return cls(cases=cases, records=records)
@@ -451,57 +429,6 @@ def _column(name: str) -> str:
 QUIET_NOTE = 60.0
 
 
-class children_ignore_sigint:
-    """Context: SIGINT ignored while pool workers are spawned, so that they start with
-    it ignored (an ignored signal stays ignored across exec, and Python keeps it so).
-
-    A Ctrl-C reaches the whole process group; a worker still importing femhotspot when
-    it arrives would print a KeyboardInterrupt traceback before its initializer could
-    set the same.  The sweep itself keeps SIGINT (outside this context, which spans the
-    submissions only).  Only the main thread may change signal handlers: elsewhere this
-    does nothing.
-    """
-
-    def __enter__(self):
-        import signal
-        import threading
-
-        self._old = None
-        if threading.current_thread() is threading.main_thread():
-            self._old = signal.signal(signal.SIGINT, signal.SIG_IGN)
-        return self
-
-    def __exit__(self, *exc):
-        import signal
-
-        if self._old is not None:
-            signal.signal(signal.SIGINT, self._old)
-        return False
-
-
-def make_executor(executor):
-    """(executor, owned) from what ``sweep(executor=...)`` takes: None (run in this
-    process), an int (a spawned process pool of that many workers, owned: the caller
-    shuts it down) or an Executor (the caller's, a Dask client's included)."""
-    if executor is None:
-        return None, False
-    if isinstance(executor, bool):
-        raise InputError("executor must be None, an int or a concurrent.futures.Executor")
-    if isinstance(executor, int):
-        if executor < 1:
-            raise InputError(f"executor = {executor}: a process pool needs >= 1 worker")
-        import multiprocessing
-
-        ctx = multiprocessing.get_context("spawn")   # safe with threads (BLAS, tqdm)
-        return cf.ProcessPoolExecutor(max_workers=executor, mp_context=ctx,
-                                      initializer=_watch_parent,
-                                      initargs=(os.getpid(),)), True
-    if isinstance(executor, cf.Executor):
-        return executor, False
-    raise InputError(f"executor must be None, an int or a concurrent.futures.Executor, "
-                     f"got {type(executor).__name__}")
-
-
 def sweep(axes: Mapping[str, Iterable[Any]], base: RunConfig | None = None,
           executor: None | int | cf.Executor = None, zip: bool = False,
           folder: str | Path | None = None, progress: bool = False,
@@ -563,11 +490,11 @@ def sweep(axes: Mapping[str, Iterable[Any]], base: RunConfig | None = None,
     root = Path(folder) if folder is not None else None
     lock = None
     if root is not None:
-        lock = _lock_folder(root, axes, base or RunConfig(), zip, force)
+        lock = lock_folder(root, axes, base or RunConfig(), zip, force)
     try:
         todo = []
         for c in cases:
-            rec = _load_case(root, c) if root is not None else None
+            rec = load_case(root, c) if root is not None else None
             if rec is not None:
                 rec["reused"] = True
                 result.records[c.key] = rec
@@ -676,106 +603,6 @@ def _lost(text: str) -> dict:
     return {"status": "lost", "error": f"infrastructure: {text}", "seconds": math.nan}
 
 
-def describe_failure(exc: BaseException) -> str:
-    """A worker-side failure in words (BrokenProcessPool, CancelledError, KilledWorker...)."""
-    name = type(exc).__name__
-    text = str(exc)
-    hints = {"BrokenProcessPool": "a worker process died (killed, or out of memory)",
-             "CancelledError": "the task was cancelled (the Dask scheduler went away?)",
-             "KilledWorker": "Dask workers died while running the case",
-             "CommClosedError": "the connection to the Dask scheduler was lost",
-             "TimeoutError": "the executor timed out"}
-    base = hints.get(name, "the executor failed")
-    return f"{name}: {base}" + (f" ({text})" if text else "") + "; rerun to retry"
-
-
-def shutdown_executor(ex, kill: bool) -> None:
-    """Shut an owned process pool down; after an interruption, kill its workers too."""
-    if not kill:
-        ex.shutdown(wait=True, cancel_futures=True)
-        return
-    procs = list(getattr(ex, "_processes", {}).values())
-    ex.shutdown(wait=False, cancel_futures=True)
-    for proc in procs:
-        try:
-            proc.kill()
-        except (OSError, AttributeError):
-            pass
-
-
-class _FolderLock:
-    """An exclusive ``flock`` on ``folder/.sweep.lock`` (released on close or death)."""
-
-    def __init__(self, path: Path):
-        import fcntl
-
-        self.path = path
-        self.fh = open(path, "a+")  # noqa: SIM115 - held for the sweep's lifetime
-        try:
-            fcntl.flock(self.fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except OSError:
-            self.fh.seek(0)
-            holder = self.fh.read().strip() or "unknown"
-            self.fh.close()
-            raise InputError(f"sweep folder {str(path.parent)!r} is in use by another "
-                             f"sweep (pid {holder}); wait for it to finish, or choose "
-                             "another folder") from None
-        self.fh.seek(0)
-        self.fh.truncate()
-        self.fh.write(f"{os.getpid()}\n")
-        self.fh.flush()
-
-    def close(self) -> None:
-        import fcntl
-
-        if not self.fh.closed:
-            fcntl.flock(self.fh, fcntl.LOCK_UN)
-            self.fh.close()
-
-
-def _manifest(axes, base: RunConfig, zip_axes: bool) -> dict:
-    return {"axes": {k: [v.item() if hasattr(v, "item") else v for v in vals]
-                     for k, vals in axes.items()},
-            "zip": bool(zip_axes), "base": base.to_dict()}
-
-
-def _lock_folder(root: Path, axes, base: RunConfig, zip_axes: bool, force: bool):
-    """Create/lock the sweep folder, check it holds this sweep, clean dead runs' files."""
-    from ..files import OutputFolder, atomic_write_text, pid_alive
-
-    if root.exists() and not root.is_dir():
-        raise InputError(f"sweep folder {str(root)!r} exists and is not a folder")
-    if not root.exists():
-        OutputFolder(root).check()
-        root.mkdir(parents=True)
-    lock = _FolderLock(root / ".sweep.lock")
-    try:
-        manifest = _manifest({k: list(v) for k, v in axes.items()}, base, zip_axes)
-        mpath = root / "sweep.json"
-        others = [p for p in root.iterdir() if p.name not in (".sweep.lock",)]
-        if not mpath.exists() and others and not force:
-            raise InputError(f"{str(root)!r} exists and is not a sweep folder; choose "
-                             "another folder or pass --force")
-        if mpath.exists() and not force:
-            try:
-                old = json.loads(mpath.read_text())
-            except ValueError:
-                old = None
-            if old != json.loads(json.dumps(manifest, default=str)):
-                raise InputError(f"{str(root)!r} holds a different sweep (other axes or "
-                                 "base settings); choose another folder, or --force to "
-                                 "add to it")
-        atomic_write_text(mpath, json.dumps(manifest, indent=2, default=str) + "\n")
-        for stale in root.glob(".*.partial"):   # left by a killed run: its pid is gone
-            pid = stale.name.split(".")[2] if stale.name.count(".") >= 3 else ""
-            if not (pid.isdigit() and pid_alive(int(pid))):
-                shutil.rmtree(stale, ignore_errors=True)
-    except BaseException:
-        lock.close()
-        raise
-    return lock
-
-
 def _finish_case(result: SweepResult, root: Path | None, case: Case, rec: dict,
                  write_case, keep_results: bool) -> None:
     import io
@@ -797,71 +624,8 @@ def _finish_case(result: SweepResult, root: Path | None, case: Case, rec: dict,
     target = root / case.folder_name
     with OutputFolder(target, force=True) as tmp:
         if rec["status"] == "ok" and packed is not None:
-            (write_case or _default_write)(case, packed, tmp)
-        rec_files = {**rec, "files": _hashes(tmp)}
-        _write_record(tmp / "case.json", case, rec_files)
-
-
-def _hashes(folder: Path) -> dict[str, str]:
-    """SHA-256 of every file below ``folder`` (relative names), for the resume check."""
-    out = {}
-    for p in sorted(folder.rglob("*")):
-        if p.is_file() and p.name != "case.json":
-            out[p.relative_to(folder).as_posix()] = hashlib.sha256(p.read_bytes()).hexdigest()
-    return out
-
-
-def _write_record(path: Path, case: Case, rec: dict) -> None:
-    from ..files import atomic_write_text, json_default
-
-    data = {"key": case.key, "params": case.params, **rec}
-    atomic_write_text(path, json.dumps(data, indent=2, default=json_default) + "\n")
-
-
-def _default_write(case: Case, packed: bytes, tmp: Path) -> None:
-    import io
-
-    from ..io import export_bed, export_piston, export_result
-    from ..steady.bed import BedResult, load_steady
-    from ..transient import PistonResult
-
-    if case.config.piston.transient:
-        export_piston(PistonResult.load(io.BytesIO(packed)), tmp, case.config,
-                      figures=False)
-        return
-    res = load_steady(io.BytesIO(packed))
-    if isinstance(res, BedResult):
-        export_bed(res, tmp, figures=False)
-    else:
-        export_result(res, tmp, figures=False)
-
-
-def _load_case(root: Path, case: Case) -> dict | None:
-    """The finished record of a case, if its record and all its files are intact.
-
-    Only final outcomes are reused (``ok`` and model failures); a record whose files
-    are missing or changed, or that cannot be read, means the case is recomputed.
-    """
-    folder = root / case.folder_name
-    p = folder / "case.json"
-    if not p.exists():
-        return None
-    try:
-        data = json.loads(p.read_text())
-    except (OSError, ValueError):
-        return None
-    if not isinstance(data, dict) or data.get("key") != case.key or data.get(
-            "status") not in ("ok", "failed"):
-        return None
-    files = data.get("files")
-    if not isinstance(files, dict) or (data["status"] == "ok" and "result.npz" not in files):
-        return None
-    try:
-        if _hashes(folder) != files:
-            return None
-    except OSError:
-        return None
-    return {k: v for k, v in data.items() if k not in ("key", "params", "files")}
-
+            (write_case or default_write)(case, packed, tmp)
+        rec_files = {**rec, "files": file_hashes(tmp)}
+        write_record(tmp / "case.json", case, rec_files)
 
 
