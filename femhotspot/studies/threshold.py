@@ -207,9 +207,62 @@ def ignition_threshold(base: RunConfig, up_lo: float | None = None, up_hi: float
     -------
     ThresholdResult
     """
-    from ..steady.endstate import yield_state
-
     t0 = time.perf_counter()
+    rtol, grid_rtol, max_rounds, max_nr, width = _check_search(
+        base, rtol, grid_rtol, max_rounds, max_nr, width, grid_check)
+    phi0 = base.wave.phi0
+    base, mut = _relaxation_base(base)
+    start, lo, hi, limit = _search_range(base, up_lo, up_hi)
+    # with a grid check the brackets are narrowed to a quarter of grid_rtol, so
+    # that two grids can be told apart from two brackets' widths (module docstring)
+    tol = min(rtol, GRID_BRACKETS * grid_rtol) if grid_check else rtol
+    search = _Search(base, executor, width, max_rounds)
+    if progress:
+        search.open_bar(_stage_probes(lo, hi, tol, search.width), phi0)
+    R0 = representative_radius(base.grain.R0)
+    grids: list[dict] = []
+    nr = int(base.hotspot.nr)
+    converged = None
+    clean = False
+    try:
+        below, top = search.run([lo, hi], base)
+        if below or not top:
+            clean = True
+            # the end that is not a bracket end is None: a CSV row or a figure then
+            # cannot show a band from u_y to the search's top; "below the steady
+            # range" only when the lower end is the default, just above u_y; a given
+            # up_lo that ignites bounds the threshold from above only
+            return ThresholdResult(
+                up_threshold=None, up_lo=None if below else hi,
+                up_hi=lo if below else None, width=None,
+                below_steady_range=bool(below) and up_lo is None, phi0=phi0, R0=R0,
+                probes=search.probes, seconds=time.perf_counter() - t0, nr=nr, mut=mut)
+        lo, hi = search.narrow(lo, hi, base, tol)
+        grids.append({"nr": nr, "up_lo": lo, "up_hi": hi})
+        while grid_check and 2 * nr <= max_nr:
+            nr *= 2
+            cfg = apply_overrides(base, [f"hotspot.nr={nr}"])
+            a, b = search.bracket(lo, hi, cfg, tol, start)
+            lo2, hi2 = search.narrow(a, b, cfg, tol)
+            grids.append({"nr": nr, "up_lo": lo2, "up_hi": hi2})
+            converged = grids_agree((lo, hi), (lo2, hi2), grid_rtol)
+            lo, hi = lo2, hi2
+            if converged:
+                break
+        clean = True
+    finally:
+        search.close(clean)
+    return ThresholdResult(up_threshold=hi, up_lo=lo, up_hi=hi, width=hi - lo,
+                           below_steady_range=False, phi0=phi0, R0=R0,
+                           probes=search.probes, seconds=time.perf_counter() - t0, nr=nr,
+                           converged=converged, grids=grids,
+                           regime="two-wave" if hi < limit else "single", mut=mut,
+                           notes=search.notes)
+
+
+def _check_search(base, rtol, grid_rtol, max_rounds, max_nr, width, grid_check):
+    """The search's settings, checked: (rtol, grid_rtol, max_rounds, max_nr, width),
+    or an InputError naming the one at fault."""
     if not isinstance(base, RunConfig):
         raise InputError(f"base must be a RunConfig (femhotspot.config.load_config(...)), "
                          f"got {type(base).__name__}")
@@ -235,8 +288,15 @@ def ignition_threshold(base: RunConfig, up_lo: float | None = None, up_hi: float
     if width is not None:
         width = _loop_setting("width", width, int, 1, None,
                               "an integer >= 1 (speeds probed per round)")
+    return rtol, grid_rtol, max_rounds, max_nr, width
+
+
+def _search_range(base: RunConfig, up_lo, up_hi) -> tuple[float, float, float, float]:
+    """(start, lo, hi, limit) [m/s]: the default lower end u_y + START_FRACTION of the
+    two-wave range, the search's ends, checked, and the single-wave limit."""
+    from ..steady.endstate import yield_state
+
     phi0 = base.wave.phi0
-    base, mut = _relaxation_base(base)
     limit = single_wave_limit(phi0=phi0, material=base.material)
     u_y = yield_state(phi0, base.material).u
     start = u_y + START_FRACTION * (limit - u_y)
@@ -251,49 +311,63 @@ def ignition_threshold(base: RunConfig, up_lo: float | None = None, up_hi: float
                          "more: slower pistons do not make the bed yield (no plastic work "
                          "heats the grains), and just above it the plastic wave is "
                          "infinitely long; use a larger up_lo, or leave it unset")
-    ex, owned = make_executor(executor)
-    if width is None:
-        width = executor if isinstance(executor, int) and not isinstance(executor, bool) \
-            else (1 if ex is None else 2)
-    probes: list[dict] = []
-    bar = None
-    # with a grid check the brackets are narrowed to a quarter of grid_rtol, so
-    # that two grids can be told apart from two brackets' widths (module docstring)
-    tol = min(rtol, GRID_BRACKETS * grid_rtol) if grid_check else rtol
-    if progress:
+    return start, lo, hi, limit
+
+
+class _Search:
+    """The probes of one threshold search: where they run (in this process or on an
+    executor, ``width`` per round), what they found (``probes``, ``notes``) and the
+    progress bar over them."""
+
+    def __init__(self, base: RunConfig, executor, width, max_rounds: int):
+        self.base = base
+        self.ex, self.owned = make_executor(executor)
+        if width is None:
+            width = executor if isinstance(executor, int) and not isinstance(
+                executor, bool) else (1 if self.ex is None else 2)
+        self.width = width
+        self.max_rounds = max_rounds
+        self.probes: list[dict] = []
+        self.notes: list[str] = []
+        self.bar = None
+
+    def open_bar(self, total: int, phi0: float) -> None:
+        """A tqdm bar on stderr over ``total`` probes."""
         from tqdm import tqdm
 
-        bar = tqdm(total=_stage_probes(lo, hi, tol, width), unit="probe",
-                   file=sys.stderr,
-                   desc=f"threshold phi0 = {phi0:g}, R0 = {_r0_text(base.grain.R0)}")
+        self.bar = tqdm(total=total, unit="probe", file=sys.stderr,
+                        desc=f"threshold phi0 = {phi0:g}, R0 = {_r0_text(self.base.grain.R0)}")
 
-    def expect(n: int) -> None:
+    def expect(self, n: int) -> None:
         """The bar's total: the probes done plus ``n`` still expected for the stage
         that starts (a grid's bracket and narrowing), so that it neither runs past its
-        total nor stops short of it (the postfix names the grid)."""
-        if bar is not None:
-            bar.total = bar.n + n
-            bar.refresh()
+        total nor stops short of it (the description names the grid)."""
+        if self.bar is not None:
+            self.bar.total = self.bar.n + n
+            self.bar.refresh()
 
-    def run(speeds, cfg_base):
-        cfgs = [_probe_config(cfg_base, u) for u in speeds]
-        if ex is None:
-            recs = [run_case(c) for c in cfgs]
-        else:
-            with children_ignore_sigint():
-                futs = [ex.submit(run_case, c, False, 1) for c in cfgs]
-            recs = []
-            for f in futs:
-                try:
-                    recs.append(f.result())
-                except Exception as exc:  # noqa: BLE001 - infrastructure, not the model
-                    raise NumericalError(f"an ignition-threshold probe was lost: "
-                                         f"{describe_failure(exc)}") from None
-        out = []
-        if bar is not None:
+    def _records(self, cfgs) -> list[dict]:
+        if self.ex is None:
+            return [run_case(c) for c in cfgs]
+        with children_ignore_sigint():
+            futs = [self.ex.submit(run_case, c, False, 1) for c in cfgs]
+        recs = []
+        for f in futs:
+            try:
+                recs.append(f.result())
+            except Exception as exc:  # noqa: BLE001 - infrastructure, not the model
+                raise NumericalError(f"an ignition-threshold probe was lost: "
+                                     f"{describe_failure(exc)}") from None
+        return recs
+
+    def run(self, speeds, cfg_base: RunConfig) -> list[bool]:
+        """Probe ``speeds`` [m/s] on ``cfg_base``; whether each ignited."""
+        recs = self._records([_probe_config(cfg_base, u) for u in speeds])
+        if self.bar is not None:
             # a bracket widened more often than planned: the total follows
-            bar.total = max(bar.total, bar.n + len(recs))
-            bar.update(len(recs))
+            self.bar.total = max(self.bar.total, self.bar.n + len(recs))
+            self.bar.update(len(recs))
+        out = []
         for u, rec in zip(speeds, recs):
             if rec.get("status") != "ok":
                 raise NumericalError(f"the probe at up = {u:.6g} m/s failed: "
@@ -303,96 +377,59 @@ def ignition_threshold(base: RunConfig, up_lo: float | None = None, up_hi: float
                  "t_ignition": s.get("t_ignition"), "T_peak": s.get("T_peak"),
                  "status": rec["status"], "nr": int(cfg_base.hotspot.nr),
                  "regime": s.get("regime")}
-            probes.append(p)
+            self.probes.append(p)
             out.append(p["ignited"])
         return out
 
-    notes: list[str] = []
-
-    def narrow(lo, hi, cfg_base, tol=rtol):
-        for _round in range(max_rounds):
+    def narrow(self, lo: float, hi: float, cfg_base: RunConfig, tol: float):
+        """The bracket [lo, hi] narrowed by k-section until it is ``tol`` wide relative
+        to hi (or max_rounds have run: a note says so)."""
+        for _round in range(self.max_rounds):
             if hi - lo <= tol * hi:
                 break
-            speeds = list(np.linspace(lo, hi, width + 2)[1:-1])
-            got = run(speeds, cfg_base)
+            speeds = list(np.linspace(lo, hi, self.width + 2)[1:-1])
+            got = self.run(speeds, cfg_base)
             grid = [lo] + speeds + [hi]
             flags = [False] + got + [True]
             first = flags.index(True)
             lo, hi = grid[first - 1], grid[first]
-            if bar is not None:
+            if self.bar is not None:
                 # on the left, where an 80-column line does not cut it off
-                bar.set_description_str(f"threshold {_r0_text(base.grain.R0)}: bracket "
-                                        f"[{lo:.2f}, {hi:.2f}] m/s nr "
-                                        f"{cfg_base.hotspot.nr}")
+                self.bar.set_description_str(
+                    f"threshold {_r0_text(self.base.grain.R0)}: bracket "
+                    f"[{lo:.2f}, {hi:.2f}] m/s nr {cfg_base.hotspot.nr}")
         if hi - lo > tol * hi:
-            notes.append(f"nr {cfg_base.hotspot.nr}: the bracket is {hi - lo:.3g} m/s wide "
-                         f"({(hi - lo) / hi:.2g} of up_hi) after max_rounds = {max_rounds} "
-                         f"rounds, short of the {tol:g} asked for; raise max_rounds or "
-                         "rtol")
+            self.notes.append(
+                f"nr {cfg_base.hotspot.nr}: the bracket is {hi - lo:.3g} m/s wide "
+                f"({(hi - lo) / hi:.2g} of up_hi) after max_rounds = {self.max_rounds} "
+                f"rounds, short of the {tol:g} asked for; raise max_rounds or rtol")
         return lo, hi
 
-    def regime_at(u):
-        return "two-wave" if u < limit else "single"
+    def bracket(self, lo: float, hi: float, cfg: RunConfig, tol: float, start: float):
+        """A bracket on a finer grid: a few widths around the coarser grid's [lo, hi],
+        widened until its lower end does not ignite and its upper end does."""
+        span = max(hi - lo, tol * hi)
+        a, b = max(lo - 2 * span, start), hi + 2 * span
+        self.expect(_stage_probes(a, b, tol, self.width))
+        for _ in range(20):
+            fa, fb = self.run([a, b], cfg)
+            if not fa and fb:
+                return a, b
+            a, b = (max(a - 4 * span, start), a) if fa else (b, b + 4 * span)
+            span *= 4
+        raise NumericalError(  # pragma: no cover - ignition is monotone in up
+            f"no ignition bracket on the nr = {cfg.hotspot.nr} grid")
 
-    clean = False
-    grids: list[dict] = []
-    nr = int(base.hotspot.nr)
-    converged = None
-    try:
-        ends = run([lo, hi], base)
-        below = ends[0]
-        if below or not ends[1]:
-            clean = True
-            # the end that is not a bracket end is None: a CSV row or a figure then
-            # cannot show a band from u_y to the search's top; "below the steady
-            # range" only when the lower end is the default, just above u_y; a given
-            # up_lo that ignites bounds the threshold from above only
-            return ThresholdResult(
-                up_threshold=None, up_lo=None if below else hi,
-                up_hi=lo if below else None, width=None,
-                below_steady_range=bool(below) and up_lo is None, phi0=phi0,
-                R0=representative_radius(base.grain.R0), probes=probes,
-                seconds=time.perf_counter() - t0,
-                nr=nr, mut=mut)
-        lo, hi = narrow(lo, hi, base, tol)
-        grids.append({"nr": nr, "up_lo": lo, "up_hi": hi})
-        cfg = base
-        while grid_check and 2 * nr <= max_nr:
-            nr *= 2
-            cfg = apply_overrides(base, [f"hotspot.nr={nr}"])
-            # a bracket a few widths around the coarser grid's, widened until it holds
-            span = max(hi - lo, tol * hi)
-            a, b = max(lo - 2 * span, start), hi + 2 * span
-            expect(_stage_probes(a, b, tol, width))
-            for _ in range(20):
-                fa, fb = run([a, b], cfg)
-                if not fa and fb:
-                    break
-                a, b = (max(a - 4 * span, start), a) if fa else (b, b + 4 * span)
-                span *= 4
-            else:  # pragma: no cover - ignition is monotone in up
-                raise NumericalError(f"no ignition bracket on the nr = {nr} grid")
-            lo2, hi2 = narrow(a, b, cfg, tol)
-            grids.append({"nr": nr, "up_lo": lo2, "up_hi": hi2})
-            converged = grids_agree((lo, hi), (lo2, hi2), grid_rtol)
-            lo, hi = lo2, hi2
-            if converged:
-                break
-        clean = True
-    finally:
-        if bar is not None:
+    def close(self, clean: bool) -> None:
+        """Close the bar (full, at the probes run, when the search finished) and an
+        owned pool (its workers killed after an interruption)."""
+        if self.bar is not None:
             if clean:
-                bar.total = bar.n       # done: the bar ends full, at the probes run
-                bar.refresh()
-            bar.close()
-        if owned:
-            shutdown_executor(ex, kill=not clean)
-    return ThresholdResult(up_threshold=hi, up_lo=lo, up_hi=hi, width=hi - lo,
-                           below_steady_range=False, phi0=phi0,
-                           R0=representative_radius(base.grain.R0),
-                           probes=probes, seconds=time.perf_counter() - t0, nr=nr,
-                           converged=converged, grids=grids, regime=regime_at(hi), mut=mut,
-                           notes=notes)
+                self.bar.total = self.bar.n
+                self.bar.refresh()
+            self.bar.close()
+        if self.owned:
+            shutdown_executor(self.ex, kill=not clean)
 
 
 def _stage_probes(lo: float, hi: float, tol: float, width: int) -> int:
