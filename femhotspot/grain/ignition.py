@@ -215,38 +215,10 @@ def hotspot_ignition(T_hot: float, r_hot: float, R: float, T_ambient: float = 30
     t_start = time.perf_counter()
     mat = resolve_material(material)
     kin = resolve_kinetics(kinetics)
-    T_hot = _check_positive("T_hot", T_hot, "K")
-    T_ambient = _check_positive("T_ambient", T_ambient, "K")
-    r_hot = _check_positive("r_hot", r_hot, "m")
-    R = _check_positive("R", R, "m")
-    if r_hot > R:
-        raise InputError(f"r_hot = {r_hot:g} m exceeds R = {R:g} m; the hot spot must fit "
-                         "inside its sphere (r_hot <= R)")
-    if T_hot < T_ambient:
-        raise InputError(f"T_hot = {T_hot:g} K is below T_ambient = {T_ambient:g} K; a hot "
-                         "spot must be at least as hot as its surroundings")
-    if outer not in ("adiabatic", "fixed"):
-        raise InputError(f"outer = {outer!r}; use 'adiabatic' or 'fixed'")
+    T_hot, T_ambient, r_hot, R, nr, n_out = _check_hotspot(
+        T_hot, T_ambient, r_hot, R, outer, nr, n_out, model, scheme, melting, dlnk,
+        dreacted, tol)
     warn_extrapolated("hotspot_ignition", T_hot)
-    nr = as_int("nr", nr)
-    if nr < 2:
-        raise InputError(f"nr = {nr} radial cells: give at least 2 (as hotspot.nr)")
-    n_out = as_int("n_out", n_out)
-    if n_out < 2:
-        raise InputError(f"n_out = {n_out} must be >= 2")
-    if model not in ("fem", "fd"):
-        raise InputError(f"model = {model!r}; use 'fem' or 'fd'")
-    if scheme not in ("trbdf2", "euler"):
-        raise InputError(f"scheme = {scheme!r}; use 'trbdf2' (default) or 'euler'")
-    if not isinstance(melting, (bool, np.bool_)):
-        raise InputError(f"melting = {melting!r} must be True or False (a string such as "
-                         "'no' would count as true)")
-    for name, value, hi in (("dlnk", dlnk, 1.0), ("dreacted", dreacted, 0.5),
-                            ("tol", tol, 1e-3)):
-        v = as_real(name, value, "-")
-        if not (math.isfinite(v) and 0.0 < v <= hi):
-            raise InputError(f"{name} = {value!r} must be in (0, {hi:g}] (step control and "
-                             "tolerance of the reacting grain; defaults 0.05, 0.02, 1e-12)")
     s, g = mat.solid, mat.grain
     rho = s.rhos0 if rho is None else _check_positive("rho", rho, "kg/m3")
     alpha = g.k / (rho * s.Cv)
@@ -266,61 +238,16 @@ def hotspot_ignition(T_hot: float, r_hot: float, R: float, T_ambient: float = 30
     rx = Reaction.from_kinetics(kin, s.Cv, dlnk, dreacted, criterion, thr)
     if rate_law is not None:
         rx = with_rate_law(rx, rate_law, inert_kinetics=kin.inert)
-        if rate_law.pressure_dependent:
-            if pressure is None:
-                raise InputError(f"rate_law {type(rate_law).__name__} depends on the "
-                                 "pressure: give hotspot_ignition(..., pressure=P [Pa])")
-            pressure = as_real("pressure", pressure, "Pa")
-            if not (math.isfinite(pressure) and pressure >= 0.0):
-                raise InputError(f"pressure = {pressure!r} [Pa] must be a finite number >= 0")
-            from ..checks import P_EXTRAPOLATED
-
-            if pressure > P_EXTRAPOLATED:
-                import warnings
-
-                from ..errors import ExtrapolationWarning
-
-                warnings.warn(f"pressure = {pressure:.3g} Pa is beyond {P_EXTRAPOLATED:.3g} "
-                              "Pa (HMX's detonation pressure is ~39 GPa; no decomposition "
-                              "rate has been measured there): the rate law extrapolates",
-                              ExtrapolationWarning, stacklevel=2)
-    theta_amb = float(law.enthalpy(T_ambient))
-    theta_hot = float(law.enthalpy(T_hot))
-    if model == "fd":
-        # nodal values: the finite differences' energy-scaled deposit would raise the
-        # nodes inside above T_hot by O(h / s_h), and ignition is exponentially
-        # sensitive to temperature
-        theta = np.where(rm.s <= max(sh, rm.s[1]) * (1 + 1e-12), theta_hot, theta_amb)
-    else:
-        theta = theta_amb + (theta_hot - theta_amb) * sh ** 3 * rm.deposit_profile(min(sh, 1.0))
-    if outer == "fixed":
-        theta[-1] = theta_amb
+        pressure = _bound_pressure(rate_law, pressure)
+    theta = _initial_field(rm, model, outer, r_hot / R, float(law.enthalpy(T_hot)),
+                           float(law.enthalpy(T_ambient)))
     rl = rx.rate_law
     lam = np.zeros(theta.shape + progress_axis(rx))
     times = np.concatenate([[0.0], np.geomspace(1e-6 * t_end, t_end, n_out - 1)])
-    out_theta, out_l = [theta.copy()], [lam.copy()]
-    t_ign = r_ign = None
-    subs = iters = rej = 0
-    h0 = None
-    for k in range(1, times.size):
-        dtau = (times[k] - times[k - 1]) / t_cond
-        if kin.inert:
-            theta, _ = rm.step(theta, dtau, law, scheme, tol)
-        else:
-            theta, lam, info = react(rm, theta, lam, dtau, t_cond, law, rx, scheme, tol,
-                                     where=f" at t = {times[k]:.4g} s", h0=h0, stop=True,
-                                     pressure=pressure)
-            h0 = float(info.h_last[0])
-            subs, iters, rej = subs + info.substeps, iters + info.iterations, \
-                rej + info.rejected
-            if t_ign is None and np.isfinite(info.cross[0]):
-                t_ign = float(times[k - 1] + info.cross[0] * (times[k] - times[k - 1]))
-                r_ign = float(rm.s[info.cross_node[0]] * R)
-        out_theta.append(theta.copy())
-        out_l.append(lam.copy())
-        if t_ign is not None:
-            break
-    U, X = np.array(out_theta), np.array(out_l)
+    U, X, t_ign, node, counts = _march(rm, theta, lam, times, t_cond, law, rx, scheme,
+                                       tol, pressure, kin.inert)
+    r_ign = None if node is None else float(rm.s[node] * R)
+    subs, iters, rej = counts
     L = rl.reacted(X)
     t_out = times[:U.shape[0]]
     T = law.temperature(U)
@@ -339,6 +266,112 @@ def hotspot_ignition(T_hot: float, r_hot: float, R: float, T_ambient: float = 30
               "heat_capacity": ("constant" if law.heat_capacity is None
                                 else law.heat_capacity.name),
               **({"progress": X} if rl.n_progress > 1 else {})})
+
+
+def _check_hotspot(T_hot, T_ambient, r_hot, R, outer, nr, n_out, model, scheme, melting,
+                   dlnk, dreacted, tol):
+    """hotspot_ignition's inputs checked: (T_hot, T_ambient, r_hot, R, nr, n_out), or an
+    InputError naming the one at fault."""
+    T_hot = _check_positive("T_hot", T_hot, "K")
+    T_ambient = _check_positive("T_ambient", T_ambient, "K")
+    r_hot = _check_positive("r_hot", r_hot, "m")
+    R = _check_positive("R", R, "m")
+    if r_hot > R:
+        raise InputError(f"r_hot = {r_hot:g} m exceeds R = {R:g} m; the hot spot must fit "
+                         "inside its sphere (r_hot <= R)")
+    if T_hot < T_ambient:
+        raise InputError(f"T_hot = {T_hot:g} K is below T_ambient = {T_ambient:g} K; a hot "
+                         "spot must be at least as hot as its surroundings")
+    if outer not in ("adiabatic", "fixed"):
+        raise InputError(f"outer = {outer!r}; use 'adiabatic' or 'fixed'")
+    nr = as_int("nr", nr)
+    if nr < 2:
+        raise InputError(f"nr = {nr} radial cells: give at least 2 (as hotspot.nr)")
+    n_out = as_int("n_out", n_out)
+    if n_out < 2:
+        raise InputError(f"n_out = {n_out} must be >= 2")
+    if model not in ("fem", "fd"):
+        raise InputError(f"model = {model!r}; use 'fem' or 'fd'")
+    if scheme not in ("trbdf2", "euler"):
+        raise InputError(f"scheme = {scheme!r}; use 'trbdf2' (default) or 'euler'")
+    if not isinstance(melting, (bool, np.bool_)):
+        raise InputError(f"melting = {melting!r} must be True or False (a string such as "
+                         "'no' would count as true)")
+    for name, value, hi in (("dlnk", dlnk, 1.0), ("dreacted", dreacted, 0.5),
+                            ("tol", tol, 1e-3)):
+        v = as_real(name, value, "-")
+        if not (math.isfinite(v) and 0.0 < v <= hi):
+            raise InputError(f"{name} = {value!r} must be in (0, {hi:g}] (step control and "
+                             "tolerance of the reacting grain; defaults 0.05, 0.02, 1e-12)")
+    return T_hot, T_ambient, r_hot, R, nr, n_out
+
+
+def _bound_pressure(rate_law, pressure):
+    """The pressure [Pa] a pressure-dependent law is bound at, checked (None for a law
+    that does not depend on it)."""
+    if not rate_law.pressure_dependent:
+        return pressure
+    if pressure is None:
+        raise InputError(f"rate_law {type(rate_law).__name__} depends on the "
+                         "pressure: give hotspot_ignition(..., pressure=P [Pa])")
+    pressure = as_real("pressure", pressure, "Pa")
+    if not (math.isfinite(pressure) and pressure >= 0.0):
+        raise InputError(f"pressure = {pressure!r} [Pa] must be a finite number >= 0")
+    from ..checks import P_EXTRAPOLATED
+
+    if pressure > P_EXTRAPOLATED:
+        import warnings
+
+        from ..errors import ExtrapolationWarning
+
+        warnings.warn(f"pressure = {pressure:.3g} Pa is beyond {P_EXTRAPOLATED:.3g} "
+                      "Pa (HMX's detonation pressure is ~39 GPa; no decomposition "
+                      "rate has been measured there): the rate law extrapolates",
+                      ExtrapolationWarning, stacklevel=3)
+    return pressure
+
+
+def _initial_field(rm, model, outer, sh, theta_hot, theta_amb):
+    """The hot spot of radius sh [-] at theta_hot in a sphere at theta_amb [K]."""
+    if model == "fd":
+        # nodal values: the finite differences' energy-scaled deposit would raise the
+        # nodes inside above T_hot by O(h / s_h), and ignition is exponentially
+        # sensitive to temperature
+        theta = np.where(rm.s <= max(sh, rm.s[1]) * (1 + 1e-12), theta_hot, theta_amb)
+    else:
+        theta = theta_amb + (theta_hot - theta_amb) * sh ** 3 * rm.deposit_profile(min(sh, 1.0))
+    if outer == "fixed":
+        theta[-1] = theta_amb
+    return theta
+
+
+def _march(rm, theta, lam, times, t_cond, law, rx, scheme, tol, pressure, inert):
+    """March the hot spot through ``times`` [s] until it ignites: (theta and lambda at
+    every output time, t_ignition [s] or None, the node it ignited at or None,
+    (substeps, iterations, rejected))."""
+    out_theta, out_l = [theta.copy()], [lam.copy()]
+    t_ign = node = None
+    subs = iters = rej = 0
+    h0 = None
+    for k in range(1, times.size):
+        dtau = (times[k] - times[k - 1]) / t_cond
+        if inert:
+            theta, _ = rm.step(theta, dtau, law, scheme, tol)
+        else:
+            theta, lam, info = react(rm, theta, lam, dtau, t_cond, law, rx, scheme, tol,
+                                     where=f" at t = {times[k]:.4g} s", h0=h0, stop=True,
+                                     pressure=pressure)
+            h0 = float(info.h_last[0])
+            subs, iters, rej = subs + info.substeps, iters + info.iterations, \
+                rej + info.rejected
+            if t_ign is None and np.isfinite(info.cross[0]):
+                t_ign = float(times[k - 1] + info.cross[0] * (times[k] - times[k - 1]))
+                node = int(info.cross_node[0])
+        out_theta.append(theta.copy())
+        out_l.append(lam.copy())
+        if t_ign is not None:
+            break
+    return np.array(out_theta), np.array(out_l), t_ign, node, (subs, iters, rej)
 
 
 @dataclass(frozen=True)
