@@ -428,6 +428,54 @@ def sensitivity(base: RunConfig | None = None, distributions: Mapping[str, Any] 
         message counts them and quotes the first.
     """
     t0 = time.perf_counter()
+    dists, joint, outputs, n = _check_sensitivity(distributions, samples, outputs, n,
+                                                  method, seed)
+    base = base if base is not None else load_config(None)
+    if model is None:
+        _check_solver_outputs(outputs, base)
+    X, problem, names = _design(dists, joint, n, method, seed)
+    failed: list[str] = []
+    Y = {o: np.full(X.shape[0], math.nan) for o in outputs}
+    solver_outputs = outputs
+    if model is None and THRESHOLD_OUTPUT in outputs:
+        # the critical piston speed: a threshold search per sample (each in one worker)
+        if base.kinetics.inert:
+            raise InputError("output up_threshold needs reacting kinetics: set "
+                             "kinetics.preset (e.g. 'henson') in the base configuration")
+        got = _run_models(ThresholdModel(base, threshold), X, names, executor)
+        for i, g in enumerate(got):
+            Y[THRESHOLD_OUTPUT][i] = _as_float(g.get(THRESHOLD_OUTPUT, math.nan))
+            if not math.isfinite(Y[THRESHOLD_OUTPUT][i]):
+                failed.append(f"sample {i}: no threshold bracketed")
+        solver_outputs = [o for o in outputs if o != THRESHOLD_OUTPUT]
+    if model is not None:
+        _model_outputs(model, X, names, executor, outputs, Y)
+    elif solver_outputs:
+        _sweep_outputs(base, X, names, executor, folder, progress, solver_outputs, Y,
+                       failed)
+    indices: dict[str, dict] = {}
+    stats: dict[str, dict] = {}
+    for o in outputs:
+        y = Y[o]
+        ok = np.isfinite(y)
+        stats[o] = _spread(y[ok])
+        if method in ("sobol", "morris") and not ok.all():
+            first = failed[0] if failed else f"output {o!r} is not a number in some runs"
+            raise NumericalError(f"{int((~ok).sum())} of {y.size} runs have no {o}: the "
+                                 f"{method} estimator needs every run; first: {first}")
+        indices[o] = _analyse(problem, X, y, method, seed, names)
+    notes = [note for o in outputs for note in _sobol_notes(o, indices[o], n)] \
+        if method == "sobol" else []
+    return SensitivityResult(names=names, outputs=outputs, method=method, X=X, Y=Y,
+                             indices=indices, stats=stats, failed=failed, notes=notes,
+                             seconds=time.perf_counter() - t0,
+                             distributions={**{k: list(v) for k, v in dists.items()},
+                                            **{k: ["samples", len(joint[k])] for k in joint}})
+
+
+def _check_sensitivity(distributions, samples, outputs, n, method, seed):
+    """sensitivity's inputs checked before any run: (distributions parsed, joint
+    samples, output names, n)."""
     if method not in METHODS:
         raise InputError(f"method = {method!r}; use one of {', '.join(METHODS)}")
     joint = _joint_samples(samples) if samples is not None else {}
@@ -450,12 +498,14 @@ def sensitivity(base: RunConfig | None = None, distributions: Mapping[str, Any] 
         raise InputError("outputs: name at least one summary key, e.g. T_peak")
     if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 2:
         raise InputError(f"n = {n!r}: give an integer >= 2")
-    n = int(n)
     if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
         raise InputError(f"seed = {seed!r} must be an integer >= 0")
-    base = base if base is not None else load_config(None)
-    if model is None:
-        _check_solver_outputs(outputs, base)
+    return dists, joint, outputs, int(n)
+
+
+def _design(dists, joint, n, method, seed):
+    """The sample matrix X (runs, parameters), SALib's problem and the parameter names
+    (the joint samples' first, a seeded draw of n of them without replacement)."""
     problem = _problem(dists)
     X = _sample(problem, dists, n, method, seed) if dists else np.zeros((n, 0))
     if joint:
@@ -467,81 +517,60 @@ def sensitivity(base: RunConfig | None = None, distributions: Mapping[str, Any] 
         X = np.column_stack([np.column_stack([joint[k][pick] for k in joint]), X])
         problem = {**problem, "names": list(joint) + problem["names"],
                    "num_vars": len(joint) + problem["num_vars"]}
-    names = list(joint) + list(dists)
-    failed: list[str] = []
-    Y = {o: np.full(X.shape[0], math.nan) for o in outputs}
-    solver_outputs = outputs
-    if model is None and THRESHOLD_OUTPUT in outputs:
-        # the critical piston speed: a threshold search per sample (each in one worker)
-        if base.kinetics.inert:
-            raise InputError("output up_threshold needs reacting kinetics: set "
-                             "kinetics.preset (e.g. 'henson') in the base configuration")
-        got = _run_models(ThresholdModel(base, threshold), X, names, executor)
-        for i, g in enumerate(got):
-            Y[THRESHOLD_OUTPUT][i] = _as_float(g.get(THRESHOLD_OUTPUT, math.nan))
-            if not math.isfinite(Y[THRESHOLD_OUTPUT][i]):
-                failed.append(f"sample {i}: no threshold bracketed")
-        solver_outputs = [o for o in outputs if o != THRESHOLD_OUTPUT]
-    if model is not None:
-        got = _run_models(model, X, names, executor)
-        for o in outputs:
-            if got and all(o not in g for g in got):
-                raise InputError(f"the model returned no output {o!r} at any sample (it "
-                                 f"returns {', '.join(map(repr, got[0])) or 'nothing'})")
-        for i, g in enumerate(got):
-            for o in outputs:
-                Y[o][i] = _as_float(g.get(o, math.nan))
-    elif solver_outputs:
-        from .sweep import make_cases, sweep
+    return X, problem, list(joint) + list(dists)
 
-        # Saltelli's matrices repeat samples (for one parameter AB = B): each distinct
-        # sample is one case, mapped back to every row that holds it
-        U, back = np.unique(X, axis=0, return_inverse=True)
-        back = np.asarray(back).reshape(-1)
-        axes = {name: [float(v) for v in U[:, j]] for j, name in enumerate(names)}
-        make_cases(axes, base, True)        # every sample valid before any run
-        res = sweep(axes, base, executor=executor, zip=True, folder=folder,
-                    progress=progress)
-        unique_rows = res.rows()
-        if len(unique_rows) != U.shape[0]:
-            raise NumericalError(f"the sweep returned {len(unique_rows)} cases for "
-                                 f"{U.shape[0]} distinct samples")
-        rows = [unique_rows[k] for k in back]
-        known = set(rows[0]) if rows else set()
-        keys = sorted(known - set(names) - {"case", "status", "error"})
-        for o in solver_outputs:
-            if o not in known:
-                raise InputError(f"output {o!r} is not a summary key of these runs "
-                                 f"(they have {', '.join(keys)}; and {THRESHOLD_OUTPUT}, "
-                                 "the critical piston speed)")
-        for i, r in enumerate(rows):
-            if r["status"] != "ok":
-                failed.append(f"sample {i}: {r.get('error', r['status'])}")
-            for o in solver_outputs:
-                Y[o][i] = _as_float(r.get(o, math.nan))
-    indices: dict[str, dict] = {}
-    stats: dict[str, dict] = {}
+
+def _model_outputs(model, X, names, executor, outputs, Y) -> None:
+    """A user's model at every sample, into Y (output -> values)."""
+    got = _run_models(model, X, names, executor)
     for o in outputs:
-        y = Y[o]
-        ok = np.isfinite(y)
-        stats[o] = ({"mean": float(np.mean(y[ok])), "sd": float(np.std(y[ok], ddof=1))
-                     if ok.sum() > 1 else math.nan,
-                     "q025": float(np.quantile(y[ok], 0.025)),
-                     "q975": float(np.quantile(y[ok], 0.975))}
-                    if ok.any() else {"mean": math.nan, "sd": math.nan, "q025": math.nan,
-                                      "q975": math.nan})
-        if method in ("sobol", "morris") and not ok.all():
-            first = failed[0] if failed else f"output {o!r} is not a number in some runs"
-            raise NumericalError(f"{int((~ok).sum())} of {y.size} runs have no {o}: the "
-                                 f"{method} estimator needs every run; first: {first}")
-        indices[o] = _analyse(problem, X, y, method, seed, names)
-    notes = [note for o in outputs for note in _sobol_notes(o, indices[o], n)] \
-        if method == "sobol" else []
-    return SensitivityResult(names=names, outputs=outputs, method=method, X=X, Y=Y,
-                             indices=indices, stats=stats, failed=failed, notes=notes,
-                             seconds=time.perf_counter() - t0,
-                             distributions={**{k: list(v) for k, v in dists.items()},
-                                            **{k: ["samples", len(joint[k])] for k in joint}})
+        if got and all(o not in g for g in got):
+            raise InputError(f"the model returned no output {o!r} at any sample (it "
+                             f"returns {', '.join(map(repr, got[0])) or 'nothing'})")
+    for i, g in enumerate(got):
+        for o in outputs:
+            Y[o][i] = _as_float(g.get(o, math.nan))
+
+
+def _sweep_outputs(base, X, names, executor, folder, progress, outputs, Y, failed) -> None:
+    """The solver at every sample, as one sweep; its summaries into Y, its failures into
+    ``failed``."""
+    from .sweep import make_cases, sweep
+
+    # Saltelli's matrices repeat samples (for one parameter AB = B): each distinct
+    # sample is one case, mapped back to every row that holds it
+    U, back = np.unique(X, axis=0, return_inverse=True)
+    back = np.asarray(back).reshape(-1)
+    axes = {name: [float(v) for v in U[:, j]] for j, name in enumerate(names)}
+    make_cases(axes, base, True)        # every sample valid before any run
+    res = sweep(axes, base, executor=executor, zip=True, folder=folder,
+                progress=progress)
+    unique_rows = res.rows()
+    if len(unique_rows) != U.shape[0]:
+        raise NumericalError(f"the sweep returned {len(unique_rows)} cases for "
+                             f"{U.shape[0]} distinct samples")
+    rows = [unique_rows[k] for k in back]
+    known = set(rows[0]) if rows else set()
+    keys = sorted(known - set(names) - {"case", "status", "error"})
+    for o in outputs:
+        if o not in known:
+            raise InputError(f"output {o!r} is not a summary key of these runs "
+                             f"(they have {', '.join(keys)}; and {THRESHOLD_OUTPUT}, "
+                             "the critical piston speed)")
+    for i, r in enumerate(rows):
+        if r["status"] != "ok":
+            failed.append(f"sample {i}: {r.get('error', r['status'])}")
+        for o in outputs:
+            Y[o][i] = _as_float(r.get(o, math.nan))
+
+
+def _spread(y: np.ndarray) -> dict[str, float]:
+    """Mean, standard deviation and 95 % range of an output's finite values."""
+    if not y.size:
+        return {"mean": math.nan, "sd": math.nan, "q025": math.nan, "q975": math.nan}
+    return {"mean": float(np.mean(y)),
+            "sd": float(np.std(y, ddof=1)) if y.size > 1 else math.nan,
+            "q025": float(np.quantile(y, 0.025)), "q975": float(np.quantile(y, 0.975))}
 
 
 def _sobol_notes(output: str, ind: dict, n: int) -> list[str]:
