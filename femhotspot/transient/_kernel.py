@@ -428,38 +428,12 @@ BLOCK = 64
 
 
 @njit(parallel=True, fastmath=FAST)
-def step(eos, cmp, visc, mut, dt, pending, strang, relax_after, trap_after, u_piston,
-         right, grain, act, x, u, v, e, phi, phit, dm, mnode, du, lim, Pq, Pi, ubar, dEc, rb,
-         Tb, cache, Prest, rest_cfl, esum, nt, piston):
-    """One step of the scheme in place, after :func:`cfl_dt` or the step before (du,
-    lim, Pq, cache and act from it).
-
-    Three passes, each over cells or nodes independently (numba's threads):
-
-    1. cells: relaxation (Strang's first half, merged with the last step's second),
-       P + q after it, and the predictor's half-step pressure;
-    2. nodes: forces, velocities, positions;
-    3. cells: volumes and work, the relaxation after (when due), the end state's
-       thermodynamics (the grains' bulk state, and the ``cache`` for the next step's
-       relaxation), and the next step's du, limiter, P + q and CFL bound.
-
-    Pass 1 is the numpy path's relax, pressure and predictor cell by cell, pass 3 its
-    volumes, relax and next :meth:`cfl_dt`: per cell the same operations in the same
-    order, so the same bits as running them as separate sweeps.
-    ``right`` the right end's (kind, value, impedance) of this step
-    (:func:`femhotspot.transient.boundary.end_node`); ``piston`` the piston's
-    (position [m], speed [m/s]), updated in place (the first node is a unilateral
-    contact, :func:`femhotspot.transient.boundary.piston_face`).  Returns (code, piston
-    work [J/m2], work through the right end [J/m2], E [J/m2], the next step's dt / cfl
-    [s]) with E the bed's internal plus kinetic energy after the step.
-    """
-    n = v.size
-    m = act[0]
-    q_quad = visc[0]
-    if grain:
-        dEc[:] = 0.0
-    dt1 = pending + 0.5 * dt
-    E1 = math.exp(-dt1 / mut) if mut > 0 else 0.0
+def _cells_before(eos, cmp, visc, mut, dt, dt1, E1, strang, grain, m, nt, x, u, v, e, phi,
+                  phit, dm, du, lim, Pq, Pi, dEc, cache):
+    """Pass 1 of :func:`step` over the m moving cells: relaxation over dt1 [s] (Strang's
+    first half, merged with the last step's second), P + q after it, and the
+    predictor's half-step pressure into Pi; returns the cells whose relaxation did not
+    converge."""
     nbad1 = 0
     nblk = (m + BLOCK - 1) // BLOCK
     for t in prange(nt):
@@ -490,41 +464,19 @@ def step(eos, cmp, visc, mut, dt, pending, strang, relax_after, trap_after, u_pi
                 else:
                     rh, Ph, Th, dpch = _thermo(eos, cmp, vh, eh, p, pt)
                 Pi[i] = p * Ph + _q(eos, visc, vh, du[i], lim[i], rh, Th, dpch)
-    if nbad1:
-        return NO_CONVERGENCE, 0.0, 0.0, 0.0, 0.0
-    if m < n:
-        Pi[m] = Prest[m]
-    # corrector: forces and work with the same Pi, on the nodes of the moving cells and
-    # the first node at rest
-    u0 = u[0]
-    rkind, rvalue, rZ = int(right[0]), right[1], right[2]
-    un_end0 = u[n]
-    for k in prange(1, m + 1):
-        if k < n:
-            un = u[k] + dt * (Pi[k - 1] - Pi[k]) / mnode[k]
-            ub = 0.5 * (u[k] + un)
-        else:
-            un, ub = end_node(rkind, u[k], Pi[n - 1], mnode[k], dt, rvalue, rZ)
-        ubar[k] = ub
-        u[k] = un
-        x[k] = x[k] + dt * ub
-    work_right = 0.0
-    if m == n:
-        work_right = end_work(rkind, un_end0, u[n], ubar[n], Pi[n - 1], mnode[n], dt,
-                              rvalue, rZ)
-    u1, ub0, x1, xp1 = piston_face(u0, x[0], Pi[0], mnode[0], dt, piston[0], piston[1],
-                                   u_piston)
-    ubar[0] = ub0
-    u[0] = u1
-    x[0] = x1
-    piston[0] = xp1
-    piston[1] = u_piston
-    # node m moved: the cell after it is compressed (its right node is still at rest)
-    mm = min(m + 1, n)
-    if m < n:
-        ubar[m + 1] = 0.0
-    dt2 = 0.5 * dt if strang else dt
-    E2 = math.exp(-dt2 / mut) if mut > 0 else 0.0
+    return nbad1
+
+
+@njit(parallel=True, fastmath=FAST)
+def _cells_after(eos, cmp, visc, mut, dt, dt2, E2, strang, relax_after, trap_after, grain, m, mm,
+                 n, nt, x, u, v, e, phi, phit, dm, mnode, du, lim, Pq, Pi, ubar, dEc, rb, Tb,
+                 cache, rest_cfl, esum):
+    """Pass 3 of :func:`step` over the mm cells that can have moved: volumes and work,
+    the relaxation after (when due), the end state's thermodynamics (the grains' bulk
+    state and the ``cache``), the next step's du, limiter, P + q and CFL bound, and each
+    block's internal and kinetic energy in ``esum``.  Returns (inverted cells, cells
+    whose relaxation did not converge, the next step's dt / cfl [s])."""
+    q_quad = visc[0]
     bad = 0
     nbad2 = 0
     best = rest_cfl[mm]
@@ -572,6 +524,83 @@ def step(eos, cmp, visc, mut, dt, pending, strang, relax_after, trap_after, u_pi
                 Pq[i] = p * Ps + _q_cs(visc, vn, d, li, cs)
                 best = min(best, cfl_bound(x[i + 1] - x[i], cs, q_quad, d))
             esum[0, b], esum[1, b] = Eb, Kb
+    return bad, nbad2, best
+
+
+@njit(parallel=True, fastmath=FAST)
+def step(eos, cmp, visc, mut, dt, pending, strang, relax_after, trap_after, u_piston,
+         right, grain, act, x, u, v, e, phi, phit, dm, mnode, du, lim, Pq, Pi, ubar, dEc, rb,
+         Tb, cache, Prest, rest_cfl, esum, nt, piston):
+    """One step of the scheme in place, after :func:`cfl_dt` or the step before (du,
+    lim, Pq, cache and act from it).
+
+    Three passes, each over cells or nodes independently (numba's threads):
+
+    1. cells: relaxation (Strang's first half, merged with the last step's second),
+       P + q after it, and the predictor's half-step pressure;
+    2. nodes: forces, velocities, positions;
+    3. cells: volumes and work, the relaxation after (when due), the end state's
+       thermodynamics (the grains' bulk state, and the ``cache`` for the next step's
+       relaxation), and the next step's du, limiter, P + q and CFL bound.
+
+    Pass 1 is the numpy path's relax, pressure and predictor cell by cell, pass 3 its
+    volumes, relax and next :meth:`cfl_dt`: per cell the same operations in the same
+    order, so the same bits as running them as separate sweeps.
+    ``right`` the right end's (kind, value, impedance) of this step
+    (:func:`femhotspot.transient.boundary.end_node`); ``piston`` the piston's
+    (position [m], speed [m/s]), updated in place (the first node is a unilateral
+    contact, :func:`femhotspot.transient.boundary.piston_face`).  Returns (code, piston
+    work [J/m2], work through the right end [J/m2], E [J/m2], the next step's dt / cfl
+    [s]) with E the bed's internal plus kinetic energy after the step.
+    """
+    n = v.size
+    m = act[0]
+    if grain:
+        dEc[:] = 0.0
+    dt1 = pending + 0.5 * dt
+    E1 = math.exp(-dt1 / mut) if mut > 0 else 0.0
+    nbad1 = _cells_before(eos, cmp, visc, mut, dt, dt1, E1, strang, grain, m, nt, x, u, v,
+                          e, phi, phit, dm, du, lim, Pq, Pi, dEc, cache)
+    if nbad1:
+        return NO_CONVERGENCE, 0.0, 0.0, 0.0, 0.0
+    if m < n:
+        Pi[m] = Prest[m]
+    # corrector: forces and work with the same Pi, on the nodes of the moving cells and
+    # the first node at rest
+    u0 = u[0]
+    rkind, rvalue, rZ = int(right[0]), right[1], right[2]
+    un_end0 = u[n]
+    for k in prange(1, m + 1):
+        if k < n:
+            un = u[k] + dt * (Pi[k - 1] - Pi[k]) / mnode[k]
+            ub = 0.5 * (u[k] + un)
+        else:
+            un, ub = end_node(rkind, u[k], Pi[n - 1], mnode[k], dt, rvalue, rZ)
+        ubar[k] = ub
+        u[k] = un
+        x[k] = x[k] + dt * ub
+    work_right = 0.0
+    if m == n:
+        work_right = end_work(rkind, un_end0, u[n], ubar[n], Pi[n - 1], mnode[n], dt,
+                              rvalue, rZ)
+    u1, ub0, x1, xp1 = piston_face(u0, x[0], Pi[0], mnode[0], dt, piston[0], piston[1],
+                                   u_piston)
+    ubar[0] = ub0
+    u[0] = u1
+    x[0] = x1
+    piston[0] = xp1
+    piston[1] = u_piston
+    # node m moved: the cell after it is compressed (its right node is still at rest)
+    mm = min(m + 1, n)
+    if m < n:
+        ubar[m + 1] = 0.0
+    dt2 = 0.5 * dt if strang else dt
+    E2 = math.exp(-dt2 / mut) if mut > 0 else 0.0
+    bad, nbad2, best = _cells_after(eos, cmp, visc, mut, dt, dt2, E2, strang, relax_after,
+                                    trap_after, grain, m, mm, n, nt, x, u, v, e, phi, phit,
+                                    dm, mnode, du, lim, Pq, Pi, ubar, dEc, rb, Tb, cache,
+                                    rest_cfl, esum)
+    nblk = (mm + BLOCK - 1) // BLOCK
     act[0] = mm
     if bad:
         return INVERTED, 0.0, 0.0, 0.0, 0.0
