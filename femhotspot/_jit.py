@@ -18,7 +18,7 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["HAVE_NUMBA", "clip", "jitable", "missing_numba_note", "njit", "numba_status",
+__all__ = ["HAVE_NUMBA", "address", "clip", "jitable", "missing_numba_note", "njit", "numba_status",
            "numba_threads", "refresh_cache", "select", "use_numba"]
 
 _reason = ""
@@ -96,9 +96,22 @@ def clip(x: Any, lo: float, hi: float) -> Any:
     return np.minimum(np.maximum(x, lo), hi)
 
 
+def address(a: Any) -> Any:
+    """A float64 array as a compiled law's functions take it (:class:`~femhotspot.grain.
+    rates.CompiledRate`): the array itself from Python, its data pointer compiled (the
+    C-callable functions see a pointer and a length)."""
+    return a
+
+
 if _numba is not None:
     from numba.core import types as _types
     from numba.extending import overload as _overload
+
+    @_overload(address)
+    def _address_compiled(a):  # noqa: ANN001, ANN202 (numba's typing hook)
+        def pointer(a):  # noqa: ANN001, ANN202
+            return a.ctypes
+        return pointer
 
     @_overload(select)
     def _select_compiled(cond, a, b):  # noqa: ANN001, ANN202 (numba's typing hook)

@@ -182,12 +182,19 @@ def test_compiled_reaction_matches_numpy(case):
     (ua, la, ia), (ub, lb, ib) = out["numpy"], out["numba"]
     assert float(np.max(np.abs(ua - ub))) <= 1e-12 * float(np.max(np.abs(ua)))
     assert float(np.max(np.abs(la - lb))) <= 1e-12
+    # the next step size follows the step's largest ratio, a lambda increment over
+    # dlambda: its round-off is the fields' (1e-12 of lambda) over the increment, which
+    # for P2 at the start of the order-0 runaway case is ~1e-6 of lambda: there the
+    # numpy path's LAPACK band LU (OpenBLAS, whose DGER fuses multiply-adds on some
+    # CPUs, e.g. AMD EPYC) and the kernel's restatement round differently (seen:
+    # 1e-6 relative in h_last); the tridiagonal solves have no BLAS and agree to 1e-10
+    h_rtol = 1e-10 if case["element"] == "P1" else 1e-5
     for a, b in zip(ia, ib):
         assert (a.substeps, a.rejected, a.forced) == (b.substeps, b.rejected, b.forced)
         assert np.array_equal(np.isnan(a.cross), np.isnan(b.cross))
         assert np.allclose(a.cross, b.cross, rtol=1e-10, equal_nan=True)
         assert np.array_equal(a.cross_node, b.cross_node)
-        assert np.allclose(a.h_last, b.h_last, rtol=1e-10)
+        assert np.allclose(a.h_last, b.h_last, rtol=h_rtol)
         assert np.allclose(a.done, b.done, rtol=1e-12)
     # the cases exercise what they name: the chemistry ran, the step control acted
     assert la.max() > 1e-3 and sum(i.substeps for i in ia) > 3 * len(ia)
@@ -204,7 +211,9 @@ def test_a_sphere_the_reaction_kernel_returns_is_redone_by_numpy(monkeypatch):
     U = np.array([u, 0.9 * u, 1.1 * u])
     L = np.zeros_like(U)
     ref = react(rm, U, L, 1.0, 2e-5, law, rx, stop=True, backend="numpy")
-    real = _kernel.react_batch
+    from femhotspot.grain import _react_kernel
+
+    real = _react_kernel.react_batch
 
     def flaky(*args):
         U, LAM, h = args[6], args[7], args[10]
@@ -212,21 +221,29 @@ def test_a_sphere_the_reaction_kernel_returns_is_redone_by_numpy(monkeypatch):
         real(*args)
         # as if sphere 1 had failed: the kernel leaves such a row as it was
         code, counts, cross, node, done = args[-5:]
-        code[1] = _kernel.REDO
+        code[1] = _react_kernel.REDO
         U[1], LAM[1], h[1] = keep
         counts[1], cross[1], node[1], done[1] = 0, np.nan, -1, 0.0
 
-    class Fake:
-        OK, REDO = _kernel.OK, _kernel.REDO
-        react_batch = staticmethod(flaky)
+    from types import SimpleNamespace
+
+    Fake = SimpleNamespace(**{k: getattr(_react_kernel, k) for k in _react_kernel.__all__})
+    Fake.react_batch = flaky
 
     from femhotspot.grain import reaction
     monkeypatch.setattr(reaction, "_react_kernel", lambda *a: Fake)
     got = react(rm, U, L, 1.0, 2e-5, law, rx, stop=True)
     assert np.isfinite(ref[2].cross).any() and ref[2].substeps > 30
-    assert np.array_equal(ref[0], got[0]) and np.array_equal(ref[1], got[1])
+    # the redone sphere is the numpy march from its starting state, to the bit; the
+    # kernel's spheres agree with numpy to round-off (numpy's SIMD exp and the
+    # compiled one may round apart, e.g. on AMD EPYC)
+    assert np.array_equal(ref[0][1], got[0][1]) and np.array_equal(ref[1][1], got[1][1])
+    assert float(np.max(np.abs(ref[0] - got[0]))) <= 1e-12 * float(np.max(np.abs(ref[0])))
+    assert float(np.max(np.abs(ref[1] - got[1]))) <= 1e-12
     assert ref[2].substeps == got[2].substeps
-    assert np.array_equal(ref[2].cross, got[2].cross, equal_nan=True)
+    assert np.array_equal(np.isnan(ref[2].cross), np.isnan(got[2].cross))
+    assert np.array_equal(ref[2].cross[1], got[2].cross[1], equal_nan=True)
+    assert np.allclose(ref[2].cross, got[2].cross, rtol=1e-10, equal_nan=True)
 
 
 def test_the_reacting_wave_runs_compiled_and_matches_numpy():

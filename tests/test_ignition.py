@@ -353,5 +353,5 @@ def test_rate_law_bad_input():
     model = build("fem", 8, "P1").lumped()
     assert react_backend(model, law, rate_law=_PowerArrhenius(1e10, 1e4, 0.0)) == "numpy"
     if fh._jit.HAVE_NUMBA:
-        with pytest.raises(InputError, match="the Arrhenius rate law only"):
+        with pytest.raises(InputError, match="a RateLaw subclass runs the numpy path"):
             react_backend(model, law, backend="numba", rate_law=_PowerArrhenius(1, 1, 0))

@@ -24,6 +24,8 @@ from femhotspot.grain.ignition import hotspot_ignition
 from femhotspot.grain.reaction import (
     ActivationVolumeRate,
     ArrheniusRate,
+    CheckedRateLaw,
+    RateLaw,
     Reaction,
     SequentialRate,
     react,
@@ -165,18 +167,30 @@ def test_sequential_rate_bad_input():
     n = model.s.size
     with pytest.raises(InputError, match=r"2 progress variable\(s\), so it must be \(9, 2\)"):
         react(model, np.zeros(n), np.zeros(n), 1e-3, 1.0, law, rx)
-    assert react_backend(model, law, rate_law=rl) == "numpy"
+    # a chain runs compiled (the kernel's SEQUENTIAL law); a RateLaw subclass of one's
+    # own does not, and backend="numba" says so
+    assert react_backend(model, law, rate_law=rl) == (
+        "numba" if fh._jit.HAVE_NUMBA else "numpy")
+
+    class Own(RateLaw):
+        def rate(self, T, lam):
+            return np.zeros_like(T)
+
+        def derivative(self, T, lam):
+            return np.zeros_like(T), np.zeros_like(T)
+
+    assert react_backend(model, law, rate_law=CheckedRateLaw(Own())) == "numpy"
     if fh._jit.HAVE_NUMBA:
-        with pytest.raises(InputError, match="the Arrhenius rate law only"):
-            react_backend(model, law, backend="numba", rate_law=rl)
+        with pytest.raises(InputError, match="a RateLaw subclass runs the numpy path"):
+            react_backend(model, law, backend="numba", rate_law=CheckedRateLaw(Own()))
 
 
 # ------------------------------------------------- a rate law in the marching solvers
 def test_a_rate_law_object_runs_the_coupled_wave():
     """solve_wave(rate_law=...): ArrheniusRate of the preset's constants is the preset
     run to the bit (the compiled reacting kernel both times); a chain whose second step
-    never runs, judged by the hottest node ("runaway", 2500 K), takes the numpy path
-    and ignites at the same time to 1e-12 with the same grain temperatures to 1e-9 K
+    never runs, judged by the hottest node ("runaway", 2500 K), runs compiled too and
+    ignites at the same time to 1e-12 with the same grain temperatures to 1e-9 K
     (measured 2e-16, 9e-12 K), its ledger closing to 1e-10 as the preset's."""
     kw = dict(up=400.0, grain="fem", nr=50, kinetics="henson", ignition="runaway",
               ignition_threshold=2500.0)
@@ -187,7 +201,7 @@ def test_a_rate_law_object_runs_the_coupled_wave():
     sp, ss, sc = preset.summary(), same.summary(), chain.summary()
     assert sp["ignited"] and sp["t_ignition"] == ss["t_ignition"]
     assert np.array_equal(preset.T, same.T)
-    assert chain.info["grain_backend"] == "numpy"
+    assert chain.info["grain_backend"] == ("numba" if fh._jit.HAVE_NUMBA else "numpy")
     assert sc["ignited"] and abs(sc["t_ignition"] / sp["t_ignition"] - 1.0) < 1e-12
     assert chain.T.shape == preset.T.shape and np.abs(chain.T - preset.T).max() < 1e-9
     assert chain.reacted.shape == preset.reacted.shape

@@ -317,7 +317,14 @@ class SeqByHand(RX.RateLaw):
         return self.seq.step_ratio(*args)
 
 
-def test_a_users_multistep_law_through_the_checks_is_the_shipped_one_to_the_bit():
-    a, b = ig(rate_law=SeqByHand()), ig(rate_law=SeqByHand().seq)
+def test_a_users_multistep_law_through_the_checks_is_the_shipped_one_to_the_bit(
+        monkeypatch):
+    a = ig(rate_law=SeqByHand())
+    # the shipped chain on the numpy path too (it would run compiled): the checks
+    # around a user's law change no bit of what the same formulas give
+    from femhotspot.grain import reaction
+
+    monkeypatch.setattr(reaction, "_react_kernel", lambda *args: None)
+    b = ig(rate_law=SeqByHand().seq)
     assert a.ignited and a.t_ignition == b.t_ignition
     assert np.array_equal(a.T, b.T)

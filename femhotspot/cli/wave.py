@@ -163,7 +163,7 @@ def _cmd_presets(args: argparse.Namespace) -> int:
     """The names a configuration or an option can take, and where their values come
     from (``kinetics.preset``, ``--kinetics``, ``material``, ``hotspot.heat_capacity``)."""
     from ..grain.enthalpy import HEAT_CAPACITIES
-    from ..material.kinetics import KINETICS, SOURCES
+    from ..material.kinetics import KINETICS, LAWS, SOURCES
     from ..material.params import MATERIALS
 
     kin = {name: {**dataclasses.asdict(k), "sources": SOURCES.get(name, {})}
@@ -174,7 +174,8 @@ def _cmd_presets(args: argparse.Namespace) -> int:
                    for sec in ("solid", "compaction", "grain")}
             for name, m in MATERIALS.items()}
     if args.json:
-        print_json({"materials": mats, "kinetics": kin, "heat_capacities": hcs})
+        print_json({"materials": mats, "kinetics": kin, "heat_capacities": hcs,
+                    "rate_laws": dict(LAWS)})
         return EXIT_OK
     print("materials (material = NAME, or a TOML file):")
     for name, m in MATERIALS.items():
@@ -189,6 +190,11 @@ def _cmd_presets(args: argparse.Namespace) -> int:
               f"{k.order:g}; {src.get('Z', '')}")
         if src.get("Q") and src.get("Q") != src.get("Z"):
             print(f"      Q: {src['Q']}")
+        if k.law:
+            print(f"      law: {k.law} ({LAWS[k.law]})")
+    print("rate laws (kinetics.law = NAME; unset: arrhenius):")
+    for name, text in LAWS.items():
+        print(f"  {name}: {text}")
     print("grain heat capacity (hotspot.heat_capacity = NAME):")
     for name, h in HEAT_CAPACITIES.items():
         print(f"  {name}: " + ("solid.Cv, constant (the thesis)" if h is None else

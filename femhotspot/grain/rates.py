@@ -28,7 +28,7 @@ from ..material.kinetics import RGAS
 __all__ = ["RateLaw", "ArrheniusRate", "SequentialRate", "ActivationVolumeRate",
            "CheckedRateLaw", "MCGUIRE_TARVER_Q", "check_rate_law", "local_reacted",
            "rate_constant", "reaction_rate", "first_order_root", "step_ratio",
-           "shipped_law"]
+           "shipped_law", "law_of", "register_law"]
 
 
 @jitable
@@ -381,20 +381,29 @@ class SequentialRate(RateLaw):
             prev, dprev = xj, dxj
         return x, dR
 
+    def _heat_sum(self, x):
+        """sum_j heat_j x_j over the last axis, summed in step order (as the compiled
+        kernel sums it: a matmul may round differently, and the endothermic step's
+        cancellation makes the step control feel the last bit)."""
+        out = 0.0
+        for j, f in enumerate(self.heat):
+            out = out + x[..., j] * f
+        return out
+
     def released(self, lam):
-        return lam @ np.asarray(self.heat)
+        return self._heat_sum(lam)
 
     def reacted(self, lam):
         return lam[..., -1]
 
     def heat_rate(self, T, lam):
-        return self.rate(T, lam) @ np.asarray(self.heat)
+        return self._heat_sum(self.rate(T, lam))
 
     def dlnk_dT(self, T, lam):
         return max(self.Ta) / np.maximum(T, 1.0) ** 2
 
     def step_ratio(self, q, dl, T_lo, lam, dlnk, dlambda):
-        heat = q * np.abs(dl @ np.asarray(self.heat)) * self.dlnk_dT(T_lo, lam)
+        heat = q * np.abs(self._heat_sum(dl)) * self.dlnk_dT(T_lo, lam)
         return np.maximum(heat / dlnk, np.abs(dl).max(axis=-1) / dlambda)
 
 
@@ -479,6 +488,69 @@ class ActivationVolumeRate(RateLaw):
 
     def step_ratio(self, q, dl, T_lo, lam, dlnk, dlambda):
         return step_ratio(q, self.activation(), dl, T_lo, dlnk, dlambda)
+
+
+def law_of(kinetics) -> RateLaw | None:
+    """The rate law a :class:`~femhotspot.material.kinetics.Kinetics` names
+    (``kinetics.law``, :data:`~femhotspot.material.kinetics.LAWS`): None for the
+    one-step Arrhenius law of its own fields (unset or ``"arrhenius"``: the solver then
+    builds :class:`ArrheniusRate` from them), else the law object.  This is the registry
+    behind ``kinetics.law`` in a configuration, ``--set`` and sweep axes."""
+    law = getattr(kinetics, "law", None)
+    if law in (None, "arrhenius") or kinetics.inert:
+        return None
+    if law == "activation-volume":
+        return ActivationVolumeRate(lnZ=kinetics.lnZ, Ta=kinetics.T_activation,
+                                    dV=kinetics.dV, order=kinetics.order)
+    if law == "sequential":
+        return SequentialRate(lnZ=kinetics.steps_lnZ,
+                              Ta=tuple(e / RGAS for e in kinetics.steps_E),
+                              heat=kinetics.steps_heat)
+    if law == "mcguire-tarver":
+        return SequentialRate.mcguire_tarver()
+    from ..material.kinetics import LAW_BUILDERS
+
+    if law not in LAW_BUILDERS:     # Kinetics checks the name; a registry emptied since
+        raise InputError(f"kinetics.law = {law!r} is not a registered rate law in this "
+                         "process (register_law it before the run, or name it in an "
+                         "entry point)")
+    try:
+        built = LAW_BUILDERS[law](kinetics)
+    except InputError:
+        raise
+    except Exception as exc:  # noqa: BLE001 - a user's builder
+        raise InputError(f"rate law {law!r}: its builder raised {type(exc).__name__}: "
+                         f"{exc}") from None
+    if not isinstance(built, RateLaw):
+        raise InputError(f"rate law {law!r}: its builder returned {built!r}, not a "
+                         "RateLaw (e.g. a femhotspot.grain.compiled.CompiledRate)")
+    return built
+
+
+def register_law(name: str, build, doc: str = "") -> None:
+    """Name a rate law of one's own for configurations: with ``kinetics.law = name``
+    (in a TOML file, ``--set`` or a sweep axis) a run uses ``build(kinetics)``, a
+    :class:`RateLaw` (a :class:`~femhotspot.grain.compiled.CompiledRate` runs
+    compiled), which reads its numbers from ``kinetics.law_params`` (and Z, E,
+    order, ... as it likes).
+
+    A registration lives in the process that made it: a process pool's spawned workers
+    re-run the script's top level (register there, not under ``if __name__ ==
+    "__main__"``); for Dask workers and the command line, name the law in an entry
+    point of group ``femhotspot.rate_laws`` of an installed package instead
+    (``my-law = "mypackage.laws:build"``).
+    """
+    from ..material.kinetics import LAW_BUILDERS, LAWS, SHIPPED_LAWS
+
+    if not (isinstance(name, str) and name.strip()):
+        raise InputError(f"register_law: name = {name!r} must be a non-empty string")
+    if name in SHIPPED_LAWS:
+        raise InputError(f"register_law: {name!r} is a shipped law; choose another name")
+    if not callable(build):
+        raise InputError(f"register_law: build = {build!r} must be a function "
+                         "build(kinetics) -> RateLaw")
+    LAWS[name] = doc or f"registered: {getattr(build, '__qualname__', build)!r}"
+    LAW_BUILDERS[name] = build
 
 
 #: The shipped laws: their own fields are checked on construction and their formulas

@@ -72,6 +72,7 @@ from .rates import (
     SequentialRate,
     check_rate_law,
     first_order_root,
+    law_of,
     local_reacted,
     rate_constant,
     reaction_rate,
@@ -184,12 +185,13 @@ class Reaction:
                       dlambda: float = 0.02, criterion: str = "local",
                       threshold: float = 0.5) -> Reaction:
         """From a :class:`femhotspot.material.kinetics.Kinetics` and the specific heat
-        [J/(kg K)]."""
+        [J/(kg K)]; the law is the one the kinetics names (``kinetics.law``,
+        :func:`~femhotspot.grain.rates.law_of`)."""
         return cls(q=kinetics.Q / Cv, lnZ=kinetics.lnZ, Ta=kinetics.T_activation,
                    order=float(kinetics.order), dlnk=dlnk, dlambda=dlambda,
                    threshold=float(threshold), criterion=criterion,
                    m=float(getattr(kinetics, "m", 0.0)),
-                   seed=float(getattr(kinetics, "seed", 0.0)))
+                   seed=float(getattr(kinetics, "seed", 0.0)), law=law_of(kinetics))
 
     def rate_constant(self, T: np.ndarray) -> np.ndarray:
         """k(T) [1/s]; temperatures below 1 K are treated as 1 K (Newton iterates)."""
@@ -487,7 +489,7 @@ def react(model: RadialModel, theta: np.ndarray, lam: np.ndarray, dtau, t_per_ta
                                         where, stop, P)
     else:
         theta, lam, info = _react_compiled(kern, model, theta, lam, total, tpt, h, thr, law, rx,
-                                           scheme, tol, where, stop)
+                                           scheme, tol, where, stop, P)
     if single:
         return theta[0], lam[0], info
     return theta, lam, info
@@ -501,19 +503,58 @@ def react_backend(model: RadialModel, law: Enthalpy, scheme: str = "trbdf2",
     """Which path :func:`react` takes for this model, enthalpy law and rate law:
     "numba" or "numpy".
 
-    ``backend`` "numba" for a case the kernel does not cover (a model of bandwidth > 2,
-    a Cv(T), melting points per sphere, a rate law other than :class:`ArrheniusRate`)
-    raises an InputError naming it.
+    The kernel runs every shipped law (:class:`ArrheniusRate`,
+    :class:`ActivationVolumeRate`, :class:`SequentialRate`) and a law of one's own
+    written as compiled functions (:class:`~femhotspot.grain.compiled.CompiledRate`);
+    a :class:`RateLaw` subclass of one's own runs the numpy path.  ``backend``
+    "numba" for a case the kernel does not cover (a model of bandwidth > 2, a Cv(T),
+    melting points per sphere, a RateLaw subclass) raises an InputError naming it.
     """
     from .._jit import use_numba
 
     fits = (model.M.bw == model.K.bw <= 2 and law.heat_capacity is None
             and np.ndim(law.theta_melt) == 0 and scheme in ("trbdf2", "euler")
-            and (rate_law is None or type(rate_law) is ArrheniusRate))
+            and (rate_law is None or _kernel_law(rate_law) is not None))
     return "numba" if use_numba(
         backend, fits, "runs the reacting grain of a banded model (bandwidth <= 2) with a "
-        "constant heat capacity, one melting point and the Arrhenius rate law only",
+        "constant heat capacity, one melting point and a shipped rate law or a "
+        "CompiledRate (a RateLaw subclass runs the numpy path)",
         what="the grain backend") else "numpy"
+
+
+def _kernel_law(rate_law: RateLaw):
+    """The law the compiled kernel runs for ``rate_law`` (a checked CompiledRate's own
+    law), or None for a law it does not cover."""
+    from .compiled import CompiledRate
+
+    inner = rate_law.law if isinstance(rate_law, CheckedRateLaw) else rate_law
+    if type(inner) in (ArrheniusRate, ActivationVolumeRate, SequentialRate, CompiledRate):
+        return inner
+    return None
+
+
+def _law_arguments(kern, rl: RateLaw, nb: int, P):
+    """(kind, LP, prm, f3) of a law for :func:`~._react_kernel.react_batch`."""
+    from .compiled import CompiledRate, placeholder
+
+    f3 = placeholder()
+    LP = np.zeros((nb, 5))
+    prm = np.zeros(0)
+    if type(rl) is SequentialRate:
+        kind = kern.SEQUENTIAL
+        prm = np.array(rl.lnZ + rl.Ta + rl.heat, float)
+    elif type(rl) is CompiledRate:
+        kind = kern.USER
+        f3 = rl.c_function()
+        prm = np.ascontiguousarray(rl.params, float)
+    elif type(rl) is ActivationVolumeRate:
+        kind = kern.ARRHENIUS
+        LP[:] = rl.lnZ, 0.0, rl.order, 0.0, 0.0
+        LP[:, 1] = rl.at(P).activation()     # each sphere's Ta + P dV / Rgas, checked
+    else:
+        kind = kern.ARRHENIUS
+        LP[:] = rl.lnZ, rl.Ta, float(rl.order), float(rl.m), float(rl.seed)
+    return kind, LP, prm, f3
 
 
 def _react_kernel(model: RadialModel, law: Enthalpy, scheme: str, backend: str,
@@ -521,13 +562,13 @@ def _react_kernel(model: RadialModel, law: Enthalpy, scheme: str, backend: str,
     """The compiled reacting march module, or None where numpy runs."""
     if react_backend(model, law, scheme, backend, rate_law) == "numpy":
         return None
-    from . import _kernel
+    from . import _react_kernel
 
-    return _kernel
+    return _react_kernel
 
 
 def _react_compiled(kern, model, theta, lam, total, tpt, h, thr, law, rx, scheme, tol, where,
-                    stop):
+                    stop, P=None):
     """:func:`react` through the compiled kernel; numpy redoes the spheres it returns."""
     nb = theta.shape[0]
     code = np.zeros(nb, np.int64)
@@ -536,19 +577,21 @@ def _react_compiled(kern, model, theta, lam, total, tpt, h, thr, law, rx, scheme
     node = np.full(nb, -1, np.int64)
     done = np.zeros(nb)
     h = h.copy()
-    rl = rx.rate_law            # an ArrheniusRate (see react_backend)
+    kind, LP, prm, f3 = _law_arguments(kern, _kernel_law(rx.rate_law), nb, P)
+    # the kernel's progress is (nb, n, p) whatever the law: a view for one variable
+    LAM = lam if lam.ndim == 3 else lam[..., None]
     kern.react_batch(model.M.ab, model.K.ab, model.M._absab, model.K._absab,
-                     reaction_weights(model), model.weights, theta, lam, total, tpt, h, thr,
+                     reaction_weights(model), model.weights, theta, LAM, total, tpt, h, thr,
                      scheme == "trbdf2", law.melting, law.Ts0, float(law.theta_melt),
-                     law.latent, rx.q, rl.lnZ, rl.Ta, float(rl.order), float(rl.m),
-                     float(rl.seed), rx.dlnk, rx.dlambda, _CRIT[rx.criterion], tol, stop,
-                     code, counts, cross, node, done)
+                     law.latent, rx.q, kind, LP, prm, f3, rx.dlnk, rx.dlambda,
+                     _CRIT[rx.criterion], tol, stop, code, counts, cross, node, done)
     subs, iters, rej, nforced = (int(x) for x in counts.sum(axis=0))
     nburnt = 0
     redo = np.nonzero(code != kern.OK)[0]
     if redo.size:
         ur, lr, ir = _react_numpy(model, theta[redo], lam[redo], total[redo], tpt[redo],
-                                  h[redo], thr[redo], law, rx, scheme, tol, where, stop)
+                                  h[redo], thr[redo], law, rx, scheme, tol, where, stop,
+                                  None if P is None else P[redo])
         theta[redo], lam[redo] = ur, lr
         cross[redo], node[redo], done[redo] = ir.cross, ir.cross_node, ir.done
         h[redo] = ir.h_last

@@ -53,12 +53,102 @@ from .._fields import Validated as _Validated
 from .._fields import param as _p
 from ..errors import InputError
 
-__all__ = ["Kinetics", "KINETICS", "INERT", "RGAS", "resolve_kinetics"]
+__all__ = ["Kinetics", "KINETICS", "INERT", "RGAS", "LAWS", "LAW_BUILDERS", "ENTRY_POINTS",
+           "load_entry_points", "resolve_kinetics"]
 
 #: Molar gas constant [J/(mol K)] (CODATA 2018, exact).
 RGAS = 8.314462618
 
 _CAL = 4.184  # J per thermochemical calorie
+
+#: The rate laws a kinetics can name (``kinetics.law``), and the fields each reads;
+#: :func:`femhotspot.grain.rates.law_of` builds them.  Unset (None) is "arrhenius".
+LAWS: dict[str, str] = {
+    "arrhenius": "one step, Z (1 - reacted)^order (reacted + seed)^m exp(-E / (Rgas T)): "
+                 "Z, E, order, m, seed",
+    "activation-volume": "one step, Z (1 - reacted)^order exp(-(E + P dV) / (Rgas T)) at "
+                         "the solid pressure P: Z, E, order, dV",
+    "sequential": "a chain of first-order steps A0 -> A1 -> ... (steps_lnZ, steps_E, "
+                  "steps_heat: one value per step; Z and E label the law)",
+    "mcguire-tarver": "McGuire-Tarver's three steps for HMX (LX-10; Tarver, Chidester and "
+                      "Nichols 1996, as LANL EOSlib carries them); Q is the total heat",
+}
+
+#: The laws shipped with femhotspot (the others are registered: :data:`LAW_BUILDERS`).
+SHIPPED_LAWS = tuple(LAWS)
+
+#: The builders of registered laws of one's own: name -> build(kinetics) -> RateLaw
+#: (:func:`femhotspot.grain.rates.register_law`, or the entry points of group
+#: :data:`ENTRY_POINTS`).
+LAW_BUILDERS: dict[str, Any] = {}
+
+#: The entry-point group a package names its rate laws in (``name = "module:build"``).
+ENTRY_POINTS = "femhotspot.rate_laws"
+
+#: The fields that only some laws read, and those laws (``law_params``: any
+#: registered law).
+_LAW_FIELDS = {"dV": ("activation-volume",), "steps_lnZ": ("sequential",),
+               "steps_E": ("sequential",), "steps_heat": ("sequential",)}
+
+
+def load_entry_points() -> None:
+    """Register the rate laws installed packages name in :data:`ENTRY_POINTS` (each
+    entry point a ``build(kinetics) -> RateLaw``); a broken one is reported when a
+    configuration names it."""
+    from importlib.metadata import entry_points
+
+    try:
+        found = entry_points(group=ENTRY_POINTS)
+    except TypeError:                     # Python < 3.10 has no group keyword
+        found = entry_points().get(ENTRY_POINTS, [])
+    for ep in found:
+        if ep.name in LAWS:
+            continue
+        try:
+            build = ep.load()
+        except Exception as exc:  # noqa: BLE001 - a user's package
+            raise InputError(f"rate law {ep.name!r} (entry point {ep.value}) cannot be "
+                             f"loaded: {type(exc).__name__}: {exc}") from None
+        LAWS[ep.name] = f"registered by entry point {ep.value}"
+        LAW_BUILDERS[ep.name] = build
+
+
+def _check_law(value: Any, name: str) -> None:
+    if value is None or value in LAWS:
+        return
+    if isinstance(value, str):
+        load_entry_points()
+        if value in LAWS:
+            return
+    near = difflib.get_close_matches(str(value), list(LAWS), n=1, cutoff=0.3)
+    hint = f"; did you mean {near[0]!r}?" if near else ""
+    raise InputError(f"{name} = {value!r} is not a rate law{hint} Choose one of "
+                     f"{', '.join(map(repr, LAWS))} (unset: 'arrhenius'), or register "
+                     "one of your own (femhotspot.grain.rates.register_law, or an entry "
+                     f"point of group {ENTRY_POINTS!r})")
+
+
+def _check_steps(value: Any, name: str) -> None:
+    """A list of numbers, one per step (or None)."""
+    if value is None:
+        return
+    items = value if isinstance(value, (list, tuple)) else None
+    if items is None or not items or any(
+            isinstance(x, (str, bytes, bool)) or not isinstance(x, (int, float))
+            or not math.isfinite(x) for x in items):
+        raise InputError(f"{name} = {value!r} must be a list of finite numbers, one per "
+                         "step (e.g. [48.7, 37.3, 28.1])")
+
+
+def _optional(unit: str, lo: float, hi: float, doc: str) -> Any:
+    """An optional numeric field (None: unset, left out of the TOML)."""
+    return field(default=None, metadata={"unit": unit, "range": (lo, hi, True, True),
+                                         "source": "user", "doc": doc, "optional": True})
+
+
+def _steps(unit: str, doc: str) -> Any:
+    return field(default=None, metadata={"check": _check_steps, "unit": unit, "doc": doc,
+                                         "optional": True})
 
 
 @dataclass(frozen=True)
@@ -82,6 +172,19 @@ class Kinetics(_Validated):
         Autocatalytic exponent in (reacted + seed)^m [-] (0: none).
     seed : float
         Autocatalytic seed [-] (> 0 when m > 0).
+    law : str, optional
+        The rate law by name (:data:`LAWS`): unset or ``"arrhenius"``, the one-step
+        law of the fields above; ``"activation-volume"`` (with ``dV``),
+        ``"sequential"`` (with ``steps_lnZ``, ``steps_E``, ``steps_heat``) or
+        ``"mcguire-tarver"`` (the preset of that name).  Q stays the heat of reaction
+        (a multi-step law splits it among its steps).
+    dV : float, optional
+        Activation volume [m3/mol] of law ``"activation-volume"``.
+    steps_lnZ, steps_E, steps_heat : tuple of float, optional
+        Law ``"sequential"``: ln(Z_j [1/s]), E_j [J/mol] and the fraction of Q each
+        step sets free [-] (summing to 1), one value per step (at least 2).
+    law_params : tuple of float, optional
+        The numbers of a registered law of one's own (its builder reads them).
     """
 
     _section = "kinetics"
@@ -96,15 +199,65 @@ class Kinetics(_Validated):
     m: float = _p(0.0, "-", 0, 10, "inert default", "autocatalytic exponent",
                   lo_open=False)
     seed: float = _p(0.0, "-", 0, 1, "inert default", "autocatalytic seed", lo_open=False)
+    law: str | None = field(default=None, metadata={
+        "check": _check_law, "unit": "", "optional": True, "choices": tuple(LAWS),
+        "doc": "rate law by name (unset: the one-step Arrhenius law)"})
+    dV: float | None = _optional("m3/mol", -1e-3, 1e-3,
+                                 "activation volume (law 'activation-volume')")
+    steps_lnZ: tuple | None = _steps("1", "ln(Z_j [1/s]) per step (law 'sequential')")
+    steps_E: tuple | None = _steps("J/mol", "activation energy per step (law 'sequential')")
+    steps_heat: tuple | None = _steps("-", "fraction of Q per step (law 'sequential')")
+    law_params: tuple | None = _steps("", "the numbers of a registered law of one's own")
 
     def __post_init__(self) -> None:
         if not isinstance(self.name, str):
             raise InputError(f"kinetics.name must be a string, got {self.name!r}")
         super().__post_init__()
+        for name in ("steps_lnZ", "steps_E", "steps_heat", "law_params"):
+            v = getattr(self, name)
+            if v is not None:
+                object.__setattr__(self, name, tuple(float(x) for x in v))
+        self._check_law_fields()
         if self.m > 0 and self.seed == 0 and self.Z > 0:
             raise InputError(f"kinetics.m = {self.m:g} (autocatalytic) needs kinetics.seed "
                              "> 0: with seed = 0 the rate is zero at reacted = 0 and "
                              "nothing ever reacts; set e.g. seed = 1e-3")
+
+    def _check_law_fields(self) -> None:
+        """The fields of the law named, present; no field of another law."""
+        law = self.law or "arrhenius"
+        if self.law_params is not None and law in SHIPPED_LAWS:
+            raise InputError(f"kinetics.law_params is set, and kinetics.law = {law!r} "
+                             "does not read it (it is for a registered law of one's own); "
+                             "unset law_params")
+        for name, laws in _LAW_FIELDS.items():
+            if getattr(self, name) is not None and law not in laws:
+                raise InputError(f"kinetics.{name} is set, and only law "
+                                 f"{' or '.join(map(repr, laws))} reads it (kinetics.law "
+                                 f"is {law!r}); set kinetics.law, or unset {name}")
+        if law not in ("arrhenius",) and self.m != 0.0:
+            raise InputError(f"kinetics.m = {self.m:g}: the autocatalytic factor is part "
+                             f"of the 'arrhenius' law only, and kinetics.law is {law!r}")
+        if law == "activation-volume" and self.dV is None:
+            raise InputError("kinetics.law = 'activation-volume' needs kinetics.dV "
+                             "[m3/mol], the activation volume (no HMX value is shipped)")
+        if law == "sequential":
+            steps = [getattr(self, k) for k in ("steps_lnZ", "steps_E", "steps_heat")]
+            if any(v is None for v in steps):
+                raise InputError("kinetics.law = 'sequential' needs kinetics.steps_lnZ, "
+                                 "steps_E [J/mol] and steps_heat, one value per step")
+            lens = {len(v) for v in steps}
+            if len(lens) != 1 or lens.pop() < 2:
+                raise InputError(f"kinetics.steps_lnZ, steps_E and steps_heat have "
+                                 f"{', '.join(str(len(v)) for v in steps)} values; give "
+                                 "the same number, at least 2 (one per step)")
+            if min(self.steps_E) <= 0:
+                raise InputError(f"kinetics.steps_E = {list(self.steps_E)} must be > 0 "
+                                 "[J/mol]")
+            if abs(sum(self.steps_heat) - 1.0) > 1e-12:
+                raise InputError(f"kinetics.steps_heat = {list(self.steps_heat)} sums to "
+                                 f"{sum(self.steps_heat):.15g}; the steps' fractions of Q "
+                                 "must sum to 1 (scale kinetics.Q instead)")
 
     @property
     def inert(self) -> bool:
@@ -168,6 +321,18 @@ KINETICS: dict[str, Kinetics] = {
     "rogers": _preset("rogers", 5e19, 52.7 * _CAL * 1e3, 500.0 * _CAL * 1e3, 1.0,
                       {k: _ROGERS_SRC for k in ("Z", "E", "Q", "order")}),
 }
+
+# McGuire-Tarver's three steps (femhotspot.grain.rates.SequentialRate.mcguire_tarver,
+# which holds the steps): Q the total heat, 1400 cal/g with EOSlib's calorie; Z and E
+# are the first step's and only label the law
+_MT_SRC = ("Tarver, Chidester and Nichols, J. Phys. Chem. 100 (1996) 5794, LX-10, as LANL "
+           "EOSlib src/Applications/ThreeStepReactionTime.C carries it")
+SOURCES["mcguire-tarver"] = {"Z": _MT_SRC + " (step 1; the law has three)",
+                             "E": _MT_SRC + " (step 1)", "Q": _MT_SRC + " (the total)",
+                             "order": _MT_SRC, "law": _MT_SRC}
+KINETICS["mcguire-tarver"] = Kinetics(
+    name="mcguire-tarver", Z=math.exp(48.7), E=52.7 / 1.987e-3 * RGAS, Q=1400.0 * 4186.8,
+    order=1.0, law="mcguire-tarver")
 
 
 def resolve_kinetics(kinetics: Any) -> Kinetics:
