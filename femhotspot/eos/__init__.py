@@ -1,4 +1,6 @@
-"""Solid equations of state behind one interface (:class:`SolidEOSBase`).
+"""Solid equations of state behind one interface (:class:`SolidEOSBase`), and the
+fluids of the gas phase (:mod:`.products`: JWL products, stiffened gas, the CJ state;
+:mod:`.riemann`: the exact Riemann problem).
 
 :class:`HayesEOS` is the thesis' solid (Appendix 1), :class:`MieGruneisenEOS` a
 Mie-Grueneisen solid on its linear Us-up Hugoniot, for other granular materials:
@@ -14,11 +16,15 @@ from numpy.typing import ArrayLike
 from .base import SolidEOSBase
 from .hayes import HayesEOS, t3, t4
 from .mie_gruneisen import MieGruneisenEOS
+from .products import HMX_JWL, CJState, FluidEOS, JWLProducts, StiffenedGas, chapman_jouguet
+from .riemann import RiemannSolution, riemann, riemann_sample
 
 __all__ = [
     "SolidEOSBase", "HayesEOS", "MieGruneisenEOS", "EOS_KINDS", "t3", "t4",
     "pressure", "energy", "cold_energy", "temperature", "pressure_from_energy",
     "sound_speed", "ambient_sound_speed", "grueneisen", "entropy", "isentrope_temperature",
+    "FluidEOS", "JWLProducts", "StiffenedGas", "HMX_JWL", "CJState", "chapman_jouguet",
+    "RiemannSolution", "riemann", "riemann_sample",
 ]
 
 #: The ``eos`` key of a TOML ``[solid]`` section -> its class.

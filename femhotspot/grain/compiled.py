@@ -237,8 +237,9 @@ class CompiledRate(RateLaw):
         """(rate, d rate / dT, d rate / d lambda) at every node."""
         T, lam = np.broadcast_arrays(np.asarray(T, float), np.asarray(lam, float))
         out = np.empty((3, T.size))
-        Tf = np.ascontiguousarray(T).reshape(-1)
-        lf = np.ascontiguousarray(lam).reshape(-1)
+        # copies: a broadcast view must not reach the compiled loop (numpy warns that
+        # such views will stop being writeable)
+        Tf, lf = np.array(T).reshape(-1), np.array(lam).reshape(-1)
         if HAVE_NUMBA:
             from . import _react_kernel
 
@@ -262,7 +263,7 @@ class CompiledRate(RateLaw):
                                       np.asarray(T, float))
         lam = np.empty(a.size)
         dT = np.empty(a.size)
-        flat = [np.ascontiguousarray(x).reshape(-1) for x in (a, h, T)]
+        flat = [np.array(x).reshape(-1) for x in (a, h, T)]
         if HAVE_NUMBA:
             from . import _react_kernel
 
