@@ -8,6 +8,11 @@ with FEMHOTSPOT_NUMBA=0) the same solve runs in Python, ~0.3 s per wave.  Measur
 2026-12-22 on today's development machine: 0.10-0.17 s compiled (the bulk's SciPy BDF
 stepping 0.07-0.14 s of it), 0.40-0.55 s in Python; the commit that first met the target
 (95d2899) takes 0.19 s here, so the machine, not the code, moved.
+Issue 32 asked for 30 ms (10 ms the aim after it).  2026-12-24, another machine (AMD
+EPYC, 2 cores): 0.064 s before the compiled BDF (bulk 0.050 s), 0.017-0.019 s with it
+(bulk 0.002-0.003 s, the grain march 0.012-0.015 s now the larger part); SciPy's BDF
+with the compiled right-hand side is kept as the reference (femhotspot.steady.bulk
+.BDF_BACKEND = "scipy").
 
 Run:  python benchmarks/bench_wave.py [--repeat 5] [--profile]
 Prints the best wall time of each case and where the time goes (bulk vs grain).

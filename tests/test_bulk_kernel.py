@@ -31,7 +31,10 @@ def _close(a, b, rel):
 # compiled: BDF's step is limited there; 3e5 keeps the stiffness at 0.4 s)
 @pytest.mark.parametrize("kw", [dict(D=748.2), dict(D=3500.0), dict(up=300.0, omega=3e5)],
                          ids=["subsonic", "supersonic", "stiff"])
-def test_compiled_rhs_integrates_the_same_wave(kw):
+def test_compiled_rhs_integrates_the_same_wave(kw, monkeypatch):
+    from femhotspot.steady import bulk
+
+    monkeypatch.setattr(bulk, "BDF_BACKEND", "scipy")     # SciPy's BDF both times
     a = integrate_bulk(**kw, backend="numpy")
     b = integrate_bulk(**kw, backend="numba")
     assert a.nfev == b.nfev and a.xi_star.size == b.xi_star.size
@@ -56,8 +59,46 @@ def test_direct_lapack_bdf_takes_scipys_steps():
     np.testing.assert_array_equal(a.y, b.y)
 
 
+@pytest.mark.parametrize("kw", [dict(D=748.2), dict(D=3500.0), dict(up=300.0, omega=3e5),
+                                dict(D=1500.0, phi0=0.7)],
+                         ids=["subsonic", "supersonic", "stiff", "phi0-0.7"])
+def test_compiled_bdf_is_scipys(kw, monkeypatch):
+    """The compiled BDF (steady/_bdf_kernel.py) against SciPy's, the same compiled
+    right-hand side: SciPy's steps (the first 10 to 1e-10: the algorithm, not merely
+    another integrator at the same tolerance; later steps drift apart by round-off
+    in the order and step choices, as SciPy's own do between BLAS builds: seen from
+    step 32-36 with SciPy 1.17, from step 11-26 with SciPy 1.10), and the same
+    wave at the ODE tolerance: states on a common grid within 1e-8 of their range
+    (rtol 1e-10 per step, accumulated; seen 2.5e-9), the zone length and the reference
+    point within 1e-8 (seen 4e-9, 2e-12)."""
+    from femhotspot.steady import bulk
+
+    monkeypatch.setattr(bulk, "BDF_BACKEND", "scipy")
+    a = integrate_bulk(**kw, backend="numba")
+    monkeypatch.setattr(bulk, "BDF_BACKEND", "auto")
+    b = integrate_bulk(**kw, backend="numba")
+    assert all(getattr(seg[2], "table", None) is not None for seg in b._segments)
+    assert _close(a.xi_star[:10], b.xi_star[:10], 1e-10)
+    assert abs(b.xi_star.size / a.xi_star.size - 1.0) < 0.02
+    xi = np.linspace(max(a.xi_end, b.xi_end), 0.0, 500)
+    ya, yb = a.state(xi), b.state(xi)
+    rng = np.ptp(ya, axis=1)
+    assert np.all(np.max(np.abs(ya - yb), axis=1) <= 1e-8 * rng)
+    assert b.zone_length(0.999) == pytest.approx(a.zone_length(0.999), rel=1e-8)
+    assert b.xi_reference == pytest.approx(a.xi_reference, rel=1e-8)
+    # the compiled dense output passes through its own accepted states
+    for _, _, ode in b._segments:
+        pts = ode.ts[1:-1]
+        inside = b.state(pts * b.scales.length)
+        idx = np.searchsorted(-b.xi_star, -pts)
+        assert _close(inside, b.y[:, idx], 1e-12)
+
+
 @pytest.mark.parametrize("D", [748.2, 3500.0])
-def test_vectorised_dense_output_is_scipys(D):
+def test_vectorised_dense_output_is_scipys(D, monkeypatch):
+    from femhotspot.steady import bulk
+
+    monkeypatch.setattr(bulk, "BDF_BACKEND", "scipy")     # SciPy's interpolants
     sol = integrate_bulk(D=D)
     assert all(t is not None for t in sol._tables)
     rng = np.random.default_rng(7)

@@ -21,7 +21,7 @@ LAYERS = [
     ["checks", "material.compaction", "material.scaling", "config"],
     ["steady.rayleigh", "material.localization", "grain"],
     ["steady.endstate", "steady._endstate_kernel"],
-    ["steady.hugoniot", "steady.bulk", "steady._bulk_kernel"],
+    ["steady.hugoniot", "steady.bulk", "steady._bulk_kernel", "steady._bdf_kernel"],
     ["steady.twowave"],
     ["steady.coupling", "transient"],
     ["steady.result"],

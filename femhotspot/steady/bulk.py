@@ -10,7 +10,10 @@ Newton from the right of the convex subsonic branch, bracketed).  The ODEs
 
 are integrated from the wave head xi = 0 toward negative xi with
 ``scipy.integrate.solve_ivp`` (a stiff method: BDF by default, Radau on request) and a
-terminal event at the end state.  Three quadratures ride along as extra ODE components:
+terminal event at the end state; with numba and the Hayes solid, BDF runs compiled
+(:mod:`._bdf_kernel`: SciPy's BDF and event handling restated, the same wave at the
+ODE tolerance, 10x faster), SciPy's own staying the reference (``backend="numpy"``,
+or :data:`BDF_BACKEND` = "scipy").  Three quadratures ride along as extra ODE components:
 
     E_c*  compaction dissipation per unit mass,  dE_c = ((Ps-beta) dphi + beta dphit)/(rhos phi)
     E_p*  thermal compression heating per unit mass, dE_p = Cv T Grueneisen drhos / rhos
@@ -110,6 +113,10 @@ class _BDF(BDF):
 
 _METHODS = {"BDF": _BDF, "Radau": "Radau"}
 
+#: The integrator of a compiled right-hand side with method BDF: "auto", the compiled
+#: BDF (:mod:`._bdf_kernel`); "scipy", SciPy's (the reference, for comparisons).
+BDF_BACKEND = "auto"
+
 
 _sum = np.add.reduce   # finite iff every entry is (the entries are O(1))
 
@@ -208,6 +215,8 @@ def _rhs_factory(sc: WaveScales, material: Material, omega: float, x0: float,
             return kern.rhs(y, last_a, consts, cp)
 
         rhs_compiled.many = lambda Y: kern.rates(Y, last_a, consts, cp)
+        # what the compiled integrator (._bdf_kernel) calls the same formulas with
+        rhs_compiled.kernel_args = (last_a, consts, cp)
         return rhs_compiled
     last = [x0]
     cold = sc.cold
@@ -416,6 +425,8 @@ def _bdf_table(sol) -> tuple | None:
     equal to SciPy's values to round-off.  None (SciPy's own evaluation) for other
     interpolants or a SciPy whose BDF interpolant lacks these attributes.
     """
+    if getattr(sol, "table", None) is not None:      # the compiled integrator's
+        return sol.table
     ints = list(getattr(sol, "interpolants", ()))
     keys = ("order", "t_shift", "denom", "D")
     if not ints or not all(all(hasattr(i, k) for k in keys) for i in ints):
@@ -682,12 +693,15 @@ def _end_events(end, phi_start, phit_start, tol, phiy):
         return d - tol
 
     at_end.terminal = True
+    # the same events for the compiled integrator (._bdf_kernel): kind and numbers
+    at_end.kernel = (0, np.array([end.phi, end.phit, dphi_tot, dphit_tot, tol]))
 
     def at_yield(xi, y):
         return y[PHI] - phiy
 
     at_yield.terminal = True
     at_yield.direction = 1
+    at_yield.kernel = (1, np.array([phiy, 0.0, 0.0, 0.0, 0.0]))
     return at_end, at_yield
 
 
@@ -698,6 +712,13 @@ def _integrate_phase(rhs, start, y0, event, numerics, sc, phase, budget, deadlin
     IntegrationError with where they happened."""
     # The stall near the yield point of slow waves is long: allow ample room.
     xi_max = 1e9
+    if (numerics.method == "BDF" and BDF_BACKEND == "auto"
+            and getattr(rhs, "kernel_args", None) is not None
+            and getattr(event, "kernel", None) is not None):
+        from . import _bdf_kernel
+
+        return _bdf_kernel.solve_phase(rhs, start, y0, event, numerics, sc, phase, budget,
+                                       deadline, xi_max)
     reached_ok = [start]
 
     def tracked(xi, y):
