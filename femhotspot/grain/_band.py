@@ -16,7 +16,7 @@ import numpy as np
 
 from .._jit import njit
 
-__all__ = ["gtsv", "gbsv", "matvec", "band_solve", "NO_EXTRA"]
+__all__ = ["gtsv", "gbsv", "matvec", "band_solve", "stage_products", "NO_EXTRA"]
 
 #: ``extra`` of :func:`band_solve` for a stage without the reaction's diagonal.
 NO_EXTRA = np.empty(0)
@@ -177,3 +177,21 @@ def band_solve(Mab, Kab, c, d, extra, rhs, x):
             work[2 * bw, j] = work[2 * bw, j] + extra[j]
         x[j] = rhs[j]
     return gbsv(work, bw, bw, x)
+
+
+@njit
+def stage_products(Mab, Kab, aMab, aKab, theta, T):
+    """(M theta, K T, |M| |theta|, |K| |T|): the four products of a stage residual and
+    of its round-off scale (:meth:`femhotspot.grain.base.RadialModel._residual`, the
+    reacting stage's ``evaluate``), for the inert and the reacting kernels alike;
+    ``aMab``, ``aKab`` hold |M|, |K| in band storage."""
+    n = theta.size
+    Mu = np.empty(n)
+    KT = np.empty(n)
+    bM = np.empty(n)
+    bK = np.empty(n)
+    matvec(Mab, theta, Mu)
+    matvec(Kab, T, KT)
+    matvec(aMab, np.abs(theta), bM)
+    matvec(aKab, np.abs(T), bK)
+    return Mu, KT, bM, bK

@@ -28,7 +28,7 @@ import math
 import numpy as np
 
 from .._jit import njit
-from ._band import NO_EXTRA, band_solve, matvec
+from ._band import NO_EXTRA, band_solve, matvec, stage_products
 from .base import GAMMA
 from .enthalpy import (
     melt_linearization,
@@ -63,18 +63,7 @@ def _residual(Mab, Kab, c, b, theta, melting, Ts0, um, lat):
     n = theta.size
     T = np.empty(n)
     _excess(theta, T, melting, Ts0, um, lat)
-    Mu = np.empty(n)
-    KT = np.empty(n)
-    matvec(Mab, theta, Mu)
-    matvec(Kab, T, KT)
-    aM = np.abs(Mab)
-    aK = np.abs(Kab)
-    au = np.abs(theta)
-    aT = np.abs(T)
-    bM = np.empty(n)
-    bK = np.empty(n)
-    matvec(aM, au, bM)
-    matvec(aK, aT, bK)
+    Mu, KT, bM, bK = stage_products(Mab, Kab, np.abs(Mab), np.abs(Kab), theta, T)
     r2 = 0.0
     s2 = 0.0
     for i in range(n):

@@ -38,7 +38,7 @@ import math
 import numpy as np
 
 from .._jit import njit
-from ._band import band_solve, matvec
+from ._band import band_solve, matvec, stage_products
 from .base import GAMMA
 from .compiled import user_root
 from .enthalpy import melt_excess, melt_temperature
@@ -199,16 +199,7 @@ def _rx_evaluate(Mab, Kab, aMab, aKab, W, c, h, b, a, theta, melting, Ts0, um, l
     n = theta.size
     Tr = np.empty(n)
     _excess_direct(theta, Tr, melting, um, lat)
-    Mu = np.empty(n)
-    KT = np.empty(n)
-    matvec(Mab, theta, Mu)
-    matvec(Kab, Tr, KT)
-    au = np.abs(theta)
-    aT = np.abs(Tr)
-    bM = np.empty(n)
-    bK = np.empty(n)
-    matvec(aMab, au, bM)
-    matvec(aKab, aT, bK)
+    Mu, KT, bM, bK = stage_products(Mab, Kab, aMab, aKab, theta, Tr)
     r2 = 0.0
     s2 = 0.0
     for i in range(n):

@@ -395,13 +395,24 @@ class RadialModel:
         relative residual has a round-off floor of a few machine epsilons whatever the
         step size and the grid.
         """
-        T = law.temperature(theta) - law.Ts0
-        cc = c[:, None]
-        Mu = self.M.matvec(theta)
-        KT = cc * self.K.matvec(T)
-        bound = self.M.matvec(np.abs(theta), True) + cc * self.K.matvec(np.abs(T), True) + np.abs(b)
-        return (np.linalg.norm(Mu + KT - b, axis=-1),
-                np.linalg.norm(bound, axis=-1) + 1e-300)
+        _, rn, scale = self.stage_residual(c[:, None], b, theta, law.temperature(theta) - law.Ts0)
+        return rn, scale
+
+    def stage_residual(self, c, b, theta, T, source=None):
+        """The residual F = M theta + c K T - source - b of a stage, ||F|| and its
+        round-off scale || |M| |theta| + c |K| |T| + |source| + |b| || + 1e-300, per
+        sphere: written once for the inert stage (:meth:`_residual`, no source) and the
+        reacting one (the reaction's heat q W dR, :func:`femhotspot.grain.reaction`),
+        as the compiled kernels share :func:`femhotspot.grain._band.stage_products`.
+        ``c`` broadcasts against the rows ((nb, 1)); ``T`` is T(theta) - Ts0."""
+        F = self.M.matvec(theta) + c * self.K.matvec(T)
+        bound = self.M.matvec(np.abs(theta), True) + c * self.K.matvec(np.abs(T), True)
+        if source is not None:
+            F = F - source
+            bound = bound + np.abs(source)
+        F = F - b
+        return (F, np.linalg.norm(F, axis=-1),
+                np.linalg.norm(bound + np.abs(b), axis=-1) + 1e-300)
 
     def _relax(self, c, b, theta, law, tol):
         """Chernoff relaxation, batched: with mu >= max T' (1 for a constant Cv),

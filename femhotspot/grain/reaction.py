@@ -279,7 +279,6 @@ def _stage(model: RadialModel, c: np.ndarray, h: np.ndarray, b: np.ndarray, a: n
 
     ``P``: the solid pressure per sphere [Pa] for a pressure-dependent law, else None.
     """
-    M, K = model.M, model.K
     Ts0 = law.Ts0
     rate_law = rx.rate_law
 
@@ -290,11 +289,8 @@ def _stage(model: RadialModel, c: np.ndarray, h: np.ndarray, b: np.ndarray, a: n
         T = Ts0 + Tr
         lam, jac = _bound(rate_law, P, rows).local_solve(ar, hr, T)
         dR = rate_law.released(lam) - rate_law.released(ar)
-        F = M.matvec(theta) + cr * K.matvec(Tr) - rx.q * W * dR - br
-        scale = (M.matvec(np.abs(theta), True) + cr * K.matvec(np.abs(Tr), True)
-                 + rx.q * W * np.abs(dR) + np.abs(br))
-        return [F, np.linalg.norm(F, axis=-1), np.linalg.norm(scale, axis=-1) + 1e-300,
-                lam, jac]
+        F, rn, scale = model.stage_residual(cr, br, theta, Tr, rx.q * W * dR)
+        return [F, rn, scale, lam, jac]
 
     nb = theta0.shape[0]
     theta = theta0.copy()
