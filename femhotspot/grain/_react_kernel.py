@@ -4,7 +4,8 @@ with numba).
 :func:`react_batch` is the sub-step loop of :func:`femhotspot.grain.reaction.react`, one
 sphere at a time: the same sub-steps, stages, Newton iterations and line searches as
 the numpy loop, with its per-node formulas (rate_constant, reaction_rate,
-first_order_root, step_ratio, step_factor: jitable, so there is one copy of each).  A
+local_reacted, chain_step, step_ratio, step_factor: jitable, so there is one copy of
+each).  A
 sphere the kernel cannot finish returns REDO with its fields untouched, and the numpy
 loop redoes it (the burn-out of a node at the smallest sub-step, a singular stage
 matrix); the numpy loop therefore owns those rare paths and their error messages.
@@ -15,9 +16,10 @@ the measures the solver takes of its progress (released heat, reacted fraction, 
 ratio).  The kinds (:data:`ARRHENIUS`, :data:`SEQUENTIAL`, :data:`USER`):
 
 * ``ARRHENIUS``: k(T) (1 - lambda)^n (lambda + seed)^m, the closed-form local solves of
-  :func:`femhotspot.grain.rates.local_reacted`; its five numbers per sphere (``LP``
-  rows: lnZ, Ta, n, m, seed), so that :class:`~femhotspot.grain.rates.ActivationVolumeRate`
-  runs here too, with each sphere's Ta + P dV / Rgas;
+  :func:`femhotspot.grain.rates.local_reacted` (jitable: the numpy path's own code);
+  its five numbers per sphere (``LP`` rows: lnZ, Ta, n, m, seed), so that
+  :class:`~femhotspot.grain.rates.ActivationVolumeRate` runs here too, with each
+  sphere's Ta + P dV / Rgas;
 * ``SEQUENTIAL``: a chain of first-order steps (:class:`~femhotspot.grain.rates.SequentialRate`,
   McGuire-Tarver's), p progress variables per node, solved by forward substitution;
   ``prm`` holds lnZ_1..p, Ta_1..p, heat_1..p;
@@ -42,48 +44,13 @@ from ._band import band_solve, matvec, stage_products
 from .base import GAMMA
 from .compiled import user_root
 from .enthalpy import melt_excess, melt_temperature
-from .rates import first_order_root, rate_constant, reaction_rate, step_ratio
+from .rates import chain_step, local_reacted, rate_constant, reaction_rate, step_ratio
 from .reaction import HMIN, step_factor
 
 #: Return codes of :func:`react_batch` per sphere.
 OK, REDO = 0, 2
 #: Kinds of rate law (module docstring).
 ARRHENIUS, SEQUENTIAL, USER = 0, 1, 2
-
-
-@njit
-def _reacted(a, hk, n, m, seed):
-    """Scalar :func:`femhotspot.grain.rates.local_reacted`: (lambda, d lambda / d hk)."""
-    if m > 0.0:
-        lo, hi = a, 1.0
-        for _ in range(64):
-            mid = 0.5 * (lo + hi)
-            if mid - a - hk * (max(1.0 - mid, 0.0) ** n * (mid + seed) ** m) < 0.0:
-                lo = mid
-            else:
-                hi = mid
-        lam = 0.5 * (lo + hi)
-        f = max(1.0 - lam, 0.0) ** n * (lam + seed) ** m
-        df = ((-n * max(1.0 - lam, 1e-300) ** (n - 1.0) * (lam + seed) ** m if n else 0.0)
-              + max(1.0 - lam, 0.0) ** n * m * (lam + seed) ** (m - 1.0))
-        g1 = 1.0 - hk * df
-        return lam, f / (g1 if abs(g1) > 1e-300 else 1e-300)
-    if n == 1.0:
-        return first_order_root(a, hk)
-    if n == 0.0:
-        raw = a + hk
-        return min(raw, 1.0), (1.0 if raw < 1.0 else 0.0)
-    lo, hi = a, 1.0
-    for _ in range(64):
-        mid = 0.5 * (lo + hi)
-        if mid - a - hk * (1.0 - mid) ** n < 0.0:
-            lo = mid
-        else:
-            hi = mid
-    lam = 0.5 * (lo + hi)
-    rem = max(1.0 - lam, 0.0)
-    dg = 1.0 + hk * n * (rem if rem > 0 else 1e-300) ** (n - 1.0)
-    return lam, rem ** n / dg
 
 
 # ------------------------------------------------------------------ the law, per node
@@ -94,7 +61,7 @@ def _law_local(kind, lp, prm, f3, buf, a, h, T, out):
     d released / dT [1/K], as the law's ``local_solve`` forms them."""
     if kind == ARRHENIUS:
         k = rate_constant(T, lp[0], lp[1])
-        li, dl = _reacted(a[0], h * k, lp[2], lp[3], lp[4])
+        li, dl = local_reacted(a[0], h * k, lp[2], lp[3], lp[4])
         out[0] = li
         return dl * h * k * lp[1] / max(T, 1.0) ** 2
     if kind == SEQUENTIAL:
@@ -102,11 +69,7 @@ def _law_local(kind, lp, prm, f3, buf, a, h, T, out):
         prev, dprev = 1.0, 0.0
         dR = 0.0
         for j in range(p):
-            ta = prm[p + j]
-            hk = h * rate_constant(T, prm[j], ta)
-            xj = (a[j] + hk * prev) / (1.0 + hk)
-            dxj = ((prev - a[j]) / (1.0 + hk) / (1.0 + hk) * hk * ta
-                   / max(T, 1.0) ** 2 + hk / (1.0 + hk) * dprev)
+            xj, dxj = chain_step(a[j], prev, dprev, h, T, prm[j], prm[p + j])
             out[j] = xj
             dR = dR + prm[2 * p + j] * dxj
             prev, dprev = xj, dxj

@@ -21,13 +21,13 @@ from dataclasses import dataclass
 import numpy as np
 
 from .._fields import as_real
-from .._jit import jitable
+from .._jit import jitable, select
 from ..errors import InputError, NumericalError
 from ..material.kinetics import RGAS
 
 __all__ = ["RateLaw", "ArrheniusRate", "SequentialRate", "ActivationVolumeRate",
            "CheckedRateLaw", "MCGUIRE_TARVER_Q", "check_rate_law", "local_reacted",
-           "rate_constant", "reaction_rate", "first_order_root", "step_ratio",
+           "rate_constant", "reaction_rate", "first_order_root", "step_ratio", "chain_step",
            "shipped_law", "law_of", "register_law"]
 
 
@@ -372,10 +372,7 @@ class SequentialRate(RateLaw):
         prev, dprev = 1.0, 0.0
         dR = np.zeros(T.shape)
         for j, (z, ta, f) in enumerate(zip(self.lnZ, self.Ta, self.heat)):
-            hk = h * rate_constant(T, z, ta)
-            xj = (a[..., j] + hk * prev) / (1.0 + hk)
-            dxj = ((prev - a[..., j]) / (1.0 + hk) / (1.0 + hk) * hk * ta
-                   / np.maximum(T, 1.0) ** 2 + hk / (1.0 + hk) * dprev)
+            xj, dxj = chain_step(a[..., j], prev, dprev, h, T, z, ta)
             x[..., j] = xj
             dR = dR + f * dxj
             prev, dprev = xj, dxj
@@ -717,10 +714,44 @@ def _where(T, mask=None) -> str:
     return f"at T = {lo:.6g} K" if lo == hi else f"at T in [{lo:.6g}, {hi:.6g}] K"
 
 
-def local_reacted(a: np.ndarray, hk: np.ndarray, n: float, m: float = 0.0,
-                  seed: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
+@jitable
+def _autocatalytic_root(a, hk, n, m, seed):
+    """Bisection for lambda - a = hk (1 - lambda)^n (lambda + seed)^m on [a, 1] (64
+    halvings) and dlambda/dhk; arrays or floats."""
+    lo, hi = a + 0.0, a * 0.0 + 1.0
+    for _ in range(64):
+        mid = 0.5 * (lo + hi)
+        neg = mid - a - hk * (np.maximum(1.0 - mid, 0.0) ** n * (mid + seed) ** m) < 0.0
+        lo, hi = select(neg, mid, lo), select(neg, hi, mid)
+    lam = 0.5 * (lo + hi)
+    f = np.maximum(1.0 - lam, 0.0) ** n * (lam + seed) ** m
+    df = ((-n * np.maximum(1.0 - lam, 1e-300) ** (n - 1.0) * (lam + seed) ** m if n else 0.0)
+          + np.maximum(1.0 - lam, 0.0) ** n * m * (lam + seed) ** (m - 1.0))
+    g1 = 1.0 - hk * df
+    return lam, f / select(np.abs(g1) > 1e-300, g1, 1e-300)
+
+
+@jitable
+def _nth_order_root(a, hk, n):
+    """Bisection for lambda - a = hk (1 - lambda)^n on [a, 1] (its slope is unbounded
+    at lambda = 1 for n < 1, which defeats Newton there; 64 halvings reach round-off)
+    and dlambda/dhk; arrays or floats."""
+    lo, hi = a + 0.0, a * 0.0 + 1.0
+    for _ in range(64):
+        mid = 0.5 * (lo + hi)
+        neg = mid - a - hk * (1.0 - mid) ** n < 0.0
+        lo, hi = select(neg, mid, lo), select(neg, hi, mid)
+    lam = 0.5 * (lo + hi)
+    rem = np.maximum(1.0 - lam, 0.0)
+    dg = 1.0 + hk * n * select(rem > 0, rem, 1e-300) ** (n - 1.0)
+    return lam, rem ** n / dg
+
+
+@jitable
+def local_reacted(a, hk, n, m=0.0, seed=0.0):
     """Root lambda in [a, 1] of lambda - a = hk (1 - lambda)^n (lambda + seed)^m, and
-    dlambda/d(hk).
+    dlambda/d(hk), on arrays (the numpy path) or floats (the compiled kernel: one
+    source for both).
 
     ``a`` must lie in [0, 1] and ``hk`` >= 0.  For m = 0 the root is unique; with the
     autocatalytic factor (m > 0) the equation may have several roots once hk is large,
@@ -728,41 +759,27 @@ def local_reacted(a: np.ndarray, hk: np.ndarray, n: float, m: float = 0.0,
     enough that the root next to a is the only one).
     """
     if m > 0.0:
-        return _bisect(a, hk, lambda x: np.maximum(1.0 - x, 0.0) ** n * (x + seed) ** m,
-                       lambda x: (-n * np.maximum(1.0 - x, 1e-300) ** (n - 1.0)
-                                  * (x + seed) ** m if n else 0.0)
-                       + np.maximum(1.0 - x, 0.0) ** n * m * (x + seed) ** (m - 1.0))
+        return _autocatalytic_root(a, hk, n, m, seed)
     if n == 1.0:
         return first_order_root(a, hk)
     if n == 0.0:
         raw = a + hk
-        return np.minimum(raw, 1.0), np.where(raw < 1.0, 1.0, 0.0)
+        return np.minimum(raw, 1.0), select(raw < 1.0, 1.0, 0.0)
     # g(lam) = lam - a - hk (1 - lam)^n increases on [a, 1] from g(a) <= 0 to
-    # g(1) = 1 - a >= 0: bisection (its slope is unbounded at lam = 1 for n < 1, which
-    # defeats Newton there); 64 halvings reach round-off.
-    lo, hi = a.copy(), np.ones_like(a)
-    for _ in range(64):
-        mid = 0.5 * (lo + hi)
-        neg = mid - a - hk * (1.0 - mid) ** n < 0.0
-        lo = np.where(neg, mid, lo)
-        hi = np.where(neg, hi, mid)
-    lam = 0.5 * (lo + hi)
-    rem = np.maximum(1.0 - lam, 0.0)
-    dg = 1.0 + hk * n * np.where(rem > 0, rem, 1e-300) ** (n - 1.0)
-    return lam, rem ** n / dg
+    # g(1) = 1 - a >= 0
+    return _nth_order_root(a, hk, n)
 
 
-def _bisect(a, hk, f, df):
-    """Bisection for lambda - a - hk f(lambda) = 0 on [a, 1]; (lambda, dlambda/dhk)."""
-    lo, hi = a.copy(), np.ones_like(a)
-    for _ in range(64):
-        mid = 0.5 * (lo + hi)
-        neg = mid - a - hk * f(mid) < 0.0
-        lo = np.where(neg, mid, lo)
-        hi = np.where(neg, hi, mid)
-    lam = 0.5 * (lo + hi)
-    g1 = 1.0 - hk * df(lam)
-    return lam, f(lam) / np.where(np.abs(g1) > 1e-300, g1, 1e-300)
+@jitable
+def chain_step(aj, prev, dprev, h, T, lnZ, Ta):
+    """One step of a sequential chain's backward-Euler node solve, x_j = (a_j + h k_j
+    x_{j-1}) / (1 + h k_j), and dx_j/dT from dx_{j-1}/dT = ``dprev``; arrays or floats
+    (SequentialRate.local_solve and the compiled kernel)."""
+    hk = h * rate_constant(T, lnZ, Ta)
+    xj = (aj + hk * prev) / (1.0 + hk)
+    dxj = ((prev - aj) / (1.0 + hk) / (1.0 + hk) * hk * Ta / np.maximum(T, 1.0) ** 2
+           + hk / (1.0 + hk) * dprev)
+    return xj, dxj
 
 
 def check_rate_law(law: object, inert_kinetics: bool) -> None:
