@@ -44,7 +44,15 @@ from ._band import band_solve, matvec, stage_products
 from .base import GAMMA
 from .compiled import user_root
 from .enthalpy import melt_excess, melt_temperature
-from .rates import chain_step, local_reacted, rate_constant, reaction_rate, step_ratio
+from .rates import (
+    chain_rate,
+    chain_ratio,
+    chain_step,
+    local_reacted,
+    rate_constant,
+    reaction_rate,
+    step_ratio,
+)
 from .reaction import HMIN, step_factor
 
 #: Return codes of :func:`react_batch` per sphere.
@@ -88,7 +96,7 @@ def _law_rate(kind, lp, prm, f3, buf, T, lam, out):
         p = lam.size
         prev = 1.0
         for j in range(p):
-            out[j] = rate_constant(T, prm[j], prm[p + j]) * (prev - lam[j])
+            out[j] = chain_rate(T, prev, lam[j], prm[j], prm[p + j])
             prev = lam[j]
     else:
         f3(T, lam[0], prm.ctypes, prm.size, buf.ctypes)
@@ -127,8 +135,7 @@ def _ratio(kind, lp, prm, f3, buf, q, dl, T_lo, lam, dlnk, dlambda):
             top = max(top, prm[p + j])
             big = max(big, abs(dl[j]))
             dR = dR + dl[j] * prm[2 * p + j]
-        heat = q * abs(dR) * (top / max(T_lo, 1.0) ** 2)
-        return max(heat / dlnk, big / dlambda)
+        return chain_ratio(q, dR, big, top, T_lo, dlnk, dlambda)
     # a law of one's own: RateLaw.dlnk_dT's general form, dT / rate where rate > 0
     f3(T_lo, lam[0], prm.ctypes, prm.size, buf.ctypes)
     r = buf[0]

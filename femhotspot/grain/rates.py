@@ -28,6 +28,7 @@ from ..material.kinetics import RGAS
 __all__ = ["RateLaw", "ArrheniusRate", "SequentialRate", "ActivationVolumeRate",
            "CheckedRateLaw", "MCGUIRE_TARVER_Q", "check_rate_law", "local_reacted",
            "rate_constant", "reaction_rate", "first_order_root", "step_ratio", "chain_step",
+           "chain_rate", "chain_ratio",
            "shipped_law", "law_of", "register_law"]
 
 
@@ -353,7 +354,8 @@ class SequentialRate(RateLaw):
 
     def rate(self, T, lam):
         prev = np.concatenate([np.ones_like(lam[..., :1]), lam[..., :-1]], axis=-1)
-        return self._k(T) * (prev - lam)
+        return np.stack([chain_rate(T, prev[..., j], lam[..., j], z, ta)
+                         for j, (z, ta) in enumerate(zip(self.lnZ, self.Ta))], axis=-1)
 
     def derivative(self, T, lam):
         """(d rate / dT, shape (..., p); d rate / d lambda, shape (..., p, p))."""
@@ -400,8 +402,8 @@ class SequentialRate(RateLaw):
         return max(self.Ta) / np.maximum(T, 1.0) ** 2
 
     def step_ratio(self, q, dl, T_lo, lam, dlnk, dlambda):
-        heat = q * np.abs(self._heat_sum(dl)) * self.dlnk_dT(T_lo, lam)
-        return np.maximum(heat / dlnk, np.abs(dl).max(axis=-1) / dlambda)
+        return chain_ratio(q, self._heat_sum(dl), np.abs(dl).max(axis=-1), max(self.Ta), T_lo,
+                           dlnk, dlambda)
 
 
 #: Total heat of the McGuire-Tarver three-step HMX law [J/kg]: 1400 cal/g with
@@ -768,6 +770,21 @@ def local_reacted(a, hk, n, m=0.0, seed=0.0):
     # g(lam) = lam - a - hk (1 - lam)^n increases on [a, 1] from g(a) <= 0 to
     # g(1) = 1 - a >= 0
     return _nth_order_root(a, hk, n)
+
+
+@jitable
+def chain_rate(T, prev, lamj, lnZ, Ta):
+    """dx_j/dt = k_j(T) (x_{j-1} - x_j) of a sequential chain [1/s]; arrays or floats."""
+    return rate_constant(T, lnZ, Ta) * (prev - lamj)
+
+
+@jitable
+def chain_ratio(q, dR, big, top, T_lo, dlnk, dlambda):
+    """A chain node's step-control ratio: the rise of the fastest ln k by the heat set
+    free, q |dR| max(Ta) / T^2, over ``dlnk``, or the largest extent change ``big`` over
+    ``dlambda`` (the larger); arrays or floats."""
+    heat = q * np.abs(dR) * (top / np.maximum(T_lo, 1.0) ** 2)
+    return np.maximum(heat / dlnk, big / dlambda)
 
 
 @jitable
