@@ -399,8 +399,8 @@ class RadialModel:
         return rn, scale
 
     def stage_residual(self, c, b, theta, T, source=None):
-        """The residual F = M theta + c K T - source - b of a stage, ||F|| and its
-        round-off scale || |M| |theta| + c |K| |T| + |source| + |b| || + 1e-300, per
+        """The residual ``F = M theta + c K T - source - b`` of a stage, ``||F||`` and its
+        round-off scale ``|| |M| |theta| + c |K| |T| + |source| + |b| || + 1e-300``, per
         sphere: written once for the inert stage (:meth:`_residual`, no source) and the
         reacting one (the reaction's heat q W dR, :func:`femhotspot.grain.reaction`),
         as the compiled kernels share :func:`femhotspot.grain._band.stage_products`.
