@@ -10,8 +10,10 @@ stepping 0.07-0.14 s of it), 0.40-0.55 s in Python; the commit that first met th
 (95d2899) takes 0.19 s here, so the machine, not the code, moved.
 Issue 32 asked for 30 ms (10 ms the aim after it).  2026-12-24, another machine (AMD
 EPYC, 2 cores): 0.064 s before the compiled BDF (bulk 0.050 s), 0.017-0.019 s with it
-(bulk 0.002-0.003 s, the grain march 0.012-0.015 s now the larger part); SciPy's BDF
-with the compiled right-hand side is kept as the reference (femhotspot.steady.bulk
+(bulk 0.002-0.003 s), 0.012-0.013 s with the grain model's assembly cached and the
+march grid split without a loop (the compiled grain march ~5 ms, the bulk ~2.7 ms,
+the rest Python: the dense output's density solves ~2 ms); SciPy's BDF with the
+compiled right-hand side is kept as the reference (femhotspot.steady.bulk
 .BDF_BACKEND = "scipy").
 
 Run:  python benchmarks/bench_wave.py [--repeat 5] [--profile]

@@ -36,13 +36,30 @@ def grain_settings(model: RadialModel) -> dict:
     raise TypeError(f"not a radial model: {type(model).__name__}")
 
 
+#: Assembled finite-element models by their arguments (scikit-fem's assembly is ~1.3 ms
+#: of a ~17 ms coupled wave, and a sweep or a threshold search builds the same grid for
+#: every run); :func:`build` hands out shallow copies.
+_BUILT: dict[tuple, RadialModel] = {}
+
+
 def build(model: str, nr: int, element: str = "P1", mesh: str = "uniform",
           grading: float = 2.0, variant: str = "corrected") -> RadialModel:
-    """Radial discretization of the unit sphere 0 <= r/r0 <= 1 by name."""
+    """Radial discretization of the unit sphere 0 <= r/r0 <= 1 by name.
+
+    A finite-element model is assembled once per (nr, element, mesh, grading) in a
+    process; each call returns a shallow copy of it (its own counters; the assembled
+    matrices, which no solver changes in place, shared)."""
+    import copy
+
     from ..errors import InputError
 
     if model == "fem":
-        return FiniteElement(make_mesh(mesh, nr, grading), element)
+        key = (nr, element, mesh, float(grading))
+        if key not in _BUILT:
+            if len(_BUILT) >= 64:
+                _BUILT.clear()
+            _BUILT[key] = FiniteElement(make_mesh(mesh, nr, grading), element)
+        return copy.copy(_BUILT[key])
     if model == "fd":
         if mesh != "uniform":
             raise InputError(f"hotspot.mesh = {mesh!r}: the finite-difference model (the "

@@ -103,6 +103,15 @@ def heated_fraction(q: dict[str, np.ndarray], r0_head: float, mapping: str) -> n
     raise InputError(f"hotspot.mapping = {mapping!r}; use 'mass' or 'head'")
 
 
+def _split(xi: np.ndarray, nsub: np.ndarray) -> np.ndarray:
+    """``xi`` with step k split into nsub[k] equal parts: a + (b - a) j / m for
+    j = 1..m, the points of the loop it replaces to the bit, without a Python loop."""
+    seg = np.repeat(np.arange(nsub.size), nsub)
+    j = np.arange(seg.size) - np.repeat(np.cumsum(nsub) - nsub, nsub) + 1
+    a = xi[seg]
+    return np.concatenate([xi[:1], a + (xi[seg + 1] - a) * j / nsub[seg]])
+
+
 def march_grid(sol: BulkSolution, hs: HotspotNumerics, tau_scale: float,
                r0_head: float, rc0: float) -> tuple[np.ndarray, dict[str, np.ndarray], bool]:
     """The xi stations of the march [m], the bulk quantities there, and whether every
@@ -137,17 +146,12 @@ def march_grid(sol: BulkSolution, hs: HotspotNumerics, tau_scale: float,
             raise InputError(f"the grain march would need {nsub.sum()} steps (> "
                              f"hotspot.max_steps = {hs.max_steps});"
                              " raise hotspot.dT_step")
-        pieces = [xi[:1]]
-        for a, b, m in zip(xi[:-1], xi[1:], nsub):
-            pieces.append(a + (b - a) * np.arange(1, m + 1) / m)
-        xi = np.concatenate(pieces)
+        xi = _split(xi, nsub)
     else:
         q = _quantities(sol, xi, rc0)
         q["s_h3"] = heated_fraction(q, r0_head, mapping)
     if hs.refine > 1:
-        m = hs.refine
-        xi = np.concatenate([xi[:1]] + [a + (b - a) * np.arange(1, m + 1) / m
-                                        for a, b in zip(xi[:-1], xi[1:])])
+        xi = _split(xi, np.full(xi.size - 1, int(hs.refine)))
         q = _quantities(sol, xi, rc0)
         q["s_h3"] = heated_fraction(q, r0_head, mapping)
     return xi, q, met
