@@ -54,6 +54,9 @@ CHECKS = {
         (r"plastic wave D = (\S+) m/s", lambda: fh.end_state(up=60.0).D, 5e-4),
         (r"single-wave limit (\S+) m/s", lambda: fh.single_wave_limit(phi0=0.81), 5e-5)],
     "multistep_rate_law": [(r"two steps: ignites at (\S+) us", lambda: _chain_ignition(), 5e-5)],
+    "compiled_rate_law": [
+        (r"b = 0: ignites at (\S+) us", lambda: _bent_ignition(0.0), 5e-5),
+        (r"b = 1: ignites at (\S+) us", lambda: _bent_ignition(1.0), 5e-5)],
     "piston_steady_limit": [(r"500 m/s: wave speed (\S+) m/s", lambda: _piston500(), 0.05),
                             (r"steady D (\S+) m/s", lambda: fh.end_state(up=500.0).D,
                              0.05)],
@@ -142,6 +145,33 @@ def _calibrated_D(stdout):
     sigma0 = float(re.search(r"fit b: sigma0 = (\S+) Pa", stdout).group(1))
     mat = fh.HMX.replace(compaction__sigma0=sigma0)
     return fh.end_state(up=100.0, phi0=0.73, material=mat).D
+
+
+def _bent_ignition(b):
+    """The compiled_rate_law example's hot spot at --small's nr = 32, its modified
+    Arrhenius law k = Z (T/300)^b exp(-Ta/T) written here as a RateLaw subclass (the
+    numpy path: another code, the same law): ignition time [us]."""
+    import numpy as np
+
+    from femhotspot.grain.rates import RateLaw
+
+    kin = fh.KINETICS["henson"]
+
+    class Bent(RateLaw):
+        def rate(self, T, lam):
+            T = np.maximum(T, 1.0)
+            k = np.exp(kin.lnZ + b * np.log(T / 300.0) - kin.T_activation / T)
+            return k * np.maximum(1.0 - lam, 0.0)
+
+        def derivative(self, T, lam):
+            T = np.maximum(T, 1.0)
+            k = np.exp(kin.lnZ + b * np.log(T / 300.0) - kin.T_activation / T)
+            return (k * np.maximum(1.0 - lam, 0.0) * (b / T + kin.T_activation / T ** 2),
+                    np.where(lam < 1.0, -k, 0.0))
+
+    r = fh.hotspot_ignition(1100.0, 2e-6, 20e-6, T_ambient=300.0, kinetics=kin, nr=32,
+                            n_out=120, rate_law=Bent())
+    return r.t_ignition * 1e6
 
 
 def _chain_ignition():

@@ -145,6 +145,9 @@ def placeholder():
 
 _PLACEHOLDER = None
 
+#: The C-callables compiled in this process, by their three functions.
+_COMPILED: dict[tuple, object] = {}
+
 
 def _gist(exc: Exception) -> str:
     """The line of a numba error that says what failed (its first lines are boilerplate)."""
@@ -218,10 +221,14 @@ class CompiledRate(RateLaw):
         return hash((self.funcs, self.params.tobytes()))
 
     def c_function(self):
-        """The C-callable the kernel calls (compiled on first use)."""
+        """The C-callable the kernel calls (compiled on first use, once per process for
+        the same three functions: a law built afresh for every run, as a registered
+        law's builder does, compiles once)."""
+        if self._c is None and self.funcs in _COMPILED:
+            self._c = _COMPILED[self.funcs]
         if self._c is None:
             try:
-                self._c = _c_callable(self.funcs)
+                self._c = _COMPILED[self.funcs] = _c_callable(self.funcs)
             except Exception as exc:  # noqa: BLE001 - numba's typing errors are long
                 raise InputError(f"{self!r}: numba cannot compile its functions "
                                  f"({type(exc).__name__}: {_gist(exc)}); write them with "
