@@ -137,6 +137,19 @@ def test_a_compiled_law_of_ones_own_is_the_arrhenius_law():
     assert react_backend(rm, law, rate_law=checked) == "numba"
 
 
+def test_a_compiled_law_travels_to_another_process():
+    """A CompiledRate pickles (for a process pool or a Dask worker) without its
+    machine code, and compiles it again where it lands: the same rates."""
+    import pickle
+
+    law = _by_hand()
+    law.c_function()
+    back = pickle.loads(pickle.dumps(law))
+    assert back == law and back._c is None
+    T, lam = np.array([900.0, 1500.0]), np.array([0.0, 0.4])
+    assert np.array_equal(back.rate(T, lam), law.rate(T, lam))
+
+
 def test_a_compiled_law_says_what_is_wrong_with_it():
     def negative(T, lam, p):
         return -1.0

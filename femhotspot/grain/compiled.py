@@ -213,6 +213,12 @@ class CompiledRate(RateLaw):
     def __repr__(self) -> str:
         return f"CompiledRate({self.name}, params={list(self.params)})"
 
+    def __getstate__(self) -> dict:
+        # the C-callable is this process's machine code: a worker compiles its own
+        state = dict(self.__dict__)
+        state["_c"] = None
+        return state
+
     def __eq__(self, other) -> bool:
         return (isinstance(other, CompiledRate) and self.funcs == other.funcs
                 and np.array_equal(self.params, other.params))
