@@ -196,7 +196,9 @@ def hotspot_ignition(T_hot: float, r_hot: float, R: float, T_ambient: float = 30
     rate_law : RateLaw, optional
         A decomposition law of one's own (:class:`femhotspot.grain.reaction.RateLaw`)
         in place of the kinetics' Arrhenius law; the heat release stays the
-        kinetics' Q (which must not be inert).  Runs the numpy path.  A law of several
+        kinetics' Q (which must not be inert).  A shipped law or a
+        :class:`~femhotspot.grain.compiled.CompiledRate` runs compiled, a RateLaw
+        subclass on numpy (``kinetics.law`` names a law instead).  A law of several
         progress variables (e.g. :class:`~femhotspot.grain.reaction.SequentialRate`)
         reports its ``reacted`` fraction in ``reacted`` and the progress variables
         themselves in ``info["progress"]`` (shape (times, nodes, p)); the energy

@@ -198,7 +198,8 @@ class ArrheniusRate(RateLaw):
     """The shipped law: k(T) (1 - lambda)^n (lambda + seed)^m, k = exp(lnZ - Ta / T)
     (first order, n-th order, and with m > 0 the autocatalytic extended Prout-Tompkins
     form), with the closed-form local solves of :func:`local_reacted`.  The compiled
-    reacting kernel covers this law (and only this one)."""
+    reacting kernel runs it (as it runs the other shipped laws and a
+    :class:`~femhotspot.grain.compiled.CompiledRate`)."""
 
     lnZ: float
     Ta: float
@@ -571,7 +572,9 @@ class CheckedRateLaw(RateLaw):
     into an InputError that names the law, the method and the temperatures it was
     called at.  Methods the law does not override take the general versions of
     :class:`RateLaw`, through the checked ``rate`` and ``derivative``.  It costs one
-    ``isfinite`` per call (the numpy path; the compiled kernel runs shipped laws only).
+    ``isfinite`` per call (the numpy path; the compiled kernel runs the shipped laws and
+    a CompiledRate, whose rates it checks itself and hands a bad sphere back to this
+    path).
     """
 
     def __init__(self, law: RateLaw):

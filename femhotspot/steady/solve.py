@@ -149,7 +149,9 @@ def solve_wave(*, up: float | None = None, D: float | None = None, phi0: float =
         A decomposition law of one's own (:class:`femhotspot.grain.reaction.RateLaw`,
         e.g. a :class:`~femhotspot.grain.reaction.SequentialRate` of several steps) in
         place of the kinetics' Arrhenius law, with the kinetics' heat of reaction (they
-        must not be inert; a grain model is needed).  Its steps run on numpy.
+        must not be inert; a grain model is needed).  A shipped law or a
+        :class:`~femhotspot.grain.compiled.CompiledRate` runs compiled, a RateLaw
+        subclass on numpy (``kinetics.law`` names a law in a configuration).
     **hotspot_options
         Any further :class:`HotspotNumerics` field (``mesh``, ``scheme``, ``dT_step``, ...).
 
