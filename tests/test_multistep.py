@@ -223,6 +223,9 @@ def test_a_rate_law_object_runs_the_piston():
     assert np.max(np.abs(chain.t_ignition[lit] / preset.t_ignition[lit] - 1.0)) < 1e-12
     assert abs(chain.summary()["reacted_max"] - preset.summary()["reacted_max"]) < 1e-9
     assert chain.info["grain_ledger_error"] < 1e-10
+    # the summary names the kinetics and the law that ran
+    assert preset.summary()["kinetics"] == "henson"
+    assert chain.summary()["rate_law"].startswith("SequentialRate(")
 
 
 def test_a_rate_law_object_needs_grains_and_a_heat_of_reaction():

@@ -495,7 +495,9 @@ def _piston_result(ctrl: Controller, material, phi0, mut, u_max, t_end, length, 
                       "start_length": start_length, "heat_capacity": heat_capacity}
         if hs.reacting:
             info_extra.update({"ignition_criterion": hs.rx.criterion,
-                               "ignition_threshold": hs.rx.threshold})
+                               "ignition_threshold": hs.rx.threshold,
+                               "kinetics": material.kinetics.name,
+                               "rate_law": repr(hs.rx.rate_law)})
     m = np.cumsum(bed.dm) - 0.5 * bed.dm
     from ..checks import warn_extrapolated
 

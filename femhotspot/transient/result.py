@@ -59,6 +59,7 @@ PISTON_UNITS = {"wave_speed": "m/s", "precursor_speed": "m/s", "phi_between": "-
                 "m_ignition": "kg/m2", "x_ignition": "m", "x_ignition_all": "m",
                 "reacted_max": "-",
                 "ignition_criterion": "", "stopped_at_ignition": "",
+                "kinetics": "", "rate_law": "",
                 "ignition_threshold": "-"}
 
 
@@ -632,5 +633,7 @@ class PistonResult:
                 "reacted_max": float(np.max(self.reacted_max)),
                 "ignition_criterion": self.info.get("ignition_criterion", "local"),
                 "ignition_threshold": self.info.get("ignition_threshold", 0.5),
+                "kinetics": self.info.get("kinetics"),
+                "rate_law": self.info.get("rate_law"),
                 "stopped_at_ignition": bool(self.info.get("stopped_at_ignition", False)),
                 **out}
