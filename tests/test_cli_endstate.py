@@ -1,4 +1,4 @@
-"""The endstate and hugoniot commands."""
+"""The endstate, cj and hugoniot commands."""
 
 import json
 import subprocess
@@ -175,3 +175,19 @@ def test_every_command_module_imports_what_its_commands_call(tmp_path, capsys):
     data.write_text("phi,beta\n0.75,1.2e7\n0.81,2.6e7\n0.94,1.2e8\n0.95,1.3e8\n")
     assert main(["fit-quasistatic", str(data), "--quiet", "--out",
                  str(tmp_path / "q")]) == 0
+
+
+def test_cj_command_prints_the_beds_cj_state(capsys):
+    """femhotspot cj: the bed's CJ state from HMX_JWL, what chapman_jouguet gives."""
+    import femhotspot as fh
+    from femhotspot.eos.products import HMX_JWL, chapman_jouguet
+
+    assert main(["cj", "--phi0", "0.73", "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    ref = chapman_jouguet(HMX_JWL, 0.73 * fh.HMX.solid.rhos0)
+    assert data["D_CJ"] == ref.D and data["P_CJ"] == ref.P and data["rho_CJ"] == ref.rho
+    assert data["units"]["D_CJ"] == "m/s" and "Souers" in data["source"]
+    assert main(["cj"]) == 0
+    assert "outside its fit" in capsys.readouterr().out
+    assert main(["cj", "--phi0", "1.5"]) == 2
+    assert "--phi0 = 1.5 must be in (0, 1]" in capsys.readouterr().err

@@ -31,6 +31,7 @@ from .analysis import (
 )
 from .piston import add_piston_command
 from .wave import (
+    add_cj_command,
     add_compare_command,
     add_endstate_command,
     add_export_command,
@@ -89,6 +90,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     # one function per command, in the order of the command list
     for add in (add_endstate_command,
+                add_cj_command,
                 add_hugoniot_command,
                 add_run_command,
                 add_export_command,

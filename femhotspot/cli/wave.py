@@ -56,6 +56,37 @@ def _cmd_endstate(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _cmd_cj(args: argparse.Namespace) -> int:
+    """The Chapman-Jouguet detonation of the bed's products (HMX_JWL)."""
+    from .. import HMX, load_material
+    from ..eos.products import HMX_JWL, chapman_jouguet
+    from ..errors import InputError
+
+    material = load_material(args.material) if args.material else HMX
+    if not 0.0 < args.phi0 <= 1.0:
+        raise InputError(f"--phi0 = {args.phi0:g} must be in (0, 1] (the bed's solid "
+                         "volume fraction; 1 is the crystal)")
+    rho0 = args.phi0 * material.solid.rhos0
+    cj = chapman_jouguet(HMX_JWL, rho0)
+    out = {"phi0": args.phi0, "rho0": rho0, "D_CJ": cj.D, "P_CJ": cj.P, "rho_CJ": cj.rho,
+           "u_CJ": cj.u, "c_CJ": cj.c, "e_CJ": cj.e, "gamma_CJ": cj.gamma,
+           "products_eos": HMX_JWL.name, "source": HMX_JWL.source}
+    if args.json:
+        print_json(out, {"phi0": "-", "rho0": "kg/m3", "D_CJ": "m/s", "P_CJ": "Pa",
+                         "rho_CJ": "kg/m3", "u_CJ": "m/s", "c_CJ": "m/s", "e_CJ": "J/kg",
+                         "gamma_CJ": "-"})
+        return EXIT_OK
+    print(f"Chapman-Jouguet detonation of a bed at phi0 = {args.phi0:g} (rho0 = "
+          f"{rho0:.1f} kg/m3), products: JWL {HMX_JWL.name}")
+    print(f"  D_CJ     = {cj.D:10.1f} m/s     (least Rayleigh speed {cj.D_min:.1f} m/s)")
+    print(f"  P_CJ     = {cj.P * 1e-9:10.3f} GPa     gamma_CJ = {cj.gamma:.4f}")
+    print(f"  rho_CJ   = {cj.rho:10.1f} kg/m3   u_CJ = {cj.u:.1f} m/s, c_CJ = {cj.c:.1f} m/s")
+    print(f"  products EOS: {HMX_JWL.source}")
+    if args.phi0 < 0.99:
+        print("  (the JWL is fitted to the full-density explosive: used outside its fit)")
+    return EXIT_OK
+
+
 def _cmd_hugoniot(args: argparse.Namespace) -> int:
     from .. import HMX, hugoniot, load_material
     from ..io import OutputFolder, write_csv
@@ -214,6 +245,17 @@ def add_endstate_command(sub) -> None:
     e.add_argument("--material", metavar="FILE.toml", help="material TOML (default HMX)")
     e.add_argument("--json", action="store_true", help="print one JSON object")
     e.set_defaults(func=_cmd_endstate)
+
+
+def add_cj_command(sub) -> None:
+    """The ``femhotspot cj`` command's options."""
+    c = sub.add_parser("cj", help="the Chapman-Jouguet detonation of the bed's products "
+                       "(HMX JWL): the state a run to detonation ends at")
+    c.add_argument("--phi0", type=float, default=0.81, help="initial solid volume fraction")
+    c.add_argument("--material", metavar="FILE.toml",
+                   help="material TOML (default HMX; its rhos0 sets the bed's density)")
+    c.add_argument("--json", action="store_true", help="print one JSON object")
+    c.set_defaults(func=_cmd_cj)
 
 
 def add_hugoniot_command(sub) -> None:
