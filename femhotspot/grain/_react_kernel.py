@@ -44,7 +44,7 @@ from ._band import band_solve, matvec, stage_products
 from .base import GAMMA
 from .compiled import user_root
 from .enthalpy import melt_excess, melt_temperature
-from .rates import (
+from .rate_formulas import (
     chain_rate,
     chain_ratio,
     chain_step,
