@@ -12,6 +12,7 @@ import numpy as np
 from ..errors import NumericalError
 from ..material import compaction as cmp
 from ..material.params import Material
+from . import gas as gp
 from . import scheme
 from ._contact import SEPARATION_ITERATIONS, SEPARATION_RESIDUAL, SEPARATION_ULPS
 
@@ -23,14 +24,27 @@ def illinois_steps(lo, flo, hi, fhi):
 
 
 class Bed:
-    """State arrays and the constitutive evaluations of the bed."""
+    """State arrays and the constitutive evaluations of the bed.
+
+    With a gas phase (``gas``, :mod:`.gas`) every cell also carries its gas's mass
+    fraction ``Y`` [-] and energy ``eg`` [J/kg]; ``e`` is then the solid's energy per
+    unit solid mass, ``dm`` and ``v`` the mixture's.  Without one (``gas`` None),
+    ``Y`` and ``eg`` are None and every evaluation is the gas-free bed's.
+    """
 
     def __init__(self, material: Material, phi0: float, ncells: int, length: float,
                  mut: float, q_quad: float, q_lin: float, q_limiter: bool = True,
-                 tension: float = 0.0):
+                 tension: float = 0.0, gas: gp.GasPhase | None = None):
         s, c = material.solid, material.compaction
         self.s, self.c = s, c
-        self.rho0 = phi0 * s.rhos0
+        self.gas = gas
+        self.Y = self.eg = None
+        e0 = 0.0
+        if gas is None:
+            self.rho0 = phi0 * s.rhos0
+        else:
+            self.rho0, Y0, e0, eg0 = gp.pore_start(gas, s, phi0)
+            self.Y, self.eg = np.full(ncells, Y0), np.full(ncells, eg0)
         self.dm = np.full(ncells, self.rho0 * length / ncells)
         self.mnode = np.empty(ncells + 1)
         self.mnode[1:-1] = 0.5 * (self.dm[1:] + self.dm[:-1])
@@ -38,7 +52,7 @@ class Bed:
         self.x = np.linspace(0.0, length, ncells + 1)
         self.u = np.zeros(ncells + 1)
         self.v = np.full(ncells, 1.0 / self.rho0)
-        self.e = np.zeros(ncells)
+        self.e = np.full(ncells, e0)
         self.phi = np.full(ncells, phi0)
         self.phit = np.full(ncells, phi0)
         self.mut = mut
@@ -46,22 +60,62 @@ class Bed:
         self.kap_cap = c.kap * (1.0 - 1e-6)
         self.tension = float(tension)
 
+    def internal_energy(self) -> float:
+        """The bed's internal energy [J/m2]: sum of dm ((1 - Y) e + Y eg), dm e without
+        a gas phase."""
+        if self.gas is None:
+            return float(self.dm @ self.e)
+        return float(self.dm @ ((1.0 - self.Y) * self.e + self.Y * self.eg))
+
     def beta(self, v, phi, phit):
         """Intergranular stress sigma0 h(phie) / (rhos0 v) [Pa] (rhos phi = 1/v)."""
         c = self.c
         pe = np.clip(phi - phit, 0.0, self.kap_cap)
         return scheme.intergranular_stress(c.sigma0, self.s.rhos0, cmp.h(pe, c.kap), v)
 
-    def thermo(self, v, e, phi, phit):
-        """(rhos, es, Ps, T, P) of cell states (vectorised)."""
+    def solid_volume(self, v, Y=None):
+        """The bed's volume per unit solid mass, v / (1 - Y) [m3/kg] (= 1 / (phi rhos));
+        ``v`` itself without a gas phase.  ``Y`` defaults to the bed's own."""
+        if self.gas is None:
+            return v
+        return v / (1.0 - (self.Y if Y is None else Y))
+
+    def thermo(self, v, e, phi, phit, eg=None, Y=None):
+        """(rhos, es, Ps, T, P) of cell states (vectorised): P the mixture's pressure
+        phi Ps + (1 - phi) Pg (phi Ps without gas).  With a gas phase, ``eg`` [J/kg] is
+        the cells' gas energy and ``Y`` their gas fraction (default the bed's own)."""
+        if self.gas is not None:
+            Y = self.Y if Y is None else Y
+            rhos, es, Ps, T, P = self._solid(v / (1.0 - Y), e, phi, phit)
+            Pg, _ = gp.gas_pressure(self.gas.eos, Y, v, phi, eg)
+            return rhos, es, Ps, T, P + (1.0 - phi) * Pg
+        return self._solid(v, e, phi, phit)
+
+    def _solid(self, vs, e, phi, phit):
+        """(rhos, es, Ps, T, phi Ps) of the solid at bed volume ``vs`` per solid mass."""
         s, c = self.s, self.c
-        rhos = 1.0 / (v * phi)
+        rhos = 1.0 / (vs * phi)
         pe = np.maximum(phi - phit, 0.0)
         es = e - cmp.B(pe, c, s.rhos0)
         Ps = s.pressure_from_energy(rhos, es)
         return rhos, es, Ps, s.temperature(rhos, es), phi * Ps
 
-    def viscosity(self, v, du, rhos, T):
+    def gas_pressure(self, v, phi, eg, Y=None):
+        """The pore gas's pressure [Pa] (zeros without a gas phase)."""
+        if self.gas is None:
+            return np.zeros_like(phi)
+        return gp.gas_pressure(self.gas.eos, self.Y if Y is None else Y, v, phi, eg)[0]
+
+    def sound_speed(self, rhos, T, v=None, phi=None, eg=None):
+        """The sound speed of the cells [m/s]: the solid's, or with a gas phase the
+        mixture's frozen speed (:func:`.gas.mixture_sound_speed`)."""
+        cs = self.s.sound_speed(rhos, np.maximum(T, 1.0))
+        if self.gas is None:
+            return cs
+        cg = gp.gas_sound_speed(self.gas.eos, self.Y, v, phi, eg)
+        return gp.mixture_sound_speed(cs, cg, self.Y)
+
+    def viscosity(self, v, du, rhos, T, phi=None, eg=None):
         """von Neumann-Richtmyer q [Pa] on compressing cells (du < 0).
 
         With the limiter (default) q is scaled by 1 - psi, psi in [0, 1] from the
@@ -69,8 +123,9 @@ class Bed:
         Christensen 1990, as in ALE codes): psi -> 1 where the velocity is smooth on
         the grid, so the O(h) viscous pressure of the linear term vanishes from a
         dispersed compaction wave, and psi -> 0 at a shock, which keeps its capture.
+        With a gas phase the sound speed is the mixture's (``phi``, ``eg`` needed).
         """
-        cs = self.s.sound_speed(rhos, np.maximum(T, 1.0))
+        cs = self.sound_speed(rhos, T, v, phi, eg)
         lim = self.limiter(du) if self.q_limiter else 1.0
         return scheme.viscosity(self.q_quad, self.q_lin, v, du, lim, cs)
 
@@ -85,27 +140,68 @@ class Bed:
         dl[0], dr[-1] = du[1], du[-2]          # one-sided at the two ends
         return 1.0 - np.where(nonzero, scheme.limiter(dl, safe, dr), 0.0)
 
-    def dissipation(self, v, e, phi_a, phit_a, phi_b, phit_b):
+    def dissipation(self, v, e_a, phi_a, phit_a, e_b, phi_b, phit_b, eg_a=None, eg_b=None):
         """Compaction dissipation [J/kg] of a relaxation from (phi_a, phit_a) to
-        (phi_b, phit_b) at the fixed (v, e) where it happened: (Ps - beta) dphi +
-        beta dphit over rhos phi, by the midpoint rule (second order, as the step)."""
-        ra, _, Pa, _, _ = self.thermo(v, e, phi_a, phit_a)
-        rb, _, Pb, _, _ = self.thermo(v, e, phi_b, phit_b)
-        ba, bb = self.beta(v, phi_a, phit_a), self.beta(v, phi_b, phit_b)
+        (phi_b, phit_b) at the fixed v where it happened, the solid's energy going from
+        e_a to e_b (equal without gas): ((Ps - Pg - beta) dphi + beta dphit) over rhos
+        phi, by the midpoint rule (second order, as the step)."""
+        vs = self.solid_volume(v)
+        ra, _, Pa, _, _ = self._solid(vs, e_a, phi_a, phit_a)
+        rb, _, Pb, _, _ = self._solid(vs, e_b, phi_b, phit_b)
+        if self.gas is not None:
+            Pa = Pa - self.gas_pressure(v, phi_a, eg_a)
+            Pb = Pb - self.gas_pressure(v, phi_b, eg_b)
+        ba, bb = self.beta(vs, phi_a, phit_a), self.beta(vs, phi_b, phit_b)
         return scheme.dissipation(Pa, Pb, ba, bb, ra, rb, phi_a, phi_b, phit_a, phit_b)
 
-    def _rate(self, p, phit, dphit, v, e):
-        """g = dphi/dt = phi (1 - phi) (Ps - beta) / muc at fixed (v, e) [1/s] and its
-        derivative dg/dphi, with phit(phi) of slope ``dphit`` (vectorised)."""
+    def relax_cells(self, dt: float, kind: str = "trapezoid", grain: bool = False):
+        """Relax the bed's own cells by dt in place (:meth:`relax`); returns the step's
+        compaction dissipation per cell [J/kg] when ``grain`` (else 0.0)."""
+        phi_a, phit_a, e_a, eg_a = self.phi, self.phit, self.e, self.eg
+        self.phi, self.phit, self.e, self.eg = self.relax(dt, self.v, self.e, self.phi,
+                                                          self.phit, kind, self.eg)
+        if not grain:
+            return 0.0
+        return self.dissipation(self.v, e_a, phi_a, phit_a, self.e, self.phi, self.phit,
+                                eg_a, self.eg)
+
+    def _gas_start(self, v, e, phi_n, eg):
+        """What a relaxation from phi_n at fixed v needs of the gas (None without):
+        (Y, v, phi_n, eg_n, Pg_n, e_n) per cell."""
+        if self.gas is None:
+            return None
+        return (self.Y, v, phi_n, eg, self.gas_pressure(v, phi_n, eg), e)
+
+    def _moved(self, ctx, idx, p):
+        """The relaxing cells ``idx`` at phi = p: the solid's energy e, the gas's eg and
+        Pg, de/dphi and dPg/dphi (the gas compressed by the compaction,
+        :func:`.gas.compaction_work`; the solid gives it the work)."""
+        Y, v, phi_n, eg_n, Pg_n, e_n = (a[idx] for a in ctx)
+        eos = self.gas.eos
+        eg, Pg, deg = gp.compaction_work(eos, Y, v, phi_n, p, eg_n, Pg_n)
+        r = Y / (1.0 - Y)
+        dPg = gp.gas_pressure_slope(eos, Y, v, p, eg, deg)
+        return e_n - r * (eg - eg_n), eg, Pg, -r * deg, dPg
+
+    def _rate(self, p, phit, dphit, vs, e, gas=None):
+        """g = dphi/dt = phi (1 - phi) (Ps - Pg - beta) / muc [1/s] and its derivative
+        dg/dphi at the bed volume per solid mass ``vs``, with phit(phi) of slope
+        ``dphit`` (vectorised); ``gas`` (Pg, de/dphi, dPg/dphi) or None for no gas."""
         s, c = self.s, self.c
         pe, dpe = scheme.elastic_fraction(p, phit, dphit, self.kap_cap)
-        rhos = 1.0 / (v * p)
+        rhos = 1.0 / (vs * p)
         es = e - (c.sigma0 / s.rhos0) * cmp.h_integral(pe, c.kap)
         Ps = s.pressure_from_energy(rhos, es)
         dPr, dPe = s.pressure_derivatives(rhos, es)
-        g, dg, _ = scheme.compaction_rate(p, Ps, dPr, dPe, rhos, v, cmp.h(pe, c.kap),
-                                          cmp.dh(pe, c.kap), dpe, c.sigma0, s.rhos0, c.muc)
-        return g, dg
+        h, dh = cmp.h(pe, c.kap), cmp.dh(pe, c.kap)
+        if gas is None:
+            g, dg, _ = scheme.compaction_rate(p, Ps, dPr, dPe, rhos, vs, h, dh, dpe,
+                                              c.sigma0, s.rhos0, c.muc)
+            return g, dg
+        Pg, de, dPg = gas
+        g, dg, _ = scheme.compaction_rate(p, Ps - Pg, dPr, dPe, rhos, vs, h, dh, dpe,
+                                          c.sigma0, s.rhos0, c.muc)
+        return g, dg + p * (1.0 - p) * (dPe * de - dPg) / c.muc
 
     def _phit_end(self, dt, p, p_n, phit_n, E, kind):
         """phit at the end of the step and d phit / d phi (end value), vectorised
@@ -114,26 +210,36 @@ class Bed:
         return scheme.yield_end(c.fp, c.cf, self.mut, dt, p, p_n, phit_n, E,
                                 kind != "euler")
 
-    def relax(self, dt: float, v, e, phi_n, phit_n, kind: str = "trapezoid"):
-        """phi, phit at the end of a relaxation step of dt at fixed (v, e).
+    def relax(self, dt: float, v, e, phi_n, phit_n, kind: str = "trapezoid", eg=None):
+        """(phi, phit, e, eg) at the end of a relaxation step of dt at fixed v.
 
         ``"trapezoid"``: phi by the trapezoidal rule (second order, A-stable; phi's own
         relaxation is only mildly stiff: dt |dg/dphi| = 0.035-0.089 measured in the wave at
         the default resolution), phit
         exactly for phi linear over the step.  ``"euler"``: backward Euler for phi,
         phit exactly for phi held at its end value (first order, L-stable).  Newton runs
-        only on the cells that have not converged.
+        only on the cells that have not converged.  Without a gas phase e is fixed (and
+        returned as given, with eg None); with one, the compaction's work on the gas
+        moves energy from the solid's e to the gas's eg (:meth:`_moved`).
         """
         E = math.exp(-dt / self.mut) if self.mut > 0 else 0.0
         trap = kind == "trapezoid"
+        ctx = self._gas_start(v, e, phi_n, eg)
+        vs = self.solid_volume(v)
+        everyone = np.arange(phi_n.size)
         if trap:
-            g_n, _ = self._rate(phi_n, phit_n, np.zeros_like(phi_n), v, e)
+            gas = None if ctx is None else self._moved(ctx, everyone, phi_n)[2:]
+            g_n, _ = self._rate(phi_n, phit_n, np.zeros_like(phi_n), vs, e, gas)
         phi = phi_n.copy()
-        idx = np.arange(phi.size)
+        idx = everyone
+        gas = None
         for _ in range(60):
-            p, pn, pt, vv, ee = phi[idx], phi_n[idx], phit_n[idx], v[idx], e[idx]
+            p, pn, pt, vv, ee = phi[idx], phi_n[idx], phit_n[idx], vs[idx], e[idx]
             phit, dphit = self._phit_end(dt, p, pn, pt, E, kind)
-            g, dg = self._rate(p, phit, dphit, vv, ee)
+            if ctx is not None:
+                ee, _, Pg, de, dPg = self._moved(ctx, idx, p)
+                gas = Pg, de, dPg
+            g, dg = self._rate(p, phit, dphit, vv, ee, gas)
             new, _ = scheme.newton_update(p, pn, g, g_n[idx] if trap else 0.0, dg, dt,
                                           trap, phit, self.kap_cap)
             moved = np.abs(new - p) > 1e-15
@@ -146,22 +252,29 @@ class Bed:
                                  "iterations (a time step far above the relaxation time "
                                  "of a cell near the elastic limit?)")
         phit, _ = self._phit_end(dt, phi, phi_n, phit_n, E, kind)
-        return self.separate(v, e, phi, phit), phit
+        if ctx is not None:
+            e, eg = self._moved(ctx, everyone, phi)[:2]
+        phi, e, eg = self.separate(v, e, phi, phit, eg)
+        return phi, phit, e, eg
 
-    def separate(self, v, e, phi, phit):
-        """The tension cut-off: cells whose mixture stress phi Ps is below -tension
-        [Pa] separate at fixed (v, e), phi falling (below phit: the grains part, phie =
-        0) until it is -tension (:mod:`._contact`; ``_kernel._separate`` runs the same
-        iteration cell by cell)."""
+    def separate(self, v, e, phi, phit, eg=None):
+        """The tension cut-off: cells whose solid stress phi Ps is below -tension [Pa]
+        separate at fixed v, phi falling (below phit: the grains part, phie = 0) until
+        it is -tension (:mod:`._contact`; ``_kernel._separate`` runs the same iteration
+        cell by cell).  Returns (phi, e, eg): with a gas phase the gas takes the work of
+        the change as in :meth:`relax`; without, e and eg are returned as given."""
         ten = self.tension
+        vs = self.solid_volume(v)
+        ctx = self._gas_start(v, e, phi, eg)
 
         def f(p, i):
-            return p * self.thermo(v[i], e[i], p, phit[i])[2] + ten
+            ei = e[i] if ctx is None else self._moved(ctx, i, p)[0]
+            return p * self._solid(vs[i], ei, p, phit[i])[2] + ten
 
-        P = self.thermo(v, e, phi, phit)[4]
+        P = self._solid(vs, e, phi, phit)[4]
         bad = np.nonzero(P < -ten)[0]
         if bad.size == 0:
-            return phi
+            return phi, e, eg
         hi = phi[bad].copy()
         fhi = f(hi, bad)
         lo = np.maximum(0.8 * hi, 1e-6)
@@ -194,4 +307,7 @@ class Bed:
             side[k] = 1
         out = phi.copy()
         out[bad] = lo
-        return out
+        if ctx is not None:
+            e, eg = e.copy(), eg.copy()
+            e[bad], eg[bad] = self._moved(ctx, bad, lo)[:2]
+        return out, e, eg

@@ -31,7 +31,7 @@ class Controller:
     """
 
     KEYS = ("x", "u", "phi", "phit", "rhos", "Ps", "P", "T_bulk", "T_grain_max",
-            "T_peak_history", "reacted_max")
+            "T_peak_history", "reacted_max", "Pg", "Y")
 
     def __init__(self, bed, hs, history, t_end, snapshots, progress, stop_at_ignition,
                  watch, right):
@@ -50,7 +50,10 @@ class Controller:
     def snapshot(self) -> None:
         """Store the bed's state (and its grains') at the present time."""
         bed, hs, store = self.bed, self.hs, self.store
-        rhos, _, Ps, T, P = bed.thermo(bed.v, bed.e, bed.phi, bed.phit)
+        rhos, _, Ps, T, P = bed.thermo(bed.v, bed.e, bed.phi, bed.phit, bed.eg)
+        if bed.gas is not None:
+            store["Pg"].append(bed.gas_pressure(bed.v, bed.phi, bed.eg))
+            store["Y"].append(bed.Y.copy())
         store["x"].append(0.5 * (bed.x[1:] + bed.x[:-1]))
         store["u"].append(0.5 * (bed.u[1:] + bed.u[:-1]))
         store["phi"].append(bed.phi.copy())
@@ -84,6 +87,9 @@ class Controller:
         # an impulsive start moves the end nodes
         self.E0 = float(0.5 * bed.mnode[0] * bed.u[0] ** 2
                         + 0.5 * bed.mnode[-1] * bed.u[-1] ** 2)
+        if bed.gas is not None:
+            # a gas at a pressure starts with energy in it (and the solid at that pressure)
+            self.E0 += bed.internal_energy()
         self.snapshot()
         k_out = 1
         max_steps = step_limit(ncells)

@@ -83,6 +83,7 @@ from .boundary import (
     resolve_boundary,
 )
 from .controller import Controller, step_limit
+from .gas import GasPhase
 from .piston import peak_speed, piston_history
 from .result import PISTON_UNITS, PistonResult
 from .steppers import JitStepper, NumpyStepper
@@ -195,10 +196,16 @@ def _start_length(es, phi0: float, mut: float, material: Material) -> float | No
     return length if math.isfinite(length) and length > 0.0 else None
 
 
-def _use_kernel(backend: str, material: Material) -> bool:
+def _use_kernel(backend: str, material: Material, gas: GasPhase | None = None) -> bool:
     """Whether the compiled step runs: ``backend`` "auto", "numba" or "numpy"."""
     from .._jit import use_numba
 
+    if gas is not None:
+        if backend == "numba":
+            raise InputError("backend = 'numba' does not run a gas phase yet: give "
+                             "backend='numpy' or 'auto' (the gas phase runs on the numpy "
+                             "path)")
+        return False
     return use_numba(backend, hasattr(material.solid, "kernel_params"),
                      f"supports the Hayes solid only, not {type(material.solid).__name__}")
 
@@ -275,7 +282,8 @@ def solve_piston(up: Any, t_end: float, phi0: float = 0.81, material: Material |
                  backend: str = "auto", ignition: str = "local",
                  ignition_threshold: float | None = None,
                  tension: float = 0.0, heat_capacity: str = "constant",
-                 stop_at_ignition: bool = False, rate_law: Any = None) -> PistonResult:
+                 stop_at_ignition: bool = False, rate_law: Any = None,
+                 gas: GasPhase | None = None) -> PistonResult:
     """Drive a granular bed with a piston and follow the compaction in time (bulk only).
 
     Parameters
@@ -408,7 +416,10 @@ def solve_piston(up: Any, t_end: float, phi0: float = 0.81, material: Material |
         raise InputError(f"relaxation = {relaxation!r}; use 'trapezoid' (second order, "
                          "the default) or 'euler' (first order)")
     strang = relaxation == "trapezoid"
-    use_jit = _use_kernel(backend, material)
+    if gas is not None and not isinstance(gas, GasPhase):
+        raise InputError(f"gas = {gas!r} must be a GasPhase (femhotspot.transient.gas) or "
+                         "None, e.g. GasPhase(AIR, density=1.177, pressure=101325)")
+    use_jit = _use_kernel(backend, material, gas)
     if isinstance(grain, str) and grain.lower() == "none":
         grain = None        # the configuration's and the CLI's spelling
     if grain is None and kinetics is not None and not resolve_kinetics(kinetics).inert:
@@ -421,7 +432,7 @@ def solve_piston(up: Any, t_end: float, phi0: float = 0.81, material: Material |
                          "the default, for a granular bed)")
     if not isinstance(stop_at_ignition, (bool, np.bool_)):
         raise InputError(f"stop_at_ignition = {stop_at_ignition!r} must be True or False")
-    bed = Bed(material, phi0, ncells, length, mut, q_quad, q_lin, q_limiter, tension)
+    bed = Bed(material, phi0, ncells, length, mut, q_quad, q_lin, q_limiter, tension, gas)
     hs = None
     start_length = None
     if grain is not None:
@@ -452,7 +463,7 @@ def solve_piston(up: Any, t_end: float, phi0: float = 0.81, material: Material |
         # parcel's ignition is the impulsive start's, not the wave's, and does not stop it
         # (every parcel when start_length is unknown; none when the bed is shorter than
         # it: then no ignition summary() reports can happen, and the run goes on)
-        x0 = (np.cumsum(bed.dm) - 0.5 * bed.dm) / (phi0 * material.solid.rhos0)
+        x0 = (np.cumsum(bed.dm) - 0.5 * bed.dm) / bed.rho0
         watch = x0 >= start_length if start_length is not None else np.ones(x0.size, bool)
     stepper = (JitStepper if use_jit else NumpyStepper)
     ctrl = Controller(bed, hs, history, t_end, snapshots, progress, stop_at_ignition, watch,
@@ -488,9 +499,13 @@ def _piston_result(ctrl: Controller, material, phi0, mut, u_max, t_end, length, 
         if hs.reacting:
             arrays["class_t_ignition"] = hs.class_t_ignition
     info_extra = {}
+    if bed.gas is not None:
+        info_extra = {"gas": bed.gas.eos.name, "gas_density": float(bed.gas.density),
+                      "gas_pressure": float(bed.gas.pressure)}
     if hs is not None:
-        _, _, _, Tfin, _ = bed.thermo(bed.v, bed.e, bed.phi, bed.phit)
-        info_extra = {"grain_steps": hs.steps, "grain_ledger_error": hs.ledger_error(Tfin),
+        _, _, _, Tfin, _ = bed.thermo(bed.v, bed.e, bed.phi, bed.phit, bed.eg)
+        info_extra = {**info_extra, "grain_steps": hs.steps,
+                      "grain_ledger_error": hs.ledger_error(Tfin),
                       "grain_model": hs.model.name, "nr": hs.model.ncells,
                       "start_length": start_length, "heat_capacity": heat_capacity}
         if hs.reacting:

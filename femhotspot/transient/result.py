@@ -34,7 +34,7 @@ def _check_piston_file(arrays: dict, meta: dict, name: str) -> None:
         **{k: (state, True, True) for k in ("x", "u", "phi", "phit", "rhos", "Ps", "P",
                                              "T_bulk")},
         **{k: (state, True, False) for k in ("T_grain_max", "T_peak_history",
-                                             "reacted_max")},
+                                             "reacted_max", "Pg", "Y")},
         "t_ignition": (("nc",), False, False),
         "class_R0": (("classes",), True, False),
         "class_mass_fraction": (("classes",), True, False),
@@ -111,6 +111,11 @@ class PistonResult:
     class_T_peak, class_t_ignition : numpy.ndarray or None
         Each class's peak grain temperature [K] and (reacting) ignition time [s] in
         every parcel, shape (ncl, nc).
+    Pg, Y : numpy.ndarray or None
+        With a gas phase (``solve_piston(..., gas=GasPhase(...))``): the pore gas's
+        pressure [Pa] and its mass fraction of the mixture [-], shape (nt, nc); then
+        ``P`` is the mixture's pressure phi Ps + (1 - phi) Pg and ``m`` counts the
+        mixture's mass.
     """
 
     t: np.ndarray
@@ -138,6 +143,8 @@ class PistonResult:
     class_mass_fraction: np.ndarray | None = None
     class_T_peak: np.ndarray | None = None
     class_t_ignition: np.ndarray | None = None
+    Pg: np.ndarray | None = None
+    Y: np.ndarray | None = None
     info: dict = field(default_factory=dict, repr=False)
 
     def save(self, path) -> None:
@@ -258,7 +265,7 @@ class PistonResult:
         # CF / UDUNITS spell a dimensionless unit "1" (the tables' "-")
         units = {"x": "m", "u": "m/s", "phi": "1", "phit": "1", "rhos": "kg/m3",
                  "Ps": "Pa", "P": "Pa", "T_bulk": "K", "T_grain_max": "K",
-                 "T_peak_history": "K", "reacted_max": "1"}
+                 "T_peak_history": "K", "reacted_max": "1", "Pg": "Pa", "Y": "1"}
         data = {k: (("t", "m"), np.asarray(getattr(self, k)), {"units": u})
                 for k, u in units.items() if getattr(self, k) is not None}
         if self.t_ignition is not None:

@@ -35,12 +35,12 @@ class NumpyStepper:
     def cfl_dt(self) -> float:
         """The CFL time step [s] of the current state (kept for :meth:`step`)."""
         bed = self.bed
-        rhos, es, Ps, T, P = bed.thermo(bed.v, bed.e, bed.phi, bed.phit)
+        rhos, es, Ps, T, P = bed.thermo(bed.v, bed.e, bed.phi, bed.phit, bed.eg)
         du = np.diff(bed.u)
-        q = bed.viscosity(bed.v, du, rhos, T)
-        cs = bed.s.sound_speed(rhos, np.maximum(T, 1.0))
+        q = bed.viscosity(bed.v, du, rhos, T, bed.phi, bed.eg)
+        cs = bed.sound_speed(rhos, T, bed.v, bed.phi, bed.eg)
         dx = np.diff(bed.x)
-        self._start = P, q, du
+        self._start = P, q, du, Ps
         return self.cfl * float(np.min(scheme.cfl_bound(dx, cs, bed.q_quad, du)))
 
     def step(self, dt: float, pending: float, relax_after: bool, u_piston: float,
@@ -49,25 +49,26 @@ class NumpyStepper:
         last three per cell after the step (None without grains).  ``right_value`` is
         the right end's :meth:`.Boundary.value` for this step."""
         bed, strang = self.bed, self.strang
-        P, q, du = self._start
+        P, q, du, Ps = self._start
         dEc = 0.0       # compaction dissipation of this step [J/kg], for the grains
         if strang:
             # Strang: relax dt/2, hydro dt, relax dt/2; the second half of the last step
             # and the first half of this one are one relaxation (as in FSAL schemes),
             # so a step costs one relaxation; the halves are kept apart at snapshots
-            phi_a, phit_a = bed.phi, bed.phit
-            bed.phi, bed.phit = bed.relax(pending + 0.5 * dt, bed.v, bed.e, bed.phi,
-                                          bed.phit)
-            if self.grain:
-                dEc = bed.dissipation(bed.v, bed.e, phi_a, phit_a, bed.phi, bed.phit)
-            rhos, es, Ps, T, P = bed.thermo(bed.v, bed.e, bed.phi, bed.phit)
-            q = bed.viscosity(bed.v, du, rhos, T)
+            dEc = bed.relax_cells(pending + 0.5 * dt, "trapezoid", self.grain)
+            rhos, es, Ps, T, P = bed.thermo(bed.v, bed.e, bed.phi, bed.phit, bed.eg)
+            q = bed.viscosity(bed.v, du, rhos, T, bed.phi, bed.eg)
         # predictor: the half-step pressure
         xh = bed.x + 0.5 * dt * bed.u
         vh = np.diff(xh) / bed.dm
-        eh = bed.e - (P + q) * (vh - bed.v)
-        rh, _, _, Th, Ph = bed.thermo(vh, eh, bed.phi, bed.phit)
-        qh = bed.viscosity(vh, du, rh, Th)
+        eg = bed.eg
+        if bed.gas is None:
+            eh = bed.e - (P + q) * (vh - bed.v)
+            egh = None
+        else:
+            eh, egh = self._shares(P, Ps, q, 1.0, vh - bed.v, 1.0)
+        rh, _, Psh, Th, Ph = bed.thermo(vh, eh, bed.phi, bed.phit, egh)
+        qh = bed.viscosity(vh, du, rh, Th, bed.phi, egh)
         Pi = Ph + qh
         # corrector: forces and work with the same Pi
         u_new = bed.u.copy()
@@ -85,25 +86,43 @@ class NumpyStepper:
         x_new = bed.x + dt * ubar
         x_new[0] = x0
         v_new = np.diff(x_new) / bed.dm
-        e_new = bed.e - dt * Pi * np.diff(ubar) / bed.dm
+        if bed.gas is None:
+            e_new = bed.e - dt * Pi * np.diff(ubar) / bed.dm
+        else:
+            e_new, eg = self._shares(Ph, Psh, qh, dt, np.diff(ubar), bed.dm)
         if np.any(v_new <= 0.0):
             raise NumericalError("a cell inverted: lower cfl or refine")
         work = dt * Pi[0] * ub0 + 0.5 * bed.mnode[0] * (u_new[0] ** 2 - bed.u[0] ** 2)
         self.work_right += end_work(kind, float(bed.u[-1]), float(u_new[-1]), ub_end,
                                     float(Pi[-1]), float(bed.mnode[-1]), dt, right_value, Z)
-        bed.x, bed.u, bed.v, bed.e = x_new, u_new, v_new, e_new
+        bed.x, bed.u, bed.v, bed.e, bed.eg = x_new, u_new, v_new, e_new, eg
         if relax_after:
-            phi_a, phit_a = bed.phi, bed.phit
-            bed.phi, bed.phit = bed.relax(0.5 * dt if strang else dt, bed.v, bed.e,
-                                          bed.phi, bed.phit, self.relaxation)
-            if self.grain:
-                dEc = dEc + bed.dissipation(bed.v, bed.e, phi_a, phit_a, bed.phi, bed.phit)
-        self.energy = float(bed.dm @ bed.e + 0.5 * bed.mnode @ (bed.u ** 2))
+            dEc = dEc + bed.relax_cells(0.5 * dt if strang else dt, self.relaxation,
+                                        self.grain)
+        if bed.gas is None:
+            self.energy = float(bed.dm @ bed.e + 0.5 * bed.mnode @ (bed.u ** 2))
+        else:
+            self.energy = bed.internal_energy() + float(0.5 * bed.mnode @ (bed.u ** 2))
         self.cell_steps += bed.v.size
         if not self.grain:
             return work, None, None, None
-        rb, _, _, Tb, _ = bed.thermo(bed.v, bed.e, bed.phi, bed.phit)
+        rb, _, _, Tb, _ = bed.thermo(bed.v, bed.e, bed.phi, bed.phit, bed.eg)
         return work, dEc, rb, Tb
+
+    def _shares(self, P, Ps, q, w, dx, dm):
+        """The solid's and the gas's energies after the mixture's volume changed by
+        w dx / dm [m3/kg] under the mixture pressure P, the solid's Ps and the viscosity
+        q [Pa]: the solid takes phi Ps and the gas (1 - phi) Pg of the work, q is
+        shared by mass (:mod:`.gas`); a vacuum's energy stays as it is.  The product is
+        formed in the gas-free scheme's order, so that a vacuum gives its bits."""
+        bed = self.bed
+        Y = bed.Y
+        Pss = bed.phi * Ps
+        e = bed.e - w * (Pss + (1.0 - Y) * q) * dx / dm / (1.0 - Y)
+        has = Y > 0.0
+        Ys = np.where(has, Y, 1.0)
+        eg = np.where(has, bed.eg - w * ((P - Pss) + Y * q) * dx / dm / Ys, bed.eg)
+        return e, eg
 
 
 class JitStepper:

@@ -1,0 +1,195 @@
+"""The gas in the bed's pores: one velocity, two pressures (the piston solver's gas phase).
+
+A reduced, single-velocity, two-pressure model of a granular bed with gas in its pores,
+after Kapila, Menikoff, Bdzil, Son and Stewart, *Two-phase modeling of
+deflagration-to-detonation transition in granular materials: reduced equations*, Phys.
+Fluids 13 (2001) 3002, derived from Baer and Nunziato, Int. J. Multiphase Flow 12 (1986)
+861 in the limit of strong drag (docs/gas_phase.md states it in full).  Per unit mass of
+the mixture, with v the mixture's specific volume, phi the solid's volume fraction and Y
+the gas's mass fraction:
+
+* the solid's density is rhos = (1 - Y) / (phi v), the gas's rhog = Y / ((1 - phi) v);
+* the mixture's pressure is P = phi Ps + (1 - phi) Pg, and it alone drives the
+  mixture's momentum (one velocity);
+* the compaction rate is Dphi/Dt = phi (1 - phi) (Ps - Pg - beta) / muc (the gas
+  pressure pushes the grains apart);
+* the energies: a change dv of the mixture's volume at fixed phi does the work
+  -phi Ps dv on the solid and -(1 - phi) Pg dv on the gas; the artificial viscosity's
+  work -q dv is shared by mass (each phase heated alike per unit mass, so that a
+  vacuum's heating is nought and a gas alone takes all); a compaction dphi at fixed v
+  compresses the gas by v dphi and the gas takes the work Pg v dphi from the solid
+  (the interface pressure is the gas's, Baer and Nunziato's choice), so the mixture's
+  energy (1 - Y) e + Y eg changes only by the work of its boundaries.
+
+The compaction's work on the gas is taken by the trapezoidal rule in Pg, which for a
+Mie-Grueneisen fluid (:class:`femhotspot.eos.products.FluidEOS`) is linear in the gas's
+energy and so closed-form: the exchange is exact to round-off, and the gas follows its
+isentrope to second order in the step.
+
+A vacuum (``GasPhase(density=0)``, Y = 0) reduces every formula here to the gas-free
+bed's exactly, operation for operation: Pg = 0, rhos = 1 / (phi v), no exchange, and the
+gas-free scheme's numbers come out bit for bit (tests/test_gas.py).  What this model
+leaves out: the gas's own velocity through the bed (permeation, convective burning, drag:
+the full Baer-Nunziato model), heat exchange between the gas and the grains, and mass
+transfer (the burn; not yet in this module).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..eos.products import HMX_JWL, FluidEOS, StiffenedGas
+from ..errors import InputError, NumericalError
+
+__all__ = ["GasPhase", "AIR", "pore_start", "gas_pressure", "gas_sound_speed",
+           "compaction_work"]
+
+#: Air as an ideal diatomic gas, gamma = 1.4 (energies from 0 K).
+AIR = StiffenedGas(gamma=1.4, name="air", source="an ideal diatomic gas, gamma = 1.4")
+
+
+@dataclass(frozen=True)
+class GasPhase:
+    """The gas in the pores of a piston run (:func:`femhotspot.solve_piston`, ``gas=``).
+
+    Parameters
+    ----------
+    eos : FluidEOS
+        The gas's equation of state (:mod:`femhotspot.eos.products`): ``AIR`` (ideal,
+        gamma 1.4), a ``StiffenedGas`` of a published deck, or the products
+        ``HMX_JWL`` (default: the gas the burn will set free).
+    density : float
+        The initial gas density in the pores [kg/m3]; 0 (default): a vacuum, the
+        gas-free bed of the single-phase solver.
+    pressure : float
+        The initial gas pressure [Pa] (with ``density`` > 0).  The solid starts at the
+        same pressure, compressed along its ambient isotherm, so that the bed is at
+        rest in equilibrium (Ps = Pg, beta = 0).
+    """
+
+    eos: FluidEOS = HMX_JWL
+    density: float = 0.0
+    pressure: float = 0.0
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.eos, FluidEOS):
+            raise InputError(f"GasPhase.eos = {self.eos!r} must be a FluidEOS "
+                             "(femhotspot.eos.products: AIR, StiffenedGas(...), HMX_JWL)")
+        for name in ("density", "pressure"):
+            x = getattr(self, name)
+            if not (isinstance(x, (int, float)) and math.isfinite(x) and x >= 0.0):
+                unit = "kg/m3" if name == "density" else "Pa"
+                raise InputError(f"GasPhase.{name} = {x!r} must be a finite number >= 0 "
+                                 f"[{unit}] (0 with density = 0: a vacuum)")
+        if self.density == 0.0 and self.pressure != 0.0:
+            raise InputError(f"GasPhase.pressure = {self.pressure:g} Pa in a vacuum "
+                             "(density = 0): give the gas's density too, e.g. "
+                             "GasPhase(AIR, density=1.177, pressure=101325)")
+        if self.density > 0.0:
+            eg = float(self.eos.energy(self.density, self.pressure))
+            c = float(self.eos.sound_speed(self.density, eg))
+            if not (math.isfinite(eg) and math.isfinite(c)):
+                raise InputError(f"GasPhase: the gas {self.eos.name!r} has no stable state "
+                                 f"at density {self.density:g} kg/m3 and pressure "
+                                 f"{self.pressure:g} Pa; give a state it describes")
+
+    @property
+    def vacuum(self) -> bool:
+        """No gas in the pores at the start."""
+        return self.density == 0.0
+
+
+def pore_start(gas: GasPhase, solid, phi0: float) -> tuple[float, float, float, float]:
+    """The bed at rest with this gas in its pores: (rho, Y, e, eg).
+
+    The mixture's density rho [kg/m3], the gas's mass fraction Y [-], the solid's
+    energy e [J/kg] (0 in a vacuum; else its ambient isotherm's energy at Ps = the gas
+    pressure) and the gas's energy eg [J/kg].
+    """
+    if gas.vacuum:
+        return phi0 * solid.rhos0, 0.0, 0.0, 0.0
+    from scipy.optimize import brentq
+
+    # the solid at the gas's pressure on its ambient isotherm (Ps = Pg at rest)
+    P0 = gas.pressure
+    rhos = solid.rhos0
+    if P0 > 0.0:
+        hi = solid.rhos0 * 1.001
+        for _ in range(60):
+            if float(solid.pressure(hi, solid.Ts0)) > P0:
+                break
+            hi = solid.rhos0 + 2.0 * (hi - solid.rhos0)
+        else:
+            raise InputError(f"GasPhase.pressure = {P0:g} Pa: the solid cannot be "
+                             "compressed to it at its ambient temperature")
+        rhos = brentq(lambda r: float(solid.pressure(r, solid.Ts0)) - P0, solid.rhos0, hi,
+                      xtol=1e-13 * solid.rhos0, rtol=1e-15)
+    e = float(solid.energy(rhos, solid.Ts0))
+    rho = phi0 * rhos + (1.0 - phi0) * gas.density
+    Y = (1.0 - phi0) * gas.density / rho
+    return rho, Y, e, float(gas.eos.energy(gas.density, P0))
+
+
+def gas_pressure(eos: FluidEOS, Y, v, phi, eg):
+    """The pore gas's pressure Pg [Pa] (0 where Y = 0, a vacuum) and its density [kg/m3].
+
+    ``Y`` the gas mass fraction [-], ``v`` the mixture's specific volume [m3/kg],
+    ``phi`` the solid's volume fraction [-], ``eg`` the gas's energy [J/kg].
+    """
+    has = Y > 0.0
+    rho = np.where(has, Y / ((1.0 - phi) * v), 1.0)
+    return np.where(has, eos.pressure(rho, eg), 0.0), rho
+
+
+def gas_sound_speed(eos: FluidEOS, Y, v, phi, eg):
+    """The pore gas's sound speed [m/s] (0 where Y = 0)."""
+    has = Y > 0.0
+    rho = np.where(has, Y / ((1.0 - phi) * v), 1.0)
+    c = np.where(has, eos.sound_speed(rho, np.where(has, eg, 1.0)), 0.0)
+    if not np.all(np.isfinite(c)):
+        bad = int(np.flatnonzero(~np.isfinite(c))[0])
+        raise NumericalError(f"the pore gas is outside its equation of state in cell {bad} "
+                             f"(density {float(rho.flat[bad]):.6g} kg/m3, energy "
+                             f"{float(np.asarray(eg).flat[bad]):.6g} J/kg)")
+    return c
+
+
+def mixture_sound_speed(cs, cg, Y):
+    """The frozen sound speed of the mixture [m/s]: c^2 = (1 - Y) cs^2 + Y cg^2 (one
+    velocity, two pressures: Kapila et al. 2001), the solid's own where Y = 0."""
+    return np.where(Y > 0.0, np.sqrt((1.0 - Y) * cs * cs + Y * cg * cg), cs)
+
+
+def compaction_work(eos: FluidEOS, Y, v, phi_n, phi, eg_n, Pg_n):
+    """The gas's state after the solid fraction moved from phi_n to phi at fixed v.
+
+    The gas is compressed by v (phi - phi_n) per unit mixture mass, and takes the work
+    (Pg_n + Pg) / 2 times it (trapezoidal; closed form for a Mie-Grueneisen fluid,
+    whose pressure is linear in its energy).  Returns (eg, Pg, deg/dphi): the gas's
+    energy [J/kg] and pressure [Pa] at phi and the energy's slope [J/kg] (that of the
+    isentrope, for the Newton iteration).  Where Y = 0 the gas is a vacuum: eg_n, 0, 0.
+    """
+    has = Y > 0.0
+    Ys = np.where(has, Y, 1.0)
+    rho = np.where(has, Y / ((1.0 - phi) * v), 1.0)
+    pr, dpr, er, der = eos.reference(rho)
+    G = eos.G
+    dvg = -(phi - phi_n) * v / Ys      # the gas's specific volume change [m3/kg]
+    eg = (eg_n - 0.5 * (Pg_n + pr - G * rho * er) * dvg) / (1.0 + 0.5 * G * rho * dvg)
+    Pg = pr + G * rho * (eg - er)
+    deg = Pg * v / Ys
+    return (np.where(has, eg, eg_n), np.where(has, Pg, 0.0), np.where(has, deg, 0.0))
+
+
+def gas_pressure_slope(eos: FluidEOS, Y, v, phi, eg, deg):
+    """d Pg / d phi [Pa] at fixed v along the compaction (``deg`` = d eg / d phi)."""
+    has = Y > 0.0
+    rho = np.where(has, Y / ((1.0 - phi) * v), 1.0)
+    pr, dpr, er, der = eos.reference(rho)
+    G = eos.G
+    drho = rho / (1.0 - phi)
+    dP_drho = dpr + G * (eg - er) - G * rho * der
+    return np.where(has, dP_drho * drho + G * rho * deg, 0.0)
