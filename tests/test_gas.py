@@ -126,3 +126,130 @@ def test_gas_needs_the_numpy_path():
         solve_piston(300.0, 1e-8, length=1e-4, ncells=10, backend="numba", gas=AIR_STP)
     with pytest.raises(InputError, match="must be a GasPhase"):
         solve_piston(300.0, 1e-8, length=1e-4, ncells=10, gas="air")
+
+
+# --- the burn: mass from the solid to the gas ----------------------------------------
+
+def _bed(burn, ncells=4):
+    from femhotspot.transient.bed import Bed
+
+    return Bed(HMX, 0.81, ncells, 1e-3, 1e-9, 1.0, 0.3, gas=GasPhase(burn=burn))
+
+
+def _mixture_energy(bed):
+    return float(bed.dm @ ((1.0 - bed.Y) * bed.e + bed.Y * bed.eg))
+
+
+def test_a_pressure_free_burn_follows_the_shrinking_sphere_and_burns_out():
+    """n = 0: r is constant, so R = R0 - r t and b = 1 - (1 - r t / R0)^3 exactly; the
+    cell at rest then holds its products at the constant-volume explosion state
+    P = P_products(rho, e) of the mixture's own density and energy."""
+    from femhotspot.eos.products import HMX_JWL
+    from femhotspot.transient.gas import SurfaceBurn
+
+    r = 2.0                                  # [m/s]
+    bed = _bed(SurfaceBurn(rate=r, n=0.0))
+    R0 = bed.R_burn
+    assert R0 == HMX.grain.R0
+    seed = np.array([1e-4, 0.0, 0.0, 2e-4])  # the hot spots' reacted mass
+    bed.burn(1e-9, seed, np.array([True, False, False, True]))
+    assert bed.burnt[1] == 0.0 and bed.burnt[2] == 0.0
+    E0, M0 = _mixture_energy(bed), float(bed.dm.sum())
+    rhos0 = bed.thermo(bed.v, bed.e, bed.phi, bed.phit, bed.eg)[0].copy()
+    phie0 = bed.phi - bed.phit
+    ignited = np.ones(4, bool)
+    dt, t = 1e-7, 0.0
+    b_seed = bed.burnt.copy()
+    for _ in range(20):
+        bed.burn(dt, None, ignited)
+        t += dt
+    expect = 1.0 - (np.cbrt(1.0 - b_seed) - r * t / R0) ** 3
+    assert np.allclose(bed.burnt, expect, rtol=1e-12, atol=0)
+    assert np.allclose(bed.Y, bed.Y0 + (1.0 - bed.Y0) * bed.burnt, rtol=1e-14)
+    # the solid keeps its density and its elastic fraction; mass and energy stay
+    rhos = bed.thermo(bed.v, bed.e, bed.phi, bed.phit, bed.eg)[0]
+    assert np.allclose(rhos, rhos0, rtol=1e-13)
+    assert np.allclose(bed.phi - bed.phit, phie0, atol=1e-15)
+    assert _mixture_energy(bed) == pytest.approx(E0, rel=1e-13, abs=1e-9)
+    assert float(bed.dm.sum()) == M0
+    assert bed.mass_burnt == pytest.approx(float(bed.dm @ (bed.Y - bed.Y0)), rel=1e-12)
+    # burn out: gas alone, at the constant-volume explosion state
+    while bed.burnt.min() < 1.0:
+        bed.burn(dt, None, ignited)
+    assert np.all(bed.Y == 1.0) and np.all(bed.phi == 0.0) and np.all(bed.phit == 0.0)
+    rho, e_mix = 1.0 / bed.v, bed.eg
+    P = bed.thermo(bed.v, bed.e, bed.phi, bed.phit, bed.eg)[4]
+    assert np.allclose(P, HMX_JWL.pressure(rho, e_mix), rtol=1e-14)
+    assert np.allclose(e_mix, E0 / float(bed.dm.sum()), rtol=1e-12)
+    assert P.min() > 1e9                      # the heat of reaction is set free
+    # a burnt cell reports its solid's last density and temperature, finite
+    rhos, _, Ps, T, _ = bed.thermo(bed.v, bed.e, bed.phi, bed.phit, bed.eg)
+    assert np.allclose(rhos, rhos0) and np.all(Ps == 0.0) and np.all(np.isfinite(T))
+
+
+def test_a_burnt_cell_neither_relaxes_nor_dissipates():
+    from femhotspot.transient.gas import SurfaceBurn
+
+    bed = _bed(SurfaceBurn(rate=1e3, n=0.0))
+    bed.burn(1e-9, np.array([0.0, 1e-3, 0.0, 0.0]), np.array([True, True, False, False]))
+    while bed.burnt[0] < 1.0:
+        bed.burn(1e-8, None, np.array([True, False, False, False]))
+    assert bed.Y[0] == 1.0 and 0 < bed.burnt[1] < 1
+    before = [a.copy() for a in (bed.phi, bed.phit, bed.e, bed.eg)]
+    dEc = bed.relax_cells(1e-9, "trapezoid", grain=True)
+    assert bed.phi[0] == 0.0 and bed.phit[0] == 0.0 and dEc[0] == 0.0
+    assert bed.e[0] == before[2][0] and bed.eg[0] == before[3][0]
+    assert np.all(np.isfinite(dEc))
+
+
+def test_burn_needs_reacting_grains():
+    from femhotspot.transient.gas import SurfaceBurn
+
+    with pytest.raises(InputError, match="reacting grains"):
+        solve_piston(300.0, 1e-8, length=1e-4, ncells=10,
+                     gas=GasPhase(burn=SurfaceBurn(rate=1.0)))
+
+
+@pytest.mark.parametrize("kw, words", [
+    (dict(rate=0.0), "SurfaceBurn.rate"), (dict(rate=1.0, pressure=-1.0), "pressure"),
+    (dict(rate=1.0, n=3.0), "in \\[0, 2\\]"), (dict(rate=float("inf")), "rate"),
+])
+def test_bad_burn_is_refused(kw, words):
+    from femhotspot.transient.gas import SurfaceBurn
+
+    with pytest.raises(InputError, match=words):
+        SurfaceBurn(**kw)
+
+
+@pytest.fixture(scope="module")
+def burning_runs():
+    from femhotspot.transient.gas import SurfaceBurn
+
+    kw = dict(t_end=0.2e-6, length=0.6e-3, ncells=120, grain="fem", nr=10, snapshots=6,
+              kinetics="henson", backend="numpy")
+    burn = GasPhase(burn=SurfaceBurn(rate=1.0, pressure=1e9, n=1.0))
+    return (solve_piston(500.0, gas=burn, **kw), solve_piston(500.0, gas=GasPhase(), **kw),
+            solve_piston(500.0, **kw))
+
+
+def test_a_burning_piston_run_closes_its_ledger(burning_runs):
+    """A 500 m/s piston ignites the start-up parcels of a short bed (all of them are,
+    start_length = 0.92 mm); their burn moves mass to the gas and the gas pushes: the
+    mixture's energy still closes to round-off, and the ledger of the burn adds up."""
+    r, seeds, plain = burning_runs
+    for run in (r, seeds):
+        assert run.energy_error < 1e-13
+        dm = np.full(run.m.size, 2.0 * run.m[0])     # m: the cells' centres, a vacuum
+        assert run.info["mass_burnt"] == pytest.approx(float(dm @ run.Y[-1]), rel=1e-12)
+        # b never falls, and Y follows it
+        assert np.all(np.diff(run.burnt, axis=0) >= 0.0)
+        assert np.allclose(run.Y, run.burnt, rtol=1e-14, atol=0)
+    ignited = np.isfinite(r.t_ignition)
+    assert ignited.sum() > 20
+    # the surface burn takes far more than the hot spots' seeds, and the gas pushes
+    assert r.burnt[-1][ignited].max() > 10 * seeds.burnt[-1].max() > 0.0
+    # the products' pressure is a fair part of the bed's (0.76 against 3.9 GPa here)
+    assert r.Pg[-1].max() > 0.1 * plain.P[-1].max()
+    assert not np.allclose(r.u[-1], plain.u[-1], rtol=1e-3)
+    # the burnt mass carried its energy into the gas: the products' heat is the EOS's
+    assert r.info["energy_carried"] != 0.0

@@ -45,6 +45,18 @@ class Bed:
         else:
             self.rho0, Y0, e0, eg0 = gp.pore_start(gas, s, phi0)
             self.Y, self.eg = np.full(ncells, Y0), np.full(ncells, eg0)
+            self.Y0 = Y0
+            self.burnt = np.zeros(ncells)       # b: the burnt fraction of the solid
+            self.reacted = np.zeros(ncells)     # the hot spots' part of b
+            # a cell whose solid has burnt keeps its last density and temperature
+            self.ghost = (np.full(ncells, np.nan), np.full(ncells, np.nan))
+            # the burning grains' radius: the Sauter mean of a size distribution (the
+            # radius of the same surface per volume)
+            sizes = material.grain.sizes
+            self.R_burn = (float(material.grain.R0) if sizes is None else
+                           1.0 / sum(f / r for f, r in zip(sizes.mass_fractions, sizes.radii)))
+            self.mass_burnt = 0.0       # [kg/m2], summed over the run
+            self.energy_carried = 0.0   # the energy the burnt mass took to the gas [J/m2]
         self.dm = np.full(ncells, self.rho0 * length / ncells)
         self.mnode = np.empty(ncells + 1)
         self.mnode[1:-1] = 0.5 * (self.dm[1:] + self.dm[:-1])
@@ -80,16 +92,67 @@ class Bed:
             return v
         return v / (1.0 - (self.Y if Y is None else Y))
 
-    def thermo(self, v, e, phi, phit, eg=None, Y=None):
-        """(rhos, es, Ps, T, P) of cell states (vectorised): P the mixture's pressure
-        phi Ps + (1 - phi) Pg (phi Ps without gas).  With a gas phase, ``eg`` [J/kg] is
-        the cells' gas energy and ``Y`` their gas fraction (default the bed's own)."""
-        if self.gas is not None:
-            Y = self.Y if Y is None else Y
-            rhos, es, Ps, T, P = self._solid(v / (1.0 - Y), e, phi, phit)
-            Pg, _ = gp.gas_pressure(self.gas.eos, Y, v, phi, eg)
-            return rhos, es, Ps, T, P + (1.0 - phi) * Pg
-        return self._solid(v, e, phi, phit)
+    def thermo(self, v, e, phi, phit, eg=None):
+        """(rhos, es, Ps, T, P) of the bed's cells in states (v, e, phi, phit, eg)
+        (vectorised): P the mixture's pressure phi Ps + (1 - phi) Pg (phi Ps without
+        gas; ``eg`` the gas's energy [J/kg]).  A cell whose solid has burnt has Ps = 0
+        and reports its solid's last density and temperature (:mod:`.gas`)."""
+        if self.gas is None:
+            return self._solid(v, e, phi, phit)
+        Y = self.Y
+        solid = Y < 1.0
+        # burnt cells are evaluated at harmless stand-in values, then replaced
+        Ys, ph, pt = np.where(solid, Y, 0.0), np.where(solid, phi, 1.0), np.where(solid, phit, 1.0)
+        rhos, es, Ps, T, P = self._solid(v / (1.0 - Ys), e, ph, pt)
+        Pg, _ = gp.gas_pressure(self.gas.eos, Y, v, phi, eg)
+        rg, Tg = self.ghost
+        return (np.where(solid, rhos, rg), es, np.where(solid, Ps, 0.0),
+                np.where(solid, T, Tg), np.where(solid, P, 0.0) + (1.0 - phi) * Pg)
+
+    def burn(self, dt: float, reacted: np.ndarray | None, ignited: np.ndarray | None) -> None:
+        """Move mass from the solid to the gas over a step dt [s] (:mod:`.gas`): the hot
+        spots' ``reacted`` mass (their mass-averaged reacted fraction, of each cell's
+        initial solid [-]) and, in the ``ignited`` cells, the surface burn of
+        ``gas.burn``.  Mass and energy of the mixture are unchanged."""
+        b = self.burnt.copy()
+        if reacted is not None:
+            b = b + np.maximum(reacted - self.reacted, 0.0)
+            self.reacted = np.maximum(self.reacted, reacted)
+        law = self.gas.burn
+        if law is not None and ignited is not None:
+            on = np.flatnonzero(ignited & (b < 1.0))
+            if on.size:
+                Pg = self.gas_pressure(self.v[on], self.phi[on], self.eg[on], self.Y[on])
+                b[on] = gp.surface_burn(b[on], law.regression(Pg), dt, self.R_burn)
+        b = np.minimum(b, 1.0)
+        k = np.flatnonzero(b > self.burnt)
+        if k.size == 0:
+            return
+        rhos, _, _, T, _ = self.thermo(self.v, self.e, self.phi, self.phit, self.eg)
+        Y, e, eg, phi, phit = (a[k] for a in (self.Y, self.e, self.eg, self.phi, self.phit))
+        Y1 = np.where(b[k] >= 1.0, 1.0, self.Y0 + (1.0 - self.Y0) * b[k])
+        dY = Y1 - Y
+        self.eg[k] = (Y * eg + dY * e) / Y1
+        # the solid keeps its density (phi falls with its mass) and its elastic fraction
+        phi1 = phi * (1.0 - Y1) / (1.0 - Y)
+        self.phit[k] = phi1 - np.minimum(phi - phit, phi1)
+        self.phi[k] = phi1
+        self.Y[k] = Y1
+        self.burnt[k] = b[k]
+        gone = k[Y1 == 1.0]
+        if gone.size:
+            self.phi[gone] = self.phit[gone] = 0.0
+            self.ghost[0][gone], self.ghost[1][gone] = rhos[gone], T[gone]
+        dmk = self.dm[k]
+        self.mass_burnt += float(dmk @ dY)
+        self.energy_carried += float(dmk @ (dY * e))
+
+    def _solid_cells(self):
+        """The indices of the cells that still have solid, or None when all do."""
+        if self.gas is None:
+            return None
+        solid = self.Y < 1.0
+        return None if solid.all() else np.flatnonzero(solid)
 
     def _solid(self, vs, e, phi, phit):
         """(rhos, es, Ps, T, phi Ps) of the solid at bed volume ``vs`` per solid mass."""
@@ -144,13 +207,23 @@ class Bed:
         """Compaction dissipation [J/kg] of a relaxation from (phi_a, phit_a) to
         (phi_b, phit_b) at the fixed v where it happened, the solid's energy going from
         e_a to e_b (equal without gas): ((Ps - Pg - beta) dphi + beta dphit) over rhos
-        phi, by the midpoint rule (second order, as the step)."""
-        vs = self.solid_volume(v)
+        phi, by the midpoint rule (second order, as the step); 0 in burnt cells."""
+        k = self._solid_cells()
+        if k is not None:
+            out = np.zeros_like(v)
+            out[k] = self._dissipation(v[k], e_a[k], phi_a[k], phit_a[k], e_b[k], phi_b[k],
+                                       phit_b[k], eg_a[k], eg_b[k], self.Y[k])
+            return out
+        return self._dissipation(v, e_a, phi_a, phit_a, e_b, phi_b, phit_b, eg_a, eg_b,
+                                 self.Y)
+
+    def _dissipation(self, v, e_a, phi_a, phit_a, e_b, phi_b, phit_b, eg_a, eg_b, Y):
+        vs = self.solid_volume(v, Y)
         ra, _, Pa, _, _ = self._solid(vs, e_a, phi_a, phit_a)
         rb, _, Pb, _, _ = self._solid(vs, e_b, phi_b, phit_b)
         if self.gas is not None:
-            Pa = Pa - self.gas_pressure(v, phi_a, eg_a)
-            Pb = Pb - self.gas_pressure(v, phi_b, eg_b)
+            Pa = Pa - self.gas_pressure(v, phi_a, eg_a, Y)
+            Pb = Pb - self.gas_pressure(v, phi_b, eg_b, Y)
         ba, bb = self.beta(vs, phi_a, phit_a), self.beta(vs, phi_b, phit_b)
         return scheme.dissipation(Pa, Pb, ba, bb, ra, rb, phi_a, phi_b, phit_a, phit_b)
 
@@ -165,12 +238,12 @@ class Bed:
         return self.dissipation(self.v, e_a, phi_a, phit_a, self.e, self.phi, self.phit,
                                 eg_a, self.eg)
 
-    def _gas_start(self, v, e, phi_n, eg):
+    def _gas_start(self, v, e, phi_n, eg, Y):
         """What a relaxation from phi_n at fixed v needs of the gas (None without):
         (Y, v, phi_n, eg_n, Pg_n, e_n) per cell."""
         if self.gas is None:
             return None
-        return (self.Y, v, phi_n, eg, self.gas_pressure(v, phi_n, eg), e)
+        return (Y, v, phi_n, eg, self.gas_pressure(v, phi_n, eg, Y), e)
 
     def _moved(self, ctx, idx, p):
         """The relaxing cells ``idx`` at phi = p: the solid's energy e, the gas's eg and
@@ -211,6 +284,18 @@ class Bed:
                                 kind != "euler")
 
     def relax(self, dt: float, v, e, phi_n, phit_n, kind: str = "trapezoid", eg=None):
+        """(phi, phit, e, eg) of the bed's cells at the end of a relaxation step of dt
+        at fixed v (:meth:`_relax`; burnt cells, gas alone, do not relax)."""
+        k = self._solid_cells()
+        if k is None:
+            return self._relax(dt, v, e, phi_n, phit_n, kind, eg, self.Y)
+        outs = (phi_n.copy(), phit_n.copy(), e.copy(), eg.copy())
+        for o, x in zip(outs, self._relax(dt, v[k], e[k], phi_n[k], phit_n[k], kind, eg[k],
+                                          self.Y[k])):
+            o[k] = x
+        return outs
+
+    def _relax(self, dt: float, v, e, phi_n, phit_n, kind, eg, Y):
         """(phi, phit, e, eg) at the end of a relaxation step of dt at fixed v.
 
         ``"trapezoid"``: phi by the trapezoidal rule (second order, A-stable; phi's own
@@ -224,8 +309,8 @@ class Bed:
         """
         E = math.exp(-dt / self.mut) if self.mut > 0 else 0.0
         trap = kind == "trapezoid"
-        ctx = self._gas_start(v, e, phi_n, eg)
-        vs = self.solid_volume(v)
+        ctx = self._gas_start(v, e, phi_n, eg, Y)
+        vs = self.solid_volume(v, Y)
         everyone = np.arange(phi_n.size)
         if trap:
             gas = None if ctx is None else self._moved(ctx, everyone, phi_n)[2:]
@@ -254,18 +339,19 @@ class Bed:
         phit, _ = self._phit_end(dt, phi, phi_n, phit_n, E, kind)
         if ctx is not None:
             e, eg = self._moved(ctx, everyone, phi)[:2]
-        phi, e, eg = self.separate(v, e, phi, phit, eg)
+        phi, e, eg = self.separate(v, e, phi, phit, eg, Y)
         return phi, phit, e, eg
 
-    def separate(self, v, e, phi, phit, eg=None):
+    def separate(self, v, e, phi, phit, eg=None, Y=None):
         """The tension cut-off: cells whose solid stress phi Ps is below -tension [Pa]
         separate at fixed v, phi falling (below phit: the grains part, phie = 0) until
         it is -tension (:mod:`._contact`; ``_kernel._separate`` runs the same iteration
         cell by cell).  Returns (phi, e, eg): with a gas phase the gas takes the work of
-        the change as in :meth:`relax`; without, e and eg are returned as given."""
+        the change as in :meth:`relax`; without, e and eg are returned as given.  ``Y``
+        the cells' gas fractions (with a gas phase)."""
         ten = self.tension
-        vs = self.solid_volume(v)
-        ctx = self._gas_start(v, e, phi, eg)
+        vs = self.solid_volume(v, Y)
+        ctx = self._gas_start(v, e, phi, eg, Y)
 
         def f(p, i):
             ei = e[i] if ctx is None else self._moved(ctx, i, p)[0]

@@ -31,7 +31,7 @@ class Controller:
     """
 
     KEYS = ("x", "u", "phi", "phit", "rhos", "Ps", "P", "T_bulk", "T_grain_max",
-            "T_peak_history", "reacted_max", "Pg", "Y")
+            "T_peak_history", "reacted_max", "Pg", "Y", "burnt")
 
     def __init__(self, bed, hs, history, t_end, snapshots, progress, stop_at_ignition,
                  watch, right):
@@ -54,6 +54,7 @@ class Controller:
         if bed.gas is not None:
             store["Pg"].append(bed.gas_pressure(bed.v, bed.phi, bed.eg))
             store["Y"].append(bed.Y.copy())
+            store["burnt"].append(bed.burnt.copy())
         store["x"].append(0.5 * (bed.x[1:] + bed.x[:-1]))
         store["u"].append(0.5 * (bed.u[1:] + bed.u[:-1]))
         store["phi"].append(bed.phi.copy())
@@ -121,12 +122,17 @@ class Controller:
                 # the pace is measured from the end of the first step: that one may
                 # include compiling the kernel (~20 s when its cache was dropped)
                 t_loop, t_first = time.perf_counter(), t
+            E = stepper.energy
             if hs is not None:
                 hs.add(dt, dEc, Tb - T_prev, rb, force=due, t_now=t)
                 T_prev = Tb
+                if bed.gas is not None and hs.reacting:
+                    # the burn: the hot spots' reacted mass, then the ignited grains'
+                    # surfaces, enter the gas (mixture mass and energy unchanged)
+                    bed.burn(dt, hs.reacted_mean(), np.isfinite(hs.t_ignition))
+                    E = bed.internal_energy() + float(0.5 * bed.mnode @ (bed.u ** 2))
             if bar is not None:
                 bar.update(round(t * 1e9) - bar.n)
-            E = stepper.energy
             wr = stepper.work_right
             scale = abs(self.work) + abs(wr) + abs(self.E0)
             if scale > 0.0:

@@ -30,8 +30,20 @@ A vacuum (``GasPhase(density=0)``, Y = 0) reduces every formula here to the gas-
 bed's exactly, operation for operation: Pg = 0, rhos = 1 / (phi v), no exchange, and the
 gas-free scheme's numbers come out bit for bit (tests/test_gas.py).  What this model
 leaves out: the gas's own velocity through the bed (permeation, convective burning, drag:
-the full Baer-Nunziato model), heat exchange between the gas and the grains, and mass
-transfer (the burn; not yet in this module).
+the full Baer-Nunziato model) and heat exchange between the gas and the grains.
+
+The burn (:class:`SurfaceBurn`) moves mass from the solid to the gas: b, the burnt
+fraction of a cell's initial solid, grows by the hot spots' reacted mass (the sphere's
+mass-averaged reacted fraction) and, once the cell has ignited, by the regression of
+its grains' surfaces at r = r_ref (Pg / P_ref)^n: (1 - b)^(1/3) = R / R0 falls by r dt /
+R0 per step (exact for the step's Pg, which is held at the step's start: first order in
+time).  Y = Y0 + (1 - Y0) b.  The burnt mass takes its specific energy e with it (the
+mixture's energy is unchanged: the products' equation of state, whose energies are
+measured from the reactant, sets the heat of reaction free), the solid keeps its density
+(phi falls with its mass) and its elastic fraction phie = phi - phit (so that its
+thermal energy is unchanged; phit falls with phi).  A cell whose solid is gone (b = 1)
+is gas alone: Y = 1, phi = phit = 0; it keeps the solid's last density and temperature
+as its reported ``rhos`` and ``T_bulk`` (and its hot spot stops being heated).
 """
 
 from __future__ import annotations
@@ -44,11 +56,50 @@ import numpy as np
 from ..eos.products import HMX_JWL, FluidEOS, StiffenedGas
 from ..errors import InputError, NumericalError
 
-__all__ = ["GasPhase", "AIR", "pore_start", "gas_pressure", "gas_sound_speed",
-           "compaction_work"]
+__all__ = ["GasPhase", "SurfaceBurn", "AIR", "pore_start", "gas_pressure",
+           "gas_sound_speed", "compaction_work", "surface_burn"]
 
 #: Air as an ideal diatomic gas, gamma = 1.4 (energies from 0 K).
 AIR = StiffenedGas(gamma=1.4, name="air", source="an ideal diatomic gas, gamma = 1.4")
+
+
+@dataclass(frozen=True)
+class SurfaceBurn:
+    """The regression of an ignited parcel's grain surfaces, r = rate (Pg / pressure)^n.
+
+    No sourced value for HMX's deflagration rate at the pressures of a compaction wave
+    is shipped: give one (a measured strand-burner law, or your calibration).
+
+    Parameters
+    ----------
+    rate : float
+        The regression rate at ``pressure`` [m/s] (> 0).
+    pressure : float
+        Its reference pressure [Pa] (> 0).
+    n : float
+        The pressure exponent [-] (0 <= n <= 2; 0: a rate independent of pressure).
+    """
+
+    rate: float
+    pressure: float = 1e9
+    n: float = 1.0
+
+    def __post_init__(self) -> None:
+        for name, lo, hi, unit in (("rate", 0.0, math.inf, "m/s"),
+                                   ("pressure", 0.0, math.inf, "Pa"),
+                                   ("n", -1.0, 2.0, "-")):
+            x = getattr(self, name)
+            ok = isinstance(x, (int, float)) and math.isfinite(x) and lo < x <= hi
+            if name == "n":
+                ok = ok and x >= 0.0
+            if not ok:
+                rng = "in [0, 2]" if name == "n" else "> 0"
+                raise InputError(f"SurfaceBurn.{name} = {x!r} [{unit}] must be a finite "
+                                 f"number {rng}")
+
+    def regression(self, Pg):
+        """r(Pg) [m/s]."""
+        return self.rate * (np.maximum(Pg, 0.0) / self.pressure) ** self.n
 
 
 @dataclass(frozen=True)
@@ -68,11 +119,15 @@ class GasPhase:
         The initial gas pressure [Pa] (with ``density`` > 0).  The solid starts at the
         same pressure, compressed along its ambient isotherm, so that the bed is at
         rest in equilibrium (Ps = Pg, beta = 0).
+    burn : SurfaceBurn, optional
+        The surface regression of ignited parcels (module docstring); None: only the
+        hot spots' reacted mass enters the gas (with reacting grains).
     """
 
     eos: FluidEOS = HMX_JWL
     density: float = 0.0
     pressure: float = 0.0
+    burn: SurfaceBurn | None = None
 
     def __post_init__(self) -> None:
         if not isinstance(self.eos, FluidEOS):
@@ -88,6 +143,8 @@ class GasPhase:
             raise InputError(f"GasPhase.pressure = {self.pressure:g} Pa in a vacuum "
                              "(density = 0): give the gas's density too, e.g. "
                              "GasPhase(AIR, density=1.177, pressure=101325)")
+        if self.burn is not None and not isinstance(self.burn, SurfaceBurn):
+            raise InputError(f"GasPhase.burn = {self.burn!r} must be a SurfaceBurn or None")
         if self.density > 0.0:
             eg = float(self.eos.energy(self.density, self.pressure))
             c = float(self.eos.sound_speed(self.density, eg))
@@ -193,3 +250,11 @@ def gas_pressure_slope(eos: FluidEOS, Y, v, phi, eg, deg):
     drho = rho / (1.0 - phi)
     dP_drho = dpr + G * (eg - er) - G * rho * der
     return np.where(has, dP_drho * drho + G * rho * deg, 0.0)
+
+
+def surface_burn(b, r, dt, R0):
+    """The burnt fraction after a step dt [s] of surface regression at r [m/s] of grains
+    of initial radius R0 [m]: (1 - b)^(1/3) falls by r dt / R0, b reaching 1 exactly
+    when the grains are gone (module docstring)."""
+    rad = np.cbrt(1.0 - b) - r * dt / R0
+    return np.where(rad > 0.0, 1.0 - rad * rad * rad, 1.0)

@@ -207,6 +207,13 @@ class CellHotspots:
             return self.lam.max(axis=1)
         return self.rx.rate_law.reacted(self.lam).max(axis=1)
 
+    def reacted_mean(self) -> np.ndarray:
+        """The mass-averaged reacted fraction of each cell's sphere [-] (zeros when
+        inert): the part of the cell's solid its hot spot has reacted."""
+        if not self.reacting:
+            return np.zeros(self.T_max.shape)
+        return self.model.average(self.rx.rate_law.reacted(self.lam))
+
     def fields(self) -> np.ndarray:
         """The enthalpy fields of all cells, (ncells, nodes) [K] (uniform rows written)."""
         theta = self.theta.copy()
@@ -399,6 +406,12 @@ class ClassHotspots:
     def t_ignition(self) -> np.ndarray:
         return bed_ignition_times(self.class_t_ignition, np.asarray(self.sizes.mass_fractions),
                                   self.sizes.ignition_fraction)
+
+    def reacted_mean(self) -> np.ndarray:
+        """The reacted part of each parcel's solid [-]: the classes' mass-averaged
+        reacted fractions weighted by their mass fractions."""
+        return sum(f * p.reacted_mean() for f, p in zip(self.sizes.mass_fractions,
+                                                        self.parts))
 
     def reacted_max(self) -> np.ndarray:
         """Largest reacted fraction in each parcel's spheres, over the classes [-]."""

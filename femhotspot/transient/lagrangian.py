@@ -450,6 +450,10 @@ def solve_piston(up: Any, t_end: float, phi0: float = 0.81, material: Material |
                           dtau_step=check_positive("grain_dtau", grain_dtau, "-"),
                           ignition=ignition, ignition_threshold=ignition_threshold,
                           heat_capacity=heat_capacity, rate_law=rate_law)
+    if gas is not None and gas.burn is not None and (hs is None or not hs.reacting):
+        raise InputError("gas.burn burns the parcels that ignite, and this run has no "
+                         "reacting grains to ignite them: give kinetics (e.g. 'henson') and "
+                         "grain='fem' or 'fd', or leave burn out")
     if rate_law is not None and hs is None:
         raise InputError("rate_law acts in the grains, and this run has none: give "
                          "grain='fem' or 'fd' (and reacting kinetics)")
@@ -501,7 +505,9 @@ def _piston_result(ctrl: Controller, material, phi0, mut, u_max, t_end, length, 
     info_extra = {}
     if bed.gas is not None:
         info_extra = {"gas": bed.gas.eos.name, "gas_density": float(bed.gas.density),
-                      "gas_pressure": float(bed.gas.pressure)}
+                      "gas_pressure": float(bed.gas.pressure),
+                      "burn": repr(bed.gas.burn), "mass_burnt": bed.mass_burnt,
+                      "energy_carried": bed.energy_carried}
     if hs is not None:
         _, _, _, Tfin, _ = bed.thermo(bed.v, bed.e, bed.phi, bed.phit, bed.eg)
         info_extra = {**info_extra, "grain_steps": hs.steps,

@@ -34,7 +34,7 @@ def _check_piston_file(arrays: dict, meta: dict, name: str) -> None:
         **{k: (state, True, True) for k in ("x", "u", "phi", "phit", "rhos", "Ps", "P",
                                              "T_bulk")},
         **{k: (state, True, False) for k in ("T_grain_max", "T_peak_history",
-                                             "reacted_max", "Pg", "Y")},
+                                             "reacted_max", "Pg", "Y", "burnt")},
         "t_ignition": (("nc",), False, False),
         "class_R0": (("classes",), True, False),
         "class_mass_fraction": (("classes",), True, False),
@@ -116,6 +116,10 @@ class PistonResult:
         pressure [Pa] and its mass fraction of the mixture [-], shape (nt, nc); then
         ``P`` is the mixture's pressure phi Ps + (1 - phi) Pg and ``m`` counts the
         mixture's mass.
+    burnt : numpy.ndarray or None
+        With a gas phase: the burnt fraction of each cell's initial solid [-] (the hot
+        spots' reacted mass and the surface burn, :mod:`femhotspot.transient.gas`),
+        shape (nt, nc); 1 where the solid is gone.
     """
 
     t: np.ndarray
@@ -145,6 +149,7 @@ class PistonResult:
     class_t_ignition: np.ndarray | None = None
     Pg: np.ndarray | None = None
     Y: np.ndarray | None = None
+    burnt: np.ndarray | None = None
     info: dict = field(default_factory=dict, repr=False)
 
     def save(self, path) -> None:
@@ -265,7 +270,7 @@ class PistonResult:
         # CF / UDUNITS spell a dimensionless unit "1" (the tables' "-")
         units = {"x": "m", "u": "m/s", "phi": "1", "phit": "1", "rhos": "kg/m3",
                  "Ps": "Pa", "P": "Pa", "T_bulk": "K", "T_grain_max": "K",
-                 "T_peak_history": "K", "reacted_max": "1", "Pg": "Pa", "Y": "1"}
+                 "T_peak_history": "K", "reacted_max": "1", "Pg": "Pa", "Y": "1", "burnt": "1"}
         data = {k: (("t", "m"), np.asarray(getattr(self, k)), {"units": u})
                 for k, u in units.items() if getattr(self, k) is not None}
         if self.t_ignition is not None:

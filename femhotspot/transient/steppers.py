@@ -118,7 +118,9 @@ class NumpyStepper:
         bed = self.bed
         Y = bed.Y
         Pss = bed.phi * Ps
-        e = bed.e - w * (Pss + (1.0 - Y) * q) * dx / dm / (1.0 - Y)
+        solid = Y < 1.0
+        e = np.where(solid, bed.e - w * (Pss + (1.0 - Y) * q) * dx / dm
+                     / np.where(solid, 1.0 - Y, 1.0), bed.e)
         has = Y > 0.0
         Ys = np.where(has, Y, 1.0)
         eg = np.where(has, bed.eg - w * ((P - Pss) + Y * q) * dx / dm / Ys, bed.eg)
