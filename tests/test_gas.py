@@ -253,3 +253,79 @@ def test_a_burning_piston_run_closes_its_ledger(burning_runs):
     assert not np.allclose(r.u[-1], plain.u[-1], rtol=1e-3)
     # the burnt mass carried its energy into the gas: the products' heat is the EOS's
     assert r.info["energy_carried"] != 0.0
+
+
+# --- (b) the gas alone: the scheme against the exact Riemann solution -----------------
+
+
+def _gas_column(eos, rho, P, n, length, up, t_end, right="open"):
+    """A bed whose every cell is gas alone (burnt out), at (rho, P) and at rest, driven
+    by a piston at speed ``up`` [m/s] (negative: withdrawing; the controller is given
+    the history directly, as solve_piston refuses a piston that pulls) to t_end [s].
+    Returns the cell centres x [m], rho, u, P and the run's energy error."""
+    from femhotspot.transient.bed import Bed
+    from femhotspot.transient.boundary import resolve_boundary
+    from femhotspot.transient.controller import Controller
+    from femhotspot.transient.steppers import NumpyStepper
+
+    bed = Bed(HMX, 0.81, n, length, 1e-9, 1.0, 0.3,
+              gas=GasPhase(eos, density=rho, pressure=P))
+    bed.Y[:], bed.phi[:], bed.phit[:], bed.e[:] = 1.0, 0.0, 0.0, 0.0
+    bed.ghost = (np.full(n, HMX.solid.rhos0), np.full(n, HMX.solid.Ts0))
+    bed.dm[:] = rho * length / n
+    bed.mnode[1:-1] = 0.5 * (bed.dm[1:] + bed.dm[:-1])
+    bed.mnode[0] = bed.mnode[-1] = 0.5 * bed.dm[0]
+    bed.v[:], bed.eg[:] = 1.0 / rho, eos.energy(rho, P)
+    rb = resolve_boundary(right)
+    ctrl = Controller(bed, None, lambda t: up, t_end, 2, False, False, None, rb)
+    ctrl.run(lambda: NumpyStepper(bed, True, "trapezoid", rb, 0.4, False), True)
+    x = 0.5 * (bed.x[1:] + bed.x[:-1])
+    Pn = bed.thermo(bed.v, bed.e, bed.phi, bed.phit, bed.eg)[4]
+    return x, 1.0 / bed.v, 0.5 * (bed.u[1:] + bed.u[:-1]), Pn, ctrl.err
+
+
+@pytest.mark.parametrize("name, up, wall, P0", [
+    ("air", 200.0, 0.0, 1e5),          # a piston's shock
+    ("air", -100.0, 0.0, 1e5),         # a withdrawing piston's rarefaction
+    ("water", 100.0, 0.0, 1e5),        # a stiffened gas (P_inf = 6e8 Pa)
+    ("water", -30.0, 0.0, 1e8),
+    ("air", 0.0, -150.0, 1e5),         # the other family: the right end pushes
+])
+def test_the_gas_alone_converges_to_the_exact_riemann_solution(name, up, wall, P0):
+    """Rung (b): cells of gas alone (the burnt-out state) driven by a piston, against the
+    exact solution (femhotspot.eos.riemann: the piston problem is the Riemann problem of
+    the gas at rest and its mirror image moving at twice the piston's speed).  The L1
+    error of the density falls at first order (a discontinuity or a kink in the
+    solution: the observed orders are 0.8-1.2 between 100, 200 and 400 cells), the
+    plateau between piston and wave holds the star pressure to 5e-4 at 400 cells
+    (measured 1.4e-5 to 3.4e-5 on its half away from the wave), and the energy closes to
+    round-off."""
+    from femhotspot.eos.products import StiffenedGas
+    from femhotspot.eos.riemann import riemann, riemann_sample
+    from femhotspot.transient.boundary import Velocity
+
+    eos = AIR if name == "air" else StiffenedGas(gamma=4.4, P_inf=6e8, name="water")
+    rho = 1.0 if name == "air" else 1000.0
+    c = float(eos.sound_speed(rho, eos.energy(rho, P0)))
+    L = 1.0
+    t_end = 0.6 * L / (c + 2.0 * abs(up + wall))
+    if wall == 0.0:
+        sol = riemann((rho, 2.0 * up, P0), (rho, 0.0, P0), eos)
+        right, origin = "open", 0.0
+    else:
+        sol = riemann((rho, 0.0, P0), (rho, 2.0 * wall, P0), eos)
+        right, origin = Velocity(wall), L
+    errs = []
+    for n in (100, 200, 400):
+        x, r, u, P, err = _gas_column(eos, rho, P0, n, L, up, t_end, right)
+        re, ue, pe = riemann_sample(sol, (x - origin) / t_end)
+        errs.append(float(np.mean(np.abs(r - re))) / rho)
+        assert err < 1e-14
+    orders = np.log2(np.array(errs[:-1]) / np.array(errs[1:]))
+    assert np.all((orders > 0.75) & (orders < 1.3)), orders
+    star = np.flatnonzero(np.abs(pe - sol.P_star) <= 1e-12 * abs(sol.P_star))
+    # the half of the plateau away from the wave (a rarefaction's tail, a kink, rounds
+    # off over tens of cells), 5 cells off the piston or the moving end
+    inner = star[5:star.size // 2] if wall == 0.0 else star[star.size // 2:-5]
+    assert inner.size > 10
+    assert np.max(np.abs(P[inner] / sol.P_star - 1.0)) < 5e-4
