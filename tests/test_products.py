@@ -93,3 +93,26 @@ def test_bad_fluid_input_is_named():
     # a gas that releases nothing from rest has no detonation
     with pytest.raises(NumericalError, match="no sonic point"):
         chapman_jouguet(StiffenedGas(gamma=1.4, q=-1e5), 1.2, 0.0, 1e5)
+
+
+@pytest.mark.parametrize("eos, rho0, P0", [
+    (HMX_JWL, 5.0, 2e7), (HMX_JWL, 1500.0, 1e10), (HMX_JWL, 2400.0, 4e10),
+    (StiffenedGas(gamma=1.4), 1.2, 1e5), (StiffenedGas(gamma=4.4, P_inf=6e8), 1000.0, 1e5),
+])
+def test_isentrope_is_de_equals_minus_p_dv(eos, rho0, P0):
+    """The closed-form isentropes (JWL: P = A exp(-R1 V) + B exp(-R2 V) + C V^-(omega+1);
+    stiffened gas: (P + P_inf) rho^-gamma const) pass through their state, satisfy
+    de/drho = P / rho^2 (central differences, 1e-7: their own error), and compose (an
+    isentrope from any of its points is itself, to 1e-12)."""
+    e0 = float(eos.energy(rho0, P0))
+    assert float(eos.isentrope(rho0, e0, rho0)) == pytest.approx(e0, rel=1e-13, abs=1e-6)
+    for f in (0.2, 0.7, 1.3, 2.0):
+        r = rho0 * f
+        h = 1e-5 * r
+        up, down = eos.isentrope(rho0, e0, r + h), eos.isentrope(rho0, e0, r - h)
+        de = float(up - down) / (2 * h)
+        e = float(eos.isentrope(rho0, e0, r))
+        P = float(eos.pressure(r, e))
+        assert de == pytest.approx(P / r ** 2, rel=1e-7)
+        back = float(eos.isentrope(r, e, rho0))
+        assert back == pytest.approx(e0, rel=1e-12, abs=1e-6 * abs(e0) + 1e-3)

@@ -85,6 +85,13 @@ class FluidEOS:
         c2 = dpr + self.G * (e - er) - self.G * r * der + P * self.G / r
         return np.sqrt(np.where(c2 > 0.0, c2, np.nan))
 
+    def isentrope(self, rho0: ArrayLike, e0: ArrayLike, rho: ArrayLike) -> np.ndarray:
+        """The energy [J/kg] at density rho [kg/m3] on the isentrope through (rho0 [kg/m3],
+        e0 [J/kg]) (de = -P d(1/rho) exactly).  Closed form for the shipped fluids; a
+        subclass without one raises NotImplementedError (the gas phase then takes the
+        trapezoidal rule)."""
+        raise NotImplementedError
+
     def max_compression(self, rho0: float) -> float:
         """The density its Hugoniot from rho0 tends to at infinite pressure,
         rho0 (G + 2) / G [kg/m3]."""
@@ -160,6 +167,21 @@ class JWLProducts(FluidEOS):
         er = np.full(np.shape(r), -self.E_det)
         return pr, dpr_dv * (-v / r), er, np.zeros(np.shape(r))
 
+    def isentrope(self, rho0, e0, rho):
+        # every JWL isentrope is P = A exp(-R1 V) + B exp(-R2 V) + C V^-(omega + 1),
+        # V = rho_ref / rho, with e = -E_det + (A/R1 exp(-R1 V) + B/R2 exp(-R2 V)
+        # + C V^-omega / omega) / rho_ref
+        w = self.omega
+
+        def ab(V):
+            return self.A / self.R1 * np.exp(-self.R1 * V) + self.B / self.R2 * np.exp(
+                -self.R2 * V)
+
+        V0 = self.rho_ref / np.asarray(rho0, float)
+        V = self.rho_ref / np.asarray(rho, float)
+        C = w * (self.rho_ref * (np.asarray(e0, float) + self.E_det) - ab(V0)) * V0 ** w
+        return -self.E_det + (ab(V) + C * V ** (-w) / w) / self.rho_ref
+
 
 @dataclass(frozen=True)
 class StiffenedGas(FluidEOS):
@@ -201,6 +223,13 @@ class StiffenedGas(FluidEOS):
         r = np.asarray(rho, float)
         z = np.zeros(np.shape(r))
         return z - self.gamma * self.P_inf, z, z - self.q, z
+
+    def isentrope(self, rho0, e0, rho):
+        # (P + P_inf) rho^-gamma is constant on an isentrope
+        g = self.gamma
+        r0, r = np.asarray(rho0, float), np.asarray(rho, float)
+        P = (np.asarray(self.pressure(r0, e0)) + self.P_inf) * (r / r0) ** g - self.P_inf
+        return (P + g * self.P_inf) / ((g - 1.0) * r) - self.q
 
 
 _SOUERS = ("Souers and Haselman, Detonation equation of state at LLNL, 1993 (UCRL-ID-116113), "

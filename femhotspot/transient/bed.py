@@ -55,6 +55,7 @@ class Bed:
             sizes = material.grain.sizes
             self.R_burn = (float(material.grain.R0) if sizes is None else
                            1.0 / sum(f / r for f, r in zip(sizes.mass_fractions, sizes.radii)))
+            self.ignited = np.zeros(ncells, bool)   # the cells whose grains burn
             self.mass_burnt = 0.0       # [kg/m2], summed over the run
             self.energy_carried = 0.0   # the energy the burnt mass took to the gas [J/m2]
         self.dm = np.full(ncells, self.rho0 * length / ncells)
@@ -120,11 +121,14 @@ class Bed:
             self.reacted = np.maximum(self.reacted, reacted)
         law = self.gas.burn
         if law is not None and ignited is not None:
+            self.ignited = ignited
             on = np.flatnonzero(ignited & (b < 1.0))
             if on.size:
                 Pg = self.gas_pressure(self.v[on], self.phi[on], self.eg[on], self.Y[on])
                 b[on] = gp.surface_burn(b[on], law.regression(Pg), dt, self.R_burn)
-        b = np.minimum(b, 1.0)
+        # the last BURN_OUT of a cell's solid burns at once: a sliver of solid would
+        # take the gas's work per unit of its own mass, Y / (1 - Y) times amplified
+        b = np.where(b >= 1.0 - self.BURN_OUT, 1.0, b)
         k = np.flatnonzero(b > self.burnt)
         if k.size == 0:
             return
@@ -146,6 +150,26 @@ class Bed:
         dmk = self.dm[k]
         self.mass_burnt += float(dmk @ dY)
         self.energy_carried += float(dmk @ (dY * e))
+
+    #: The largest burnt fraction of a cell's solid in one step [-] (the burn's step
+    #: limit: the surface burn holds Pg over the step, and the gas it sets free raises
+    #: Pg; a step burns at most this much).
+    BURN_STEP = 0.01
+    #: The remaining fraction of a cell's initial solid below which it burns out [-].
+    BURN_OUT = 1e-3
+
+    def burn_dt(self) -> float:
+        """The largest step [s] the surface burn allows: the burnt fraction b of no
+        burning cell grows by more than :data:`BURN_STEP`, db = 3 (1 - b)^(2/3) r dt /
+        R0 (inf without a burn)."""
+        law = self.gas.burn
+        on = np.flatnonzero(self.ignited & (self.burnt < 1.0))
+        if law is None or on.size == 0:
+            return math.inf
+        r = law.regression(self.gas_pressure(self.v[on], self.phi[on], self.eg[on],
+                                             self.Y[on]))
+        rate = float(np.max(3.0 * np.cbrt(1.0 - self.burnt[on]) ** 2 * r / self.R_burn))
+        return math.inf if rate <= 0.0 else self.BURN_STEP / rate
 
     def _solid_cells(self):
         """The indices of the cells that still have solid, or None when all do."""

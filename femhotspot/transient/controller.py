@@ -102,6 +102,8 @@ class Controller:
         t = 0.0
         while k_out < out_t.size:
             dt = min(stepper.cfl_dt(), out_t[k_out] - t)
+            if bed.gas is not None:
+                dt = min(dt, bed.burn_dt())
             if not (dt > 0.0 and math.isfinite(dt)):
                 raise NumericalError(f"the time step collapsed at t = {t:.6g} s (step "
                                      f"{self.steps})")
@@ -124,6 +126,10 @@ class Controller:
                 t_loop, t_first = time.perf_counter(), t
             E = stepper.energy
             if hs is not None:
+                if bed.gas is not None and hs.reacting:
+                    # a burning parcel's hot spot has given way to its surface burn: its
+                    # sphere takes its heating uniformly (the ledger keeps the total)
+                    dEc = np.where(np.isfinite(hs.t_ignition), 0.0, dEc)
                 hs.add(dt, dEc, Tb - T_prev, rb, force=due, t_now=t)
                 T_prev = Tb
                 if bed.gas is not None and hs.reacting:

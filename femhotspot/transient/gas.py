@@ -21,10 +21,11 @@ the gas's mass fraction:
   (the interface pressure is the gas's, Baer and Nunziato's choice), so the mixture's
   energy (1 - Y) e + Y eg changes only by the work of its boundaries.
 
-The compaction's work on the gas is taken by the trapezoidal rule in Pg, which for a
-Mie-Grueneisen fluid (:class:`femhotspot.eos.products.FluidEOS`) is linear in the gas's
-energy and so closed-form: the exchange is exact to round-off, and the gas follows its
-isentrope to second order in the step.
+The compaction's work on the gas follows the gas's isentrope, in closed form for the
+shipped fluids (:meth:`femhotspot.eos.products.FluidEOS.isentrope`; the trapezoidal
+rule in Pg, closed form for any Mie-Grueneisen fluid, for one of one's own): the
+exchange is exact to round-off (the solid loses what the gas gains), and the gas stays
+on its isentrope however far one step compresses or expands it.
 
 A vacuum (``GasPhase(density=0)``, Y = 0) reduces every formula here to the gas-free
 bed's exactly, operation for operation: Pg = 0, rhos = 1 / (phi v), no exchange, and the
@@ -35,15 +36,19 @@ the full Baer-Nunziato model) and heat exchange between the gas and the grains.
 The burn (:class:`SurfaceBurn`) moves mass from the solid to the gas: b, the burnt
 fraction of a cell's initial solid, grows by the hot spots' reacted mass (the sphere's
 mass-averaged reacted fraction) and, once the cell has ignited, by the regression of
-its grains' surfaces at r = r_ref (Pg / P_ref)^n: (1 - b)^(1/3) = R / R0 falls by r dt /
-R0 per step (exact for the step's Pg, which is held at the step's start: first order in
-time).  Y = Y0 + (1 - Y0) b.  The burnt mass takes its specific energy e with it (the
-mixture's energy is unchanged: the products' equation of state, whose energies are
-measured from the reactant, sets the heat of reaction free), the solid keeps its density
-(phi falls with its mass) and its elastic fraction phie = phi - phit (so that its
-thermal energy is unchanged; phit falls with phi).  A cell whose solid is gone (b = 1)
-is gas alone: Y = 1, phi = phit = 0; it keeps the solid's last density and temperature
-as its reported ``rhos`` and ``T_bulk`` (and its hot spot stops being heated).
+its grains' surfaces at r = rate (Pg / pressure)^n: (1 - b)^(1/3) = R / R0 falls by
+r dt / R0 per step (exact for the step's Pg, which is held at the step's start: first
+order in time; a step burns at most ``Bed.BURN_STEP`` = 1 % of a cell's solid).
+Y = Y0 + (1 - Y0) b.  The burnt mass takes its specific energy e with it (the mixture's
+energy is unchanged: the products' equation of state, whose energies are measured from
+the reactant, sets the heat of reaction free), the solid keeps its density (phi falls
+with its mass) and its elastic fraction phie = phi - phit (so that its thermal energy is
+unchanged; phit falls with phi).  A cell whose solid is gone (b = 1; the last 0.1 %
+burns at once, ``Bed.BURN_OUT``: a sliver of solid would take the gas's work per unit
+of its own mass, magnified Y / (1 - Y) times) is gas alone: Y = 1, phi = phit = 0; it
+keeps the solid's last density and temperature as its reported ``rhos`` and
+``T_bulk``.  A burning cell's hot spot has given way to the surface burn: its sphere
+takes its heating uniformly from then on (its ledger keeps the total).
 """
 
 from __future__ import annotations
@@ -223,20 +228,26 @@ def mixture_sound_speed(cs, cg, Y):
 def compaction_work(eos: FluidEOS, Y, v, phi_n, phi, eg_n, Pg_n):
     """The gas's state after the solid fraction moved from phi_n to phi at fixed v.
 
-    The gas is compressed by v (phi - phi_n) per unit mixture mass, and takes the work
-    (Pg_n + Pg) / 2 times it (trapezoidal; closed form for a Mie-Grueneisen fluid,
-    whose pressure is linear in its energy).  Returns (eg, Pg, deg/dphi): the gas's
-    energy [J/kg] and pressure [Pa] at phi and the energy's slope [J/kg] (that of the
-    isentrope, for the Newton iteration).  Where Y = 0 the gas is a vacuum: eg_n, 0, 0.
+    The gas is compressed by v (phi - phi_n) per unit mixture mass along its isentrope
+    (:meth:`~femhotspot.eos.products.FluidEOS.isentrope`, closed form for the shipped
+    fluids; the trapezoidal rule in Pg, closed form for any Mie-Grueneisen fluid, for
+    one without), and takes the work from the solid.  Returns (eg, Pg, deg/dphi): the
+    gas's energy [J/kg] and pressure [Pa] at phi and the energy's slope Pg v / Y
+    [J/kg].  Where Y = 0 the gas is a vacuum: eg_n, 0, 0.
     """
     has = Y > 0.0
     Ys = np.where(has, Y, 1.0)
     rho = np.where(has, Y / ((1.0 - phi) * v), 1.0)
-    pr, dpr, er, der = eos.reference(rho)
-    G = eos.G
-    dvg = -(phi - phi_n) * v / Ys      # the gas's specific volume change [m3/kg]
-    eg = (eg_n - 0.5 * (Pg_n + pr - G * rho * er) * dvg) / (1.0 + 0.5 * G * rho * dvg)
-    Pg = pr + G * rho * (eg - er)
+    rho_n = np.where(has, Y / ((1.0 - phi_n) * v), 1.0)
+    try:
+        eg = eos.isentrope(rho_n, np.where(has, eg_n, 0.0), rho)
+        Pg = eos.pressure(rho, eg)
+    except NotImplementedError:
+        pr, dpr, er, der = eos.reference(rho)
+        G = eos.G
+        dvg = -(phi - phi_n) * v / Ys      # the gas's specific volume change [m3/kg]
+        eg = (eg_n - 0.5 * (Pg_n + pr - G * rho * er) * dvg) / (1.0 + 0.5 * G * rho * dvg)
+        Pg = pr + G * rho * (eg - er)
     deg = Pg * v / Ys
     return (np.where(has, eg, eg_n), np.where(has, Pg, 0.0), np.where(has, deg, 0.0))
 
