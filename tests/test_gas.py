@@ -329,3 +329,52 @@ def test_the_gas_alone_converges_to_the_exact_riemann_solution(name, up, wall, P
     inner = star[5:star.size // 2] if wall == 0.0 else star[star.size // 2:-5]
     assert inner.size > 10
     assert np.max(np.abs(P[inner] / sol.P_star - 1.0)) < 5e-4
+
+
+# --- (d) the end of the run: a steady detonation at the products' CJ speed ------------
+
+def test_a_burning_bed_runs_to_the_chapman_jouguet_detonation():
+    """Rung (d): a 1000 m/s piston drives a bed whose ignited grains burn fast
+    (SurfaceBurn 100 m/s at 1 GPa, n = 1: a reaction zone of ~10 cells, so that the
+    detonation settles within a 1.5 mm bed); the wave's speed, measured with no
+    reference speed (femhotspot.transient.detonation), is the Chapman-Jouguet speed of
+    the products' JWL at the bed's density, found independently
+    (femhotspot.eos.products.chapman_jouguet: 7462 m/s at 81 % of 1900 kg/m3), within
+    1 % (measured -0.39 %); the ZND spike stands above the CJ pressure; the mixture's
+    energy closes to round-off throughout."""
+    from femhotspot.eos.products import chapman_jouguet
+    from femhotspot.transient.gas import SurfaceBurn
+
+    r = solve_piston(1000.0, t_end=0.22e-6, length=1.5e-3, ncells=225, grain="fem", nr=10,
+                     snapshots=23, kinetics="henson", backend="numpy",
+                     gas=GasPhase(burn=SurfaceBurn(rate=100.0, pressure=1e9, n=1.0)))
+    s = r.summary()
+    cj = chapman_jouguet(HMX_JWL, 0.81 * HMX.solid.rhos0)
+    assert s["detonated"] and s["detonation_note"] == ""
+    assert s["detonation_speed"] == pytest.approx(cj.D, rel=0.01)
+    assert 0.0 < s["run_distance"] < 1.5e-3 and 0.0 < s["time_to_detonation"] < 0.22e-6
+    assert s["peak_pressure"] > cj.P
+    assert r.energy_error < 1e-13
+    # burnt out behind the front: gas alone near the piston
+    assert r.burnt[-1][:20].min() == 1.0 and np.all(r.phi[-1][:20] == 0.0)
+
+
+def test_below_ignition_the_burning_bed_stays_inert():
+    """The same bed under a weak piston (30 m/s, the two-wave regime: hot spots below
+    800 K in the window): nothing ignites, the hot spots' reacted mass alone enters the
+    gas (1e-8 of the solid), no detonation is claimed, and the note says why.  (With
+    Henson's kinetics every single-wave piston, >= 106 m/s, ignites the start-up's
+    parcels within 0.2 us.)"""
+    from femhotspot.transient.gas import SurfaceBurn
+
+    r = solve_piston(30.0, t_end=0.2e-6, length=0.3e-3, ncells=60, grain="fem", nr=10,
+                     snapshots=6, kinetics="henson", backend="numpy", omega_speed=748.17,
+                     gas=GasPhase(burn=SurfaceBurn(rate=100.0, pressure=1e9, n=1.0)))
+    s = r.summary()
+    assert not np.isfinite(r.t_ignition).any()
+    assert 0.0 < r.burnt.max() < 1e-6
+    assert s["detonated"] is False and s["detonation_speed"] is None
+    assert "nothing burns" in s["detonation_note"]
+    # a run without a gas phase has no detonation keys
+    assert "detonated" not in solve_piston(300.0, t_end=1e-8, length=1e-4, ncells=15,
+                                           backend="numpy").summary()

@@ -60,7 +60,9 @@ PISTON_UNITS = {"wave_speed": "m/s", "precursor_speed": "m/s", "phi_between": "-
                 "reacted_max": "-",
                 "ignition_criterion": "", "stopped_at_ignition": "",
                 "kinetics": "", "rate_law": "",
-                "ignition_threshold": "-"}
+                "ignition_threshold": "-", "detonated": "",
+                "time_to_detonation": "s", "run_distance": "m", "detonation_speed": "m/s",
+                "peak_pressure": "Pa", "detonation_note": ""}
 
 
 @dataclass(frozen=True)
@@ -359,7 +361,10 @@ class PistonResult:
         see :meth:`precursor`; None for a single wave), ``phi_between`` [-] (the median
         phi between the two fronts, which the yield state should match; None for a
         single wave), ``phi_plateau`` [-], ``Ps_plateau`` [Pa], ``energy_error``,
-        ``mass_error`` [-], ``ncells``, ``steps`` [-], ``seconds`` [s]."""
+        ``mass_error`` [-], ``ncells``, ``steps`` [-], ``seconds`` [s]; with a gas phase
+        the run to detonation (:func:`.detonation.run_to_detonation`): ``detonated``,
+        ``time_to_detonation`` [s], ``run_distance`` [m], ``detonation_speed`` [m/s],
+        ``peak_pressure`` [Pa], ``detonation_note``."""
         nt = self.t.size
         ks = range(nt // 2, nt)
         xs = np.array([self.front(k) for k in ks])
@@ -388,7 +393,15 @@ class PistonResult:
                 "energy_error": self.energy_error, "mass_error": self.mass_error,
                 "ncells": int(self.m.size), "steps": self.steps, "seconds": self.seconds,
                 "reached_right": self.reached_right,
-                **self._hot_spots()}
+                **self._hot_spots(), **self._detonation()}
+
+    def _detonation(self) -> dict[str, Any]:
+        """The run to detonation (:mod:`.detonation`) of a run with a gas phase."""
+        if self.burnt is None:
+            return {}
+        from .detonation import run_to_detonation
+
+        return run_to_detonation(self)
 
     def _formed(self) -> np.ndarray:
         """Parcels past the start's mark: initial position >= ``info["start_length"]``

@@ -1,0 +1,116 @@
+"""The run to detonation of a burning piston run: its fronts, run distance and speed.
+
+A run with a gas phase and a burn (:mod:`.gas`) is read off its snapshots:
+
+* the **lead front**: the cell farthest from the piston that moves at 1 % or more of the
+  piston's largest speed (the compaction wave's foot, or the detonation's shock);
+* the **burn front**: the cell farthest from the piston whose burnt fraction is 1 % or
+  more (above the hot spots' seeds, ~1e-4, and marking the surface burn);
+* the **detonation speed**: the least-squares slope of the lead front over the last
+  half of the window of measurement (the snapshots in which both fronts exist, until
+  the lead front reaches the bed's last 5 %, where the far end acts on it), as
+  ``wave_speed`` is measured; it is a detonation's when the burn front runs with the
+  lead front there (their fitted speeds within :data:`TOGETHER`): the burn has caught
+  the compaction wave and runs with its shock (the combustion front overtakes the
+  compaction wave, the definition of the two-phase DDT literature, e.g. Baer and
+  Nunziato 1986);
+* the **transition to detonation**: the first snapshot from which on every interval's
+  speed of the lead front is within :data:`STEADY` of the detonation speed.  Its time is
+  the **time to detonation** and the burn front's position then (from the bed's initial
+  face, x = 0) the **run distance**.  A wave that approaches its speed slowly (a shock
+  that accelerates into a detonation, rather than a burn that overtakes a compaction
+  wave) transits where it comes within STEADY of it: the run distance depends on that
+  choice there, and the x-t figure shows the whole history.  None of this uses a
+  reference speed, so that the detonation speed can be checked against the
+  Chapman-Jouguet speed independently.  Times and distances are known to the snapshots'
+  spacing.
+
+The numbers are None, with a note, when the window ends before the transition (or
+before three snapshots after it).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+__all__ = ["fronts", "run_to_detonation", "STEADY", "TOGETHER", "MOVING", "BURNING"]
+
+#: A detonation: every interval's speed of the lead front within this of its speed [-].
+STEADY = 0.03
+#: Burn front and lead front together: fitted speeds within this of each other [-].
+TOGETHER = 0.05
+#: The lead front: speed >= MOVING x the piston's largest speed [-].
+MOVING = 0.01
+#: The burn front: burnt fraction >= BURNING [-].
+BURNING = 0.01
+
+
+def fronts(result) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The lead front and the burn front in every snapshot: the cell index of each (-1
+    where there is none) and its position [m] (NaN where none), linearly interpolated
+    to where the cells' speed (the burnt fraction) crosses its level, so that a front
+    moves smoothly rather than a cell at a time; four arrays of shape (nt,)."""
+    up = float(result.info.get("up_max") or np.max(np.abs(result.u)))
+    x = result.x
+
+    def last(field, level):
+        mask = field >= level
+        n = field.shape[1]
+        idx = np.where(mask.any(axis=1), n - 1 - np.argmax(mask[:, ::-1], axis=1), -1)
+        pos = np.full(idx.size, np.nan)
+        for k, i in enumerate(idx):
+            if i < 0:
+                continue
+            pos[k] = x[k, i]
+            if i + 1 < n and field[k, i] > field[k, i + 1]:
+                f = (field[k, i] - level) / (field[k, i] - field[k, i + 1])
+                pos[k] += f * (x[k, i + 1] - x[k, i])
+        return idx, pos
+
+    li, lx = last(np.abs(result.u), MOVING * up)
+    bi, bx = last(result.burnt, BURNING)
+    return li, lx, bi, bx
+
+
+def run_to_detonation(result) -> dict[str, Any]:
+    """The detonation keys of :meth:`PistonResult.summary` (module docstring):
+    ``detonated``, ``time_to_detonation`` [s], ``run_distance`` [m],
+    ``detonation_speed`` [m/s], ``peak_pressure`` [Pa] (the largest mixture pressure of
+    any snapshot) and ``detonation_note`` (why a number is None, else "")."""
+    lead, xl_all, burn, xb_all = fronts(result)
+    t = result.t
+    n = result.u.shape[1]
+    out = {"detonated": False, "time_to_detonation": None, "run_distance": None,
+           "detonation_speed": None, "peak_pressure": float(np.max(result.P)),
+           "detonation_note": ""}
+    # the window of measurement: both fronts there, the lead front short of the bed's
+    # last 5 % (as reached_right's), where the far end starts to act on it
+    ok = (burn >= 0) & (lead >= 0) & (lead < int(0.95 * n))
+    win = np.flatnonzero(ok)
+    breaks = np.flatnonzero(np.diff(win) > 1)
+    if breaks.size:
+        win = win[breaks[-1] + 1:]      # its last unbroken stretch
+    ever = burn.max() >= 0
+    tail = win[win.size // 2:]
+    if tail.size < 3:
+        out["detonation_note"] = (
+            "nothing burns in this window (no parcel has burnt 1 % of its solid)" if not ever
+            else "fewer than six snapshots in which both fronts are measured: no "
+            "detonation speed; run longer or store more snapshots")
+        return out
+    D = float(np.polyfit(t[tail], xl_all[tail], 1)[0])
+    Db = float(np.polyfit(t[tail], xb_all[tail], 1)[0])
+    if not (D > 0.0 and abs(Db / D - 1.0) <= TOGETHER):
+        out["detonation_note"] = (
+            "the burn has not caught the compaction wave by the end of the window (the "
+            f"burn front runs at {Db:.4g} m/s, the lead front at {D:.4g} m/s): no "
+            "transition to detonation yet; run longer (t_end, with a longer bed)")
+        return out
+    speeds = np.diff(xl_all[win]) / np.diff(t[win])
+    off = np.abs(speeds / D - 1.0) > STEADY
+    k = int(win[0] if not off.any() else win[np.flatnonzero(off)[-1] + 1])
+    out.update(detonated=True, time_to_detonation=float(t[k]),
+               run_distance=float(xb_all[k]), detonation_speed=D)
+    return out
