@@ -390,6 +390,13 @@ class PistonSettings(_Validated):
         A piston history as rows (t [s], up [m/s]), linear between them (``femhotspot
         piston --up-table FILE.csv`` stores its table here, so that the run's
         config.toml reruns it); when set, the piston follows it instead of ``wave.up``.
+    gas : {"air", "hmx-jwl"} or None
+        A gas phase in the pores (:mod:`femhotspot.transient.gas`), by its equation of
+        state; unset: the gas-free bed.  ``gas_density`` [kg/m3] and ``gas_pressure``
+        [Pa] its initial state (unset: a vacuum); ``burn_rate`` [m/s] the surface burn of
+        ignited parcels at ``burn_pressure`` [Pa] (unset: 1e9) with exponent ``burn_n``
+        (unset: 1), r = burn_rate (Pg / burn_pressure)^burn_n (unset: no surface burn).
+        Written only when set, as ``rise``.
     """
 
     _section = "piston"
@@ -422,9 +429,26 @@ class PistonSettings(_Validated):
     up_table: tuple | None = field(default=None, metadata={
         "optional": True, "unit": "s, m/s",
         "doc": "piston history: rows (t [s], up [m/s]), instead of wave.up"})
+    gas: str | None = field(default=None, metadata={
+        "optional": True, "unit": "", "doc": "gas in the pores: air or hmx-jwl"})
+    gas_density: float | None = field(default=None, metadata={
+        "optional": True, "unit": "kg/m3", "range": (0.0, 1e4, False, True), "source": "",
+        "doc": "initial pore gas density (0: a vacuum)", "integer": False})
+    gas_pressure: float | None = field(default=None, metadata={
+        "optional": True, "unit": "Pa", "range": (0.0, 1e10, False, True), "source": "",
+        "doc": "initial pore gas pressure", "integer": False})
+    burn_rate: float | None = _optional("m/s", 0, 1e5, "surface burn rate at burn_pressure")
+    burn_pressure: float | None = _optional("Pa", 0, 1e12, "burn_rate's reference pressure")
+    burn_n: float | None = field(default=None, metadata={
+        "optional": True, "unit": "-", "range": (0.0, 2.0, False, False), "source": "",
+        "doc": "surface burn's pressure exponent", "integer": False})
 
     def __post_init__(self) -> None:
         super().__post_init__()
+        from .material.pores import gas_phase
+
+        gas_phase(self.gas, self.gas_density, self.gas_pressure, self.burn_rate,
+                  self.burn_pressure, self.burn_n)     # refuse bad gas keys here
         if self.stop_at_ignition is not None:
             if not isinstance(self.stop_at_ignition, (bool, np.bool_)):
                 raise InputError(f"piston.stop_at_ignition = {self.stop_at_ignition!r} "

@@ -304,7 +304,9 @@ def export_piston(result, folder: Path, config=None, figures: bool = True,
 
 def write_piston_series(result, folder: Path, name: str = "piston_series") -> Path:
     """The bed at every snapshot as VTU polylines along x [m] and a ParaView ``.pvd``
-    whose timesteps are the physical times [s] (relative paths: opens from anywhere)."""
+    whose timesteps are the physical times [s] (relative paths: opens from anywhere);
+    with a gas phase the pore gas's pressure ``Pg``, its mass fraction ``Y`` and the
+    burnt fraction ``burnt`` too."""
     from xml.sax.saxutils import quoteattr
 
     import numpy as np
@@ -317,6 +319,8 @@ def write_piston_series(result, folder: Path, name: str = "piston_series") -> Pa
     keys = ["phi", "phit", "rhos", "Ps", "P", "u", "T_bulk"]
     if result.T_peak_history is not None:
         keys += ["T_grain_max", "T_peak_history"]
+    if result.Pg is not None:
+        keys += ["Pg", "Y", "burnt"]        # the gas phase and the burn
     entries = []
     for k, t in enumerate(result.t):
         pts = np.zeros((nc, 3))

@@ -378,3 +378,42 @@ def test_below_ignition_the_burning_bed_stays_inert():
     # a run without a gas phase has no detonation keys
     assert "detonated" not in solve_piston(300.0, t_end=1e-8, length=1e-4, ncells=15,
                                            backend="numpy").summary()
+
+
+# --- what users get: configuration keys, the CLI, the files ----------------------------
+
+def test_gas_keys_in_a_configuration_and_the_cli(tmp_path, capsys):
+    """piston.gas and its keys run the gas phase from a TOML file or the CLI; the run's
+    config.toml reruns it; the ParaView series and the result carry the gas fields;
+    keys that need a gas phase are refused without one."""
+    import meshio
+
+    from femhotspot.cli import main
+    from femhotspot.config import load_config, save_config
+    from femhotspot.transient import PistonResult, solve_piston_config
+
+    out = tmp_path / "run"
+    code = main(["piston", "--up", "300", "--t-end", "5e-8", "--length", "3e-4",
+                 "--ncells", "60", "--snapshots", "3", "--gas", "air", "--gas-density",
+                 "1.177", "--gas-pressure", "101325", "--out", str(out), "--quiet"])
+    assert code == 0
+    r = PistonResult.load(out / "result.npz")
+    assert r.info["gas"] == "air" and r.Pg is not None and r.Pg[-1].max() > 101325.0
+    cfg = load_config(out / "config.toml")
+    assert (cfg.piston.gas, cfg.piston.gas_density, cfg.piston.gas_pressure) == (
+        "air", 1.177, 101325.0)
+    again = solve_piston_config(cfg)
+    assert np.array_equal(again.Pg, r.Pg) and np.array_equal(again.P, r.P)
+    vtu = sorted((out / "piston_series").glob("*.vtu"))[-1]
+    mesh = meshio.read(vtu)
+    assert np.allclose(mesh.point_data["Pg"], r.Pg[-1])
+    assert set(("Y", "burnt")) <= set(mesh.point_data)
+    # a configuration without gas writes no gas keys (old sweep ids stay)
+    plain = tmp_path / "plain.toml"
+    save_config(load_config(None, ["piston.t_end=1e-8"]), plain)
+    assert "gas" not in plain.read_text()
+    for bad, words in ((["piston.burn_rate=1.0"], "without a gas phase"),
+                       (['piston.gas="xenon"'], "one of air, hmx-jwl"),
+                       (['piston.gas="air"', "piston.burn_n=1.5"], "set burn_rate too")):
+        with pytest.raises(InputError, match=words):
+            load_config(None, ["piston.t_end=1e-8", *bad])

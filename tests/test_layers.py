@@ -16,7 +16,7 @@ SPLIT = ("material", "steady", "studies")
 LAYERS = [
     ["errors", "_version", "_jit", "_deprecate", "material", "steady", "studies"],
     ["_fields", "files"],
-    ["eos", "material.kinetics", "material.sizes"],
+    ["eos", "material.kinetics", "material.sizes", "material.pores"],
     ["material.params"],
     ["checks", "material.compaction", "material.scaling", "config"],
     ["steady.rayleigh", "material.localization", "grain"],

@@ -23,7 +23,10 @@ _PISTON_FLAGS = {"up": "wave.up", "phi0": "wave.phi0", "omega": "wave.omega",
                  "mut": "wave.mut", "length": "piston.length", "ncells": "piston.ncells",
                  "right": "piston.right", "snapshots": "piston.snapshots",
                  "grain": "piston.grain", "nr": "piston.nr", "element": "hotspot.element",
-                 "kinetics": "kinetics.preset", "rise": "piston.rise"}
+                 "kinetics": "kinetics.preset", "rise": "piston.rise",
+                 "gas": "piston.gas", "gas_density": "piston.gas_density",
+                 "gas_pressure": "piston.gas_pressure", "burn_rate": "piston.burn_rate",
+                 "burn_pressure": "piston.burn_pressure", "burn_n": "piston.burn_n"}
 
 
 def _piston_config(args: argparse.Namespace):
@@ -125,6 +128,14 @@ def _cmd_piston(args: argparse.Namespace) -> int:
             for key in ("T_peak_note", "ignition_delay_note"):
                 if s.get(key):
                     print(f"  note: {s[key]}")
+        if "detonated" in s:
+            if s["detonated"]:
+                print(f"  detonation at {s['detonation_speed']:.5g} m/s: run distance "
+                      f"{1e3 * s['run_distance']:.4g} mm, time to detonation "
+                      f"{1e6 * s['time_to_detonation']:.4g} us; peak pressure "
+                      f"{1e-9 * s['peak_pressure']:.4g} GPa")
+            else:
+                print(f"  no detonation: {s['detonation_note']}")
         if s["reached_right"]:
             print("  note: the disturbance reached the right end of the bed (use a longer "
                   "--length for an open bed)")
@@ -172,6 +183,20 @@ def add_piston_command(sub) -> None:
                          "parcel ignites (one that started beyond start_length, the "
                          "start-up region); the piston-face cells, which the impulsive "
                          "start ignites earlier (t_ignition_all), do not stop it")
+    pp.add_argument("--gas", choices=("air", "hmx-jwl"),
+                    help="a gas in the pores, by its EOS (default: none, the gas-free bed); "
+                         "a vacuum unless --gas-density is given")
+    pp.add_argument("--gas-density", type=float, metavar="KG_M3",
+                    help="initial pore gas density [kg/m3] (0: a vacuum)")
+    pp.add_argument("--gas-pressure", type=float, metavar="PA",
+                    help="initial pore gas pressure [Pa]")
+    pp.add_argument("--burn-rate", type=float, metavar="M_S",
+                    help="surface burn of ignited parcels: rate [m/s] at --burn-pressure "
+                         "(no sourced HMX value is shipped)")
+    pp.add_argument("--burn-pressure", type=float, metavar="PA",
+                    help="the burn rate's reference pressure [Pa] (1e9)")
+    pp.add_argument("--burn-n", type=float, metavar="N",
+                    help="the burn rate's pressure exponent [-] (1)")
     pp.add_argument("--config", metavar="FILE.toml",
                     help="configuration (TOML; [piston], [wave], material sections)")
     pp.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE",

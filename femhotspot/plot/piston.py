@@ -128,6 +128,24 @@ def _xt_diagram(r, name, data, label, scale, fronts, marks, speed):
     return fig
 
 
+def _detonation_overlay(ax, r) -> None:
+    """The run to detonation over an x-t diagram (:mod:`femhotspot.transient.detonation`):
+    the lead (compaction or detonation) front, the burn front and the transition."""
+    from ..transient.detonation import fronts, run_to_detonation
+
+    _, xl, _, xb = fronts(r)
+    t_us = r.t * 1e6
+    ax.plot(xl * 1e3, t_us, color="w", ls="--", lw=1.2, label="lead front (1 % of up)")
+    ax.plot(xb * 1e3, t_us, color="tab:red", lw=1.2, label="burn front (1 % burnt)")
+    d = run_to_detonation(r)
+    if d["detonated"]:
+        ax.plot(d["run_distance"] * 1e3, d["time_to_detonation"] * 1e6, marker="*",
+                color="tab:orange", ms=12, ls="none",
+                label=f"detonation: {d['detonation_speed']:.0f} m/s, run "
+                      f"{1e3 * d['run_distance']:.3g} mm")
+    ax.legend(fontsize=7, loc="lower right", framealpha=0.8)
+
+
 def piston_figures(r, folder: Path, times: int = 4, material=None) -> list[str]:
     """x-t diagrams (Eulerian x from the piston's start [mm] against t from impact
     [us]) of phi, Ps, T_bulk and, with hot spots, each parcel's peak grain
@@ -142,7 +160,9 @@ def piston_figures(r, folder: Path, times: int = 4, material=None) -> list[str]:
     red dot, the first developed one (the summary's ``t_ignition``) a star, and the
     path of the parcel that started at ``start_length`` a dash-dotted line; in the grain
     diagram an ignited parcel is grey after its ignition (its reaction is switched off
-    there, and its cooling is not a quench).
+    there, and its cooling is not a quench).  With a gas phase, an x-t diagram of the
+    mixture's pressure carries the lead front, the burn front and the transition to
+    detonation (``xt_P.png``).
     """
     written = []
     gpa = float(np.nanmax(r.Ps)) >= 1e9
@@ -152,6 +172,10 @@ def piston_figures(r, folder: Path, times: int = 4, material=None) -> list[str]:
               ("T_bulk", r.T_bulk, "bulk temperature [K]", 1.0)]
     if r.T_peak_history is not None:
         fields.append(("T_grain", r.T_grain_max, "hottest grain node [K]", 1.0))
+    if r.burnt is not None:
+        scale = 1e-9 if float(np.nanmax(r.P)) >= 1e9 else 1e-6
+        fields.append(("P", r.P, f"mixture pressure P [{'GPa' if scale == 1e-9 else 'MPa'}]",
+                       scale))
     up_max, up_end = r.info.get("up_max"), r.info.get("up_end")
     constant = bool(up_max) and up_end is not None and np.isclose(up_max, up_end)
     speed = (f"up = {up_end:g} m/s" if constant else
@@ -160,6 +184,8 @@ def piston_figures(r, folder: Path, times: int = 4, material=None) -> list[str]:
     marks = _ignition_marks(r)
     for name, data, label, scale in fields:
         fig = _xt_diagram(r, name, data, label, scale, fronts, marks, speed)
+        if name == "P":
+            _detonation_overlay(fig.axes[0], r)
         fname = f"xt_{name}.png"
         _common.save_figure(fig, folder / fname)
         written.append(fname)

@@ -53,115 +53,14 @@ takes its heating uniformly from then on (its ledger keeps the total).
 
 from __future__ import annotations
 
-import math
-from dataclasses import dataclass
-
 import numpy as np
 
-from ..eos.products import HMX_JWL, FluidEOS, StiffenedGas
+from ..eos.products import FluidEOS
 from ..errors import InputError, NumericalError
+from ..material.pores import AIR, GASES, GasPhase, SurfaceBurn, gas_phase
 
-__all__ = ["GasPhase", "SurfaceBurn", "AIR", "pore_start", "gas_pressure",
-           "gas_sound_speed", "compaction_work", "surface_burn"]
-
-#: Air as an ideal diatomic gas, gamma = 1.4 (energies from 0 K).
-AIR = StiffenedGas(gamma=1.4, name="air", source="an ideal diatomic gas, gamma = 1.4")
-
-
-@dataclass(frozen=True)
-class SurfaceBurn:
-    """The regression of an ignited parcel's grain surfaces, r = rate (Pg / pressure)^n.
-
-    No sourced value for HMX's deflagration rate at the pressures of a compaction wave
-    is shipped: give one (a measured strand-burner law, or your calibration).
-
-    Parameters
-    ----------
-    rate : float
-        The regression rate at ``pressure`` [m/s] (> 0).
-    pressure : float
-        Its reference pressure [Pa] (> 0).
-    n : float
-        The pressure exponent [-] (0 <= n <= 2; 0: a rate independent of pressure).
-    """
-
-    rate: float
-    pressure: float = 1e9
-    n: float = 1.0
-
-    def __post_init__(self) -> None:
-        for name, lo, hi, unit in (("rate", 0.0, math.inf, "m/s"),
-                                   ("pressure", 0.0, math.inf, "Pa"),
-                                   ("n", -1.0, 2.0, "-")):
-            x = getattr(self, name)
-            ok = isinstance(x, (int, float)) and math.isfinite(x) and lo < x <= hi
-            if name == "n":
-                ok = ok and x >= 0.0
-            if not ok:
-                rng = "in [0, 2]" if name == "n" else "> 0"
-                raise InputError(f"SurfaceBurn.{name} = {x!r} [{unit}] must be a finite "
-                                 f"number {rng}")
-
-    def regression(self, Pg):
-        """r(Pg) [m/s]."""
-        return self.rate * (np.maximum(Pg, 0.0) / self.pressure) ** self.n
-
-
-@dataclass(frozen=True)
-class GasPhase:
-    """The gas in the pores of a piston run (:func:`femhotspot.solve_piston`, ``gas=``).
-
-    Parameters
-    ----------
-    eos : FluidEOS
-        The gas's equation of state (:mod:`femhotspot.eos.products`): ``AIR`` (ideal,
-        gamma 1.4), a ``StiffenedGas`` of a published deck, or the products
-        ``HMX_JWL`` (default: the gas the burn will set free).
-    density : float
-        The initial gas density in the pores [kg/m3]; 0 (default): a vacuum, the
-        gas-free bed of the single-phase solver.
-    pressure : float
-        The initial gas pressure [Pa] (with ``density`` > 0).  The solid starts at the
-        same pressure, compressed along its ambient isotherm, so that the bed is at
-        rest in equilibrium (Ps = Pg, beta = 0).
-    burn : SurfaceBurn, optional
-        The surface regression of ignited parcels (module docstring); None: only the
-        hot spots' reacted mass enters the gas (with reacting grains).
-    """
-
-    eos: FluidEOS = HMX_JWL
-    density: float = 0.0
-    pressure: float = 0.0
-    burn: SurfaceBurn | None = None
-
-    def __post_init__(self) -> None:
-        if not isinstance(self.eos, FluidEOS):
-            raise InputError(f"GasPhase.eos = {self.eos!r} must be a FluidEOS "
-                             "(femhotspot.eos.products: AIR, StiffenedGas(...), HMX_JWL)")
-        for name in ("density", "pressure"):
-            x = getattr(self, name)
-            if not (isinstance(x, (int, float)) and math.isfinite(x) and x >= 0.0):
-                unit = "kg/m3" if name == "density" else "Pa"
-                raise InputError(f"GasPhase.{name} = {x!r} must be a finite number >= 0 "
-                                 f"[{unit}] (0 with density = 0: a vacuum)")
-        if self.density == 0.0 and self.pressure != 0.0:
-            raise InputError(f"GasPhase.pressure = {self.pressure:g} Pa in a vacuum "
-                             "(density = 0): give the gas's density too, e.g. "
-                             "GasPhase(AIR, density=1.177, pressure=101325)")
-        if self.burn is not None and not isinstance(self.burn, SurfaceBurn):
-            raise InputError(f"GasPhase.burn = {self.burn!r} must be a SurfaceBurn or None")
-        if self.density > 0.0:
-            eg = float(self.eos.energy(self.density, self.pressure))
-            c = float(self.eos.sound_speed(self.density, eg))
-            if not (math.isfinite(eg) and math.isfinite(c)):
-                raise InputError(f"GasPhase: the gas {self.eos.name!r} has no stable state "
-                                 f"at density {self.density:g} kg/m3 and pressure "
-                                 f"{self.pressure:g} Pa; give a state it describes")
-
-    @property
-    def vacuum(self) -> bool:
-        """No gas in the pores at the start."""
-        return self.density == 0.0
+__all__ = ["GasPhase", "SurfaceBurn", "AIR", "GASES", "gas_phase", "pore_start",
+           "gas_pressure", "gas_sound_speed", "compaction_work", "surface_burn"]
 
 
 def pore_start(gas: GasPhase, solid, phi0: float) -> tuple[float, float, float, float]:

@@ -83,7 +83,7 @@ from .boundary import (
     resolve_boundary,
 )
 from .controller import Controller, step_limit
-from .gas import GasPhase
+from .gas import GasPhase, gas_phase
 from .piston import peak_speed, piston_history
 from .result import PISTON_UNITS, PistonResult
 from .steppers import JitStepper, NumpyStepper
@@ -634,4 +634,6 @@ def solve_piston_config(config: Any, up: Any = None, progress: bool = False) -> 
                         tension=pc.tension, heat_capacity=config.hotspot.heat_capacity,
                         stop_at_ignition=bool(pc.stop_at_ignition),
                         ignition_threshold=config.hotspot.ignition_threshold,
-                        progress=progress)
+                        progress=progress,
+                        gas=gas_phase(pc.gas, pc.gas_density, pc.gas_pressure, pc.burn_rate,
+                                      pc.burn_pressure, pc.burn_n))
