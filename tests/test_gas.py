@@ -417,3 +417,29 @@ def test_gas_keys_in_a_configuration_and_the_cli(tmp_path, capsys):
                        (['piston.gas="air"', "piston.burn_n=1.5"], "set burn_rate too")):
         with pytest.raises(InputError, match=words):
             load_config(None, ["piston.t_end=1e-8", *bad])
+
+
+# --- (c) a smooth solution: the gas-coupled scheme's observed order --------------------
+
+def test_a_smooth_two_phase_wave_converges_at_second_order():
+    """A smoothly ramped 300 m/s piston (50 ns) into a bed with air at 1 bar: the
+    compaction wave, and the gas compressed in it, are smooth, so the scheme's second
+    order (Strang-split trapezoidal relaxation, the limited viscosity) must show in the
+    two-phase fields too.  The L1 differences of successive grids (100, 200, 400 cells,
+    compared by mass on the coarse cells) fall at the observed order p = log2(e1 / e2):
+    measured 2.17 for phi and 1.96 for the gas pressure; 1.8 is required.  (A
+    manufactured solution with source terms, rung (c) proper, is not in the solver.)"""
+    from femhotspot.transient import ramp
+
+    runs = {n: solve_piston(ramp(300.0, 50e-9, smooth=True), t_end=0.15e-6,
+                            length=0.6e-3, ncells=n, backend="numpy", snapshots=2,
+                            gas=AIR_STP) for n in (100, 200, 400)}
+
+    def coarse(n, key, f):
+        return getattr(runs[n], key)[-1].reshape(-1, f).mean(axis=1)
+
+    for key in ("phi", "Pg"):
+        e1 = np.mean(np.abs(coarse(100, key, 1) - coarse(200, key, 2)))
+        e2 = np.mean(np.abs(coarse(200, key, 2) - coarse(400, key, 4)))
+        assert np.log2(e1 / e2) > 1.8, (key, e1, e2)
+    assert all(r.energy_error < 1e-13 for r in runs.values())

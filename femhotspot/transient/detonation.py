@@ -14,8 +14,10 @@ A run with a gas phase and a burn (:mod:`.gas`) is read off its snapshots:
   the compaction wave and runs with its shock (the combustion front overtakes the
   compaction wave, the definition of the two-phase DDT literature, e.g. Baer and
   Nunziato 1986);
-* the **transition to detonation**: the first snapshot from which on every interval's
-  speed of the lead front is within :data:`STEADY` of the detonation speed.  Its time is
+* the **transition to detonation**: the first snapshot from which on the lead front's
+  speed stays within :data:`STEADY` of the detonation speed, each speed measured over a
+  stride of snapshots in which the front crosses :data:`SPAN` cells or more (so that
+  the cells' discreteness does not pass for a change of speed).  Its time is
   the **time to detonation** and the burn front's position then (from the bed's initial
   face, x = 0) the **run distance**.  A wave that approaches its speed slowly (a shock
   that accelerates into a detonation, rather than a burn that overtakes a compaction
@@ -31,16 +33,20 @@ before three snapshots after it).
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import numpy as np
 
-__all__ = ["fronts", "run_to_detonation", "STEADY", "TOGETHER", "MOVING", "BURNING"]
+__all__ = ["fronts", "run_to_detonation", "STEADY", "TOGETHER", "SPAN", "MOVING",
+           "BURNING"]
 
 #: A detonation: every interval's speed of the lead front within this of its speed [-].
 STEADY = 0.03
 #: Burn front and lead front together: fitted speeds within this of each other [-].
 TOGETHER = 0.05
+#: The lead front's speed is measured over strides in which it crosses this many cells.
+SPAN = 10
 #: The lead front: speed >= MOVING x the piston's largest speed [-].
 MOVING = 0.01
 #: The burn front: burnt fraction >= BURNING [-].
@@ -108,7 +114,15 @@ def run_to_detonation(result) -> dict[str, Any]:
             f"burn front runs at {Db:.4g} m/s, the lead front at {D:.4g} m/s): no "
             "transition to detonation yet; run longer (t_end, with a longer bed)")
         return out
-    speeds = np.diff(xl_all[win]) / np.diff(t[win])
+    # the lead front's speed over strides in which it crosses SPAN cells at least, so
+    # that the cells' discreteness (a cell crossed per interval) does not pass for a
+    # change of speed however closely the snapshots are spaced
+    dx = float(result.info.get("length", result.x[0, -1] - result.x[0, 0])) / n
+    stride = max(1, math.ceil(SPAN * dx / (D * float(np.mean(np.diff(t[win]))))))
+    if win.size <= stride:
+        stride = win.size - 1
+    speeds = (xl_all[win[stride:]] - xl_all[win[:-stride]]) / (t[win[stride:]]
+                                                                - t[win[:-stride]])
     off = np.abs(speeds / D - 1.0) > STEADY
     k = int(win[0] if not off.any() else win[np.flatnonzero(off)[-1] + 1])
     out.update(detonated=True, time_to_detonation=float(t[k]),
