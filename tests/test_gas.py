@@ -443,3 +443,27 @@ def test_a_smooth_two_phase_wave_converges_at_second_order():
         e2 = np.mean(np.abs(coarse(200, key, 2) - coarse(400, key, 4)))
         assert np.log2(e1 / e2) > 1.8, (key, e1, e2)
     assert all(r.energy_error < 1e-13 for r in runs.values())
+
+
+def test_a_sweep_of_burning_runs_draws_its_pop_plot(tmp_path):
+    """Sweep rows with detonations give run distance and time to detonation against
+    piston speed on log-log axes, one line per group (here R0), the cases that did not
+    detonate left out; rows without detonation keys draw no such figure."""
+    from femhotspot.plot.sweep import sweep_figures
+
+    rows = []
+    for R0, scale in ((5e-5, 1.0), (2.5e-5, 0.5)):
+        for up, x in ((500.0, 8e-3), (800.0, 3e-3), (1200.0, 1e-3)):
+            rows.append({"status": "ok", "up": up, "grain.R0": R0,
+                         "wave_speed": 1e3, "run_distance": scale * x,
+                         "time_to_detonation": scale * x / 5e3})
+    rows.append({"status": "ok", "up": 300.0, "grain.R0": 5e-5, "wave_speed": 900.0,
+                 "run_distance": None, "time_to_detonation": None})
+    names = sweep_figures(rows, ["up", "grain.R0"], tmp_path)
+    assert "detonation_vs_up.png" in names
+    assert (tmp_path / "detonation_vs_up.png").stat().st_size > 10_000
+    plain = [{k: v for k, v in r.items() if "detonation" not in k and k != "run_distance"}
+             for r in rows]
+    (tmp_path / "p").mkdir()
+    assert "detonation_vs_up.png" not in sweep_figures(plain, ["up", "grain.R0"],
+                                                       tmp_path / "p")

@@ -105,7 +105,48 @@ def _piston_sweep_figures(ok, axes, folder: Path, units: dict) -> list[str]:
         written.append(name)
     if "up" in axes and any(_finite(r.get("t_ignition")) for r in ok):
         written.append(_ignition_run_figure(ok, axes, folder, units))
+    if "up" in axes and any(_finite(r.get("run_distance")) for r in ok):
+        written.append(_pop_plot_figure(ok, axes, folder, units))
     return written
+
+
+def _pop_plot_figure(ok, axes, folder: Path, units: dict | None = None) -> str:
+    """Run distance and time to detonation against piston speed, log-log (the form of a
+    Pop plot), one colour per group of the other axes (grain size, porosity); the
+    cases that did not detonate within their run are left out (the table has them, with
+    their ``detonation_note``)."""
+    plt = pyplot()
+    from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter
+
+    others, groups = _groups(ok, "up", axes)
+    fig, (a, b) = plt.subplots(1, 2, figsize=(9, 3.8))
+    for n, (gkey, rs) in enumerate(groups.items()):
+        rr = sorted((r for r in rs if _finite(r.get("run_distance"))
+                     and _finite(r.get("time_to_detonation"))), key=lambda r: r["up"])
+        if not rr:
+            continue
+        up = [r["up"] for r in rr]
+        lab = label_of(others, gkey, units) or None
+        a.loglog(up, [1e3 * r["run_distance"] for r in rr], "o-", ms=4, color=f"C{n}",
+                 label=lab)
+        b.loglog(up, [1e6 * r["time_to_detonation"] for r in rr], "o-", ms=4,
+                 color=f"C{n}")
+    a.set_ylabel("run distance to detonation [mm]")
+    b.set_ylabel("time to detonation [us]")
+    for ax in (a, b):
+        ax.set_xlabel("piston speed up [m/s]")
+        ax.grid(alpha=0.3, which="both")
+        for axis in (ax.xaxis, ax.yaxis):
+            axis.set_major_locator(LogLocator(subs=(1.0, 2.0, 5.0)))
+            axis.set_major_formatter(FuncFormatter(lambda v, _: f"{v:g}"))
+            axis.set_minor_formatter(NullFormatter())
+    if a.get_legend_handles_labels()[0]:
+        a.legend(fontsize=7)
+    fig.suptitle("run to detonation (gas phase, burning grains): a Pop plot's form")
+    fig.tight_layout()
+    name = "detonation_vs_up.png"
+    _common.save_figure(fig, folder / name)
+    return name
 
 
 def _ignition_run_figure(ok, axes, folder: Path, units: dict | None = None) -> str:
