@@ -132,9 +132,11 @@ class Bed:
         k = np.flatnonzero(b > self.burnt)
         if k.size == 0:
             return
-        rhos, _, _, T, _ = self.thermo(self.v, self.e, self.phi, self.phit, self.eg)
         Y, e, eg, phi, phit = (a[k] for a in (self.Y, self.e, self.eg, self.phi, self.phit))
         Y1 = np.where(b[k] >= 1.0, 1.0, self.Y0 + (1.0 - self.Y0) * b[k])
+        if np.any(Y1 == 1.0):
+            # the solid's last state, which a burnt-out cell reports
+            rhos, _, _, T, _ = self.thermo(self.v, self.e, self.phi, self.phit, self.eg)
         dY = Y1 - Y
         self.eg[k] = (Y * eg + dY * e) / Y1
         # the solid keeps its density (phi falls with its mass) and its elastic fraction
