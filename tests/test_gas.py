@@ -404,6 +404,11 @@ def test_gas_keys_in_a_configuration_and_the_cli(tmp_path, capsys):
         "air", 1.177, 101325.0)
     again = solve_piston_config(cfg)
     assert np.array_equal(again.Pg, r.Pg) and np.array_equal(again.P, r.P)
+    # the summary line says what the run to detonation came to
+    capsys.readouterr()
+    assert main(["piston", "--config", str(out / "config.toml"), "--out",
+                 str(tmp_path / "again")]) == 0
+    assert "no detonation: nothing burns" in capsys.readouterr().out
     vtu = sorted((out / "piston_series").glob("*.vtu"))[-1]
     mesh = meshio.read(vtu)
     assert np.allclose(mesh.point_data["Pg"], r.Pg[-1])
