@@ -116,8 +116,6 @@ def _pop_plot_figure(ok, axes, folder: Path, units: dict | None = None) -> str:
     cases that did not detonate within their run are left out (the table has them, with
     their ``detonation_note``)."""
     plt = pyplot()
-    from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter
-
     others, groups = _groups(ok, "up", axes)
     fig, (a, b) = plt.subplots(1, 2, figsize=(9, 3.8))
     for n, (gkey, rs) in enumerate(groups.items()):
@@ -133,13 +131,7 @@ def _pop_plot_figure(ok, axes, folder: Path, units: dict | None = None) -> str:
                  color=f"C{n}")
     a.set_ylabel("run distance to detonation [mm]")
     b.set_ylabel("time to detonation [us]")
-    for ax in (a, b):
-        ax.set_xlabel("piston speed up [m/s]")
-        ax.grid(alpha=0.3, which="both")
-        for axis in (ax.xaxis, ax.yaxis):
-            axis.set_major_locator(LogLocator(subs=(1.0, 2.0, 5.0)))
-            axis.set_major_formatter(FuncFormatter(lambda v, _: f"{v:g}"))
-            axis.set_minor_formatter(NullFormatter())
+    _speed_loglog(a, b)
     if a.get_legend_handles_labels()[0]:
         a.legend(fontsize=7)
     fig.suptitle("run to detonation (gas phase, burning grains): a Pop plot's form")
@@ -147,6 +139,20 @@ def _pop_plot_figure(ok, axes, folder: Path, units: dict | None = None) -> str:
     name = "detonation_vs_up.png"
     _common.save_figure(fig, folder / name)
     return name
+
+
+def _speed_loglog(*axes) -> None:
+    """Log-log axes against the piston speed, ticked with plain numbers at 1, 2, 5 x
+    10^k (the default 7x10^1 8x10^1 ... overlap)."""
+    from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter
+
+    for ax in axes:
+        ax.set_xlabel("piston speed up [m/s]")
+        ax.grid(alpha=0.3, which="both")
+        for axis in (ax.xaxis, ax.yaxis):
+            axis.set_major_locator(LogLocator(subs=(1.0, 2.0, 5.0)))
+            axis.set_major_formatter(FuncFormatter(lambda v, _: f"{v:g}"))
+            axis.set_minor_formatter(NullFormatter())
 
 
 def _ignition_run_figure(ok, axes, folder: Path, units: dict | None = None) -> str:
@@ -176,16 +182,7 @@ def _ignition_run_figure(ok, axes, folder: Path, units: dict | None = None) -> s
             b.loglog(up, [1e3 * r[xk] for r in rr], style, ms=4, color=f"C{n}")
     a.set_ylabel("time to ignition [us]")
     b.set_ylabel("run distance to ignition [mm]")
-    from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter
-
-    for ax in (a, b):
-        ax.set_xlabel("piston speed up [m/s]")
-        ax.grid(alpha=0.3, which="both")
-        for axis in (ax.xaxis, ax.yaxis):
-            # plain numbers at 1, 2, 5 x 10^k: the default 7x10^1 8x10^1 ... overlap
-            axis.set_major_locator(LogLocator(subs=(1.0, 2.0, 5.0)))
-            axis.set_major_formatter(FuncFormatter(lambda v, _: f"{v:g}"))
-            axis.set_minor_formatter(NullFormatter())
+    _speed_loglog(a, b)
     a.legend(fontsize=7)
     fig.suptitle("first ignition of a parcel (transient, reacting hot spots)")
     fig.tight_layout()
