@@ -472,3 +472,31 @@ def test_a_sweep_of_burning_runs_draws_its_pop_plot(tmp_path):
     (tmp_path / "p").mkdir()
     assert "detonation_vs_up.png" not in sweep_figures(plain, ["up", "grain.R0"],
                                                        tmp_path / "p")
+
+
+# --- the start-up: where and when the first parcel ignites, under refinement ----------
+
+def test_a_ramped_start_ignites_at_a_grid_converged_time():
+    """With a resolved ramp (1000 m/s reached smoothly in 20 ns) the first ignition
+    (Henson's kinetics, the parcel at the piston face) converges with the grid at first
+    order: 11.04, 10.43, 10.14 ns on cells of 6.7, 3.3, 1.7 um (observed order 1.09;
+    9.99 ns at 0.8 um), where the burn and so the run to detonation begin.  An impulsive
+    start's first ignition has no limit but zero (1.86, 1.23, 0.86 ns: the face cell's
+    start-up shock, one cell thick, heats it faster the finer the cell): a grid's
+    answer, not the bed's; a real piston has a rise, and the ignition time is its."""
+    from femhotspot.transient import ramp
+
+    def first(up, n):
+        r = solve_piston(up, t_end=20e-9, length=0.3e-3, ncells=n, grain="fem", nr=10,
+                         snapshots=3, kinetics="henson")
+        assert int(np.nanargmin(r.t_ignition)) == 0       # the piston face's parcel
+        return float(np.nanmin(r.t_ignition))
+
+    ramped = [first(ramp(1000.0, 20e-9, smooth=True), n) for n in (45, 90, 180)]
+    d1, d2 = ramped[0] - ramped[1], ramped[1] - ramped[2]
+    assert d1 > d2 > 0.0 and np.log2(d1 / d2) > 0.8
+    # the limit (Richardson, first order) is within 3 % of the finest grid's
+    assert abs((2 * ramped[2] - ramped[1]) / ramped[2] - 1.0) < 0.03
+    sudden = [first(1000.0, n) for n in (45, 90, 180)]
+    assert sudden[0] > sudden[1] > sudden[2] and sudden[2] < 0.5 * sudden[0]
+    assert sudden[2] < 0.1 * ramped[2]
