@@ -8,7 +8,8 @@ A run with a gas phase and a burn (:mod:`.gas`) is read off its snapshots:
   more (above the hot spots' seeds, ~1e-4, and marking the surface burn);
 * the **detonation speed**: the least-squares slope of the lead front over the last
   half of the window of measurement (the snapshots in which both fronts exist, until
-  the lead front reaches the bed's last 5 %, where the far end acts on it), as
+  the lead front first reaches the bed's last 5 %, where the far end acts on it and
+  after which its reflections are not measured), as
   ``wave_speed`` is measured; it is a detonation's when the burn front runs with the
   lead front there (their fitted speeds within :data:`TOGETHER`): the burn has caught
   the compaction wave and runs with its shock (the combustion front overtakes the
@@ -93,11 +94,13 @@ def run_to_detonation(result) -> dict[str, Any]:
            "detonation_note": ""}
     # the window of measurement: both fronts there, the lead front short of the bed's
     # last 5 % (as reached_right's), where the far end starts to act on it
-    ok = (burn >= 0) & (lead >= 0) & (lead < int(0.95 * n))
-    win = np.flatnonzero(ok)
+    # (what comes after, the far end's reflections, is not measured)
+    far = np.flatnonzero(lead >= int(0.95 * n))
+    stop = int(far[0]) if far.size else t.size
+    win = np.flatnonzero((burn[:stop] >= 0) & (lead[:stop] >= 0))
     breaks = np.flatnonzero(np.diff(win) > 1)
     if breaks.size:
-        win = win[breaks[-1] + 1:]      # its last unbroken stretch
+        win = win[breaks[-1] + 1:]      # the burn's last unbroken stretch before then
     ever = burn.max() >= 0
     tail = win[win.size // 2:]
     if tail.size < 3:
@@ -125,6 +128,12 @@ def run_to_detonation(result) -> dict[str, Any]:
                                                                 - t[win[:-stride]])
     off = np.abs(speeds / D - 1.0) > STEADY
     k = int(win[0] if not off.any() else win[np.flatnonzero(off)[-1] + 1])
+    if np.count_nonzero(win >= k) < 3:
+        out["detonation_note"] = (
+            f"the wave runs at {D:.4g} m/s with the burn, but its speed has not settled "
+            "for three snapshots before the window ends (or the wave reaches the far "
+            "end): no transition to detonation yet; run longer, with a longer bed")
+        return out
     out.update(detonated=True, time_to_detonation=float(t[k]),
                run_distance=float(xb_all[k]), detonation_speed=D)
     return out
