@@ -2,16 +2,23 @@
 detonation speed of one burning bed on successively halved cells, with the observed
 order of convergence (the verification ladder's rung (e); docs/gas_phase.md).
 
-The case: a 1000 m/s piston, smoothly ramped over ``--rise`` (the impulsive start's
-one-cell shock would ignite the piston face's parcel at a time set by the grid, not by
-the physics), into HMX at 81 % of 1900 kg/m3 with Henson's kinetics in FE P1 hot spots
-(nr 10) and a fast surface burn (100 m/s at 1 GPa, n = 1), in a 1.5 mm bed to 0.22 us,
-with a snapshot every ``t_end / (snapshots - 1)`` (the run distance and the time are
-known to that spacing).  Each grid halves the last one's cells.  The observed order is
+Two cases (``--case``), each a piston smoothly ramped over ``--rise`` (the impulsive
+start's one-cell shock would ignite the piston face's parcel at a time set by the grid,
+not by the physics) into HMX at 81 % of 1900 kg/m3 with Henson's kinetics in FE P1 hot
+spots (nr 10), with a snapshot every ``t_end / (snapshots - 1)`` (the run distance and
+the time are known to that spacing):
+
+* ``prompt``: 1000 m/s, a fast surface burn (100 m/s at 1 GPa, n = 1), a 1.5 mm bed to
+  0.22 us (cells 225, 450, 900);
+* ``runup``: 500 m/s, a slower burn (10 m/s at 1 GPa), a 12 mm bed to 2 us (cells 1000,
+  2000, 4000: 2 to 8 per compaction length of the 500 m/s wave, 25 um), 81 snapshots.
+
+Each grid halves the last one's cell size.  The observed order is
 p = log2(|q1 - q2| / |q2 - q3|) of the three finest; the Chapman-Jouguet speed of the
 products (7462 m/s) is printed beside the detonation speed.
 
-Run:  python benchmarks/bench_run_distance.py [--cells 225,450,900] [--snapshots 111]
+Run:  python benchmarks/bench_run_distance.py [--case prompt|runup] [--cells ...]
+      [--snapshots N]
 The numbers of 2026-12-24 are in the closing note of the gas-phase issue.
 """
 
@@ -26,16 +33,21 @@ from femhotspot.eos.products import HMX_JWL, chapman_jouguet
 from femhotspot.transient import ramp, solve_piston
 from femhotspot.transient.gas import GasPhase, SurfaceBurn
 
+CASES = {"prompt": dict(up=1000.0, rate=100.0, length=1.5e-3, t_end=0.22e-6),
+         "runup": dict(up=500.0, rate=10.0, length=12e-3, t_end=2e-6)}
 
-def run(ncells: int, snapshots: int, rise: float) -> dict:
-    """One grid's run to detonation (the module docstring's case)."""
+
+def run(case: str, ncells: int, snapshots: int, rise: float) -> dict:
+    """One grid's run to detonation (the module docstring's cases)."""
+    c = CASES[case]
     t0 = time.perf_counter()
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        r = solve_piston(ramp(1000.0, rise, smooth=True) if rise > 0 else 1000.0,
-                         t_end=0.22e-6, length=1.5e-3, ncells=ncells, grain="fem", nr=10,
-                         snapshots=snapshots, kinetics="henson", backend="numpy",
-                         gas=GasPhase(burn=SurfaceBurn(rate=100.0, pressure=1e9, n=1.0)))
+        r = solve_piston(ramp(c["up"], rise, smooth=True) if rise > 0 else c["up"],
+                         t_end=c["t_end"], length=c["length"], ncells=ncells, grain="fem",
+                         nr=10, snapshots=snapshots, kinetics="henson", backend="numpy",
+                         gas=GasPhase(burn=SurfaceBurn(rate=c["rate"], pressure=1e9,
+                                                       n=1.0)))
     s = r.summary()
     return {"ncells": ncells, "seconds": time.perf_counter() - t0, "steps": r.steps,
             "run_distance": s["run_distance"], "time_to_detonation": s["time_to_detonation"],
@@ -55,14 +67,17 @@ def order(q):
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--cells", default="225,450,900")
-    ap.add_argument("--snapshots", type=int, default=111)
+    ap.add_argument("--case", choices=tuple(CASES), default="prompt")
+    ap.add_argument("--cells", help="cells of each grid (default: the case's)")
+    ap.add_argument("--snapshots", type=int, help="default 111 (prompt), 81 (runup)")
     ap.add_argument("--rise", type=float, default=20e-9, help="ramp time [s] (0: impulsive)")
     args = ap.parse_args()
     cj = chapman_jouguet(HMX_JWL, 0.81 * 1900.0)
+    cells = args.cells or ("225,450,900" if args.case == "prompt" else "1000,2000,4000")
+    snapshots = args.snapshots or (111 if args.case == "prompt" else 81)
     rows = []
-    for n in (int(c) for c in args.cells.split(",")):
-        row = run(n, args.snapshots, args.rise)
+    for n in (int(c) for c in cells.split(",")):
+        row = run(args.case, n, snapshots, args.rise)
         rows.append(row)
         D = row["detonation_speed"]
         print(f"ncells {n:5d}: run distance {row['run_distance']}, time "
