@@ -500,3 +500,25 @@ def test_a_ramped_start_ignites_at_a_grid_converged_time():
     sudden = [first(1000.0, n) for n in (45, 90, 180)]
     assert sudden[0] > sudden[1] > sudden[2] and sudden[2] < 0.5 * sudden[0]
     assert sudden[2] < 0.1 * ramped[2]
+
+
+def test_a_sweep_of_gas_runs_tabulates_their_run_to_detonation():
+    """A sweep's rows (summary.csv) carry the detonation keys when its piston cases ran
+    with a gas phase (they were left out, and the Pop plot with them), and a
+    sensitivity study may ask for them."""
+    from femhotspot.config import load_config
+    from femhotspot.studies.sensitivity import _check_solver_outputs
+    from femhotspot.studies.sweep import DETONATION_KEYS, sweep
+
+    base = load_config(None, ["piston.t_end=2e-8", "piston.length=2e-4",
+                              "piston.ncells=40", "piston.snapshots=3",
+                              'piston.gas="air"', "piston.gas_density=1.177",
+                              "piston.gas_pressure=101325"])
+    res = sweep({"up": [300.0, 400.0]}, base)
+    rows = res.rows()
+    assert all(r["status"] == "ok" for r in rows)
+    assert set(DETONATION_KEYS) <= set(rows[0])
+    assert rows[0]["detonated"] is False and "nothing burns" in rows[0]["detonation_note"]
+    _check_solver_outputs(["run_distance", "detonation_speed"], base)
+    with pytest.raises(InputError):
+        _check_solver_outputs(["run_distance"], load_config(None, ["piston.t_end=2e-8"]))

@@ -331,6 +331,7 @@ def _check_solver_outputs(outputs: list, base: RunConfig) -> None:
     wave's or the piston's summary keys, the ignition keys with reacting kinetics, and
     :data:`THRESHOLD_OUTPUT`."""
     from .sweep import (
+        DETONATION_KEYS,
         IGNITION_KEYS,
         PISTON_IGNITION_ONLY,
         PISTON_KEYS,
@@ -342,6 +343,8 @@ def _check_solver_outputs(outputs: list, base: RunConfig) -> None:
     if not base.kinetics.inert:
         other = STEADY_IGNITION_ONLY if base.piston.transient else PISTON_IGNITION_ONLY
         known |= set(IGNITION_KEYS) - set(other)
+    if base.piston.transient and base.piston.gas is not None:
+        known |= {k for k in DETONATION_KEYS if k not in ("detonated", "detonation_note")}
     known.add(THRESHOLD_OUTPUT)
     bad = [o for o in outputs if o not in known]
     if bad:

@@ -59,7 +59,7 @@ from .workers import (
 )
 
 __all__ = ["ALIASES", "Case", "SweepResult", "sweep", "parse_axis", "make_cases",
-           "SUMMARY_KEYS", "PISTON_KEYS"]
+           "SUMMARY_KEYS", "PISTON_KEYS", "DETONATION_KEYS"]
 
 #: Short axis names and the configuration keys they stand for.
 ALIASES = {
@@ -94,6 +94,10 @@ STEADY_IGNITION_ONLY = ("t_ignition_from_head", "xi_ignition", "xi_ignition_from
                         "r_ignition")
 PISTON_IGNITION_ONLY = ("x_ignition", "t_ignition_all", "x_ignition_all",
                         "ignition_delay")
+#: Added to summary.csv when some piston case ran with a gas phase: its run to
+#: detonation (:mod:`femhotspot.transient.detonation`).
+DETONATION_KEYS = ("detonated", "detonation_speed", "run_distance", "time_to_detonation",
+                   "peak_pressure", "detonation_note")
 
 
 #: Largest number of cases of one sweep: each is a folder and a record; a sweep beyond
@@ -355,6 +359,8 @@ class SweepResult:
             skip = (() if True in kinds else PISTON_IGNITION_ONLY) + \
                 (() if False in kinds else STEADY_IGNITION_ONLY)
             keys = keys + tuple(k for k in IGNITION_KEYS if k not in skip)
+        if any("detonated" in r.get("summary", {}) for r in self.records.values()):
+            keys = keys + DETONATION_KEYS
         for c in self.cases:
             rec = self.records.get(c.key, {"status": "missing"})
             row: dict[str, Any] = {"case": c.folder_name}
