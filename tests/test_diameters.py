@@ -51,3 +51,13 @@ def test_threshold_takes_diameters_and_prints_both(tmp_path, monkeypatch, capsys
     assert main(["ignition-threshold", "--d50", "1e-4", "--R0", "5e-5", "--out",
                  str(tmp_path / "u")]) == 2
     assert "not both" in capsys.readouterr().err
+
+
+def test_a_diameter_axis_has_its_unit():
+    """A sweep over d50 heads its column ``d50 [m]`` and its figures' legends in um, as
+    an R0 axis does (it had no unit: the legends read ``d50 = 5e-05``)."""
+    from femhotspot.plot.sweep import label_of
+    from femhotspot.studies.sweep import axis_unit
+
+    assert axis_unit("d50") == "m" == axis_unit("R0")
+    assert label_of(["d50"], [5e-5], {"d50": axis_unit("d50")}) == "d50 = 50 um"

@@ -418,7 +418,10 @@ def axis_unit(name: str) -> str:
     """The unit of a sweep axis (alias or ``section.key``) from the field metadata."""
     from ..config import setting_unit
 
-    return setting_unit(ALIASES.get(name, name))
+    key = ALIASES.get(name, name)
+    if key == "grain.d50":
+        return "m"      # a diameter, R0 = d50 / 2: no field of its own carries the unit
+    return setting_unit(key)
 
 
 def _header(column: str, units: dict[str, str]) -> str:
