@@ -17,6 +17,7 @@ import femhotspot as fh
 from femhotspot.config import RunConfig, apply_overrides
 from femhotspot.errors import SweepLostError
 from femhotspot.studies.sweep import sweep
+from femhotspot.studies.workers import make_executor
 
 FAST = apply_overrides(RunConfig(), ["hotspot.nr=20"])
 # ~1.6 s of computing a case and ~0.1 s of writing it, so that the cases still run when
@@ -244,6 +245,28 @@ def test_unguarded_script_with_a_pool_raises_with_the_cause(tmp_path):
     assert last.startswith("femhotspot.errors.SweepLostError: sweep: all 2 cases"), last
     assert "BrokenProcessPool" in last and 'if __name__ == "__main__":' in last
     assert str(script) in last
+    # each worker stops at the sweep's first line with one line of its own, before its
+    # re-imported sweep makes a pool: no multiprocessing traceback, and no semaphores
+    # for the resource tracker to report leaked after the parent's error
+    assert r.stderr.count("sweep was called while this process-pool worker started") == 2
+    assert "bootstrapping phase" not in r.stderr and "leaked" not in r.stderr
+
+
+def test_a_worker_starting_a_sweep_stops_before_it_makes_a_pool(monkeypatch):
+    """The worker-side half of the guard above, in this process: while multiprocessing
+    says the process is a starting worker, sweep stops before any pool exists."""
+    import multiprocessing
+
+    made = []
+    monkeypatch.setattr(cf, "ProcessPoolExecutor", lambda *a, **k: made.append(a))
+    monkeypatch.setattr(multiprocessing.current_process(), "_inheriting", True,
+                        raising=False)
+    with pytest.raises(SystemExit, match=r"sweep was called while this process-pool "
+                                         r"worker started.*__name__ == \"__main__\""):
+        sweep({"up": [200.0, 300.0]}, FAST, executor=2)
+    with pytest.raises(SystemExit, match="a study on a process pool was called"):
+        make_executor(2)
+    assert made == []
 
 
 def test_ctrl_c_to_a_pooled_sweep_is_one_message_and_a_prompt_exit(tmp_path):   # FT09

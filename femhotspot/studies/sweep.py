@@ -55,6 +55,7 @@ from .workers import (
     children_ignore_sigint,
     describe_failure,
     make_executor,
+    refuse_in_worker_start,
     shutdown_executor,
 )
 
@@ -489,6 +490,7 @@ def sweep(axes: Mapping[str, Iterable[Any]], base: RunConfig | None = None,
         cause: a process pool re-imports the calling script in each worker, so a
         script must call ``sweep`` under ``if __name__ == "__main__":``.
     """
+    refuse_in_worker_start("sweep")
     # a string axis is read as the CLI reads one ("200", "100,200", "100:600:6"), not
     # iterated character by character
     cases = make_cases({k: parse_axis(v) if isinstance(v, str) else list(v)

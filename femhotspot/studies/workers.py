@@ -12,7 +12,35 @@ import time
 from ..errors import InputError
 
 __all__ = ["children_ignore_sigint", "make_executor", "describe_failure",
-           "shutdown_executor"]
+           "refuse_in_worker_start", "shutdown_executor"]
+
+
+def refuse_in_worker_start(what: str) -> None:
+    """Stop a worker that is starting a study while it re-imports the main script.
+
+    A script that starts a study without the ``if __name__ == "__main__":`` guard starts
+    it again in every spawned worker, during the worker's start-up.  multiprocessing
+    refuses only when that second study spawns a process, after its pool has made its
+    queues' semaphores; the parent then breaks the pool and kills the workers, and a
+    worker killed holding them makes the resource tracker warn of leaked semaphores
+    after the parent's own error (a race, seen on loaded machines).  Stopping first,
+    by the flag multiprocessing's own check reads (``_inheriting``, set for the whole
+    start-up), leaves no semaphores.  It raises SystemExit with the message, not an
+    exception with a traceback: nothing in the worker can catch it, and one line per
+    worker reads better than two interleaved tracebacks before the parent's error.
+
+    Raises
+    ------
+    SystemExit
+        With the message, in a worker's start-up only; elsewhere this does nothing.
+    """
+    import multiprocessing
+
+    if getattr(multiprocessing.current_process(), "_inheriting", False):
+        raise SystemExit(
+            f"femhotspot worker (pid {os.getpid()}): {what} was called while this "
+            "process-pool worker started, re-importing the main script; the worker "
+            "stops. Call it under `if __name__ == \"__main__\":`")
 
 
 def _watch_parent(parent: int) -> None:
@@ -83,6 +111,7 @@ def make_executor(executor):
             raise InputError(f"executor = {executor}: a process pool needs >= 1 worker")
         import multiprocessing
 
+        refuse_in_worker_start("a study on a process pool")
         ctx = multiprocessing.get_context("spawn")   # safe with threads (BLAS, tqdm)
         return cf.ProcessPoolExecutor(max_workers=executor, mp_context=ctx,
                                       initializer=_watch_parent,
