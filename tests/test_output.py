@@ -389,6 +389,38 @@ def test_piston_diagrams_name_the_speed_and_draw_the_steady_fronts(tmp_path, mon
     assert mesh.norm.vmax < float(np.max(r.T_bulk))
 
 
+def test_piston_diagrams_draw_the_cells_between_their_corners(tmp_path, monkeypatch):
+    """The x-t diagrams draw each cell of each snapshot as a quad between corners
+    computed from the Lagrangian positions (the piston face at the left, midway between
+    the cells' centres, midway between the snapshots), not guessed by matplotlib from
+    the centres: no warning that the edges may be wrong where parcels are at rest
+    between snapshots (ahead of the wave), every row of corners increasing in x, every
+    cell's centre inside its quad's x-range at its snapshot, and the first row's left
+    corner the piston face."""
+    import warnings
+
+    from femhotspot import plot
+
+    figs = []
+    monkeypatch.setattr(plot._common, "save_figure", lambda fig, path: figs.append(fig))
+    r = fh.solve_piston(60.0, 2e-7, ncells=60, length=6e-4, omega_speed=748.2)
+    with warnings.catch_warnings():
+        warnings.filterwarnings("error", message=".*pcolormesh.*")
+        plot.piston_figures(r, tmp_path, material=fh.HMX)
+    corners = figs[0].axes[0].collections[0].get_coordinates()
+    nt, n = r.x.shape
+    assert corners.shape == (nt + 1, n + 1, 2)
+    X = corners[..., 0] * 1e-3
+    assert np.all(np.diff(X, axis=1) > 0.0)
+    # snapshot k's cells lie between the corner rows around it (times k-1/2, k+1/2)
+    lo = np.minimum(X[:-1, :-1], X[1:, :-1])
+    hi = np.maximum(X[:-1, 1:], X[1:, 1:])
+    assert np.all((lo <= r.x * (1 + 1e-12)) & (r.x <= hi * (1 + 1e-12)))
+    assert X[0, 0] == pytest.approx(r.x[0, 0] - 0.5 * (r.x[0, 1] - r.x[0, 0]), abs=1e-15)
+    T = corners[..., 1] * 1e-6
+    assert T[0, 0] == 0.0 and T[-1, 0] == pytest.approx(r.t[-1])
+
+
 def test_piston_diagrams_mark_ignition_and_the_piston(tmp_path, monkeypatch):
     """issue 34 items 8-9: the x-t diagrams mark every parcel's ignition and the first
     developed one (the summary's t_ignition, at its parcel's position then), draw the

@@ -37,6 +37,28 @@ def _piston_face(r) -> np.ndarray:
     return r.x[:, 0] - 0.5 * (r.x[:, 1] - r.x[:, 0])
 
 
+def _cell_edges(r) -> tuple[np.ndarray, np.ndarray]:
+    """The x-t diagram's cell corners, (nt + 1, ncells + 1) each: x [m] midway between
+    the cells' centres (the two ends half a cell out, the left one the piston face),
+    t [s] midway between the snapshots (the first and last at the window's ends), x at
+    a time edge the mean of the two snapshots'.  Given to pcolormesh as corners
+    (shading "flat"), they draw what its "auto" shading guesses from the centres, but
+    without its check that every column of x is monotonic in time, which a parcel at
+    rest between two snapshots fails (matplotlib then warns that the edges may be
+    wrong)."""
+    x = r.x
+    if x.shape[1] < 2:
+        xe = np.concatenate([x - 0.5, x + 0.5], axis=1)
+    else:
+        mid = 0.5 * (x[:, 1:] + x[:, :-1])
+        xe = np.concatenate([_piston_face(r)[:, None], mid,
+                             (x[:, -1] + 0.5 * (x[:, -1] - x[:, -2]))[:, None]], axis=1)
+    t = np.asarray(r.t, float)
+    X = np.concatenate([xe[:1], 0.5 * (xe[1:] + xe[:-1]), xe[-1:]], axis=0)
+    te = np.concatenate([t[:1], 0.5 * (t[1:] + t[:-1]), t[-1:]])
+    return X, np.repeat(te[:, None], X.shape[1], axis=1)
+
+
 def _ignition_marks(r) -> dict | None:
     """Where and when the parcels ignite on an x-t diagram: every ignited parcel's
     (x [mm], t [us]) at its ignition (x interpolated along its path), the first
@@ -102,7 +124,8 @@ def _xt_diagram(r, name, data, label, scale, fronts, marks, speed):
                                  "stops there: not drawn)"))
     shown = Z.compressed()
     vmax = float(np.percentile(shown, 99.5)) if shown.size else None
-    pc = ax.pcolormesh(X, Tt, Z, shading="auto", cmap=cmap, vmax=vmax)
+    Xe, Te = _cell_edges(r)
+    pc = ax.pcolormesh(Xe * 1e3, Te * 1e6, Z, shading="flat", cmap=cmap, vmax=vmax)
     fig.colorbar(pc, ax=ax, label=label + " (scale to 99.5 %)", extend="max")
     face = _piston_face(r) * 1e3
     left = min(0.0, float(np.min(face)))
