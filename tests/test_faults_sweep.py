@@ -290,6 +290,42 @@ def test_ctrl_c_to_a_pooled_sweep_is_one_message_and_a_prompt_exit(tmp_path):   
     assert wait_for(lambda: not any(alive(w) for w in workers), 20)
 
 
+class PacedExecutor(cf.Executor):
+    """Futures that complete one after another, ``pace`` seconds apart, with the record
+    of a finished case: a pool of slow cases, whose timing is the test's alone."""
+
+    def __init__(self, pace: float, record: dict):
+        self.pace, self.record, self.n = pace, record, 0
+
+    def submit(self, fn, *args, **kwargs):
+        import threading
+
+        self.n += 1
+        fut = cf.Future()
+        threading.Timer(self.pace * self.n, fut.set_result, (dict(self.record),)).start()
+        return fut
+
+
+def test_cases_minutes_apart_are_not_a_silence_after_each(monkeypatch):
+    """Cases that take long (a run to detonation: minutes) finish long apart: the
+    sweep says a silence once, before the first finishes, and not after each of the
+    others, which come no later than twice the longest wait so far."""
+    import warnings
+
+    from femhotspot.studies import sweep as sw
+
+    record = sw.run_case(FAST.to_dict())
+    assert record["status"] == "ok"
+    monkeypatch.setattr(sw, "QUIET_NOTE", 0.3)
+    with warnings.catch_warnings(record=True) as seen:
+        warnings.simplefilter("always")
+        res = sweep({"up": [200.0, 250.0, 300.0, 350.0]}, FAST,
+                    executor=PacedExecutor(1.0, record), stall_timeout=30.0)
+    notes = [str(w.message) for w in seen if "no case has finished" in str(w.message)]
+    assert len(notes) == 1 and "(4 pending)" in notes[0], notes
+    assert len(res.records) == 4
+
+
 def test_a_long_silence_is_said_while_the_sweep_waits(monkeypatch):          # DK03
     from femhotspot.studies import sweep as sw
 

@@ -435,7 +435,8 @@ def _column(name: str) -> str:
     return name if name in ALIASES else name.split(".")[-1]
 
 
-#: Seconds without a finished case before a sweep says it is still waiting [s].
+#: Seconds without a finished case before a sweep says it is still waiting [s] (or
+#: twice the longest wait for a case so far, if that is longer).
 QUIET_NOTE = 60.0
 
 
@@ -559,27 +560,34 @@ def _run_all(result, todo, root, executor, write_case, keep_results, progress,
                            for c in todo}
             pending = set(futures)
             quiet_since, noted = time.monotonic(), False
+            gap = 0.0       # the longest wait for a case to finish so far [s]
             while pending:
+                # a silence is said when it is longer than QUIET_NOTE and twice any
+                # wait so far: cases of minutes (a run to detonation) finish minutes
+                # apart, and saying so after each would be noise
+                note = max(QUIET_NOTE, 2.0 * gap)
                 # wait in slices, so that a long silence is said while it lasts (the
                 # default stall_timeout is an hour)
-                wait = QUIET_NOTE if stall_timeout is None else min(QUIET_NOTE,
-                                                                    stall_timeout)
+                wait = note if stall_timeout is None else min(note, stall_timeout)
                 done, pending = cf.wait(pending, timeout=wait,
                                         return_when=cf.FIRST_COMPLETED)
                 quiet = time.monotonic() - quiet_since
                 if not done and (stall_timeout is None or quiet < stall_timeout):
-                    if not noted and quiet >= QUIET_NOTE:
+                    if not noted and quiet >= note:
                         import warnings
 
                         limit = ("for ever (stall_timeout None)" if stall_timeout is None
                                  else f"up to stall_timeout = {stall_timeout:g} s")
+                        so_far = (f"; the longest wait before was {gap:.0f} s" if gap > 0
+                                  else "")
                         warnings.warn(RuntimeWarning(
                             f"sweep: no case has finished for {quiet:.0f} s ({len(pending)} "
-                            f"pending); waiting {limit} (lost workers or scheduler? a "
-                            "slow case?)"), stacklevel=2)
+                            f"pending{so_far}); waiting {limit} (lost workers or "
+                            "scheduler? a slow case?)"), stacklevel=2)
                         noted = True
                     continue
                 if done:
+                    gap = max(gap, quiet)
                     quiet_since, noted = time.monotonic(), False
                 if not done:     # nothing finished for stall_timeout seconds
                     for fut in pending:
