@@ -6,6 +6,9 @@ smooth compaction wave (to the artificial viscosity's share of heating); a bed a
 with gas at a pressure stays at rest.
 """
 
+import os
+import warnings
+
 import numpy as np
 import pytest
 
@@ -522,3 +525,48 @@ def test_a_sweep_of_gas_runs_tabulates_their_run_to_detonation():
     _check_solver_outputs(["run_distance", "detonation_speed"], base)
     with pytest.raises(InputError):
         _check_solver_outputs(["run_distance"], load_config(None, ["piston.t_end=2e-8"]))
+
+
+# --- (e) the run distance under refinement (opt-in: minutes) -------------------------
+
+@pytest.mark.long
+@pytest.mark.skipif(not os.environ.get("FEMHOTSPOT_LONG"),
+                    reason="~5-10 min: FEMHOTSPOT_LONG=1 python -m pytest -m long")
+def test_the_run_distance_of_a_run_up_converges_with_the_grid():
+    """Rung (e), the run-up case of benchmarks/bench_run_distance.py: 500 m/s, ramped
+    smoothly over 20 ns, into HMX at 81 % of 1900 kg/m3 (50 um grains) with Henson's
+    kinetics in FE P1 hot spots (nr 10) and a surface burn of 10 m/s at 1 GPa; a 12 mm
+    bed to 2 us, 81 snapshots, on 1000, 2000 and 4000 cells (2.1, 4.2 and 8.3 per
+    compaction length of the 500 m/s wave, 25 um).  Each grid detonates within 1 % of
+    the products' CJ speed (7462 m/s; measured -0.79, -0.74, -0.74 %) and the run
+    distance converges monotonically at an observed order between 0.5 and 2 (the
+    scheme is first order at the captured shock that leads the run; measured 0.72 from
+    4.041, 4.058, 4.068 mm), the finest grid within 1 % of the Richardson limit
+    (measured 0.4 %).  The transition falls on the same snapshot on all three grids; a
+    grid whose wave settled within 3 % of its speed one snapshot earlier or later
+    would move its run distance by a snapshot's travel (0.19 mm) and fail this test:
+    that is the criterion's conditioning (docs/gas_phase.md, section 1.5), held here,
+    not hidden."""
+    from femhotspot.eos.products import chapman_jouguet
+    from femhotspot.transient import ramp
+    from femhotspot.transient.gas import SurfaceBurn
+
+    cj = chapman_jouguet(HMX_JWL, 0.81 * HMX.solid.rhos0)
+    x = []
+    for n in (1000, 2000, 4000):
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            r = solve_piston(ramp(500.0, 20e-9, smooth=True), t_end=2e-6, length=12e-3,
+                             ncells=n, grain="fem", nr=10, snapshots=81,
+                             kinetics="henson", backend="numpy",
+                             gas=GasPhase(burn=SurfaceBurn(rate=10.0, pressure=1e9, n=1.0)))
+        s = r.summary()
+        assert s["detonated"], (n, s["detonation_note"])
+        assert s["detonation_speed"] == pytest.approx(cj.D, rel=0.01)
+        x.append(s["run_distance"])
+    d1, d2 = x[1] - x[0], x[2] - x[1]
+    assert abs(d1) > abs(d2) > 0.0 and d1 * d2 > 0.0, x
+    p = np.log2(abs(d1) / abs(d2))
+    assert 0.5 <= p <= 2.0, (x, p)
+    limit = x[2] + d2 / (2.0 ** p - 1.0)
+    assert abs(x[2] / limit - 1.0) < 0.01, (x, limit)
