@@ -6,7 +6,6 @@ smooth compaction wave (to the artificial viscosity's share of heating); a bed a
 with gas at a pressure stays at rest.
 """
 
-import os
 import warnings
 
 import numpy as np
@@ -335,22 +334,42 @@ def test_the_gas_alone_converges_to_the_exact_riemann_solution(name, up, wall, P
 
 
 # --- (d) the end of the run: a steady detonation at the products' CJ speed ------------
+# --- (e) and its run distance under refinement ----------------------------------------
 
-def test_a_burning_bed_runs_to_the_chapman_jouguet_detonation():
-    """Rung (d): a 1000 m/s piston drives a bed whose ignited grains burn fast
-    (SurfaceBurn 100 m/s at 1 GPa, n = 1: a reaction zone of ~10 cells, so that the
-    detonation settles within a 1.5 mm bed); the wave's speed, measured with no
+PROMPT_CELLS = (225, 450, 900)
+
+
+@pytest.fixture(scope="module")
+def prompt_runs():
+    """The prompt case of benchmarks/bench_run_distance.py on three grids: 1000 m/s,
+    ramped smoothly over 20 ns, into HMX at 81 % of 1900 kg/m3 whose ignited grains burn
+    fast (SurfaceBurn 100 m/s at 1 GPa, n = 1: a reaction zone of ~10 cells, so that the
+    detonation settles within a 1.5 mm bed), Henson's kinetics in FE P1 hot spots (nr
+    10), 0.22 us, 111 snapshots; cells of 6.7, 3.3, 1.7 um (~1 min in all)."""
+    from femhotspot.transient import ramp
+    from femhotspot.transient.gas import SurfaceBurn
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)     # the first step's pace
+        return {n: solve_piston(ramp(1000.0, 20e-9, smooth=True), t_end=0.22e-6,
+                                length=1.5e-3, ncells=n, grain="fem", nr=10, snapshots=111,
+                                kinetics="henson", backend="numpy",
+                                gas=GasPhase(burn=SurfaceBurn(rate=100.0, pressure=1e9,
+                                                              n=1.0)))
+                for n in PROMPT_CELLS}
+
+
+@pytest.mark.xdist_group("prompt_runs")
+def test_a_burning_bed_runs_to_the_chapman_jouguet_detonation(prompt_runs):
+    """Rung (d): the prompt case's wave (its coarsest grid), its speed measured with no
     reference speed (femhotspot.transient.detonation), is the Chapman-Jouguet speed of
     the products' JWL at the bed's density, found independently
     (femhotspot.eos.products.chapman_jouguet: 7462 m/s at 81 % of 1900 kg/m3), within
-    1 % (measured -0.39 %); the ZND spike stands above the CJ pressure; the mixture's
-    energy closes to round-off throughout."""
+    1 % (measured -0.37 %); the ZND spike stands above the CJ pressure; the mixture's
+    energy closes to round-off throughout; gas alone behind the front."""
     from femhotspot.eos.products import chapman_jouguet
-    from femhotspot.transient.gas import SurfaceBurn
 
-    r = solve_piston(1000.0, t_end=0.22e-6, length=1.5e-3, ncells=225, grain="fem", nr=10,
-                     snapshots=23, kinetics="henson", backend="numpy",
-                     gas=GasPhase(burn=SurfaceBurn(rate=100.0, pressure=1e9, n=1.0)))
+    r = prompt_runs[PROMPT_CELLS[0]]
     s = r.summary()
     cj = chapman_jouguet(HMX_JWL, 0.81 * HMX.solid.rhos0)
     assert s["detonated"] and s["detonation_note"] == ""
@@ -360,6 +379,28 @@ def test_a_burning_bed_runs_to_the_chapman_jouguet_detonation():
     assert r.energy_error < 1e-13
     # burnt out behind the front: gas alone near the piston
     assert r.burnt[-1][:20].min() == 1.0 and np.all(r.phi[-1][:20] == 0.0)
+
+
+@pytest.mark.xdist_group("prompt_runs")
+def test_the_run_distance_converges_with_the_grid(prompt_runs):
+    """Rung (e): the prompt case's run distance and time to detonation (where the lead
+    front first runs at 90 % of the detonation speed) converge monotonically under
+    halving of the cells, at an observed order of at least 0.8 (the scheme is first
+    order at the captured shock that leads the run; measured 3.1 for the distance, 2.5
+    for the time: 0.2804, 0.2661, 0.2644 mm; 71.96, 69.65, 69.25 ns), and the finest
+    grid lies within 2 % of the first-order Richardson limit 2 q3 - q2 (the
+    conservative one; measured 0.6 % and 0.6 %).  The detonation speed is the same on
+    the three grids to 0.05 %."""
+    sums = [prompt_runs[n].summary() for n in PROMPT_CELLS]
+    assert all(s["detonated"] for s in sums), [s["detonation_note"] for s in sums]
+    for key in ("run_distance", "time_to_detonation"):
+        q = [s[key] for s in sums]
+        d1, d2 = q[0] - q[1], q[1] - q[2]
+        assert abs(d1) > abs(d2) > 0.0 and d1 * d2 > 0.0, (key, q)
+        assert np.log2(abs(d1) / abs(d2)) >= 0.8, (key, q)
+        assert abs(q[2] / (2.0 * q[2] - q[1]) - 1.0) < 0.02, (key, q)
+    D = [s["detonation_speed"] for s in sums]
+    assert max(D) / min(D) - 1.0 < 5e-4, D
 
 
 def test_below_ignition_the_burning_bed_stays_inert():
@@ -526,47 +567,3 @@ def test_a_sweep_of_gas_runs_tabulates_their_run_to_detonation():
     with pytest.raises(InputError):
         _check_solver_outputs(["run_distance"], load_config(None, ["piston.t_end=2e-8"]))
 
-
-# --- (e) the run distance under refinement (opt-in: minutes) -------------------------
-
-@pytest.mark.long
-@pytest.mark.skipif(not os.environ.get("FEMHOTSPOT_LONG"),
-                    reason="~5-10 min: FEMHOTSPOT_LONG=1 python -m pytest -m long")
-def test_the_run_distance_of_a_run_up_converges_with_the_grid():
-    """Rung (e), the run-up case of benchmarks/bench_run_distance.py: 500 m/s, ramped
-    smoothly over 20 ns, into HMX at 81 % of 1900 kg/m3 (50 um grains) with Henson's
-    kinetics in FE P1 hot spots (nr 10) and a surface burn of 10 m/s at 1 GPa; a 12 mm
-    bed to 2 us, 81 snapshots, on 1000, 2000 and 4000 cells (2.1, 4.2 and 8.3 per
-    compaction length of the 500 m/s wave, 25 um).  Each grid detonates within 1 % of
-    the products' CJ speed (7462 m/s; measured -0.79, -0.74, -0.74 %) and the run
-    distance converges monotonically at an observed order between 0.5 and 2 (the
-    scheme is first order at the captured shock that leads the run; measured 0.72 from
-    4.041, 4.058, 4.068 mm), the finest grid within 1 % of the Richardson limit
-    (measured 0.4 %).  The transition falls on the same snapshot on all three grids; a
-    grid whose wave settled within 3 % of its speed one snapshot earlier or later
-    would move its run distance by a snapshot's travel (0.19 mm) and fail this test:
-    that is the criterion's conditioning (docs/gas_phase.md, section 1.5), held here,
-    not hidden."""
-    from femhotspot.eos.products import chapman_jouguet
-    from femhotspot.transient import ramp
-    from femhotspot.transient.gas import SurfaceBurn
-
-    cj = chapman_jouguet(HMX_JWL, 0.81 * HMX.solid.rhos0)
-    x = []
-    for n in (1000, 2000, 4000):
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")
-            r = solve_piston(ramp(500.0, 20e-9, smooth=True), t_end=2e-6, length=12e-3,
-                             ncells=n, grain="fem", nr=10, snapshots=81,
-                             kinetics="henson", backend="numpy",
-                             gas=GasPhase(burn=SurfaceBurn(rate=10.0, pressure=1e9, n=1.0)))
-        s = r.summary()
-        assert s["detonated"], (n, s["detonation_note"])
-        assert s["detonation_speed"] == pytest.approx(cj.D, rel=0.01)
-        x.append(s["run_distance"])
-    d1, d2 = x[1] - x[0], x[2] - x[1]
-    assert abs(d1) > abs(d2) > 0.0 and d1 * d2 > 0.0, x
-    p = np.log2(abs(d1) / abs(d2))
-    assert 0.5 <= p <= 2.0, (x, p)
-    limit = x[2] + d2 / (2.0 ** p - 1.0)
-    assert abs(x[2] / limit - 1.0) < 0.01, (x, limit)

@@ -15,21 +15,31 @@ A run with a gas phase and a burn (:mod:`.gas`) is read off its snapshots:
   the compaction wave and runs with its shock (the combustion front overtakes the
   compaction wave, the definition of the two-phase DDT literature, e.g. Baer and
   Nunziato 1986);
-* the **transition to detonation**: the first snapshot from which on the lead front's
-  speed stays within :data:`STEADY` of the detonation speed, each speed measured over a
-  stride of snapshots in which the front crosses :data:`SPAN` cells or more (so that
-  the cells' discreteness does not pass for a change of speed).  Its time is
-  the **time to detonation** and the burn front's position then (from the bed's initial
-  face, x = 0) the **run distance**.  A wave that approaches its speed slowly (a shock
-  that accelerates into a detonation, rather than a burn that overtakes a compaction
-  wave) transits where it comes within STEADY of it: the run distance depends on that
-  choice there, and the x-t figure shows the whole history.  None of this uses a
-  reference speed, so that the detonation speed can be checked against the
-  Chapman-Jouguet speed independently.  Times and distances are known to the snapshots'
-  spacing.
+* the **detonation**: the lead front's speed, each speed measured over a stride of
+  snapshots in which the front crosses :data:`SPAN` cells or more (so that the cells'
+  discreteness does not pass for a change of speed), stays within :data:`STEADY` of
+  the detonation speed for three snapshots or more before the window ends
+  (``detonated``);
+* the **run distance** and the **time to detonation**: where the lead front first runs
+  at :data:`RUN_FRACTION` (90 %) of the detonation speed, the time interpolated
+  between the speeds' strides (so that it moves smoothly with the grid and with the
+  parameters, not a snapshot at a time), the distance the burn front's position then,
+  from the bed's initial face (x = 0).  A convention, stated: the waves of this model
+  accelerate smoothly into their detonation over millimetres, and where one reads
+  "detonation" on that approach sets the number (in the run-up case of
+  docs/gas_phase.md 2.4 mm at 90 %, 4.0 mm where it stays within 3 %).  The 90 %
+  point lies where the speed still rises steeply, so that it converges under
+  refinement (docs/gas_phase.md, section 1.5); the point where the speed comes within
+  3 % for good lies on the slow tail of the approach, where a speed error of 1 %
+  moves it by a tenth of a microsecond, and it did not converge.
 
-The numbers are None, with a note, when the window ends before the transition (or
-before three snapshots after it).
+None of this uses a reference speed, so that the detonation speed can be checked
+against the Chapman-Jouguet speed independently.  The speeds are read off the
+snapshots: store them a few nanoseconds apart (the run-up case's run distance read
+4 % longer from snapshots 25 ns apart than from 6 ns apart).
+
+The numbers are None, with a note, when the window ends before the speed has settled
+(or before three snapshots after it).
 """
 
 from __future__ import annotations
@@ -40,7 +50,7 @@ from typing import Any
 import numpy as np
 
 __all__ = ["fronts", "run_to_detonation", "STEADY", "TOGETHER", "SPAN", "MOVING",
-           "BURNING"]
+           "BURNING", "RUN_FRACTION"]
 
 #: A detonation: every interval's speed of the lead front within this of its speed [-].
 STEADY = 0.03
@@ -52,6 +62,9 @@ SPAN = 10
 MOVING = 0.01
 #: The burn front: burnt fraction >= BURNING [-].
 BURNING = 0.01
+#: The run ends where the lead front first runs at this fraction of the detonation
+#: speed [-].
+RUN_FRACTION = 0.9
 
 
 def fronts(result) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -134,6 +147,15 @@ def run_to_detonation(result) -> dict[str, Any]:
             "for three snapshots before the window ends (or the wave reaches the far "
             "end): no transition to detonation yet; run longer, with a longer bed")
         return out
-    out.update(detonated=True, time_to_detonation=float(t[k]),
-               run_distance=float(xb_all[k]), detonation_speed=D)
+    # the run's end: the first stride at RUN_FRACTION of D, interpolated from the one
+    # before (the speeds stand at their strides' mid-times)
+    tm = 0.5 * (t[win[stride:]] + t[win[:-stride]])
+    above = np.flatnonzero(speeds >= RUN_FRACTION * D)
+    j = int(above[0])
+    ts = float(tm[0])
+    if j > 0:
+        s0, s1 = speeds[j - 1], speeds[j]
+        ts = float(tm[j - 1] + (RUN_FRACTION * D - s0) / (s1 - s0) * (tm[j] - tm[j - 1]))
+    out.update(detonated=True, time_to_detonation=ts,
+               run_distance=float(np.interp(ts, t[win], xb_all[win])), detonation_speed=D)
     return out
