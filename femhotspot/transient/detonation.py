@@ -27,7 +27,7 @@ A run with a gas phase and a burn (:mod:`.gas`) is read off its snapshots:
   from the bed's initial face (x = 0).  A convention, stated: the waves of this model
   accelerate smoothly into their detonation over millimetres, and where one reads
   "detonation" on that approach sets the number (in the run-up case of
-  docs/gas_phase.md 2.4 mm at 90 %, 4.0 mm where it stays within 3 %).  The 90 %
+  docs/gas_phase.md 2.3-2.4 mm at 90 %, 4.0 mm where it stays within 3 %).  The 90 %
   point lies where the speed still rises steeply, so that it converges under
   refinement (docs/gas_phase.md, section 1.5); the point where the speed comes within
   3 % for good lies on the slow tail of the approach, where a speed error of 1 %
@@ -35,8 +35,8 @@ A run with a gas phase and a burn (:mod:`.gas`) is read off its snapshots:
 
 None of this uses a reference speed, so that the detonation speed can be checked
 against the Chapman-Jouguet speed independently.  The speeds are read off the
-snapshots: store them a few nanoseconds apart (the run-up case's run distance read
-4 % longer from snapshots 25 ns apart than from 6 ns apart).
+snapshots: store them a few nanoseconds apart (the run-up case's run distances read
+1-7 % longer from snapshots 25 ns apart than from 6 ns apart).
 
 The numbers are None, with a note, when the window ends before the speed has settled
 (or before three snapshots after it).
