@@ -124,10 +124,16 @@ def test_sigterm_during_run_leaves_nothing_and_says_so(tmp_path):
     p = subprocess.Popen([sys.executable, "-m", "femhotspot.cli", "run", "--quiet",
                           "--set", "hotspot.nr=3000", "--out", "out"], cwd=tmp_path,
                          stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    deadline = time.monotonic() + 60
-    while time.monotonic() < deadline and not list(tmp_path.glob(".out.*.partial")):
+    # the folder appears when the solve is done and the writing starts: on a loaded
+    # machine with numba's cache cold (a fresh checkout) that took over 60 s; wait for
+    # it or for the process to end, whichever comes first, up to 10 min
+    deadline = time.monotonic() + 600
+    while (time.monotonic() < deadline and p.poll() is None
+           and not list(tmp_path.glob(".out.*.partial"))):
         time.sleep(0.05)
-    assert list(tmp_path.glob(".out.*.partial")), "the run never started writing"
+    assert list(tmp_path.glob(".out.*.partial")), (
+        "the run never started writing" if p.poll() is None
+        else f"the run ended (exit {p.returncode}) before it was seen writing")
     p.send_signal(signal.SIGTERM)
     _, err = p.communicate(timeout=60)
     assert p.returncode == 143 and "terminated" in err
