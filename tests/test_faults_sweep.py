@@ -245,10 +245,11 @@ def test_unguarded_script_with_a_pool_raises_with_the_cause(tmp_path):
     assert last.startswith("femhotspot.errors.SweepLostError: sweep: all 2 cases"), last
     assert "BrokenProcessPool" in last and 'if __name__ == "__main__":' in last
     assert str(script) in last
-    # each worker stops at the sweep's first line with one line of its own, before its
-    # re-imported sweep makes a pool: no multiprocessing traceback, and no semaphores
-    # for the resource tracker to report leaked after the parent's error
-    assert r.stderr.count("sweep was called while this process-pool worker started") == 2
+    # a worker that reaches the re-imported sweep stops at its first line with one line
+    # of its own, before that sweep makes a pool: no multiprocessing traceback, and no
+    # semaphores for the resource tracker to report leaked after the parent's error
+    # (one or both say so: the parent may stop the second while it still imports)
+    assert r.stderr.count("sweep was called while this process-pool worker started") >= 1
     assert "bootstrapping phase" not in r.stderr and "leaked" not in r.stderr
 
 
