@@ -468,16 +468,53 @@ def test_gas_keys_in_a_configuration_and_the_cli(tmp_path, capsys):
             load_config(None, ["piston.t_end=1e-8", *bad])
 
 
-# --- (c) a smooth solution: the gas-coupled scheme's observed order --------------------
+# --- (c) a manufactured solution, and a smooth one: the scheme's observed order ---------
+
+@pytest.mark.parametrize("gas", [HMX_JWL, AIR, None], ids=["products", "air", "gas-free"])
+def test_a_manufactured_solution_converges_at_second_order(gas):
+    """Rung (c): the manufactured fields of femhotspot.transient.manufactured (every
+    term of the bed's equations at work: both phases' shares of the work, the
+    compaction against the gas with its work on it, the yield relaxation) are
+    recovered at the scheme's design order.  Measured between 50, 100 and 200 cells at
+    a fixed CFL number (0.23), in the max norm: 2.00-2.10 for x, u, phi, phit, e and eg
+    with the products or air in the pores and without a gas (the grid is in the
+    asymptotic range from 50 cells on); 1.9 is required of every field."""
+    from femhotspot.transient.manufactured import Manufactured, observed_orders
+
+    runs = [Manufactured(gas=gas).run(n) for n in (50, 100, 200)]
+    orders = observed_orders(runs)
+    assert set(orders) == {"x", "u", "phi", "phit", "e"} | ({"eg"} if gas else set())
+    for key, p in orders.items():
+        assert min(p) > 1.9, (key, p, runs)
+    assert all(r["cfl"] < 0.3 for r in runs)
+
+
+def test_a_manufactured_solution_sees_a_defect_of_a_thousandth(monkeypatch):
+    """The test above can fail: a compaction rate 0.1 % too large in the scheme (the
+    sources keep the true one) leaves an error that no longer falls with the cell
+    (observed orders 0.57 for phi and 0.38 for e between 100 and 200 cells)."""
+    from femhotspot.transient import scheme
+    from femhotspot.transient.manufactured import Manufactured, observed_orders
+
+    true_rate = scheme.compaction_rate
+
+    def off(*a):
+        g, dg, dPs = true_rate(*a)
+        return 1.001 * g, 1.001 * dg, dPs
+
+    monkeypatch.setattr(scheme, "compaction_rate", off)
+    orders = observed_orders([Manufactured().run(n) for n in (50, 100, 200)])
+    assert min(orders["phi"]) < 1.0 and min(orders["e"]) < 1.0, orders
+
 
 def test_a_smooth_two_phase_wave_converges_at_second_order():
     """A smoothly ramped 300 m/s piston (50 ns) into a bed with air at 1 bar: the
     compaction wave, and the gas compressed in it, are smooth, so the scheme's second
     order (Strang-split trapezoidal relaxation, the limited viscosity) must show in the
-    two-phase fields too.  The L1 differences of successive grids (100, 200, 400 cells,
-    compared by mass on the coarse cells) fall at the observed order p = log2(e1 / e2):
-    measured 2.17 for phi and 1.96 for the gas pressure; 1.8 is required.  (A
-    manufactured solution with source terms, rung (c) proper, is not in the solver.)"""
+    two-phase fields too, with the solver's own start and its limited viscosity.  The L1
+    differences of successive grids (100, 200, 400 cells, compared by mass on the
+    coarse cells) fall at the observed order p = log2(e1 / e2): measured 2.17 for phi
+    and 1.96 for the gas pressure; 1.8 is required."""
     from femhotspot.transient import ramp
 
     runs = {n: solve_piston(ramp(300.0, 50e-9, smooth=True), t_end=0.15e-6,

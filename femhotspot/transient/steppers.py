@@ -6,6 +6,8 @@ same operations in the same order on the same formulas (:mod:`.scheme`).
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
+from typing import NamedTuple
 
 import numpy as np
 
@@ -20,8 +22,29 @@ from .boundary import (
 )
 
 
+class Sources(NamedTuple):
+    """Source terms added to the scheme's equations, for verification by manufactured
+    solutions (:mod:`.manufactured`): the rates of change [unit/s] of the nodes'
+    velocity ``u`` [m/s2] and of the cells' solid energy ``e`` and gas energy ``eg``
+    [J/(kg s)], solid fraction ``phi`` and yield fraction ``phit`` [1/s]; ``eg`` is None
+    without a gas phase."""
+
+    u: np.ndarray
+    e: np.ndarray
+    eg: np.ndarray | None
+    phi: np.ndarray
+    phit: np.ndarray
+
+
 class NumpyStepper:
-    """One step of the scheme (module docstring) on whole arrays: the reference path."""
+    """One step of the scheme (module docstring) on whole arrays: the reference path.
+
+    ``source``, None by default, may be set to a callable of the time t [s] that
+    returns :class:`Sources`: they act in the hydrodynamic part of the split step,
+    evaluated at its midpoint (t + dt/2), in the predictor over dt/2 and in the
+    corrector over dt, so that the step stays second order; the relaxations are left
+    as they are.  The end nodes keep their boundary conditions (no source there).
+    """
 
     def __init__(self, bed: Bed, strang: bool, relaxation: str, right: Boundary,
                  cfl: float, grain: bool):
@@ -31,6 +54,8 @@ class NumpyStepper:
         self.work_right = 0.0       # work done on the bed through its right end [J/m2]
         self.cell_steps = 0
         self.piston = np.zeros(2)   # the piston's position [m] and speed [m/s] (contact)
+        self.t = 0.0                # the time at the start of the next step [s]
+        self.source: Callable[[float], Sources] | None = None
 
     def cfl_dt(self) -> float:
         """The CFL time step [s] of the current state (kept for :meth:`step`)."""
@@ -67,12 +92,21 @@ class NumpyStepper:
             egh = None
         else:
             eh, egh = self._shares(P, Ps, q, 1.0, vh - bed.v, 1.0)
-        rh, _, Psh, Th, Ph = bed.thermo(vh, eh, bed.phi, bed.phit, egh)
-        qh = bed.viscosity(vh, du, rh, Th, bed.phi, egh)
+        phih, phith = bed.phi, bed.phit
+        S = None if self.source is None else self.source(self.t + 0.5 * dt)
+        if S is not None:
+            eh, phih, phith = (eh + 0.5 * dt * S.e, phih + 0.5 * dt * S.phi,
+                               phith + 0.5 * dt * S.phit)
+            if egh is not None:
+                egh = egh + 0.5 * dt * S.eg
+        rh, _, Psh, Th, Ph = bed.thermo(vh, eh, phih, phith, egh)
+        qh = bed.viscosity(vh, du, rh, Th, phih, egh)
         Pi = Ph + qh
         # corrector: forces and work with the same Pi
         u_new = bed.u.copy()
         u_new[1:-1] = bed.u[1:-1] + dt * (Pi[:-1] - Pi[1:]) / bed.mnode[1:-1]
+        if S is not None:
+            u_new[1:-1] += dt * S.u[1:-1]
         r = self.right
         kind, Z = r.kind, float(r.impedance)
         u_new[-1], ub_end = end_node(kind, float(bed.u[-1]), float(Pi[-1]),
@@ -89,13 +123,19 @@ class NumpyStepper:
         if bed.gas is None:
             e_new = bed.e - dt * Pi * np.diff(ubar) / bed.dm
         else:
-            e_new, eg = self._shares(Ph, Psh, qh, dt, np.diff(ubar), bed.dm)
+            e_new, eg = self._shares(Ph, Psh, qh, dt, np.diff(ubar), bed.dm, phih)
+        if S is not None:
+            e_new = e_new + dt * S.e
+            if eg is not None:
+                eg = eg + dt * S.eg
+            bed.phi, bed.phit = bed.phi + dt * S.phi, bed.phit + dt * S.phit
         if np.any(v_new <= 0.0):
             raise NumericalError("a cell inverted: lower cfl or refine")
         work = dt * Pi[0] * ub0 + 0.5 * bed.mnode[0] * (u_new[0] ** 2 - bed.u[0] ** 2)
         self.work_right += end_work(kind, float(bed.u[-1]), float(u_new[-1]), ub_end,
                                     float(Pi[-1]), float(bed.mnode[-1]), dt, right_value, Z)
         bed.x, bed.u, bed.v, bed.e, bed.eg = x_new, u_new, v_new, e_new, eg
+        self.t += dt
         if relax_after:
             dEc = dEc + bed.relax_cells(0.5 * dt if strang else dt, self.relaxation,
                                         self.grain)
@@ -109,15 +149,16 @@ class NumpyStepper:
         rb, _, _, Tb, _ = bed.thermo(bed.v, bed.e, bed.phi, bed.phit, bed.eg)
         return work, dEc, rb, Tb
 
-    def _shares(self, P, Ps, q, w, dx, dm):
+    def _shares(self, P, Ps, q, w, dx, dm, phi=None):
         """The solid's and the gas's energies after the mixture's volume changed by
         w dx / dm [m3/kg] under the mixture pressure P, the solid's Ps and the viscosity
         q [Pa]: the solid takes phi Ps and the gas (1 - phi) Pg of the work, q is
-        shared by mass (:mod:`.gas`); a vacuum's energy stays as it is.  The product is
+        shared by mass (:mod:`.gas`); a vacuum's energy stays as it is.  ``phi`` the
+        solid fraction of the pressures (the bed's own by default).  The product is
         formed in the gas-free scheme's order, so that a vacuum gives its bits."""
         bed = self.bed
         Y = bed.Y
-        Pss = bed.phi * Ps
+        Pss = (bed.phi if phi is None else phi) * Ps
         solid = Y < 1.0
         e = np.where(solid, bed.e - w * (Pss + (1.0 - Y) * q) * dx / dm
                      / np.where(solid, 1.0 - Y, 1.0), bed.e)
