@@ -56,12 +56,16 @@ def run(case: str, ncells: int, snapshots: int, rise: float) -> dict:
 
 
 def order(q):
-    """Observed order of the last three values of q (None if undefined)."""
+    """Observed order of the last three values of q, or why there is none (a str):
+    undefined, or no trend (the differences change sign: the grid's error is below
+    the measurement's resolution, and a ratio of the differences means nothing)."""
     if len(q) < 3 or any(v is None for v in q[-3:]):
-        return None
+        return "undefined"
     a, b, c = q[-3:]
     if b == c or a == b:
-        return None
+        return "undefined"
+    if (a - b) * (b - c) < 0.0:
+        return f"no trend (spread {max(q[-3:]) / min(q[-3:]) - 1.0:.2%})"
     return math.log2(abs(a - b) / abs(b - c))
 
 
@@ -86,7 +90,7 @@ def main() -> None:
               f"{row['steps']} steps, {row['seconds']:.1f} s {row['note']}", flush=True)
     for key in ("run_distance", "time_to_detonation", "detonation_speed", "first_ignition"):
         p = order([r[key] for r in rows])
-        print(f"observed order of {key}: {'-' if p is None else f'{p:.2f}'}")
+        print(f"observed order of {key}: {p if isinstance(p, str) else f'{p:.2f}'}")
 
 
 if __name__ == "__main__":

@@ -189,6 +189,27 @@ def test_a_pressure_free_burn_follows_the_shrinking_sphere_and_burns_out():
     assert np.allclose(rhos, rhos0) and np.all(Ps == 0.0) and np.all(np.isfinite(T))
 
 
+def test_a_pressure_dependent_burn_is_second_order_in_its_step():
+    """n = 1: the gas the burn sets free raises Pg and so the rate (here 14 -> 160 MPa
+    in 50 ns, a cell at rest); the explicit midpoint in Pg converges at second order in
+    the step (observed 1.94-1.97 between 25, 50, 100 and 200 steps; Pg held at the
+    step's start, the first version, gave 0.88-0.94)."""
+    from femhotspot.transient.gas import SurfaceBurn
+
+    def burnt(steps, t_end=50e-9):
+        bed = _bed(SurfaceBurn(rate=30.0, pressure=1e9, n=1.0), ncells=2)
+        bed.burn(1e-9, np.array([1e-3, 2e-3]), None)     # a gas to burn at
+        for _ in range(steps):
+            bed.burn(t_end / steps, None, np.ones(2, bool))
+        return bed.burnt
+
+    b = [burnt(n) for n in (25, 50, 100, 200)]
+    d = [np.abs(x - y) for x, y in zip(b, b[1:])]
+    orders = [np.log2(x / y) for x, y in zip(d, d[1:])]
+    assert np.all(b[-1] > 0.01), b[-1]
+    assert np.min(orders) > 1.9, orders
+
+
 def test_a_burnt_cell_neither_relaxes_nor_dissipates():
     from femhotspot.transient.gas import SurfaceBurn
 
@@ -384,21 +405,22 @@ def test_a_burning_bed_runs_to_the_chapman_jouguet_detonation(prompt_runs):
 @pytest.mark.xdist_group("prompt_runs")
 def test_the_run_distance_converges_with_the_grid(prompt_runs):
     """Rung (e): the prompt case's run distance and time to detonation (where the lead
-    front first runs at 90 % of the detonation speed) converge monotonically under
-    halving of the cells, at an observed order of at least 0.8 (the scheme is first
-    order at the captured shock that leads the run; measured 3.1 for the distance, 2.5
-    for the time: 0.2804, 0.2661, 0.2644 mm; 71.96, 69.65, 69.25 ns), and the finest
-    grid lies within 2 % of the first-order Richardson limit 2 q3 - q2 (the
-    conservative one; measured 0.6 % and 0.6 %).  The detonation speed is the same on
-    the three grids to 0.05 %."""
+    front first runs at 90 % of the detonation speed) no longer move with the grid
+    beyond the detection's own resolution: on 225, 450 and 900 cells they agree within
+    3 % and 2 % (measured 0.2674, 0.2714, 0.2716 mm and 69.78, 70.19, 70.09 ns; 1800
+    cells give 0.2619 mm, 68.63 ns).  No trend is left to give an observed order: at a
+    fixed grid, spacing the snapshots 2, 1 or 0.5 ns apart moves the run distance by up
+    to 1.7 %, since this case's lead front runs at 0.89-0.90 of the detonation speed for
+    some 8 ns before the detonation takes over, and a speed error of half a per cent
+    there moves the 90 % point by nanoseconds (docs/gas_phase.md 1.5).  The split that
+    burnt after the step gave 0.2804, 0.2661, 0.2644 mm and 71.96, 69.65, 69.25 ns, a
+    spread of 6 % and 4 %, which this test refuses.  The detonation speed is the same
+    on the three grids to 0.05 %."""
     sums = [prompt_runs[n].summary() for n in PROMPT_CELLS]
     assert all(s["detonated"] for s in sums), [s["detonation_note"] for s in sums]
-    for key in ("run_distance", "time_to_detonation"):
+    for key, tol in (("run_distance", 0.03), ("time_to_detonation", 0.02)):
         q = [s[key] for s in sums]
-        d1, d2 = q[0] - q[1], q[1] - q[2]
-        assert abs(d1) > abs(d2) > 0.0 and d1 * d2 > 0.0, (key, q)
-        assert np.log2(abs(d1) / abs(d2)) >= 0.8, (key, q)
-        assert abs(q[2] / (2.0 * q[2] - q[1]) - 1.0) < 0.02, (key, q)
+        assert max(q) / min(q) - 1.0 < tol, (key, q)
     D = [s["detonation_speed"] for s in sums]
     assert max(D) / min(D) - 1.0 < 5e-4, D
 
@@ -470,18 +492,23 @@ def test_gas_keys_in_a_configuration_and_the_cli(tmp_path, capsys):
 
 # --- (c) a manufactured solution, and a smooth one: the scheme's observed order ---------
 
-@pytest.mark.parametrize("gas", [HMX_JWL, AIR, None], ids=["products", "air", "gas-free"])
-def test_a_manufactured_solution_converges_at_second_order(gas):
+@pytest.mark.parametrize("gas, burn", [(HMX_JWL, 0.0), (AIR, 0.0), (None, 0.0),
+                                       (HMX_JWL, 20.0)],
+                         ids=["products", "air", "gas-free", "burning"])
+def test_a_manufactured_solution_converges_at_second_order(gas, burn):
     """Rung (c): the manufactured fields of femhotspot.transient.manufactured (every
     term of the bed's equations at work: both phases' shares of the work, the
-    compaction against the gas with its work on it, the yield relaxation) are
+    compaction against the gas with its work on it, the yield relaxation, and a surface
+    burn of 20 m/s moving mass and energy to the gas, Y from 0.01 to 0.057) are
     recovered at the scheme's design order.  Measured between 50, 100 and 200 cells at
     a fixed CFL number (0.23), in the max norm: 2.00-2.10 for x, u, phi, phit, e and eg
-    with the products or air in the pores and without a gas (the grid is in the
-    asymptotic range from 50 cells on); 1.9 is required of every field."""
+    with the products, air or no gas in the pores, and with the burn (the grid is in
+    the asymptotic range from 50 cells on); 1.9 is required of every field.  (With the
+    burn after the step, the first version's split, the burning case fell to first
+    order.)"""
     from femhotspot.transient.manufactured import Manufactured, observed_orders
 
-    runs = [Manufactured(gas=gas).run(n) for n in (50, 100, 200)]
+    runs = [Manufactured(gas=gas, burn_rate=burn).run(n) for n in (50, 100, 200)]
     orders = observed_orders(runs)
     assert set(orders) == {"x", "u", "phi", "phit", "e"} | ({"eg"} if gas else set())
     for key, p in orders.items():

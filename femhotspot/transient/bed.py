@@ -114,7 +114,13 @@ class Bed:
         """Move mass from the solid to the gas over a step dt [s] (:mod:`.gas`): the hot
         spots' ``reacted`` mass (their mass-averaged reacted fraction, of each cell's
         initial solid [-]) and, in the ``ignited`` cells, the surface burn of
-        ``gas.burn``.  Mass and energy of the mixture are unchanged."""
+        ``gas.burn``.  Mass and energy of the mixture are unchanged.
+
+        The surface burn is the explicit midpoint rule in the gas pressure (second
+        order in dt): the regression at the state that half the step's burn at the
+        start's rate leaves (:meth:`_midpoint_pressure`), held over dt; a rate
+        independent of the pressure (n = 0) is exact.  With ``ignited`` None only the
+        reacted mass moves."""
         b = self.burnt.copy()
         if reacted is not None:
             b = b + np.maximum(reacted - self.reacted, 0.0)
@@ -125,7 +131,11 @@ class Bed:
             on = np.flatnonzero(ignited & (b < 1.0))
             if on.size:
                 Pg = self.gas_pressure(self.v[on], self.phi[on], self.eg[on], self.Y[on])
-                b[on] = gp.surface_burn(b[on], law.regression(Pg), dt, self.R_burn)
+                r = law.regression(Pg)
+                if law.n != 0.0:
+                    bh = gp.surface_burn(b[on], r, 0.5 * dt, self.R_burn)
+                    r = law.regression(self._midpoint_pressure(on, bh))
+                b[on] = gp.surface_burn(b[on], r, dt, self.R_burn)
         # the last BURN_OUT of a cell's solid burns at once: a sliver of solid would
         # take the gas's work per unit of its own mass, Y / (1 - Y) times amplified
         b = np.where(b >= 1.0 - self.BURN_OUT, 1.0, b)
@@ -153,9 +163,19 @@ class Bed:
         self.mass_burnt += float(dmk @ dY)
         self.energy_carried += float(dmk @ (dY * e))
 
+    def _midpoint_pressure(self, k, b):
+        """The gas pressure [Pa] of cells ``k`` had their burnt fraction been ``b``: the
+        mass moved as :meth:`burn` moves it (with its energy; the solid's density
+        kept), the state not changed."""
+        Y, e, eg, phi = (a[k] for a in (self.Y, self.e, self.eg, self.phi))
+        Yh = self.Y0 + (1.0 - self.Y0) * b
+        egh = (Y * eg + (Yh - Y) * e) / Yh
+        phih = phi * (1.0 - Yh) / (1.0 - Y)
+        return gp.gas_pressure(self.gas.eos, Yh, self.v[k], phih, egh)[0]
+
     #: The largest burnt fraction of a cell's solid in one step [-] (the burn's step
-    #: limit: the surface burn holds Pg over the step, and the gas it sets free raises
-    #: Pg; a step burns at most this much).
+    #: limit: the gas the burn sets free raises Pg and the rate with it, which the
+    #: step's midpoint rule follows only while a step burns little).
     BURN_STEP = 0.01
     #: The remaining fraction of a cell's initial solid below which it burns out [-].
     BURN_OUT = 1e-3

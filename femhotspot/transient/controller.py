@@ -97,6 +97,15 @@ class Controller:
         pending = 0.0       # relaxation time [s] owed to the bed (merged Strang halves)
         stepper = self.stepper = make_stepper()
         stepper.piston[1] = bed.u[0]    # the piston's speed at t = 0, in contact with the face
+        burning = bed.gas is not None and hs is not None and hs.reacting
+        if burning and bed.gas.burn is not None:
+            # the ignited grains' surfaces burn inside the step, around its relaxations
+            # (NumpyStepper.burn: a symmetric split); the parcels that have ignited so
+            # far burn
+            def surface(tau: float) -> None:
+                bed.burn(tau, None, bed.ignited)
+
+            stepper.burn = surface
         t_loop, t_first = time.perf_counter(), 0.0
         warned_long = slow_before = False
         t = 0.0
@@ -132,10 +141,12 @@ class Controller:
                     dEc = np.where(np.isfinite(hs.t_ignition), 0.0, dEc)
                 hs.add(dt, dEc, Tb - T_prev, rb, force=due, t_now=t)
                 T_prev = Tb
-                if bed.gas is not None and hs.reacting:
-                    # the burn: the hot spots' reacted mass, then the ignited grains'
-                    # surfaces, enter the gas (mixture mass and energy unchanged)
-                    bed.burn(dt, hs.reacted_mean(), np.isfinite(hs.t_ignition))
+                if burning:
+                    # the hot spots' reacted mass enters the gas (mixture mass and
+                    # energy unchanged); the parcels that ignited in this step start
+                    # their surface burn in the next
+                    bed.burn(dt, hs.reacted_mean(), None)
+                    bed.ignited = np.isfinite(hs.t_ignition)
                     E = bed.internal_energy() + float(0.5 * bed.mnode @ (bed.u ** 2))
             if bar is not None:
                 bar.update(round(t * 1e9) - bar.n)

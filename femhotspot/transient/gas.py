@@ -37,8 +37,12 @@ The burn (:class:`SurfaceBurn`) moves mass from the solid to the gas: b, the bur
 fraction of a cell's initial solid, grows by the hot spots' reacted mass (the sphere's
 mass-averaged reacted fraction) and, once the cell has ignited, by the regression of
 its grains' surfaces at r = rate (Pg / pressure)^n: (1 - b)^(1/3) = R / R0 falls by
-r dt / R0 per step (exact for the step's Pg, which is held at the step's start: first
-order in time; a step burns at most ``Bed.BURN_STEP`` = 1 % of a cell's solid).
+r dt / R0 per step, with r at the gas pressure of the step's midpoint (the explicit
+midpoint rule, second order; exact for n = 0), and a step burns at most
+``Bed.BURN_STEP`` = 1 % of a cell's solid.  In the piston solver the surface burn acts
+inside the step, half before and half after each relaxation
+(:class:`.NumpyStepper`'s ``burn``), so that the split step stays second order; the
+hot spots' reacted mass enters after the step, as the grains are advanced.
 Y = Y0 + (1 - Y0) b.  The burnt mass takes its specific energy e with it (the mixture's
 energy is unchanged: the products' equation of state, whose energies are measured from
 the reactant, sets the heat of reaction free), the solid keeps its density (phi falls

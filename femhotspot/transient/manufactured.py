@@ -4,7 +4,7 @@ The method of manufactured solutions (Roache 2002; Salari and Knupp 2000): choos
 fields, put them into the equations, and add what is left over to the scheme as source
 terms; the scheme must then converge to the chosen fields at its design order.  The
 fields here cover every term of the bed's equations in Lagrangian mass coordinate m
-(``docs/gas_phase.md``, 1.1; Y constant, no burn):
+(``docs/gas_phase.md``, 1.1 and 1.4):
 
     dx/dt = u,   v = dx/dm
     du/dt = -dP/dm + S_u,                   P = phi Ps + (1 - phi) Pg
@@ -16,7 +16,11 @@ fields here cover every term of the bed's equations in Lagrangian mass coordinat
 with Ps = Ps(rhos, e - B(phi - phit)), rhos = (1 - Y) / (phi v), Pg = Pg(Y / ((1 - phi)
 v), eg), beta = sigma0 h(phi - phit) rhos phi / rhos0: the gas's and the solid's
 shares of the work, the compaction's work on the gas and its dissipation, the yield
-relaxation.  Without a gas (``gas`` None) Y = 0, Pg = 0 and there is no eg.
+relaxation.  Without a gas (``gas`` None) Y = 0, Pg = 0 and there is no eg.  With a
+surface burn (``burn_rate``) the gas's mass fraction grows, dY/dt = (1 - Y0) db/dt,
+the burnt mass takes its energy e to the gas and the solid keeps its density and its
+elastic fraction, which adds (e - eg) (dY/dt) / Y to deg/dt and -phi (dY/dt) / (1 - Y)
+to dphi/dt and to dphit/dt.
 
 The chosen fields, of xi = m / M in [0, 1] and t, are a piston face x(0, t) = D(t)
 moving into the bed against a wall x(M, t) = L with a standing wave on top,
@@ -34,10 +38,16 @@ material's own EOS functions but not the bed's evaluations, so the bed's algebra
 shares of the work, the rate, the exchange) is checked as well as the scheme's order.
 
 What it does not cover: the artificial viscosity and the tension cut-off (inactive in
-a smooth compression), the burn (Y constant: the burn is a separate step after each
-step, held at the step's gas pressure; docs/gas_phase.md, 1.4), the grains, and the
-compiled stepper (which runs the same formulas; tests/test_kernel.py holds the two
-together).
+a smooth compression), a burn rate that depends on the pressure (the burnt fraction
+is then no closed form; tests/test_gas.py checks the burn's own step for its order),
+the hot spots' reacted mass, the grains, and the compiled stepper (which runs the same
+formulas; tests/test_kernel.py holds the two together).
+
+What it found: the first version burnt after the whole step (a Lie split of the burn
+from the rest), and the burning case (50 m/s) converged at first order (observed
+0.8-1.0 between 400 and 800 cells); at 400 cells its errors were 6 (x) to 275 (eg)
+times those of the symmetric split that replaced it (:class:`.NumpyStepper`'s
+``burn``), which is second order.
 """
 
 from __future__ import annotations
@@ -217,18 +227,19 @@ class Manufactured:
         stepper = NumpyStepper(bed, True, "trapezoid", Wall(), 1.0, False)
         stepper.source = lambda t: self.sources(xi_n, xi_c, t)
         stepper.piston[:] = 0.0, bed.u[0]
+        if burn is not None:
+            # as the piston solver's controller has it: around the relaxations
+            everyone = np.ones(n, bool)
+            stepper.burn = lambda tau: bed.burn(tau, None, everyone)
         steps = max(1, round(steps_per_cell * n))
         dt = self.t_end / steps
         cfl = 0.0
-        everyone = np.ones(n, bool)
         for k in range(steps):
             cfl = max(cfl, dt / stepper.cfl_dt())
             last = k == steps - 1
             stepper.step(dt, 0.0 if k == 0 else 0.5 * dt, last,
                          float(self.position(0.0, (k + 1) * dt, 1)), 0.0)
-            if burn is not None:
-                # as the piston solver's controller does, after the step
-                bed.burn(dt, None, everyone)
+
         ex = self.state(xi_c, self.t_end)
         ex["x"], ex["u"] = (self.position(xi_n, self.t_end, k) for k in (0, 1))
         out = {"cfl": cfl}

@@ -44,6 +44,13 @@ class NumpyStepper:
     evaluated at its midpoint (t + dt/2), in the predictor over dt/2 and in the
     corrector over dt, so that the step stays second order; the relaxations are left
     as they are.  The end nodes keep their boundary conditions (no source there).
+
+    ``burn``, None by default, may be set to a callable of a duration tau [s] that
+    burns the bed over tau (:meth:`.Bed.burn`): each relaxation of tau is then
+    wrapped in the burn's halves, burn(tau / 2), relax(tau), burn(tau / 2), a
+    symmetric (Strang) composition of the two cell-local operators, so that the
+    Strang-split step stays second order with the burn (a burn after the step, as
+    the first version had it, made it first order: :mod:`.manufactured`).
     """
 
     def __init__(self, bed: Bed, strang: bool, relaxation: str, right: Boundary,
@@ -56,6 +63,7 @@ class NumpyStepper:
         self.piston = np.zeros(2)   # the piston's position [m] and speed [m/s] (contact)
         self.t = 0.0                # the time at the start of the next step [s]
         self.source: Callable[[float], Sources] | None = None
+        self.burn: Callable[[float], None] | None = None
 
     def cfl_dt(self) -> float:
         """The CFL time step [s] of the current state (kept for :meth:`step`)."""
@@ -80,7 +88,7 @@ class NumpyStepper:
             # Strang: relax dt/2, hydro dt, relax dt/2; the second half of the last step
             # and the first half of this one are one relaxation (as in FSAL schemes),
             # so a step costs one relaxation; the halves are kept apart at snapshots
-            dEc = bed.relax_cells(pending + 0.5 * dt, "trapezoid", self.grain)
+            dEc = self._relax(pending + 0.5 * dt, "trapezoid")
             rhos, es, Ps, T, P = bed.thermo(bed.v, bed.e, bed.phi, bed.phit, bed.eg)
             q = bed.viscosity(bed.v, du, rhos, T, bed.phi, bed.eg)
         # predictor: the half-step pressure
@@ -137,8 +145,7 @@ class NumpyStepper:
         bed.x, bed.u, bed.v, bed.e, bed.eg = x_new, u_new, v_new, e_new, eg
         self.t += dt
         if relax_after:
-            dEc = dEc + bed.relax_cells(0.5 * dt if strang else dt, self.relaxation,
-                                        self.grain)
+            dEc = dEc + self._relax(0.5 * dt if strang else dt, self.relaxation)
         if bed.gas is None:
             self.energy = float(bed.dm @ bed.e + 0.5 * bed.mnode @ (bed.u ** 2))
         else:
@@ -148,6 +155,16 @@ class NumpyStepper:
             return work, None, None, None
         rb, _, _, Tb, _ = bed.thermo(bed.v, bed.e, bed.phi, bed.phit, bed.eg)
         return work, dEc, rb, Tb
+
+    def _relax(self, tau: float, kind: str):
+        """Relax the bed by tau [s] (:meth:`.Bed.relax_cells`), inside the burn's halves
+        when there is one; returns the relaxation's dissipation (as relax_cells)."""
+        if self.burn is None:
+            return self.bed.relax_cells(tau, kind, self.grain)
+        self.burn(0.5 * tau)
+        dEc = self.bed.relax_cells(tau, kind, self.grain)
+        self.burn(0.5 * tau)
+        return dEc
 
     def _shares(self, P, Ps, q, w, dx, dm, phi=None):
         """The solid's and the gas's energies after the mixture's volume changed by
