@@ -516,6 +516,23 @@ def test_a_manufactured_solution_converges_at_second_order(gas, burn):
     assert all(r["cfl"] < 0.3 for r in runs)
 
 
+@pytest.mark.parametrize("kw, words", [
+    (dict(gas="air"), "must be a FluidEOS"),
+    (dict(Y=0.0), r"Y = 0.0 must be a gas mass fraction in \(0, 0.5\)"),
+    (dict(gas=None, burn_rate=5.0), "burns into a gas"),
+    (dict(burn_rate=2000.0), "grains burn out before t_end"),
+    (dict(length=-1.0), r"length must be a finite number > 0 \[m\]"),
+    (dict(viscosity=(1.0,)), r"two numbers >= 0, \(q_quad, q_lin\)"),
+    (dict(phi0=0.95), r"0 < phi - phit < kap = 0.03 fails"),
+    (dict(phi0=0.5), r"outside \(0.655, 1\)"),
+])
+def test_a_manufactured_solution_refuses_what_it_cannot_be(kw, words):
+    from femhotspot.transient.manufactured import Manufactured
+
+    with pytest.raises(InputError, match=words):
+        Manufactured(**kw)
+
+
 def test_a_manufactured_solution_sees_a_defect_of_a_thousandth(monkeypatch):
     """The test above can fail: a compaction rate 0.1 % too large in the scheme (the
     sources keep the true one) leaves an error that no longer falls with the cell

@@ -56,7 +56,9 @@ import math
 
 import numpy as np
 
+from ..checks import check_phi0, check_positive
 from ..eos.products import HMX_JWL, FluidEOS
+from ..errors import InputError
 from ..material import compaction as cmp
 from ..material.params import HMX, Material
 from .bed import Bed
@@ -114,9 +116,58 @@ class Manufactured:
                  material: Material = HMX, length: float = 0.5e-3, phi0: float = 0.85,
                  period: float = 100e-9, t_end: float = 40e-9, mut: float = 5e-9,
                  viscosity: tuple[float, float] = (0.0, 0.0), burn_rate: float = 0.0):
+        if gas is not None and not isinstance(gas, FluidEOS):
+            raise InputError(f"Manufactured: gas = {gas!r} must be a FluidEOS "
+                             "(femhotspot.eos.products: HMX_JWL, AIR, StiffenedGas(...)) "
+                             "or None for the gas-free bed")
+        if not isinstance(material, Material):
+            raise InputError(f"Manufactured: material = {material!r} must be a Material")
+        if gas is not None and not (isinstance(Y, (int, float)) and 0.0 < Y < 0.5):
+            raise InputError(f"Manufactured: Y = {Y!r} must be a gas mass fraction in "
+                             "(0, 0.5) [-] (0.01 by default); for no gas give gas=None")
+        check_phi0(phi0, material)
+        for name, value, unit in (("length", length, "m"), ("period", period, "s"),
+                                  ("t_end", t_end, "s"), ("mut", mut, "s")):
+            check_positive(f"Manufactured: {name}", value, unit)
+        q = tuple(viscosity)
+        if len(q) != 2 or not all(isinstance(x, (int, float)) and 0.0 <= x < math.inf
+                                  for x in q):
+            raise InputError(f"Manufactured: viscosity = {viscosity!r} must be two "
+                             "numbers >= 0, (q_quad, q_lin) [-]")
+        if burn_rate and gas is None:
+            raise InputError(f"Manufactured: burn_rate = {burn_rate!r} m/s burns into a "
+                             "gas; give gas (e.g. HMX_JWL) or burn_rate = 0")
+        if not (isinstance(burn_rate, (int, float)) and burn_rate >= 0.0
+                and burn_rate * t_end < material.grain.R0):
+            raise InputError(f"Manufactured: burn_rate = {burn_rate!r} must be a rate "
+                             f">= 0 [m/s] below R0 / t_end = "
+                             f"{material.grain.R0 / t_end:.4g} m/s (the grains burn out "
+                             "before t_end above it)")
         self.gas, self.Y, self.material, self.length = gas, Y, material, length
         self.phi0, self.period, self.t_end, self.mut = phi0, period, t_end, mut
-        self.viscosity, self.burn_rate = tuple(viscosity), burn_rate
+        self.viscosity, self.burn_rate = q, burn_rate
+        self._check_fields()
+
+    def _check_fields(self) -> None:
+        """The fields stay where the scheme has one branch (module docstring), at every
+        time up to t_end, or an InputError says which condition fails."""
+        c = self.material.compaction
+        xi = np.linspace(0.0, 1.0, 201)
+        for t in np.linspace(0.0, self.t_end, 41):
+            with np.errstate(invalid="ignore", divide="ignore"):
+                st = self.state(xi, t)
+            pe = st["phi"] - st["phit"]
+            bad = [what for what, ok in (
+                ("0 < phi < 1", np.all((st["phi"] > 0.0) & (st["phi"] < 1.0))),
+                (f"0 < phi - phit < kap = {c.kap:g}", np.all((pe > 0.0) & (pe < c.kap))),
+                ("Ps > 0", np.all(st["Ps"] > 0.0)),
+                ("Pg finite", np.all(np.isfinite(st["Pg"]))))
+                if not ok]
+            if bad:
+                raise InputError(f"Manufactured: with phi0 = {self.phi0:g} the fields "
+                                 f"leave the scheme's single branch at t = {t:.3g} s "
+                                 f"({', '.join(bad)} fails); keep phi0 near 0.85, the "
+                                 "default")
 
     def gas_fraction(self, t: float) -> float:
         """Y(t) [-]: Y0 + (1 - Y0) b(t) with the burn, Y without, 0 without a gas."""
@@ -206,6 +257,11 @@ class Manufactured:
         t_end / (steps_per_cell ncells); returns the fields' largest errors at t_end
         (``FIELDS``, each over its largest deviation from the field's mean, [-]) and
         the steps' largest CFL number ``cfl`` [-]."""
+        if not (isinstance(ncells, (int, np.integer)) and ncells >= 4):
+            raise InputError(f"Manufactured.run: ncells = {ncells!r} must be an integer "
+                             ">= 4")
+        check_positive("Manufactured.run: steps_per_cell", steps_per_cell, "-",
+                       "1 (the default) is a CFL number of 0.23")
         n = int(ncells)
         gas = burn = None
         if self.burn_rate:
