@@ -405,24 +405,86 @@ def test_a_burning_bed_runs_to_the_chapman_jouguet_detonation(prompt_runs):
 @pytest.mark.xdist_group("prompt_runs")
 def test_the_run_distance_converges_with_the_grid(prompt_runs):
     """Rung (e): the prompt case's run distance and time to detonation (where the lead
-    front first runs at 90 % of the detonation speed) no longer move with the grid
-    beyond the detection's own resolution: on 225, 450 and 900 cells they agree within
-    3 % and 2 % (measured 0.2674, 0.2714, 0.2716 mm and 69.78, 70.19, 70.09 ns; 1800
-    cells give 0.2619 mm, 68.63 ns).  No trend is left to give an observed order: at a
-    fixed grid, spacing the snapshots 2, 1 or 0.5 ns apart moves the run distance by up
-    to 1.7 %, since this case's lead front runs at 0.89-0.90 of the detonation speed for
-    some 8 ns before the detonation takes over, and a speed error of half a per cent
-    there moves the 90 % point by nanoseconds (docs/gas_phase.md 1.5).  The split that
-    burnt after the step gave 0.2804, 0.2661, 0.2644 mm and 71.96, 69.65, 69.25 ns, a
-    spread of 6 % and 4 %, which this test refuses.  The detonation speed is the same
-    on the three grids to 0.05 %."""
+    front, read after every step, first runs at 90 % of the detonation speed) converge
+    monotonically under halving of the cells, at an observed order of at least 0.8 (the
+    scheme is first order at the captured shock that leads the run; measured 3.1 for
+    the distance, 2.2 for the time: 0.2685, 0.2618, 0.2610 mm; 69.95, 68.81, 68.57 ns;
+    1800 cells give 0.2615 mm, 68.59 ns, within 0.2 % of 900), and the finest grid lies
+    within 2 % of the first-order Richardson limit 2 q3 - q2 (the conservative one;
+    measured 0.31 % and 0.35 %).  Before, with the burn after the step and the run's end
+    read off the snapshots, the grids gave 0.2804, 0.2661, 0.2644 mm: the split's
+    first-order error, and the snapshots' spacing (up to 4 %), not the grid's.  The
+    detonation speed is the same on the three grids to 0.05 %."""
     sums = [prompt_runs[n].summary() for n in PROMPT_CELLS]
     assert all(s["detonated"] for s in sums), [s["detonation_note"] for s in sums]
-    for key, tol in (("run_distance", 0.03), ("time_to_detonation", 0.02)):
+    for key in ("run_distance", "time_to_detonation"):
         q = [s[key] for s in sums]
-        assert max(q) / min(q) - 1.0 < tol, (key, q)
+        d1, d2 = q[0] - q[1], q[1] - q[2]
+        assert abs(d1) > abs(d2) > 0.0 and d1 * d2 > 0.0, (key, q)
+        assert np.log2(abs(d1) / abs(d2)) >= 0.8, (key, q)
+        assert abs(q[2] / (2.0 * q[2] - q[1]) - 1.0) < 0.02, (key, q)
     D = [s["detonation_speed"] for s in sums]
     assert max(D) / min(D) - 1.0 < 5e-4, D
+
+
+@pytest.mark.xdist_group("prompt_runs")
+def test_the_run_distance_does_not_depend_on_the_snapshots(prompt_runs):
+    """The run's end is read off the fronts of every step (PistonResult.fronts_history):
+    the prompt case's coarsest grid stored in 41 snapshots instead of 111 gives the same
+    run distance and time within 0.5 % (measured 0.06 % and 0.02 %; read off the
+    snapshots, as without the per-step fronts, the two differ by 4 %: 0.2674 against
+    0.2566 mm)."""
+    import dataclasses
+
+    from femhotspot.transient import ramp
+    from femhotspot.transient.gas import SurfaceBurn
+
+    fine = prompt_runs[PROMPT_CELLS[0]]
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        sparse = solve_piston(ramp(1000.0, 20e-9, smooth=True), t_end=0.22e-6,
+                              length=1.5e-3, ncells=PROMPT_CELLS[0], grain="fem", nr=10,
+                              snapshots=41, kinetics="henson", backend="numpy",
+                              gas=GasPhase(burn=SurfaceBurn(rate=100.0, pressure=1e9,
+                                                            n=1.0)))
+    h = sparse.fronts_history
+    assert h.shape == (5, sparse.steps + 1) and np.all(np.diff(h[0]) > 0.0)
+    a, b = fine.summary(), sparse.summary()
+    for key in ("run_distance", "time_to_detonation"):
+        assert b[key] == pytest.approx(a[key], rel=5e-3), key
+    # without the per-step fronts the summary reads the snapshots
+    old = dataclasses.replace(sparse, fronts_history=None).summary()
+    assert old["detonated"] and old["run_distance"] != b["run_distance"]
+
+
+@pytest.mark.long
+@pytest.mark.skipif(not __import__("os").environ.get("FEMHOTSPOT_LONG"),
+                    reason="~10 min: FEMHOTSPOT_LONG=1 python -m pytest -m long")
+def test_the_run_up_case_converges_with_the_grid():
+    """Rung (e) for a run-up of millimetres (benchmarks/bench_run_distance.py --case
+    runup: 500 m/s ramped over 20 ns, a burn of 10 m/s at 1 GPa, 12 mm of bed, 2 us) on
+    1000, 2000 and 4000 cells (2.1 to 8.3 per compaction length): the run distance and
+    the time converge monotonically, at an observed order of at least 0.8, the finest
+    grid within 2 % of the first-order Richardson limit (measured 2.4303, 2.4101,
+    2.4068 mm, order 2.6, 0.14 %; 590.9, 587.2, 586.2 ns, order 1.9, 0.17 %)."""
+    from femhotspot.transient import ramp
+    from femhotspot.transient.gas import SurfaceBurn
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        sums = [solve_piston(ramp(500.0, 20e-9, smooth=True), t_end=2e-6, length=12e-3,
+                             ncells=n, grain="fem", nr=10, snapshots=81, kinetics="henson",
+                             backend="numpy",
+                             gas=GasPhase(burn=SurfaceBurn(rate=10.0, pressure=1e9,
+                                                           n=1.0))).summary()
+                for n in (1000, 2000, 4000)]
+    assert all(s["detonated"] for s in sums), [s["detonation_note"] for s in sums]
+    for key in ("run_distance", "time_to_detonation"):
+        q = [s[key] for s in sums]
+        d1, d2 = q[0] - q[1], q[1] - q[2]
+        assert abs(d1) > abs(d2) > 0.0 and d1 * d2 > 0.0, (key, q)
+        assert np.log2(abs(d1) / abs(d2)) >= 0.8, (key, q)
+        assert abs(q[2] / (2.0 * q[2] - q[1]) - 1.0) < 0.02, (key, q)
 
 
 def test_below_ignition_the_burning_bed_stays_inert():
@@ -465,6 +527,14 @@ def test_gas_keys_in_a_configuration_and_the_cli(tmp_path, capsys):
     assert code == 0
     r = PistonResult.load(out / "result.npz")
     assert r.info["gas"] == "air" and r.Pg is not None and r.Pg[-1].max() > 101325.0
+    assert r.fronts_history.shape == (5, r.steps + 1)
+    # a damaged per-step history is refused on load
+    bad = tmp_path / "bad.npz"
+    import dataclasses
+
+    dataclasses.replace(r, fronts_history=r.fronts_history[:4]).save(bad)
+    with pytest.raises(InputError, match="'fronts_history' must have 5 rows"):
+        PistonResult.load(bad)
     cfg = load_config(out / "config.toml")
     assert (cfg.piston.gas, cfg.piston.gas_density, cfg.piston.gas_pressure) == (
         "air", 1.177, 101325.0)

@@ -14,6 +14,7 @@ from .boundary import (
     VELOCITY,
     check_end_value,
 )
+from .detonation import state_fronts
 
 
 def step_limit(ncells: int) -> int:
@@ -34,8 +35,13 @@ class Controller:
             "T_peak_history", "reacted_max", "Pg", "Y", "burnt")
 
     def __init__(self, bed, hs, history, t_end, snapshots, progress, stop_at_ignition,
-                 watch, right):
+                 watch, right, up_max: float | None = None):
         self.bed, self.hs, self.history, self.right = bed, hs, history, right
+        # with a gas phase the lead and burn fronts after every step (detonation.py):
+        # the run to detonation is read off them, not off the snapshots' spacing
+        self.fronts: list | None = None
+        if bed.gas is not None and up_max is not None:
+            self.fronts, self.up_max = [], float(up_max)
         self.t_end = t_end
         self.out_t = np.linspace(0.0, t_end, snapshots)
         self.store: dict[str, list] = {k: [] for k in self.KEYS}
@@ -46,6 +52,13 @@ class Controller:
         self.steps = 0
         self.stopped = False
         self.stepper = None
+
+    def record_fronts(self) -> None:
+        """Append the present time and the bed's lead and burn fronts to ``fronts``."""
+        bed = self.bed
+        self.fronts.append((self.t, *state_fronts(0.5 * (bed.x[1:] + bed.x[:-1]),
+                                                  0.5 * (bed.u[1:] + bed.u[:-1]),
+                                                  bed.burnt, self.up_max)))
 
     def snapshot(self) -> None:
         """Store the bed's state (and its grains') at the present time."""
@@ -92,6 +105,8 @@ class Controller:
             # a gas at a pressure starts with energy in it (and the solid at that pressure)
             self.E0 += bed.internal_energy()
         self.snapshot()
+        if self.fronts is not None:
+            self.record_fronts()
         k_out = 1
         max_steps = step_limit(ncells)
         pending = 0.0       # relaxation time [s] owed to the bed (merged Strang halves)
@@ -148,6 +163,8 @@ class Controller:
                     bed.burn(dt, hs.reacted_mean(), None)
                     bed.ignited = np.isfinite(hs.t_ignition)
                     E = bed.internal_energy() + float(0.5 * bed.mnode @ (bed.u ** 2))
+            if self.fronts is not None:
+                self.record_fronts()
             if bar is not None:
                 bar.update(round(t * 1e9) - bar.n)
             wr = stepper.work_right

@@ -471,7 +471,7 @@ def solve_piston(up: Any, t_end: float, phi0: float = 0.81, material: Material |
         watch = x0 >= start_length if start_length is not None else np.ones(x0.size, bool)
     stepper = (JitStepper if use_jit else NumpyStepper)
     ctrl = Controller(bed, hs, history, t_end, snapshots, progress, stop_at_ignition, watch,
-                       right)
+                       right, up_max=u_max)
     ctrl.run(lambda: stepper(bed, strang, relaxation, right, cfl, hs is not None), strang)
     return _piston_result(ctrl, material, phi0, mut, u_max, t_end, length, L, D_ref,
                           relaxation, q_limiter, tension, use_jit, start_length,
@@ -502,6 +502,8 @@ def _piston_result(ctrl: Controller, material, phi0, mut, u_max, t_end, length, 
         arrays["class_T_peak"] = np.array([p.T_peak for p in hs.parts])
         if hs.reacting:
             arrays["class_t_ignition"] = hs.class_t_ignition
+    if ctrl.fronts:
+        arrays["fronts_history"] = np.array(ctrl.fronts).T
     info_extra = {}
     if bed.gas is not None:
         info_extra = {"gas": bed.gas.eos.name, "gas_density": float(bed.gas.density),

@@ -39,7 +39,13 @@ def _check_piston_file(arrays: dict, meta: dict, name: str) -> None:
         "class_R0": (("classes",), True, False),
         "class_mass_fraction": (("classes",), True, False),
         "class_T_peak": (("classes", "nc"), True, False),
-        "class_t_ignition": (("classes", "nc"), False, False)})
+        "class_t_ignition": (("classes", "nc"), False, False),
+        "fronts_history": (("fronts_rows", "steps"), False, False)})
+    h = arrays.get("fronts_history")
+    if h is not None and (h.shape[0] != 5 or not np.all(np.isfinite(h[[0, 1, 3]]))):
+        raise InputError(f"{name} is damaged: its array 'fronts_history' must have 5 rows "
+                         "(t, lead cell, lead x, burn cell, burn x) with finite times and "
+                         "cells; re-run the case to recreate it")
     check_result_scalars(name, meta, {
         "energy_error": "real", "mass_error": "real", "seconds": "real", "mut": "real",
         "phi0": "real", "steps": "int", "reached_right": "bool", "info": "dict"})
@@ -122,6 +128,13 @@ class PistonResult:
         With a gas phase: the burnt fraction of each cell's initial solid [-] (the hot
         spots' reacted mass and the surface burn, :mod:`femhotspot.transient.gas`),
         shape (nt, nc); 1 where the solid is gone.
+    fronts_history : numpy.ndarray or None
+        With a gas phase: the lead front and the burn front after every step
+        (:func:`femhotspot.transient.detonation.state_fronts`), shape (5, steps + 1):
+        the time [s], the lead front's cell (-1: none) and position [m], the burn
+        front's cell and position [m] (NaN where none).  The run's end
+        (``summary()["run_distance"]``, ``"time_to_detonation"``) is read off it, so
+        that it does not depend on the snapshots' spacing.
     """
 
     t: np.ndarray
@@ -152,6 +165,7 @@ class PistonResult:
     Pg: np.ndarray | None = None
     Y: np.ndarray | None = None
     burnt: np.ndarray | None = None
+    fronts_history: np.ndarray | None = None
     info: dict = field(default_factory=dict, repr=False)
 
     def save(self, path) -> None:
