@@ -402,6 +402,19 @@ def test_a_burning_bed_runs_to_the_chapman_jouguet_detonation(prompt_runs):
     assert r.burnt[-1][:20].min() == 1.0 and np.all(r.phi[-1][:20] == 0.0)
 
 
+def _assert_converges(sums):
+    """Three grids' summaries (coarse first): all detonate, and the run distance and
+    the time converge monotonically at an observed order >= 0.8, the finest within
+    2 % of the first-order Richardson limit 2 q3 - q2."""
+    assert all(s["detonated"] for s in sums), [s["detonation_note"] for s in sums]
+    for key in ("run_distance", "time_to_detonation"):
+        q = [s[key] for s in sums]
+        d1, d2 = q[0] - q[1], q[1] - q[2]
+        assert abs(d1) > abs(d2) > 0.0 and d1 * d2 > 0.0, (key, q)
+        assert np.log2(abs(d1) / abs(d2)) >= 0.8, (key, q)
+        assert abs(q[2] / (2.0 * q[2] - q[1]) - 1.0) < 0.02, (key, q)
+
+
 @pytest.mark.xdist_group("prompt_runs")
 def test_the_run_distance_converges_with_the_grid(prompt_runs):
     """Rung (e): the prompt case's run distance and time to detonation (where the lead
@@ -416,13 +429,7 @@ def test_the_run_distance_converges_with_the_grid(prompt_runs):
     first-order error, and the snapshots' spacing (up to 4 %), not the grid's.  The
     detonation speed is the same on the three grids to 0.05 %."""
     sums = [prompt_runs[n].summary() for n in PROMPT_CELLS]
-    assert all(s["detonated"] for s in sums), [s["detonation_note"] for s in sums]
-    for key in ("run_distance", "time_to_detonation"):
-        q = [s[key] for s in sums]
-        d1, d2 = q[0] - q[1], q[1] - q[2]
-        assert abs(d1) > abs(d2) > 0.0 and d1 * d2 > 0.0, (key, q)
-        assert np.log2(abs(d1) / abs(d2)) >= 0.8, (key, q)
-        assert abs(q[2] / (2.0 * q[2] - q[1]) - 1.0) < 0.02, (key, q)
+    _assert_converges(sums)
     D = [s["detonation_speed"] for s in sums]
     assert max(D) / min(D) - 1.0 < 5e-4, D
 
@@ -478,13 +485,7 @@ def test_the_run_up_case_converges_with_the_grid():
                              gas=GasPhase(burn=SurfaceBurn(rate=10.0, pressure=1e9,
                                                            n=1.0))).summary()
                 for n in (1000, 2000, 4000)]
-    assert all(s["detonated"] for s in sums), [s["detonation_note"] for s in sums]
-    for key in ("run_distance", "time_to_detonation"):
-        q = [s[key] for s in sums]
-        d1, d2 = q[0] - q[1], q[1] - q[2]
-        assert abs(d1) > abs(d2) > 0.0 and d1 * d2 > 0.0, (key, q)
-        assert np.log2(abs(d1) / abs(d2)) >= 0.8, (key, q)
-        assert abs(q[2] / (2.0 * q[2] - q[1]) - 1.0) < 0.02, (key, q)
+    _assert_converges(sums)
 
 
 def test_below_ignition_the_burning_bed_stays_inert():
