@@ -473,7 +473,10 @@ def test_the_run_up_case_converges_with_the_grid():
     1000, 2000 and 4000 cells (2.1 to 8.3 per compaction length): the run distance and
     the time converge monotonically, at an observed order of at least 0.8, the finest
     grid within 2 % of the first-order Richardson limit (measured 2.4303, 2.4101,
-    2.4068 mm, order 2.6, 0.14 %; 590.9, 587.2, 586.2 ns, order 1.9, 0.17 %)."""
+    2.4068 mm, order 2.6, 0.14 %; 590.9, 587.2, 586.2 ns, order 1.9, 0.17 %).  The peak
+    pressure is the ZND spike's, 1.69 times the CJ pressure on the three grids, not the
+    reflection off the far wall at the window's end (4.5-4.9 times)."""
+    from femhotspot.eos.products import chapman_jouguet
     from femhotspot.transient import ramp
     from femhotspot.transient.gas import SurfaceBurn
 
@@ -486,6 +489,8 @@ def test_the_run_up_case_converges_with_the_grid():
                                                            n=1.0))).summary()
                 for n in (1000, 2000, 4000)]
     _assert_converges(sums)
+    cj = chapman_jouguet(HMX_JWL, 0.81 * HMX.solid.rhos0)
+    assert all(1.0 < s["peak_pressure"] / cj.P < 2.0 for s in sums), sums
 
 
 def test_below_ignition_the_burning_bed_stays_inert():

@@ -159,18 +159,20 @@ def run_to_detonation(result) -> dict[str, Any]:
     """The detonation keys of :meth:`PistonResult.summary` (module docstring):
     ``detonated``, ``time_to_detonation`` [s], ``run_distance`` [m],
     ``detonation_speed`` [m/s], ``peak_pressure`` [Pa] (the largest mixture pressure of
-    any snapshot) and ``detonation_note`` (why a number is None, else "")."""
+    the snapshots before the lead front reaches the bed's last 5 %: the run's, not a
+    reflection off the far end, which can be several times the CJ pressure) and
+    ``detonation_note`` (why a number is None, else "")."""
     lead, xl_all, burn, xb_all = fronts(result)
     t = result.t
     n = result.u.shape[1]
-    out = {"detonated": False, "time_to_detonation": None, "run_distance": None,
-           "detonation_speed": None, "peak_pressure": float(np.max(result.P)),
-           "detonation_note": ""}
     # the window of measurement: both fronts there, the lead front short of the bed's
     # last 5 % (as reached_right's), where the far end starts to act on it
     # (what comes after, the far end's reflections, is not measured)
     far = np.flatnonzero(lead >= int(0.95 * n))
     stop = int(far[0]) if far.size else t.size
+    out = {"detonated": False, "time_to_detonation": None, "run_distance": None,
+           "detonation_speed": None, "peak_pressure": float(np.max(result.P[:max(stop, 1)])),
+           "detonation_note": ""}
     win = np.flatnonzero((burn[:stop] >= 0) & (lead[:stop] >= 0))
     breaks = np.flatnonzero(np.diff(win) > 1)
     if breaks.size:
