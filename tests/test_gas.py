@@ -123,9 +123,8 @@ def test_bad_gas_phase_is_refused(kw, words):
         GasPhase(**kw)
 
 
-def test_gas_needs_the_numpy_path():
-    with pytest.raises(InputError, match="backend='numpy'"):
-        solve_piston(300.0, 1e-8, length=1e-4, ncells=10, backend="numba", gas=AIR_STP)
+def test_gas_must_be_a_gas_phase():
+    # (the backends' choice with a gas phase: tests/test_gas_kernel.py)
     with pytest.raises(InputError, match="must be a GasPhase"):
         solve_piston(300.0, 1e-8, length=1e-4, ncells=10, gas="air")
 

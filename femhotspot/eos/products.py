@@ -47,10 +47,68 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike
 
+from .._jit import jitable
 from ..errors import InputError, NumericalError
 
 __all__ = ["FluidEOS", "JWLProducts", "StiffenedGas", "HMX_JWL", "CJState",
-           "chapman_jouguet"]
+           "chapman_jouguet", "mg_pressure", "mg_sound2", "jwl_reference", "jwl_isentrope",
+           "stiffened_isentrope", "JWL_KIND", "STIFFENED_KIND"]
+
+#: The kinds of fluid of :meth:`JWLProducts.kernel_params` and
+#: :meth:`StiffenedGas.kernel_params` (their first entry): what a compiled step
+#: (femhotspot.transient) dispatches on.
+JWL_KIND, STIFFENED_KIND = 0.0, 1.0
+
+
+@jitable
+def mg_pressure(pr, er, G, rho, e):
+    """P = P_r + G rho (e - e_r) [Pa] of a Mie-Grueneisen fluid at (rho [kg/m3], e [J/kg])
+    from its reference curve (P_r [Pa], e_r [J/kg]) and G [-]."""
+    return pr + G * rho * (e - er)
+
+
+@jitable
+def mg_sound2(pr, dpr, er, der, G, rho, e):
+    """The squared isentropic sound speed c^2 = dP/drho|_e + P dP/de|_rho / rho^2
+    [m2/s2] of a Mie-Grueneisen fluid from its reference curve and slopes
+    (:meth:`FluidEOS.reference`)."""
+    P = pr + G * rho * (e - er)
+    return dpr + G * (e - er) - G * rho * der + P * G / rho
+
+
+@jitable
+def jwl_reference(A, B, R1, R2, w, rho_ref, rho):
+    """(P_r [Pa], dP_r/drho [m2/s2]) of a JWL fluid at rho [kg/m3] (its e_r is the
+    constant -E_det)."""
+    v = rho_ref / rho
+    e1, e2 = np.exp(-R1 * v), np.exp(-R2 * v)
+    pr = A * (1.0 - w / (R1 * v)) * e1 + B * (1.0 - w / (R2 * v)) * e2
+    dpr_dv = (A * e1 * (w / (R1 * v * v) - R1 + w / v)
+              + B * e2 * (w / (R2 * v * v) - R2 + w / v))
+    return pr, dpr_dv * (-v / rho)
+
+
+@jitable
+def jwl_isentrope(A, B, R1, R2, w, rho_ref, E_det, rho0, e0, rho):
+    """The energy [J/kg] at rho [kg/m3] on the JWL isentrope through (rho0, e0): every
+    JWL isentrope is P = A exp(-R1 V) + B exp(-R2 V) + C V^-(omega + 1), V = rho_ref /
+    rho, with e = -E_det + (A/R1 exp(-R1 V) + B/R2 exp(-R2 V) + C V^-omega / omega) /
+    rho_ref."""
+    V0 = rho_ref / rho0
+    V = rho_ref / rho
+    ab0 = A / R1 * np.exp(-R1 * V0) + B / R2 * np.exp(-R2 * V0)
+    ab = A / R1 * np.exp(-R1 * V) + B / R2 * np.exp(-R2 * V)
+    C = w * (rho_ref * (e0 + E_det) - ab0) * V0 ** w
+    return -E_det + (ab + C * V ** (-w) / w) / rho_ref
+
+
+@jitable
+def stiffened_isentrope(g, P_inf, q, rho0, e0, rho):
+    """The energy [J/kg] at rho [kg/m3] on the stiffened gas's isentrope through
+    (rho0, e0): (P + P_inf) rho^-gamma is constant on it."""
+    P0 = mg_pressure(0.0 - g * P_inf, 0.0 - q, g - 1.0, rho0, e0)
+    P = (P0 + P_inf) * (rho / rho0) ** g - P_inf
+    return (P + g * P_inf) / ((g - 1.0) * rho) - q
 
 
 class FluidEOS:
@@ -67,7 +125,7 @@ class FluidEOS:
         """P(rho [kg/m3], e [J/kg]) [Pa]."""
         r = np.asarray(rho, float)
         pr, _, er, _ = self.reference(r)
-        return pr + self.G * r * (np.asarray(e, float) - er)
+        return mg_pressure(pr, er, self.G, r, np.asarray(e, float))
 
     def energy(self, rho: ArrayLike, P: ArrayLike) -> np.ndarray:
         """e(rho [kg/m3], P [Pa]) [J/kg], the inverse of :meth:`pressure`."""
@@ -80,9 +138,7 @@ class FluidEOS:
         where the fluid is not stable (c^2 <= 0)."""
         r = np.asarray(rho, float)
         e = np.asarray(e, float)
-        pr, dpr, er, der = self.reference(r)
-        P = pr + self.G * r * (e - er)
-        c2 = dpr + self.G * (e - er) - self.G * r * der + P * self.G / r
+        c2 = mg_sound2(*self.reference(r), self.G, r, e)
         return np.sqrt(np.where(c2 > 0.0, c2, np.nan))
 
     def isentrope(self, rho0: ArrayLike, e0: ArrayLike, rho: ArrayLike) -> np.ndarray:
@@ -156,31 +212,22 @@ class JWLProducts(FluidEOS):
     def G(self) -> float:
         return float(self.omega)
 
+    def kernel_params(self) -> tuple[float, ...]:
+        """The constants a compiled step takes: (:data:`JWL_KIND`, A, B, R1, R2, omega,
+        rho_ref, E_det, 0, 0, 0), the last three a stiffened gas's places."""
+        return (JWL_KIND, float(self.A), float(self.B), float(self.R1), float(self.R2),
+                float(self.omega), float(self.rho_ref), float(self.E_det), 0.0, 0.0, 0.0)
+
     def reference(self, rho):
         r = np.asarray(rho, float)
-        v = self.rho_ref / r
-        w = self.omega
-        e1, e2 = np.exp(-self.R1 * v), np.exp(-self.R2 * v)
-        pr = self.A * (1.0 - w / (self.R1 * v)) * e1 + self.B * (1.0 - w / (self.R2 * v)) * e2
-        dpr_dv = (self.A * e1 * (w / (self.R1 * v * v) - self.R1 + w / v)
-                  + self.B * e2 * (w / (self.R2 * v * v) - self.R2 + w / v))
+        pr, dpr = jwl_reference(self.A, self.B, self.R1, self.R2, self.omega, self.rho_ref, r)
         er = np.full(np.shape(r), -self.E_det)
-        return pr, dpr_dv * (-v / r), er, np.zeros(np.shape(r))
+        return pr, dpr, er, np.zeros(np.shape(r))
 
     def isentrope(self, rho0, e0, rho):
-        # every JWL isentrope is P = A exp(-R1 V) + B exp(-R2 V) + C V^-(omega + 1),
-        # V = rho_ref / rho, with e = -E_det + (A/R1 exp(-R1 V) + B/R2 exp(-R2 V)
-        # + C V^-omega / omega) / rho_ref
-        w = self.omega
-
-        def ab(V):
-            return self.A / self.R1 * np.exp(-self.R1 * V) + self.B / self.R2 * np.exp(
-                -self.R2 * V)
-
-        V0 = self.rho_ref / np.asarray(rho0, float)
-        V = self.rho_ref / np.asarray(rho, float)
-        C = w * (self.rho_ref * (np.asarray(e0, float) + self.E_det) - ab(V0)) * V0 ** w
-        return -self.E_det + (ab(V) + C * V ** (-w) / w) / self.rho_ref
+        return jwl_isentrope(self.A, self.B, self.R1, self.R2, self.omega, self.rho_ref,
+                             self.E_det, np.asarray(rho0, float), np.asarray(e0, float),
+                             np.asarray(rho, float))
 
 
 @dataclass(frozen=True)
@@ -219,17 +266,21 @@ class StiffenedGas(FluidEOS):
     def G(self) -> float:
         return float(self.gamma - 1.0)
 
+    def kernel_params(self) -> tuple[float, ...]:
+        """The constants a compiled step takes: (:data:`STIFFENED_KIND`, 0, 0, 1, 1,
+        gamma - 1, 1, 0, gamma, P_inf, q), the JWL's places unused."""
+        return (STIFFENED_KIND, 0.0, 0.0, 1.0, 1.0, self.G, 1.0, 0.0, float(self.gamma),
+                float(self.P_inf), float(self.q))
+
     def reference(self, rho):
         r = np.asarray(rho, float)
         z = np.zeros(np.shape(r))
         return z - self.gamma * self.P_inf, z, z - self.q, z
 
     def isentrope(self, rho0, e0, rho):
-        # (P + P_inf) rho^-gamma is constant on an isentrope
-        g = self.gamma
-        r0, r = np.asarray(rho0, float), np.asarray(rho, float)
-        P = (np.asarray(self.pressure(r0, e0)) + self.P_inf) * (r / r0) ** g - self.P_inf
-        return (P + g * self.P_inf) / ((g - 1.0) * r) - self.q
+        return stiffened_isentrope(float(self.gamma), float(self.P_inf), float(self.q),
+                                   np.asarray(rho0, float), np.asarray(e0, float),
+                                   np.asarray(rho, float))
 
 
 _SOUERS = ("Souers and Haselman, Detonation equation of state at LLNL, 1993 (UCRL-ID-116113), "

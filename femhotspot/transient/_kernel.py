@@ -71,7 +71,7 @@ FAST = {"arcp", "contract"}
 
 
 @njit(fastmath=FAST)
-def _cold(eos, rhos):
+def cold(eos, rhos):
     """(Pc, dPc/drhos, ec) of the Hayes solid at rhos: one power for the three."""
     rhos0, akto, N, a3, a4 = eos[0], eos[1], eos[2], eos[3], eos[4]
     x = rhos / rhos0
@@ -80,7 +80,7 @@ def _cold(eos, rhos):
 
 
 @njit(fastmath=FAST)
-def _kB(eos, cmp, pe):
+def stored_energy(eos, cmp, pe):
     """The stored compaction energy B [J/kg] at elastic fraction pe (sigma0/rhos0 times
     the integral of h): es = e - B."""
     return (cmp[0] / eos[0]) * h_integral_scalar(pe, cmp[1], cmp[6])
@@ -95,15 +95,15 @@ def _thermo_B(eos, v, e, phi, kB):
     gov, Cv, Ts0 = eos[5], eos[6], eos[7]
     rhos = 1.0 / (v * phi)
     es = e - kB
-    pc, dpc, ec = _cold(eos, rhos)
+    pc, dpc, ec = cold(eos, rhos)
     return rhos, ps_from_es(pc, ec, es, gov), t_from_es(ec, es, Ts0, Cv), dpc, pc, ec
 
 
 @njit(fastmath=FAST)
-def _thermo_parts(eos, cmp, v, e, phi, phit):
+def thermo_parts(eos, cmp, v, e, phi, phit):
     """(rhos, Ps, T, dPc/drhos, Pc, ec, B) of one cell, as ``Bed.thermo``: with the
     parts that the next relaxation's first Newton iterate reuses."""
-    kB = _kB(eos, cmp, max(phi - phit, 0.0))
+    kB = stored_energy(eos, cmp, max(phi - phit, 0.0))
     r = _thermo_B(eos, v, e, phi, kB)
     return r[0], r[1], r[2], r[3], r[4], r[5], kB
 
@@ -111,17 +111,21 @@ def _thermo_parts(eos, cmp, v, e, phi, phit):
 @njit(fastmath=FAST)
 def _thermo(eos, cmp, v, e, phi, phit):
     """(rhos, Ps, T, dPc/drhos) of one cell, as ``Bed.thermo``."""
-    r = _thermo_parts(eos, cmp, v, e, phi, phit)
+    r = thermo_parts(eos, cmp, v, e, phi, phit)
     return r[0], r[1], r[2], r[3]
 
 
 @njit(fastmath=FAST)
-def _cs(eos, rhos, T, dpc):
+def solid_sound_speed(eos, rhos, T, dpc):
+    """The solid's sound speed [m/s] at (rhos, T) with its cold curve's slope dpc, as
+    the solid's ``sound_speed`` (T clamped at 1 K)."""
     return math.sqrt(sound_speed2(dpc, max(T, 1.0), rhos, eos[6], eos[5]))
 
 
 @njit(fastmath=FAST)
-def _beta(eos, cmp, v, phi, phit):
+def beta(eos, cmp, v, phi, phit):
+    """The intergranular stress beta [Pa] of a cell at bed volume v per solid mass, as
+    ``Bed.beta``."""
     pe = min(max(phi - phit, 0.0), cmp[2])
     return intergranular_stress(cmp[0], eos[0], h_scalar(pe, cmp[1])[0], v)
 
@@ -158,7 +162,7 @@ def _q_cs(visc, v, d, lim, cs):
 @njit(fastmath=FAST)
 def _q(eos, visc, v, d, lim, rhos, T, dpc):
     """:func:`_q_cs` with the sound speed of (rhos, T, dPc/drhos)."""
-    return _q_cs(visc, v, d, lim, _cs(eos, rhos, T, dpc))
+    return _q_cs(visc, v, d, lim, solid_sound_speed(eos, rhos, T, dpc))
 
 
 @njit(fastmath=FAST)
@@ -188,7 +192,7 @@ def _rate_tail(eos, cmp, p, pe, dpe, v, rhos, pc, dpc, ec, es):
 @njit(fastmath=FAST)
 def _es(eos, cmp, e, pe):
     """Solid specific energy [J/kg] at elastic fraction pe: e minus the stored B."""
-    return e - _kB(eos, cmp, pe)
+    return e - stored_energy(eos, cmp, pe)
 
 
 @njit(fastmath=FAST)
@@ -196,7 +200,7 @@ def _rate(eos, cmp, p, phit, dphit, v, e):
     """(g, dg/dphi) of the compaction rate at phi = p, as ``Bed._rate``."""
     pe, dpe = _pe(cmp, p, phit, dphit)
     rhos = 1.0 / (v * p)
-    pc, dpc, ec = _cold(eos, rhos)
+    pc, dpc, ec = cold(eos, rhos)
     g, dg, _, _, _ = _rate_tail(eos, cmp, p, pe, dpe, v, rhos, pc, dpc, ec,
                              _es(eos, cmp, e, pe))
     return g, dg
@@ -225,22 +229,22 @@ def _separate(eos, cmp, v, e, p, pt):
     (:mod:`._contact`: the same bracket and iteration, so the same bits)."""
     ten = cmp[7]
     hi = p
-    fhi = p * _thermo_parts(eos, cmp, v, e, p, pt)[1] + ten
+    fhi = p * thermo_parts(eos, cmp, v, e, p, pt)[1] + ten
     lo = max(0.8 * p, 1e-6)
-    flo = lo * _thermo_parts(eos, cmp, v, e, lo, pt)[1] + ten
+    flo = lo * thermo_parts(eos, cmp, v, e, lo, pt)[1] + ten
     for _ in range(40):
         if flo >= 0.0 or lo <= 1e-6:
             break
         hi, fhi = lo, flo
         lo = max(0.8 * lo, 1e-6)
-        flo = lo * _thermo_parts(eos, cmp, v, e, lo, pt)[1] + ten
+        flo = lo * thermo_parts(eos, cmp, v, e, lo, pt)[1] + ten
     side = 0
     stop = -SEPARATION_RESIDUAL * fhi
     for _ in range(SEPARATION_ITERATIONS):
         if hi - lo <= SEPARATION_ULPS * 2.220446049250313e-16 * hi or flo <= stop:
             break
         m = illinois_step(lo, flo, hi, fhi)
-        fm = m * _thermo_parts(eos, cmp, v, e, m, pt)[1] + ten
+        fm = m * thermo_parts(eos, cmp, v, e, m, pt)[1] + ten
         if fm < 0.0:
             hi, fhi = m, fm
             if side == -1:
@@ -264,7 +268,7 @@ def _relax_cell(eos, cmp, dt, mut, E, trap, v, e, pn, pt, pc_n, dpc_n, ec_n, kB_
     if r[0] * r[4] >= -cmp[7]:
         return r
     p = _separate(eos, cmp, v, e, r[0], r[1])
-    t = _thermo_parts(eos, cmp, v, e, p, r[1])
+    t = thermo_parts(eos, cmp, v, e, p, r[1])
     return p, r[1], r[2], t[0], t[1], t[2], t[3], t[4], t[5], t[6]
 
 
@@ -274,7 +278,7 @@ def _relax_cell_bound(eos, cmp, dt, mut, E, trap, v, e, pn, pt, pc_n, dpc_n, ec_
     """One cell's relaxation of dt, as ``Bed.relax``: (phi, phit, converged) and the
     end state's thermodynamics (rhos, Ps, T, dPc/drhos, Pc, ec, B).
 
-    (pc_n, dpc_n, ec_n, kB_n) are :func:`_thermo_parts` of the start state.  The first
+    (pc_n, dpc_n, ec_n, kB_n) are :func:`thermo_parts` of the start state.  The first
     iterate evaluates the rate at phi = pn, i.e. at the start state's density, so its
     cold curve is that of the start state, bit for bit, and so is its es where phit
     has not moved (no yield) and phie is not clipped.  Where the iteration ends on the
@@ -305,11 +309,11 @@ def _relax_cell_bound(eos, cmp, dt, mut, E, trap, v, e, pn, pt, pc_n, dpc_n, ec_
         plain = p - phit <= kap_cap          # phie as the thermodynamics has it
         if it == 0:
             rhos, pc, dpc, ec = rhos_n, pc_n, dpc_n, ec_n
-            kB = kB_n if (phit == pt and plain) else _kB(eos, cmp, pe)
+            kB = kB_n if (phit == pt and plain) else stored_energy(eos, cmp, pe)
         else:
             rhos = 1.0 / (v * p)
-            pc, dpc, ec = _cold(eos, rhos)
-            kB = _kB(eos, cmp, pe)
+            pc, dpc, ec = cold(eos, rhos)
+            kB = stored_energy(eos, cmp, pe)
         es = e - kB
         g, dg, Ps, dPs, h = _rate_tail(eos, cmp, p, pe, dpe, v, rhos, pc, dpc, ec, es)
         if it == 0 and trap:
@@ -319,7 +323,7 @@ def _relax_cell_bound(eos, cmp, dt, mut, E, trap, v, e, pn, pt, pc_n, dpc_n, ec_
                 g_n = g
             else:
                 pe0, dpe0 = _pe(cmp, pn, pt, 0.0)
-                es0 = e - (kB_n if pn - pt <= kap_cap else _kB(eos, cmp, pe0))
+                es0 = e - (kB_n if pn - pt <= kap_cap else stored_energy(eos, cmp, pe0))
                 g_n = _rate_tail(eos, cmp, pn, pe0, dpe0, v, rhos_n, pc_n, dpc_n, ec_n,
                                  es0)[0]
         last, last_plain = p, plain
@@ -348,7 +352,7 @@ def _relax_cell_bound(eos, cmp, dt, mut, E, trap, v, e, pn, pt, pc_n, dpc_n, ec_
     phit = _phit_end(cmp, dt, mut, p, pn, pt, E, trap)[0]
     if p == last and last_plain:
         return p, phit, ok, rhos, Ps, t_from_es(ec, es, Ts0, Cv), dpc, pc, ec, kB
-    r = _thermo_parts(eos, cmp, v, e, p, phit)
+    r = thermo_parts(eos, cmp, v, e, p, phit)
     return p, phit, ok, r[0], r[1], r[2], r[3], r[4], r[5], r[6]
 
 
@@ -356,7 +360,7 @@ def _relax_cell_bound(eos, cmp, dt, mut, E, trap, v, e, pn, pt, pc_n, dpc_n, ec_
 def _dissipation(eos, cmp, v, pa, pta, pb, ptb, ra, Pa, rb, Pb):
     """Compaction dissipation [J/kg] of a relaxation from (pa, pta) to (pb, ptb), with
     the two states' rhos and Ps, as ``Bed.dissipation``."""
-    return dissipation(Pa, Pb, _beta(eos, cmp, v, pa, pta), _beta(eos, cmp, v, pb, ptb),
+    return dissipation(Pa, Pb, beta(eos, cmp, v, pa, pta), beta(eos, cmp, v, pb, ptb),
                        ra, rb, pa, pb, pta, ptb)
 
 
@@ -371,7 +375,7 @@ def rest_state(eos, cmp, x, v, e, phi, phit, Prest, rest_cfl, rb, Tb):
         Prest[i] = phi[i] * Ps
         rb[i] = rhos
         Tb[i] = T
-        rest_cfl[i] = (x[i + 1] - x[i]) / (_cs(eos, rhos, T, dpc) + 1e-30)
+        rest_cfl[i] = (x[i + 1] - x[i]) / (solid_sound_speed(eos, rhos, T, dpc) + 1e-30)
     rest_cfl[n] = np.inf
     for i in range(n - 1, -1, -1):
         rest_cfl[i] = min(rest_cfl[i], rest_cfl[i + 1])
@@ -411,9 +415,9 @@ def cfl_dt(eos, cmp, visc, act, x, u, v, e, phi, phit, du, lim, Pq, rest_cfl, ca
         lim[i] = 1.0 - _psi(du, i) if visc[2] > 0.0 and du[i] != 0.0 else 1.0
     best = rest_cfl[m]
     for i in prange(m):
-        rhos, Ps, T, dpc, pc, ec, kB = _thermo_parts(eos, cmp, v[i], e[i], phi[i], phit[i])
+        rhos, Ps, T, dpc, pc, ec, kB = thermo_parts(eos, cmp, v[i], e[i], phi[i], phit[i])
         cache[0, i], cache[1, i], cache[2, i], cache[3, i] = pc, dpc, ec, kB
-        cs = _cs(eos, rhos, T, dpc)
+        cs = solid_sound_speed(eos, rhos, T, dpc)
         Pq[i] = phi[i] * Ps + _q_cs(visc, v[i], du[i], lim[i], cs)
         best = min(best, cfl_bound(x[i + 1] - x[i], cs, q_quad, du[i]))
     return best
@@ -496,7 +500,7 @@ def _cells_after(eos, cmp, visc, mut, dt, dt2, E2, strang, relax_after, trap_aft
                     continue
                 p, pt = phi[i], phit[i]
                 if relax_after:
-                    r0, P0, _, dpc0, pc0, ec0, kB0 = _thermo_parts(eos, cmp, vn, en, p, pt)
+                    r0, P0, _, dpc0, pc0, ec0, kB0 = thermo_parts(eos, cmp, vn, en, p, pt)
                     p2, pt2, ok, rhos, Ps, T, dpc, pc, ec, kB = _relax_cell(
                         eos, cmp, dt2, mut, E2, trap_after, vn, en, p, pt, pc0, dpc0, ec0, kB0,
                         False)
@@ -511,7 +515,7 @@ def _cells_after(eos, cmp, visc, mut, dt, dt2, E2, strang, relax_after, trap_aft
                     kB = cache[3, i]
                     rhos, Ps, T, dpc, pc, ec = _thermo_B(eos, vn, en, p, kB)
                 else:
-                    rhos, Ps, T, dpc, pc, ec, kB = _thermo_parts(eos, cmp, vn, en, p, pt)
+                    rhos, Ps, T, dpc, pc, ec, kB = thermo_parts(eos, cmp, vn, en, p, pt)
                 cache[0, i], cache[1, i], cache[2, i], cache[3, i] = pc, dpc, ec, kB
                 if grain:
                     rb[i] = rhos
@@ -520,7 +524,7 @@ def _cells_after(eos, cmp, visc, mut, dt, dt2, E2, strang, relax_after, trap_aft
                 d, li = _lim_u(visc, u, i, n)
                 du[i] = d
                 lim[i] = li
-                cs = _cs(eos, rhos, T, dpc)
+                cs = solid_sound_speed(eos, rhos, T, dpc)
                 Pq[i] = p * Ps + _q_cs(visc, vn, d, li, cs)
                 best = min(best, cfl_bound(x[i + 1] - x[i], cs, q_quad, d))
             esum[0, b], esum[1, b] = Eb, Kb

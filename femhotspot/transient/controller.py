@@ -125,7 +125,10 @@ class Controller:
         warned_long = slow_before = False
         t = 0.0
         while k_out < out_t.size:
-            dt = min(stepper.cfl_dt(), out_t[k_out] - t)
+            try:
+                dt = min(stepper.cfl_dt(), out_t[k_out] - t)
+            except NumericalError as exc:
+                raise NumericalError(f"{exc} (at t = {t:.6g} s, step {self.steps})") from None
             if bed.gas is not None:
                 dt = min(dt, bed.burn_dt())
             if not (dt > 0.0 and math.isfinite(dt)):

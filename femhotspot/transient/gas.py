@@ -59,12 +59,14 @@ from __future__ import annotations
 
 import numpy as np
 
+from .._jit import jitable
 from ..eos.products import FluidEOS
 from ..errors import InputError, NumericalError
 from ..material.pores import AIR, GASES, GasPhase, SurfaceBurn, gas_phase
 
 __all__ = ["GasPhase", "SurfaceBurn", "AIR", "GASES", "gas_phase", "pore_start",
-           "gas_pressure", "gas_sound_speed", "compaction_work", "surface_burn"]
+           "gas_pressure", "gas_sound_speed", "compaction_work", "compaction_slope",
+           "surface_burn"]
 
 
 def pore_start(gas: GasPhase, solid, phi0: float) -> tuple[float, float, float, float]:
@@ -155,15 +157,22 @@ def compaction_work(eos: FluidEOS, Y, v, phi_n, phi, eg_n, Pg_n):
     return (np.where(has, eg, eg_n), np.where(has, Pg, 0.0), np.where(has, deg, 0.0))
 
 
+@jitable
+def compaction_slope(dpr, er, der, G, rho, phi, eg, deg):
+    """d Pg / d phi [Pa] at fixed v of a gas of density rho [kg/m3] and energy eg
+    [J/kg] in pores of solid fraction phi, its energy's slope ``deg`` = d eg / d phi
+    [J/kg]; (dpr, er, der) its reference curve's (:meth:`FluidEOS.reference`)."""
+    drho = rho / (1.0 - phi)
+    dP_drho = dpr + G * (eg - er) - G * rho * der
+    return dP_drho * drho + G * rho * deg
+
+
 def gas_pressure_slope(eos: FluidEOS, Y, v, phi, eg, deg):
     """d Pg / d phi [Pa] at fixed v along the compaction (``deg`` = d eg / d phi)."""
     has = Y > 0.0
     rho = np.where(has, Y / ((1.0 - phi) * v), 1.0)
     pr, dpr, er, der = eos.reference(rho)
-    G = eos.G
-    drho = rho / (1.0 - phi)
-    dP_drho = dpr + G * (eg - er) - G * rho * der
-    return np.where(has, dP_drho * drho + G * rho * deg, 0.0)
+    return np.where(has, compaction_slope(dpr, er, der, eos.G, rho, phi, eg, deg), 0.0)
 
 
 def surface_burn(b, r, dt, R0):

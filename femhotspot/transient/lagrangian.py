@@ -72,6 +72,7 @@ import numpy as np
 
 from .._fields import as_int, as_real
 from ..checks import check_omega, check_phi0, check_positive
+from ..eos.products import JWLProducts, StiffenedGas
 from ..errors import FemhotspotError, InputError
 from ..material.kinetics import resolve_kinetics
 from ..material.params import HMX, Material, resolve_material
@@ -86,7 +87,7 @@ from .controller import Controller, step_limit
 from .gas import GasPhase, gas_phase
 from .piston import peak_speed, piston_history
 from .result import PISTON_UNITS, PistonResult
-from .steppers import JitStepper, NumpyStepper
+from .steppers import GasJitStepper, JitStepper, NumpyStepper
 
 __all__ = ["PistonResult", "solve_piston", "solve_piston_config", "relaxation_time",
            "PISTON_UNITS"]
@@ -200,13 +201,14 @@ def _use_kernel(backend: str, material: Material, gas: GasPhase | None = None) -
     """Whether the compiled step runs: ``backend`` "auto", "numba" or "numpy"."""
     from .._jit import use_numba
 
+    solid = hasattr(material.solid, "kernel_params")
     if gas is not None:
-        if backend == "numba":
-            raise InputError("backend = 'numba' does not run a gas phase yet: give "
-                             "backend='numpy' or 'auto' (the gas phase runs on the numpy "
-                             "path)")
-        return False
-    return use_numba(backend, hasattr(material.solid, "kernel_params"),
+        fluid = type(gas.eos) in (JWLProducts, StiffenedGas)
+        return use_numba(backend, solid and fluid,
+                         f"supports the Hayes solid with JWLProducts or StiffenedGas in "
+                         f"the pores only, not {type(material.solid).__name__} with "
+                         f"{type(gas.eos).__name__}")
+    return use_numba(backend, solid,
                      f"supports the Hayes solid only, not {type(material.solid).__name__}")
 
 
@@ -358,11 +360,12 @@ def solve_piston(up: Any, t_end: float, phi0: float = 0.81, material: Material |
     progress : bool
         A tqdm bar over time.
     backend : {"auto", "numba", "numpy"}
-        The bulk step: ``"numba"`` compiles it (:mod:`._kernel`; Hayes solid; numba is
-        a dependency), ``"numpy"`` runs it on whole arrays; ``"auto"`` (default)
-        takes numba when it is installed and supports the solid.  The two agree to
-        round-off (tests); numba is ~10x faster at thousands of cells.  The grains are
-        the same batched models either way.
+        The bulk step: ``"numba"`` compiles it (:mod:`._kernel`; Hayes solid; with a
+        gas phase :mod:`._gaskernel`, JWLProducts or StiffenedGas in the pores; numba
+        is a dependency), ``"numpy"`` runs it on whole arrays; ``"auto"`` (default)
+        takes numba when it is installed and supports the materials.  The two agree
+        to round-off (tests); numba is ~10x faster at thousands of cells.  The grains
+        and the surface burn are the same batched numpy models either way.
     ignition, ignition_threshold : str, float, optional
         Ignition criterion of reacting grains and its threshold, as ``hotspot.ignition``
         and ``hotspot.ignition_threshold`` (default "local": a node reacted >= 0.5);
@@ -469,7 +472,7 @@ def solve_piston(up: Any, t_end: float, phi0: float = 0.81, material: Material |
         # it: then no ignition summary() reports can happen, and the run goes on)
         x0 = (np.cumsum(bed.dm) - 0.5 * bed.dm) / bed.rho0
         watch = x0 >= start_length if start_length is not None else np.ones(x0.size, bool)
-    stepper = (JitStepper if use_jit else NumpyStepper)
+    stepper = ((JitStepper if gas is None else GasJitStepper) if use_jit else NumpyStepper)
     ctrl = Controller(bed, hs, history, t_end, snapshots, progress, stop_at_ignition, watch,
                        right, up_max=u_max)
     ctrl.run(lambda: stepper(bed, strang, relaxation, right, cfl, hs is not None), strang)

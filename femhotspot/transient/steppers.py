@@ -1,6 +1,7 @@
 """The piston solver's steppers: one step of the scheme on the bed (:mod:`.bed`), on whole
-arrays (:class:`NumpyStepper`) or compiled (:class:`JitStepper`, :mod:`._kernel`), the
-same operations in the same order on the same formulas (:mod:`.scheme`).
+arrays (:class:`NumpyStepper`) or compiled (:class:`JitStepper`, :mod:`._kernel`, and
+with a gas in the pores :class:`GasJitStepper`, :mod:`._gaskernel`), the same
+operations in the same order on the same formulas (:mod:`.scheme`).
 """
 
 from __future__ import annotations
@@ -11,7 +12,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from ..errors import NumericalError
+from ..errors import InputError, NumericalError
 from . import scheme
 from .bed import Bed
 from .boundary import (
@@ -261,3 +262,107 @@ class JitStepper:
         if not self.grain:
             return work, None, None, None
         return work, self.dEc.copy(), self.rb.copy(), self.Tb.copy()
+
+
+class GasJitStepper:
+    """The numpy step of a bed with a gas phase, compiled (:mod:`._gaskernel`, numba):
+    the same operations in the same order, in place on the bed's arrays, the surface
+    burn (``burn``, as :class:`NumpyStepper`'s) around each relaxation on the numpy
+    path.  Manufactured sources are the numpy stepper's only."""
+
+    def __init__(self, bed: Bed, strang: bool, relaxation: str, right: Boundary,
+                 cfl: float, grain: bool):
+        from . import _gaskernel
+
+        self.k, self.bed, self.strang, self.cfl, self.grain = _gaskernel, bed, strang, cfl, grain
+        self.relaxation, self.right = relaxation, right
+        c = bed.c
+        self.eos = bed.s.kernel_params()
+        self.fl = bed.gas.eos.kernel_params()
+        self.cmp = (float(c.sigma0), float(c.kap), float(bed.kap_cap), float(c.muc),
+                    float(c.fp), float(c.cf), math.log(c.kap), float(bed.tension))
+        self.visc = (float(bed.q_quad), float(bed.q_lin), 1.0 if bed.q_limiter else 0.0)
+        n = bed.v.size
+        for name in ("x", "u", "v", "e", "phi", "phit", "eg", "Y"):
+            setattr(bed, name, np.ascontiguousarray(getattr(bed, name), dtype=float).copy())
+        bed.ghost = tuple(np.ascontiguousarray(g, dtype=float).copy() for g in bed.ghost)
+        self.du, self.lim, self.P, self.q, self.Ps = (np.empty(n) for _ in range(5))
+        self.Pi, self.Ph, self.Psh, self.qh = (np.empty(n) for _ in range(4))
+        self.rb, self.Tb, self.dEc = np.empty(n), np.empty(n), np.zeros(n)
+        self.ubar = np.empty(n + 1)
+        self.energy = 0.0
+        self.work_right = 0.0       # work done on the bed through its right end [J/m2]
+        self.cell_steps = 0
+        self.piston = np.zeros(2)   # the piston's position [m] and speed [m/s] (contact)
+        self.t = 0.0                # the time at the start of the next step [s]
+        self.source: Callable[[float], Sources] | None = None
+        self.burn: Callable[[float], None] | None = None
+
+    def _start(self) -> float:
+        """The state's P, q, Ps (and rhos, T into rb, Tb); returns the CFL bound [s]."""
+        b = self.bed
+        bad, best = self.k.start(self.eos, self.cmp, self.fl, self.visc, b.x, b.u, b.v, b.e,
+                                 b.phi, b.phit, b.eg, b.Y, b.ghost[0], b.ghost[1], self.du,
+                                 self.lim, self.P, self.q, self.Ps, self.rb, self.Tb)
+        if bad >= 0:
+            self._outside(bad, b.v, b.phi, b.eg)
+        return best
+
+    def _outside(self, i: int, v, phi, eg) -> None:
+        Y = self.bed.Y
+        raise NumericalError(f"the pore gas is outside its equation of state in cell {i} "
+                             f"(density {Y[i] / ((1.0 - phi[i]) * v[i]):.6g} kg/m3, energy "
+                             f"{eg[i]:.6g} J/kg)")
+
+    def cfl_dt(self) -> float:
+        """The CFL time step [s] of the current state (kept for :meth:`step`)."""
+        return self.cfl * self._start()
+
+    def step(self, dt: float, pending: float, relax_after: bool, u_piston: float,
+             right_value: float):
+        """As :meth:`NumpyStepper.step`."""
+        if self.source is not None:
+            raise InputError("manufactured sources run on the numpy stepper only")
+        b, k, r = self.bed, self.k, self.right
+        dEc = None
+        if self.strang:
+            dEc = self._relax(pending + 0.5 * dt, True)
+            self._start()
+        code, cell, work, work_right = k.hydro(
+            self.eos, self.cmp, self.fl, self.visc, float(dt), b.x, b.u, b.v, b.e, b.phi,
+            b.phit, b.eg, b.Y, b.ghost[0], b.ghost[1], b.dm, b.mnode, self.du, self.lim,
+            self.P, self.q, self.Ps, self.Pi, self.Ph, self.Psh, self.qh, self.ubar,
+            self.piston, float(u_piston), (float(r.kind), float(right_value),
+                                           float(r.impedance)))
+        if code == k.OUTSIDE:
+            self._outside(cell, b.v, b.phi, b.eg)
+        if code == k.INVERTED:
+            raise NumericalError("a cell inverted: lower cfl or refine")
+        self.work_right += work_right
+        self.t += dt
+        if relax_after:
+            d = self._relax(0.5 * dt if self.strang else dt, self.relaxation == "trapezoid")
+            dEc = d if dEc is None else (None if d is None else dEc + d)
+        self.energy = b.internal_energy() + float(0.5 * b.mnode @ (b.u ** 2))
+        self.cell_steps += b.v.size
+        if not self.grain:
+            return work, None, None, None
+        self._start()
+        return work, (np.zeros(b.v.size) if dEc is None else dEc), self.rb.copy(), \
+            self.Tb.copy()
+
+    def _relax(self, tau: float, trap: bool):
+        """Relax the bed by tau [s] inside the burn's halves when there is one; returns
+        the dissipation per cell [J/kg] with grains (else None)."""
+        b = self.bed
+        if self.burn is not None:
+            self.burn(0.5 * tau)
+        bad = self.k.relax(self.eos, self.cmp, self.fl, float(tau), float(b.mut), trap,
+                           self.grain, b.v, b.e, b.phi, b.phit, b.eg, b.Y, self.dEc)
+        if bad:
+            raise NumericalError("the compaction relaxation did not converge in 60 Newton "
+                                 "iterations (a time step far above the relaxation time "
+                                 "of a cell near the elastic limit?)")
+        if self.burn is not None:
+            self.burn(0.5 * tau)
+        return self.dEc.copy() if self.grain else None
