@@ -173,6 +173,27 @@ def test_vacuum_on_the_gas_kernel_is_the_gas_free_kernel():
         assert float(np.max(np.abs(A - B))) <= 10.0 * ulp + 1e-12 * scale, name
 
 
+def test_gas_kernel_keeps_the_cells_ahead_of_the_disturbance_exactly_at_rest():
+    # the disturbance moves one node per step at most: with fewer steps than cells the
+    # far cells are never computed and hold the bed at rest exactly (air at 1 bar)
+    r = solve_piston(500.0, t_end=0.05e-6, length=2.0e-3, ncells=400, snapshots=2,
+                     backend="numba", gas=AIR_STP)
+    n = 400
+    assert r.steps < n and r.info["cell_steps"] < n * r.steps
+    far = slice(r.steps + 2, n)
+    assert np.all(r.u[-1][far] == 0.0)
+    assert np.all(r.phi[-1][far] == r.phi[0][far])
+    assert np.all(r.Pg[-1][far] == r.Pg[0][far]) and np.all(r.Ps[-1][far] == r.Ps[0][far])
+    # the numpy step carries the round-off of the bed's balance at rest there
+    a = solve_piston(500.0, t_end=0.05e-6, length=2.0e-3, ncells=400, snapshots=2,
+                     backend="numpy", gas=AIR_STP)
+    assert np.max(np.abs(a.P[-1][far] - r.P[-1][far])) < 1e-2
+    # a free end moves from the start: every cell is computed in every step
+    f = solve_piston(500.0, t_end=0.05e-6, length=2.0e-3, ncells=400, snapshots=2,
+                     backend="numba", gas=AIR_STP, right="free")
+    assert f.info["cell_steps"] == n * f.steps
+
+
 def test_gas_kernel_results_do_not_depend_on_the_number_of_threads():
     from femhotspot._jit import numba_threads
 

@@ -77,12 +77,18 @@ def mg_sound2(pr, dpr, er, der, G, rho, e):
 
 
 @jitable
+def jwl_pr(A, B, R1, R2, w, v, e1, e2):
+    """P_r [Pa] of a JWL fluid at v = rho_ref / rho, e1 = exp(-R1 v), e2 = exp(-R2 v)."""
+    return A * (1.0 - w / (R1 * v)) * e1 + B * (1.0 - w / (R2 * v)) * e2
+
+
+@jitable
 def jwl_reference(A, B, R1, R2, w, rho_ref, rho):
     """(P_r [Pa], dP_r/drho [m2/s2]) of a JWL fluid at rho [kg/m3] (its e_r is the
     constant -E_det)."""
     v = rho_ref / rho
     e1, e2 = np.exp(-R1 * v), np.exp(-R2 * v)
-    pr = A * (1.0 - w / (R1 * v)) * e1 + B * (1.0 - w / (R2 * v)) * e2
+    pr = jwl_pr(A, B, R1, R2, w, v, e1, e2)
     dpr_dv = (A * e1 * (w / (R1 * v * v) - R1 + w / v)
               + B * e2 * (w / (R2 * v * v) - R2 + w / v))
     return pr, dpr_dv * (-v / rho)
@@ -217,6 +223,15 @@ class JWLProducts(FluidEOS):
         rho_ref, E_det, 0, 0, 0), the last three a stiffened gas's places."""
         return (JWL_KIND, float(self.A), float(self.B), float(self.R1), float(self.R2),
                 float(self.omega), float(self.rho_ref), float(self.E_det), 0.0, 0.0, 0.0)
+
+    def pressure(self, rho: ArrayLike, e: ArrayLike) -> np.ndarray:
+        # the reference curve's pressure alone (its slope, which reference() also
+        # gives, is not needed here): the same bits at half the cost
+        r = np.asarray(rho, float)
+        v = self.rho_ref / r
+        pr = jwl_pr(self.A, self.B, self.R1, self.R2, self.omega, v,
+                    np.exp(-self.R1 * v), np.exp(-self.R2 * v))
+        return mg_pressure(pr, -self.E_det, self.G, r, np.asarray(e, float))
 
     def reference(self, rho):
         r = np.asarray(rho, float)

@@ -54,6 +54,7 @@ re-exports them: ``from femhotspot.grain.reaction import SequentialRate`` still 
 from __future__ import annotations
 
 import dataclasses
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -155,9 +156,11 @@ class Reaction:
     criterion: str = "local"
     law: RateLaw | None = None
 
-    @property
+    @functools.cached_property
     def rate_law(self) -> RateLaw:
-        """The law the solver uses (``law``, or the Arrhenius law of the fields)."""
+        """The law the solver uses (``law``, or the Arrhenius law of the fields), made
+        once: a grain step asks for it several times, and building it checks its
+        fields (~30 us)."""
         if self.law is not None:
             return self.law
         return ArrheniusRate(self.lnZ, self.Ta, self.order, self.m, self.seed)

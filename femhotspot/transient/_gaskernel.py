@@ -5,8 +5,8 @@ a gas phase, :mod:`.gas`) cell by cell in compiled loops: three kernels, each on
 which :class:`.steppers.GasJitStepper` calls in the numpy step's order,
 
 - :func:`start`: the state's thermodynamics, sound speed, viscosity and CFL bound (the
-  numpy step's ``cfl_dt``, and the thermodynamics after a relaxation and at the end of
-  a step);
+  numpy step's ``cfl_dt``, and the thermodynamics after a relaxation; the solid's
+  density and temperature at the end of a step, for the grains, :func:`solid_end`);
 - :func:`relax`: the relaxation of every cell that has solid (``Bed.relax``, with the
   compaction's work on the gas and the tension cut-off, ``Bed.separate``) and its
   dissipation for the grains (``Bed.dissipation``);
@@ -21,10 +21,16 @@ jwl_reference`, the isentropes, :func:`.gas.compaction_slope`); what is written 
 the order of the operations, the numpy path's, and tests/test_kernel.py holds the two
 to round-off.  Supported: the Hayes solid with :class:`~femhotspot.eos.products.
 JWLProducts` or :class:`~femhotspot.eos.products.StiffenedGas` in the pores (their
-``kernel_params``); a fluid of one's own runs the numpy path.  Unlike the gas-free
-kernel, every cell is computed in every step (the gas-free kernel's cells at rest are
-at rest to the bit; a gas at a pressure is not, to the last bits of its balance with
-the solid).
+``kernel_params``); a fluid of one's own runs the numpy path.
+
+As in the gas-free kernel (:func:`._kernel.cfl_dt`), the cells after the last moving
+node that have never moved are at rest, and only the cells the disturbance has touched
+are computed (``act``): a step moves the disturbance by one node at most, and a cell at
+rest whose nodes are at rest keeps its state, its pressure and its CFL bound, computed
+once (:func:`start` with every cell).  The numpy path computes them every step, and
+carries the round-off of their balance (the bed's volume from its nodes against 1 /
+rho0, a gas's pressure against the solid's): ~1e-3 Pa, within the agreement tests'
+floor of 1e-12 of the range.
 """
 
 from __future__ import annotations
@@ -103,32 +109,34 @@ def pore_pressure(fl, Y, v, phi, eg):
 
 
 @njit(fastmath=FAST)
-def cell_thermo(eos, cmp, fl, v, e, phi, phit, eg, Y, rg, Tg):
-    """(rhos, Ps, T, P, dPc/drhos) of one cell, as ``Bed.thermo``: a cell whose solid has
-    burnt (Y = 1) reports its solid's last density and temperature (rg, Tg), Ps = 0."""
+def solid_state(eos, cmp, v, e, phi, phit, Y, rg, Tg):
+    """(rhos, Ps, T, dPc/drhos) of one cell's solid, as ``Bed.thermo``: a cell whose
+    solid has burnt (Y = 1) reports its last density and temperature (rg, Tg), Ps = 0."""
     if Y < 1.0:
         rhos, Ps, T, dpc, _, _, _ = thermo_parts(eos, cmp, v / (1.0 - Y), e, phi, phit)
-        Psol = phi * Ps
-    else:
-        rhos, Ps, T, Psol = rg, 0.0, Tg, 0.0
-        dpc = cold(eos, rg)[1]
-    return rhos, Ps, T, Psol + (1.0 - phi) * pore_pressure(fl, Y, v, phi, eg), dpc
+        return rhos, Ps, T, dpc
+    return rg, 0.0, Tg, cold(eos, rg)[1]
 
 
 @njit(fastmath=FAST)
-def mixture_cs(eos, fl, rhos, T, dpc, v, phi, eg, Y):
-    """The mixture's frozen sound speed [m/s], as ``Bed.sound_speed``; NaN where the
-    gas is outside its equation of state."""
+def cell_state(eos, cmp, fl, v, e, phi, phit, eg, Y, rg, Tg):
+    """(rhos, Ps, T, P, c) of one cell, as ``Bed.thermo`` and ``Bed.sound_speed``: the
+    mixture's pressure P = phi Ps + (1 - phi) Pg and its frozen sound speed c [m/s],
+    c^2 = (1 - Y) cs^2 + Y cg^2 (NaN where the gas is outside its equation of state),
+    the gas's reference curve evaluated once for both."""
+    rhos, Ps, T, dpc = solid_state(eos, cmp, v, e, phi, phit, Y, rg, Tg)
     cs = solid_sound_speed(eos, rhos, T, dpc)
+    Psol = phi * Ps if Y < 1.0 else 0.0
     if not Y > 0.0:
-        return cs
+        return rhos, Ps, T, Psol + (1.0 - phi) * 0.0, cs
     rho = Y / ((1.0 - phi) * v)
     pr, dpr, er, der = reference(fl, rho)
+    Pg = mg_pressure(pr, er, fl[5], rho, eg)
     c2 = mg_sound2(pr, dpr, er, der, fl[5], rho, eg)
     if not c2 > 0.0:
-        return math.nan
+        return rhos, Ps, T, Psol + (1.0 - phi) * Pg, math.nan
     cg = math.sqrt(c2)
-    return math.sqrt((1.0 - Y) * cs * cs + Y * cg * cg)
+    return rhos, Ps, T, Psol + (1.0 - phi) * Pg, math.sqrt((1.0 - Y) * cs * cs + Y * cg * cg)
 
 
 @njit(fastmath=FAST)
@@ -263,13 +271,16 @@ def _dissipation(eos, cmp, fl, v, Y, ea, pa, pta, ega, eb, pb, ptb, egb):
 
 
 @njit(parallel=True, fastmath=FAST)
-def relax(eos, cmp, fl, dt, mut, trap, grain, v, e, phi, phit, eg, Y, dEc):
-    """Relax every cell that has solid by dt [s] in place (``Bed.relax_cells``); the
-    dissipation per cell [J/kg] into dEc when ``grain`` (0 in burnt cells).  Returns
-    the number of cells whose iteration did not converge."""
+def relax(eos, cmp, fl, dt, mut, trap, grain, m, v, e, phi, phit, eg, Y, dEc):
+    """Relax the first m cells (those that have solid) by dt [s] in place
+    (``Bed.relax_cells``); the dissipation per cell [J/kg] into dEc when ``grain`` (0
+    in burnt cells and in the cells at rest).  Returns the number of cells whose
+    iteration did not converge."""
     E = math.exp(-dt / mut) if mut > 0 else 0.0
     bad = 0
-    for i in prange(v.size):
+    if grain:
+        dEc[m:] = 0.0
+    for i in prange(m):
         if not Y[i] < 1.0:
             if grain:
                 dEc[i] = 0.0
@@ -298,46 +309,81 @@ def _limiter_factor(visc, du, i):
 
 
 @njit(parallel=True, fastmath=FAST)
-def start(eos, cmp, fl, visc, x, u, v, e, phi, phit, eg, Y, rg, Tg, du, lim, P, q, Ps, rb,
-          Tb):
-    """The state's du, limiter factors, pressure P, viscosity q and solid pressure Ps
-    (the numpy step's ``cfl_dt``), with rhos and T into rb, Tb.  Returns (the first
-    cell whose gas is outside its equation of state or -1, the CFL bound dt / cfl
-    [s])."""
+def start(eos, cmp, fl, visc, act, x, u, v, e, phi, phit, eg, Y, rg, Tg, du, lim, P, q, Ps,
+          rb, Tb, bound, rest_cfl):
+    """The state's du, limiter factors, pressure P, viscosity q, solid pressure Ps and
+    CFL bound dt / cfl (``bound``) per cell (the numpy step's ``cfl_dt``), with rhos and
+    T into rb, Tb, in the cells the disturbance has touched: ``act[0]`` of them, raised
+    to the cell after the last moving node (the others keep their values, and
+    ``rest_cfl[i]`` is the smallest bound of the cells from i on at rest, inf at n:
+    :func:`rest_cfl_bounds`).  Returns (the first cell whose gas is outside its
+    equation of state or -1, the CFL bound dt / cfl [s] of the bed)."""
     n = v.size
-    for i in prange(n):
+    j = -1
+    for k in range(n, -1, -1):
+        if u[k] != 0.0:
+            j = k
+            break
+    m = max(act[0], min(n, j + 1))
+    act[0] = m
+    for i in prange(m):
         du[i] = u[i + 1] - u[i]
-    for i in prange(n):
+    if m < n:
+        du[m] = 0.0
+    for i in prange(m):
         lim[i] = _limiter_factor(visc, du, i)
-    best = math.inf
+    best = rest_cfl[m]
     bad = n
-    for i in prange(n):
-        rhos, Psi, T, Pi, dpc = cell_thermo(eos, cmp, fl, v[i], e[i], phi[i], phit[i], eg[i],
-                                            Y[i], rg[i], Tg[i])
-        c = mixture_cs(eos, fl, rhos, T, dpc, v[i], phi[i], eg[i], Y[i])
+    for i in prange(m):
+        rhos, Psi, T, Pi, c = cell_state(eos, cmp, fl, v[i], e[i], phi[i], phit[i], eg[i],
+                                         Y[i], rg[i], Tg[i])
         if not c == c:
             bad = min(bad, i)
         rb[i], Tb[i], P[i], Ps[i] = rhos, T, Pi, Psi
         q[i] = viscosity(visc[0], visc[1], v[i], du[i], lim[i], c)
-        best = min(best, cfl_bound(x[i + 1] - x[i], c, visc[0], du[i]))
+        bound[i] = cfl_bound(x[i + 1] - x[i], c, visc[0], du[i])
+        best = min(best, bound[i])
     return (bad if bad < n else -1), best
 
 
 @njit(parallel=True, fastmath=FAST)
-def hydro(eos, cmp, fl, visc, dt, x, u, v, e, phi, phit, eg, Y, rg, Tg, dm, mnode, du, lim,
-          P, q, Ps, Pi, Ph, Psh, qh, ubar, piston, u_piston, right):
+def solid_end(eos, cmp, m, v, e, phi, phit, Y, rg, Tg, rb, Tb):
+    """The solid's density and temperature of the first m cells into rb, Tb (the
+    grains' bulk state after a step; the cells at rest keep theirs)."""
+    for i in prange(m):
+        rhos, _, T, _ = solid_state(eos, cmp, v[i], e[i], phi[i], phit[i], Y[i], rg[i], Tg[i])
+        rb[i], Tb[i] = rhos, T
+
+
+@njit(fastmath=FAST)
+def rest_cfl_bounds(bound, rest_cfl):
+    """rest_cfl[i]: the smallest of the cells' CFL bounds from i on, inf at n (the
+    bounds of the bed at rest)."""
+    n = bound.size
+    rest_cfl[n] = math.inf
+    for i in range(n - 1, -1, -1):
+        rest_cfl[i] = min(bound[i], rest_cfl[i + 1])
+
+
+@njit(parallel=True, fastmath=FAST)
+def hydro(eos, cmp, fl, visc, dt, act, x, u, v, e, phi, phit, eg, Y, rg, Tg, dm, mnode, du,
+          lim, P, q, Ps, Pi, Ph, Psh, qh, ubar, piston, u_piston, right):
     """The hydrodynamic part of the step in place (the numpy step's predictor and
-    corrector) from the start state's P, q, Ps (:func:`start`).  ``right`` the right
-    end's (kind, value, impedance), ``piston`` the piston's (position, speed), updated.
-    Returns (code, cell, piston work [J/m2], work through the right end [J/m2])."""
+    corrector) from the start state's P, q, Ps (:func:`start`), on the ``act[0]`` = m
+    cells the disturbance has touched: their nodes, the first node at rest (pushed by
+    the last moving cell against the cell at rest after it, whose pressure is its
+    P[m], q = 0) and the cell after it (compressed); ``act[0]`` rises by one.
+    ``right`` the right end's (kind, value, impedance), ``piston`` the piston's
+    (position, speed), updated.  Returns (code, cell, piston work [J/m2], work through
+    the right end [J/m2])."""
     n = v.size
+    m = act[0]
     bad = n
-    for i in prange(n):
+    for i in prange(m):
         vh = ((x[i + 1] + 0.5 * dt * u[i + 1]) - (x[i] + 0.5 * dt * u[i])) / dm[i]
         eh, egh = shares(e[i], eg[i], Y[i], P[i], Ps[i], q[i], 1.0, vh - v[i], 1.0, phi[i])
-        rh, Ps_h, Th, P_h, dpch = cell_thermo(eos, cmp, fl, vh, eh, phi[i], phit[i], egh,
-                                              Y[i], rg[i], Tg[i])
-        c = mixture_cs(eos, fl, rh, Th, dpch, vh, phi[i], egh, Y[i])
+        _, Ps_h, _, P_h, c = cell_state(eos, cmp, fl, vh, eh, phi[i], phit[i], egh, Y[i],
+                                        rg[i], Tg[i])
         if not c == c:
             bad = min(bad, i)
         q_h = viscosity(visc[0], visc[1], vh, du[i], lim[i], c)
@@ -345,28 +391,40 @@ def hydro(eos, cmp, fl, visc, dt, x, u, v, e, phi, phit, eg, Y, rg, Tg, dm, mnod
         Pi[i] = P_h + q_h
     if bad < n:
         return OUTSIDE, bad, 0.0, 0.0
+    if m < n:
+        # the first cell at rest: its pressure at rest, no viscosity (du = 0)
+        Ph[m], Psh[m], qh[m] = P[m], Ps[m], 0.0
+        Pi[m] = P[m]
     rkind, rvalue, rZ = int(right[0]), right[1], right[2]
     u0, un_end0 = u[0], u[n]
-    for k in prange(1, n):
+    for k in prange(1, min(m + 1, n)):
         un = u[k] + dt * (Pi[k - 1] - Pi[k]) / mnode[k]
         ubar[k] = 0.5 * (u[k] + un)
         u[k] = un
-    u[n], ubar[n] = end_node(rkind, un_end0, Pi[n - 1], mnode[n], dt, rvalue, rZ)
+    if m == n:
+        u[n], ubar[n] = end_node(rkind, un_end0, Pi[n - 1], mnode[n], dt, rvalue, rZ)
     u1, ub0, x1, xp1 = piston_face(u0, x[0], Pi[0], mnode[0], dt, piston[0], piston[1],
                                    u_piston)
     u[0], ubar[0] = u1, ub0
     piston[0], piston[1] = xp1, u_piston
-    for k in prange(1, n + 1):
+    mm = min(m + 1, n)
+    if m < n:
+        ubar[m + 1] = 0.0
+    for k in prange(1, mm + 1):
         x[k] = x[k] + dt * ubar[k]
     x[0] = x1
-    for i in prange(n):
+    for i in prange(mm):
         v[i] = (x[i + 1] - x[i]) / dm[i]
         e[i], eg[i] = shares(e[i], eg[i], Y[i], Ph[i], Psh[i], qh[i], dt, ubar[i + 1] - ubar[i],
                              dm[i], phi[i])
         if not v[i] > 0.0:
             bad = min(bad, i)
+    act[0] = mm
     work = dt * Pi[0] * ub0 + 0.5 * mnode[0] * (u1 ** 2 - u0 ** 2)
-    work_right = end_work(rkind, un_end0, u[n], ubar[n], Pi[n - 1], mnode[n], dt, rvalue, rZ)
+    work_right = 0.0
+    if m == n:
+        work_right = end_work(rkind, un_end0, u[n], ubar[n], Pi[n - 1], mnode[n], dt, rvalue,
+                              rZ)
     if bad < n:
         return INVERTED, bad, work, work_right
     return OK, -1, work, work_right

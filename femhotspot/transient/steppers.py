@@ -268,7 +268,8 @@ class GasJitStepper:
     """The numpy step of a bed with a gas phase, compiled (:mod:`._gaskernel`, numba):
     the same operations in the same order, in place on the bed's arrays, the surface
     burn (``burn``, as :class:`NumpyStepper`'s) around each relaxation on the numpy
-    path.  Manufactured sources are the numpy stepper's only."""
+    path.  Only the cells the disturbance has touched are computed (:mod:`._gaskernel`).
+    Manufactured sources are the numpy stepper's only."""
 
     def __init__(self, bed: Bed, strang: bool, relaxation: str, right: Boundary,
                  cfl: float, grain: bool):
@@ -297,13 +298,22 @@ class GasJitStepper:
         self.t = 0.0                # the time at the start of the next step [s]
         self.source: Callable[[float], Sources] | None = None
         self.burn: Callable[[float], None] | None = None
+        # the bed at rest, every cell (:mod:`._gaskernel`: the cells the disturbance has
+        # not touched keep it); any end but a wall may move from the start, and then
+        # every cell computes from the first step
+        self.bound, self.rest_cfl = np.empty(n), np.full(n + 1, np.inf)
+        self.act = np.array([n], dtype=np.int64)
+        self._start()
+        _gaskernel.rest_cfl_bounds(self.bound, self.rest_cfl)
+        self.act[0] = n if right.moves else 0
 
     def _start(self) -> float:
         """The state's P, q, Ps (and rhos, T into rb, Tb); returns the CFL bound [s]."""
         b = self.bed
-        bad, best = self.k.start(self.eos, self.cmp, self.fl, self.visc, b.x, b.u, b.v, b.e,
-                                 b.phi, b.phit, b.eg, b.Y, b.ghost[0], b.ghost[1], self.du,
-                                 self.lim, self.P, self.q, self.Ps, self.rb, self.Tb)
+        bad, best = self.k.start(self.eos, self.cmp, self.fl, self.visc, self.act, b.x, b.u,
+                                 b.v, b.e, b.phi, b.phit, b.eg, b.Y, b.ghost[0], b.ghost[1],
+                                 self.du, self.lim, self.P, self.q, self.Ps, self.rb,
+                                 self.Tb, self.bound, self.rest_cfl)
         if bad >= 0:
             self._outside(bad, b.v, b.phi, b.eg)
         return best
@@ -329,7 +339,8 @@ class GasJitStepper:
             dEc = self._relax(pending + 0.5 * dt, True)
             self._start()
         code, cell, work, work_right = k.hydro(
-            self.eos, self.cmp, self.fl, self.visc, float(dt), b.x, b.u, b.v, b.e, b.phi,
+            self.eos, self.cmp, self.fl, self.visc, float(dt), self.act, b.x, b.u, b.v, b.e,
+            b.phi,
             b.phit, b.eg, b.Y, b.ghost[0], b.ghost[1], b.dm, b.mnode, self.du, self.lim,
             self.P, self.q, self.Ps, self.Pi, self.Ph, self.Psh, self.qh, self.ubar,
             self.piston, float(u_piston), (float(r.kind), float(right_value),
@@ -344,10 +355,11 @@ class GasJitStepper:
             d = self._relax(0.5 * dt if self.strang else dt, self.relaxation == "trapezoid")
             dEc = d if dEc is None else (None if d is None else dEc + d)
         self.energy = b.internal_energy() + float(0.5 * b.mnode @ (b.u ** 2))
-        self.cell_steps += b.v.size
+        self.cell_steps += int(self.act[0])
         if not self.grain:
             return work, None, None, None
-        self._start()
+        k.solid_end(self.eos, self.cmp, int(self.act[0]), b.v, b.e, b.phi, b.phit, b.Y,
+                    b.ghost[0], b.ghost[1], self.rb, self.Tb)
         return work, (np.zeros(b.v.size) if dEc is None else dEc), self.rb.copy(), \
             self.Tb.copy()
 
@@ -358,7 +370,8 @@ class GasJitStepper:
         if self.burn is not None:
             self.burn(0.5 * tau)
         bad = self.k.relax(self.eos, self.cmp, self.fl, float(tau), float(b.mut), trap,
-                           self.grain, b.v, b.e, b.phi, b.phit, b.eg, b.Y, self.dEc)
+                           self.grain, int(self.act[0]), b.v, b.e, b.phi, b.phit, b.eg,
+                           b.Y, self.dEc)
         if bad:
             raise NumericalError("the compaction relaxation did not converge in 60 Newton "
                                  "iterations (a time step far above the relaxation time "
