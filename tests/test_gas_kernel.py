@@ -17,30 +17,15 @@ import pytest
 
 from femhotspot import InputError, NumericalError
 from femhotspot.eos.products import JWLProducts, StiffenedGas
-from femhotspot.transient import piston_history, ramp, solve_piston, stop_at
+from femhotspot.transient import ramp, solve_piston, stop_at
 from femhotspot.transient.gas import AIR, GasPhase, SurfaceBurn
 
 numba = pytest.importorskip("numba")
 
+from backends import agree, both  # noqa: E402
+
 AIR_STP = GasPhase(AIR, density=1.177, pressure=101325.0)
 FIELDS = ("x", "u", "phi", "phit", "Ps", "P", "Pg", "T_bulk")
-
-
-def _both(up, **kw):
-    """(numpy, numba, numpy with the piston speed changed in its last bit)."""
-    a = solve_piston(up, **kw, backend="numpy")
-    b = solve_piston(up, **kw, backend="numba")
-    h = piston_history(up)
-    c = solve_piston(lambda t: h(t) * (1.0 + 2.0 ** -52), **kw, backend="numpy")
-    assert a.info["backend"] == "numpy" and b.info["backend"] == "numba"
-    return a, b, c
-
-
-def _agree(a, b, c, name):
-    A, B, C = (np.asarray(getattr(r, name)) for r in (a, b, c))
-    scale = float(np.nanmax(np.abs(A)))
-    diff, ulp = float(np.nanmax(np.abs(A - B))), float(np.nanmax(np.abs(A - C)))
-    assert diff <= 10.0 * ulp + 1e-12 * scale, (name, diff / scale, ulp / scale)
 
 
 @pytest.mark.parametrize("kw", [
@@ -57,10 +42,10 @@ def _agree(a, b, c, name):
 def test_gas_kernel_matches_numpy(kw):
     kw = dict(kw)
     up = kw.pop("up")
-    a, b, c = _both(up, **kw, snapshots=4)
+    a, b, c = both(up, **kw, snapshots=4)
     assert a.steps == b.steps
     for name in FIELDS:
-        _agree(a, b, c, name)
+        agree(a, b, c, name)
     assert a.energy_error < 1e-12 and b.energy_error < 1e-12
     if "tension" in kw:
         assert np.any(b.phi[-1] < b.phit[-1])     # the grains parted: separation ran

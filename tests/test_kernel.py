@@ -23,26 +23,11 @@ import numpy as np
 import pytest
 
 from femhotspot import HMX, InputError, MieGruneisenEOS, NumericalError
-from femhotspot.transient import piston_history, ramp, solve_piston, stop_at
+from femhotspot.transient import ramp, solve_piston, stop_at
 
 numba = pytest.importorskip("numba")
 
-
-def _both(up, **kw):
-    """(numpy, numba, numpy with the piston speed changed in its last bit)."""
-    a = solve_piston(up, **kw, backend="numpy")
-    b = solve_piston(up, **kw, backend="numba")
-    h = piston_history(up)
-    c = solve_piston(lambda t: h(t) * (1.0 + 2.0 ** -52), **kw, backend="numpy")
-    assert a.info["backend"] == "numpy" and b.info["backend"] == "numba"
-    return a, b, c
-
-
-def _agree(a, b, c, name):
-    A, B, C = (getattr(r, name) for r in (a, b, c))
-    scale = float(np.max(np.abs(A)))
-    diff, ulp = float(np.max(np.abs(A - B))), float(np.max(np.abs(A - C)))
-    assert diff <= 10.0 * ulp + 1e-12 * scale, (name, diff / scale, ulp / scale)
+from backends import agree, both  # noqa: E402
 
 
 @pytest.mark.parametrize("kw", [
@@ -59,18 +44,18 @@ def _agree(a, b, c, name):
 def test_kernel_matches_numpy(kw):
     kw = dict(kw)
     up = kw.pop("up")
-    a, b, c = _both(up, **kw, snapshots=4)
+    a, b, c = both(up, **kw, snapshots=4)
     assert a.steps == b.steps
     for name in ("x", "u", "phi", "phit", "Ps", "T_bulk"):
-        _agree(a, b, c, name)
+        agree(a, b, c, name)
     assert a.energy_error < 1e-12 and b.energy_error < 1e-12
 
 
 def test_kernel_matches_numpy_with_grains():
-    a, b, c = _both(500.0, t_end=0.3e-6, length=1.0e-3, snapshots=4, grain="fem", nr=20)
+    a, b, c = both(500.0, t_end=0.3e-6, length=1.0e-3, snapshots=4, grain="fem", nr=20)
     assert a.info["grain_steps"] == b.info["grain_steps"]
     for name in ("T_peak_history", "T_grain_max", "T_bulk"):
-        _agree(a, b, c, name)
+        agree(a, b, c, name)
     assert b.info["grain_ledger_error"] < 1e-12
 
 

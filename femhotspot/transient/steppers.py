@@ -37,6 +37,19 @@ class Sources(NamedTuple):
     phit: np.ndarray
 
 
+def _ledgers(stepper) -> None:
+    """What a stepper of :class:`.Controller` keeps besides the bed: its energy, the
+    work through the right end, the cells computed, the piston, the time, and the
+    optional source and burn hooks (:class:`NumpyStepper`)."""
+    stepper.energy = 0.0
+    stepper.work_right = 0.0        # work done on the bed through its right end [J/m2]
+    stepper.cell_steps = 0
+    stepper.piston = np.zeros(2)    # the piston's position [m] and speed [m/s] (contact)
+    stepper.t = 0.0                 # the time at the start of the next step [s]
+    stepper.source: Callable[[float], Sources] | None = None
+    stepper.burn: Callable[[float], None] | None = None
+
+
 class NumpyStepper:
     """One step of the scheme (module docstring) on whole arrays: the reference path.
 
@@ -58,13 +71,7 @@ class NumpyStepper:
                  cfl: float, grain: bool):
         self.bed, self.strang, self.relaxation, self.right = bed, strang, relaxation, right
         self.cfl, self.grain = cfl, grain
-        self.energy = 0.0
-        self.work_right = 0.0       # work done on the bed through its right end [J/m2]
-        self.cell_steps = 0
-        self.piston = np.zeros(2)   # the piston's position [m] and speed [m/s] (contact)
-        self.t = 0.0                # the time at the start of the next step [s]
-        self.source: Callable[[float], Sources] | None = None
-        self.burn: Callable[[float], None] | None = None
+        _ledgers(self)
 
     def cfl_dt(self) -> float:
         """The CFL time step [s] of the current state (kept for :meth:`step`)."""
@@ -291,13 +298,7 @@ class GasJitStepper:
         self.Pi, self.Ph, self.Psh, self.qh = (np.empty(n) for _ in range(4))
         self.rb, self.Tb, self.dEc = np.empty(n), np.empty(n), np.zeros(n)
         self.ubar = np.empty(n + 1)
-        self.energy = 0.0
-        self.work_right = 0.0       # work done on the bed through its right end [J/m2]
-        self.cell_steps = 0
-        self.piston = np.zeros(2)   # the piston's position [m] and speed [m/s] (contact)
-        self.t = 0.0                # the time at the start of the next step [s]
-        self.source: Callable[[float], Sources] | None = None
-        self.burn: Callable[[float], None] | None = None
+        _ledgers(self)
         # the bed at rest, every cell (:mod:`._gaskernel`: the cells the disturbance has
         # not touched keep it); any end but a wall may move from the start, and then
         # every cell computes from the first step
