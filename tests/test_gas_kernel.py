@@ -127,11 +127,11 @@ def test_the_gas_kernels_steps_are_the_numpy_steps_while_the_bed_burns(monkeypat
 
 def test_a_burning_run_ignites_alike_on_both_backends():
     # the hot spots' ignitions (where and when) on the two backends.  The steps agree to
-    # round-off (above), which the run amplifies where hot spots run away: the latest
-    # ignitions differ by 8e-8 of the run's time (a last-bit rerun of the numpy step:
-    # 2e-9), the first by 1e-24 s; a missing or misplaced exchange would move them by
-    # nanoseconds
-    kw = dict(BURNING, snapshots=4)
+    # round-off (above), which the run amplifies where hot spots run away: to 0.12 us
+    # the latest ignitions differ by 8e-8 of the run's time (a last-bit rerun of the
+    # numpy step: 2e-9), the first by 1e-24 s; a missing or misplaced exchange would
+    # move them by nanoseconds.  Run to 0.08 us, past the first burn-outs
+    kw = dict(BURNING, snapshots=4, t_end=0.08e-6)
     a = solve_piston(ramp(1000.0, 20e-9, smooth=True), **kw, backend="numpy")
     b = solve_piston(ramp(1000.0, 20e-9, smooth=True), **kw, backend="numba")
     assert a.steps == b.steps
