@@ -750,7 +750,8 @@ def setting_unit(key: str) -> str:
     cfg = RunConfig()
     classes = {"wave": [type(cfg.wave)], "bulk": [type(cfg.bulk)],
                "hotspot": [type(cfg.hotspot)], "compaction": [type(cfg.compaction)],
-               "grain": [type(cfg.grain)], "solid": list(EOS_KINDS.values())}
+               "grain": [type(cfg.grain)], "piston": [type(cfg.piston)],
+               "solid": list(EOS_KINDS.values())}
     for cls in classes.get(sec, []):
         for f in dataclasses.fields(cls):
             if f.name == field_name:

@@ -247,6 +247,7 @@ def test_sweep_axes_and_csv_headers_carry_units():
 
     assert axis_unit("up") == "m/s" and axis_unit("R0") == "m"
     assert axis_unit("compaction.muc") == "kg/(m s)" and axis_unit("solid.c0") == "m/s"
+    assert axis_unit("piston.burn_rate") == "m/s" and axis_unit("piston.t_end") == "s"
     assert axis_unit("omega") == "-"
 
 

@@ -157,7 +157,7 @@ def _cmd_calibrate(args: argparse.Namespace) -> int:
         res = calibrate(args.data, fit, base=base, executor=executor,
                         progress=not args.quiet and not args.json,
                         posterior=args.posterior or 0, walkers=args.walkers_mcmc,
-                        burn=args.burn, seed=args.seed)
+                        burn=args.burn, seed=args.seed, jac_step=args.jac_step)
     finally:
         if client is not None:
             client.close()
@@ -405,11 +405,14 @@ def add_calibrate_command(sub) -> None:
     """The ``femhotspot calibrate`` command's options."""
     cb = sub.add_parser("calibrate",
                         help="fit model parameters to measured wave speeds, end states, "
-                             "zone lengths or quasi-static stresses, with error bars")
+                             "zone lengths, quasi-static stresses or run distances to "
+                             "detonation, with error bars")
     cb.add_argument("data", metavar="DATA.csv",
                     help="rows: controls (up [m/s], phi0, any section.key) and observed "
                          "D [m/s], phi_end, Ps_end [Pa], zone_length [m] (or phi with beta "
-                         "[Pa], quasi-static), each with an optional sigma_<name>")
+                         "[Pa], quasi-static; or run_distance [m], time_to_detonation [s] "
+                         "of the base's piston run, --config PISTON.toml), each with an "
+                         "optional sigma_<name>")
     cb.add_argument("--fit", action="append", required=True, metavar="NAME[=LO:HI],...",
                     help="parameters to fit, e.g. compaction.sigma0,compaction.muc "
                          "(default bounds: the setting's allowed range)")
@@ -430,6 +433,10 @@ def add_calibrate_command(sub) -> None:
                     help="emcee ensemble size (default max(8, 4 x parameters))")
     cb.add_argument("--burn", type=int, default=200, help="posterior steps discarded first")
     cb.add_argument("--seed", type=int, default=0, help="seed of the posterior sampler")
+    cb.add_argument("--jac-step", type=float, metavar="H",
+                    help="relative step of the Jacobian's central differences in the "
+                         "fitted variables (default 1e-4; 0.1 with a piston row, whose run "
+                         "distance wiggles with the fronts' cell crossings)")
     cb.add_argument("--force", action="store_true", help="replace an existing output folder")
     cb.add_argument("--json", action="store_true", help="print the result as JSON")
     cb.add_argument("--quiet", action="store_true", help="print nothing on success")

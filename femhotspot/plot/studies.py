@@ -89,7 +89,9 @@ def threshold_figure(rows, path: str | Path) -> None:
 _CAL_LABELS = {"D": ("wave speed D", "m/s", 1.0), "phi_end": ("end phi", "-", 1.0),
                "Ps_end": ("end solid pressure Ps", "MPa", 1e-6),
                "zone_length": ("zone length", "mm", 1e3),
-               "beta": ("intergranular stress beta", "MPa", 1e-6)}
+               "beta": ("intergranular stress beta", "MPa", 1e-6),
+               "run_distance": ("run distance to detonation", "mm", 1e3),
+               "time_to_detonation": ("time to detonation", "us", 1e6)}
 
 
 _CONTROL_LABELS = {"wave.up": "piston speed up [m/s]", "wave.phi0": "phi0 [-]",

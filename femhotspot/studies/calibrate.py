@@ -16,7 +16,14 @@ or any setting by its dotted name) and one or more observed quantities:
 * quasi-static rows (thesis Chapter 2): ``phi`` [-] (the solid volume fraction on the
   loading curve) and the observed intergranular stress ``beta`` [Pa], modelled by
   ``beta = sigma0 phi h((1 - cf)(phi - fp); kap)`` with the configuration's compaction
-  relations (:mod:`femhotspot.studies.quasistatic`).
+  relations (:mod:`femhotspot.studies.quasistatic`);
+* piston rows: the piston speed ``up`` [m/s] (and ``phi0`` or any setting) and the run
+  to detonation, ``run_distance`` [m] and ``time_to_detonation`` [s] -- the model is
+  the base configuration's piston run (:func:`femhotspot.transient.solve_piston_config`:
+  ``piston.t_end`` set, a gas phase with its burn, reacting grains; e.g. ``--fit
+  piston.burn_rate``), read as ``PistonResult.summary()`` reads it
+  (:mod:`femhotspot.transient.detonation`).  A run that ends before its detonation
+  settles is a model failure whose message gives the reason.
 
 Each observed quantity may carry its standard deviation, ``sigma_<name>`` (same unit).
 
@@ -38,13 +45,24 @@ Choices, stated:
 * *Variables.*  Positive parameters are fitted in ``log`` (their error bars are then
   relative, and a bound at 0 cannot be crossed); the standard errors are reported in
   the parameters' own units (first order: ``stderr = value x stderr(log value)``).
-* *Jacobian.*  Central differences in the fitted variables (step 1e-4), every model run
-  of one Jacobian submitted at once to the executor (a process pool or a Dask client's
-  executor, as in :func:`femhotspot.studies.sweep.sweep`).
+* *Jacobian.*  Central differences in the fitted variables (step 1e-4, :data:`JAC_STEP`),
+  every model run of one Jacobian submitted at once to the executor (a process pool or
+  a Dask client's executor, as in :func:`femhotspot.studies.sweep.sweep`).  With a
+  piston row the step is 0.1 (:data:`PISTON_JAC_STEP`; ``jac_step`` sets another): the
+  run distance is read off fronts that cross the cells one at a time, and it wiggles
+  about its smooth trend by ~0.4 % (sd) with the phase of those crossings.  Measured on
+  the prompt case of benchmarks/bench_run_distance.py on 225 cells, against the burn
+  rate's log over 0.9-1.1 of 100 m/s: slope -143 um, wiggle sd 1.1 um (at most 1.9) about
+  a quadratic trend, so that a secant over +-1e-2 read a slope 6 times too small and one
+  over +-0.1 the trend's within 2 %; the time to detonation wiggles by 0.2 %.  The
+  wiggle shrinks with the cells; it is the model's reading noise, which a sigma below
+  it cannot beat (chi2 then says so).
 * *Stopping.*  Relative changes of 1e-8 in the cost, the variables or the gradient
   (``least_squares``' ftol, xtol, gtol): the bulk ODE's own tolerances make tighter
   ones unreachable (the fit then wanders in the noise until it runs out of
-  evaluations).
+  evaluations).  With a piston row, 1e-3 (:data:`PISTON_TOL`): the wiggle above sets
+  the parameters to ~1 % from one row, and tighter tolerances only pay for runs in the
+  noise.
 * *Identifiability.*  At the optimum the forward and backward slopes are compared:
   where they differ (a kink, e.g. a wave on the single-wave limit, where the regime
   changes) there are no error bars, and the result says so.  Then from the singular
@@ -52,6 +70,9 @@ Choices, stated:
   ``1e-6`` of the largest is not determined by the data; its parameters get no
   standard error (None) and the result says which combination the data leave free,
   instead of printing a meaningless bar.
+  A piston row's one-sided slopes carry its wiggle (above), up to ~20 % of the slope
+  at the secant's step, and are not compared; its change of regime (no detonation in
+  the window) is a model failure, not a kink.
 * *Failure.*  A fit that does not converge raises :class:`~femhotspot.NumericalError`
   with its last parameters and cost; it is never returned as a result.
 """
@@ -73,17 +94,26 @@ from ..config import RunConfig, apply_overrides, load_config
 from ..errors import FemhotspotError, InputError, NumericalError
 from .observations import (
     OBSERVABLES,
+    PISTON_OBSERVABLES,
     Observation,
     field_of,
     merge_repeats,
     read_observations,
 )
 
-__all__ = ["OBSERVABLES", "Observation", "CalibrationResult", "calibrate",
-           "read_observations"]
+__all__ = ["OBSERVABLES", "PISTON_OBSERVABLES", "Observation", "CalibrationResult",
+           "calibrate", "read_observations", "JAC_STEP", "PISTON_JAC_STEP", "TOL",
+           "PISTON_TOL"]
 
 #: Relative step of the central-difference Jacobian in the fitted variables [-].
 JAC_STEP = 1e-4
+#: The step with a piston row (run distance, time to detonation), whose wiggle with the
+#: fronts' cell crossings a smaller secant reads as slope (module docstring) [-].
+PISTON_JAC_STEP = 0.1
+#: The fit's relative stopping tolerances (ftol, xtol, gtol) without and with a piston
+#: row [-].
+TOL = 1e-8
+PISTON_TOL = 1e-3
 #: A singular value below this fraction of the largest marks an undetermined direction.
 SINGULAR_RTOL = 1e-6
 #: Fewest kept steps of a posterior chain that can be called a posterior [-].
@@ -167,6 +197,8 @@ def _evaluate(cfg: RunConfig, obs: Observation) -> dict[str, float]:
             raise InputError(f"row {obs.row}: phi = {phi:g} is outside the loading curve "
                              f"of fp = {c.fp:g}, kap = {c.kap:g}")
         return {"beta": float(c.sigma0 * phi * cmp.h(pe, c.kap))}
+    if obs.piston:
+        return _evaluate_piston(cfg, obs)
     w = cfg.wave
     if "zone_length" not in obs.observed:
         from ..steady.endstate import end_state
@@ -178,6 +210,39 @@ def _evaluate(cfg: RunConfig, obs: Observation) -> dict[str, float]:
     cfg = dataclasses.replace(cfg, hotspot=dataclasses.replace(cfg.hotspot, model="none"))
     s = solve(cfg, _stacklevel=3).summary()
     return {k: float(s[k]) for k in ("D", "phi_end", "Ps_end", "zone_length")}
+
+
+def _evaluate_piston(cfg: RunConfig, obs: Observation) -> dict[str, float]:
+    """A piston row's run to detonation: the configuration's piston run, read by
+    ``PistonResult.summary()``."""
+    import warnings
+
+    from ..transient.lagrangian import solve_piston_config
+
+    asked = ", ".join(q for q in obs.observed)
+    if not cfg.piston.transient:
+        raise InputError(f"row {obs.row} observes {asked}, a piston run's outputs, and the "
+                         "base configuration is a steady wave: make it a piston run that "
+                         "detonates (piston.t_end [s], piston.length [m], piston.gas, "
+                         "piston.burn_rate [m/s], piston.grain, kinetics.preset; e.g. "
+                         "--config piston.toml), then fit e.g. piston.burn_rate")
+    if cfg.piston.gas is None:
+        raise InputError(f"row {obs.row} observes {asked}, and the base piston run has no "
+                         "gas phase, so it cannot detonate: set piston.gas (e.g. "
+                         "'hmx-jwl') and piston.burn_rate [m/s]")
+    with warnings.catch_warnings():
+        # a run's projected wall time is no news inside a fit of many runs
+        warnings.filterwarnings("ignore", message="this piston run will take about",
+                                category=RuntimeWarning)
+        s = solve_piston_config(cfg).summary()
+    out = {}
+    for q in obs.observed:
+        if s[q] is None:
+            raise NumericalError(f"row {obs.row}: the piston run (up = "
+                                 f"{cfg.wave.up:g} m/s) gives no {q}: "
+                                 f"{s['detonation_note']}")
+        out[q] = float(s[q])
+    return out
 
 
 def _run(args):
@@ -443,7 +508,7 @@ class CalibrationResult:
 def calibrate(observations: Any, fit: Any, base: RunConfig | None = None,
               executor: Any = None, max_nfev: int = 100, progress: bool = False,
               posterior: int = 0, walkers: int | None = None, burn: int = 200,
-              seed: int = 0) -> CalibrationResult:
+              seed: int = 0, jac_step: float | None = None) -> CalibrationResult:
     """Fit parameters to observations by weighted nonlinear least squares.
 
     Parameters
@@ -482,6 +547,10 @@ def calibrate(observations: Any, fit: Any, base: RunConfig | None = None,
         Steps discarded before the kept ones.
     seed : int
         Seed of the walkers' start and moves.
+    jac_step : float, optional
+        Relative step of the central-difference Jacobian in the fitted variables [-]
+        (default :data:`JAC_STEP`, 1e-4; :data:`PISTON_JAC_STEP`, 0.1, with a piston row:
+        module docstring).
 
     Returns
     -------
@@ -510,13 +579,19 @@ def calibrate(observations: Any, fit: Any, base: RunConfig | None = None,
         raise InputError(f"max_nfev = {max_nfev!r} must be an integer >= 1 (the largest "
                          "number of residual evaluations of the fit)")
     _check_posterior_args(posterior, walkers, burn, len(params), seed)
+    if jac_step is not None and (isinstance(jac_step, bool)
+                                 or not isinstance(jac_step, (int, float, np.floating))
+                                 or not 0.0 < jac_step <= 0.5):
+        raise InputError(f"jac_step = {jac_step!r} must be a number in (0, 0.5], the "
+                         "Jacobian's relative step in the fitted variables (unset: 1e-4, "
+                         "or 0.1 with a piston row)")
     n_values = sum(len(o.observed) for o in obs)
     if n_values < len(params):
         raise InputError(f"{n_values} observed value(s) cannot determine {len(params)} "
                          f"parameters ({', '.join(p[0] for p in params)}): give at least "
                          "as many observed values as fitted parameters (more, for error "
                          "bars without sigmas), or fit fewer")
-    pb = _Problem(base, obs, params)
+    pb = _Problem(base, obs, params, jac_step)
     names, y, s = pb.names, pb.y, pb.s
     pb.ex, owned = make_executor(executor)
     clean = False
@@ -534,8 +609,8 @@ def calibrate(observations: Any, fit: Any, base: RunConfig | None = None,
             return r
 
         res = least_squares(resid_logged, pb.x0, jac=pb.jac, bounds=(pb.xlo, pb.xhi),
-                            method="trf", x_scale="jac", xtol=1e-8, ftol=1e-8, gtol=1e-8,
-                            max_nfev=max_nfev)
+                            method="trf", x_scale="jac", xtol=pb.tol, ftol=pb.tol,
+                            gtol=pb.tol, max_nfev=max_nfev)
         if res.status <= 0:
             raise NumericalError(f"calibrate: the fit did not converge ({res.message}); "
                                  f"last state {pb.describe(res.x)}, cost {res.cost:.6g}; "
@@ -589,6 +664,7 @@ def calibrate(observations: Any, fit: Any, base: RunConfig | None = None,
               "bounds": {nm: [float(a), float(b)] for nm, a, b in zip(names, pb.lo, pb.hi)},
               "units": {q: OBSERVABLES[q] for q in {q for _, q in pb.items}},
               "interval_quantile": bars["quantile"],
+              "jac_step": pb.step, "tolerance": pb.tol,
               "interval_distribution": ("normal (sigmas given)" if pb.absolute else
                                         f"Student t, {y.size - len(names)} dof (scatter "
                                         "estimated from the residuals)"),
@@ -608,8 +684,13 @@ class _Problem:
     fails here, as the InputError it is.
     """
 
-    def __init__(self, base: RunConfig, obs: list, params: list) -> None:
+    def __init__(self, base: RunConfig, obs: list, params: list,
+                 jac_step: float | None = None) -> None:
         self.base, self.obs = base, obs
+        piston = any(o.piston for o in obs)
+        self.step = float(jac_step if jac_step is not None
+                          else PISTON_JAC_STEP if piston else JAC_STEP)
+        self.tol = PISTON_TOL if piston else TOL
         self.names = [p[0] for p in params]
         self.start = np.array([p[1] for p in params])
         self.lo = np.array([p[2] for p in params])
@@ -625,6 +706,8 @@ class _Problem:
             xhi = np.where(logs, np.log(np.where(hi > 0, hi, 1.0)), hi)
             self.xhi = np.where(logs & ~np.isfinite(hi), np.inf, xhi)
         self.items = [(o, q) for o in obs for q in o.observed]
+        # a piston row's one-sided slopes differ by its wiggle: not compared for kinks
+        self.smooth = np.array([not o.piston for o, _ in self.items])
         self.y = np.array([o.observed[q] for o, q in self.items])
         self.absolute = all(q in o.sigma for o, q in self.items)
         self.s = np.array([o.sigma.get(q, abs(o.observed[q]) or 1.0) for o, q in self.items])
@@ -680,7 +763,7 @@ class _Problem:
         """Central-difference Jacobian of the weighted residuals; with ``check``, also
         one-sided slopes, and a note in :attr:`kinks` where they disagree."""
         y, s, xlo, xhi = self.y, self.s, self.xlo, self.xhi
-        h = JAC_STEP * np.maximum(1.0, np.abs(x))
+        h = self.step * np.maximum(1.0, np.abs(x))
         pts = []
         for j in range(x.size):
             for sgn in (1.0, -1.0):
@@ -700,6 +783,7 @@ class _Problem:
                 fwd = (ms[2 * j] - m0) / ((pts[2 * j][j] - x[j]) * s)
                 bwd = (m0 - ms[2 * j + 1]) / ((x[j] - pts[2 * j + 1][j]) * s)
                 bad = np.abs(fwd - bwd) > 0.1 * np.maximum(np.abs(fwd), np.abs(bwd)) + 1e-3
+                bad &= self.smooth
                 if bad.any():
                     which = ", ".join(f"row {self.items[i][0].row} {self.items[i][1]}"
                                       for i in np.nonzero(bad)[0][:3])

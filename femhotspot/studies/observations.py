@@ -20,12 +20,17 @@ from typing import Any
 from ..config import RunConfig, load_config
 from ..errors import InputError
 
-__all__ = ["OBSERVABLES", "CONTROL_ALIASES", "UNIT_FACTORS", "Observation",
+__all__ = ["OBSERVABLES", "PISTON_OBSERVABLES", "CONTROL_ALIASES", "UNIT_FACTORS",
+           "Observation",
            "read_observations", "merge_repeats", "column_unit", "field_of"]
 
 #: Observed quantities a row may hold, and their units.
 OBSERVABLES = {"D": "m/s", "phi_end": "-", "Ps_end": "Pa", "zone_length": "m",
-               "beta": "Pa"}
+               "beta": "Pa", "run_distance": "m", "time_to_detonation": "s"}
+
+#: The observed quantities of a piston run to detonation (a row of them is modelled by
+#: the base configuration's piston run, :func:`femhotspot.transient.solve_piston_config`).
+PISTON_OBSERVABLES = ("run_distance", "time_to_detonation")
 
 
 #: Short names of the controls (the CLI's and the thesis' spelling) -> dotted names.
@@ -59,6 +64,11 @@ class Observation:
     @property
     def quasistatic(self) -> bool:
         return "beta" in self.observed
+
+    @property
+    def piston(self) -> bool:
+        """Whether the row observes a piston run's run to detonation."""
+        return any(q in self.observed for q in PISTON_OBSERVABLES)
 
 
 def _number(text: Any, what: str) -> float | None:
@@ -234,6 +244,20 @@ def read_observations(observations: str | Path | Iterable[Mapping[str, Any]]
                                  "them in separate rows")
             if not 0 < controls["phi"] < 1:
                 raise InputError(f"row {n}: phi = {controls['phi']:g} must lie in (0, 1)")
+        elif any(q in observed for q in PISTON_OBSERVABLES):
+            other = [q for q in observed if q not in PISTON_OBSERVABLES]
+            if other:
+                mine = ", ".join(q for q in observed if q in PISTON_OBSERVABLES)
+                raise InputError(f"row {n} mixes a piston run's {mine} with steady-wave "
+                                 f"observations ({', '.join(other)}); give them in "
+                                 "separate rows")
+            if "wave.D" in controls or "phi" in controls:
+                raise InputError(f"row {n}: a piston row (run_distance, "
+                                 "time_to_detonation) is controlled by the piston's speed "
+                                 "up [m/s] (and phi0), not by wave.D or phi")
+            if "wave.up" not in controls:
+                raise InputError(f"row {n}: a piston row (run_distance, "
+                                 "time_to_detonation) needs its piston speed up [m/s]")
         elif "phi" in controls:
             raise InputError(f"row {n}: phi is the control of a quasi-static (beta) row; a "
                              "wave row is controlled by phi0 and up (or D)")

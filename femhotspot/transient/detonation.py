@@ -25,13 +25,16 @@ A run with a gas phase and a burn (:mod:`.gas`) is read off its snapshots:
   slope over the time in which it crosses :data:`SPAN` cells at that speed, read off
   the fronts of every step (``PistonResult.fronts_history``, which a run with a gas
   phase records; a result without it, e.g. a file written before, is read off its
-  snapshots, over the strides above) and interpolated in time (so that it moves
-  smoothly with the grid and with the parameters), the distance the burn front's
-  position then, from the bed's initial face (x = 0).  A convention, stated: the waves of this model
-  accelerate smoothly into their detonation over millimetres, and where one reads
-  "detonation" on that approach sets the number (in the run-up case of
-  docs/gas_phase.md 2.4 mm at 90 %, 3.9-4.1 mm where it stays within 3 %).  The 90 %
-  point lies where the speed still rises steeply, so that it converges under
+  snapshots, over the strides above) and interpolated in time (so that it moves with
+  the grid and with the parameters without the snapshots' steps; what is left is a
+  wiggle of ~0.4 % about its trend with the phase of the front's cell crossings, which
+  a calibration's secants span: :mod:`femhotspot.studies.calibrate`), the distance the
+  burn front's position then, from the bed's initial face (x = 0).  A convention,
+  stated: the waves of this model accelerate smoothly into their detonation over
+  millimetres, and where one reads "detonation" on that approach sets the number (in
+  the run-up case of docs/gas_phase.md 2.4 mm at 90 %, 3.9-4.1 mm where it stays
+  within 3 %).  The 90 % point lies where the speed still rises steeply, so that it
+  converges under
   refinement (docs/gas_phase.md, section 1.5); the point where the speed comes within
   3 % for good lies on the slow tail of the approach, where a speed error of 1 %
   moves it by a tenth of a microsecond, and it did not converge.
