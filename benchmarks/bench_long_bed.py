@@ -11,8 +11,10 @@ the detonation speed against the products' Chapman-Jouguet speed (7462 m/s).
 
 Run:  python benchmarks/bench_long_bed.py [--backend auto|numba|numpy] [--ncells N]
       [--t-end S]
-The target: under 5 minutes on 2 cores (the numbers of 2026-12-25 are in the closing
-note of the gas-phase issue).
+The target: under 5 minutes on 2 cores.  Measured on 2026-12-25 (2 cores, idle): 8300
+cells 237.4 s, 56,078 steps, run distance 2.527 mm, 0.605 us, 7462.7 m/s; the grid
+check on 16,600 cells 613.0 s, 100,454 steps, 2.499 mm, 0.6004 us, 7462.7 m/s
+(docs/gas_phase.md, section 1.7).
 """
 
 from __future__ import annotations

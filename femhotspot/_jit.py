@@ -19,6 +19,7 @@ from typing import Any
 import numpy as np
 
 __all__ = ["HAVE_NUMBA", "address", "clip", "jitable", "missing_numba_note", "njit", "numba_status",
+           "one_blas_thread",
            "numba_threads", "refresh_cache", "select", "use_numba"]
 
 _reason = ""
@@ -193,6 +194,28 @@ def numba_threads(n: int | None) -> Iterator[None]:
         yield
     finally:
         _numba.set_num_threads(old)
+
+
+@contextmanager
+def one_blas_thread() -> Iterator[None]:
+    """Keep the BLAS library (OpenBLAS, MKL) on one thread while compiled kernels run
+    on several (threadpoolctl).
+
+    numpy's dot products of more than ~10,000 elements run on OpenBLAS's threads, which
+    then spin waiting for more work; on cores that numba's threads need at once, each
+    parallel pass of a kernel waits for them.  The first 0.4 us of a 100 mm piston run
+    with a gas phase (benchmarks/bench_long_bed.py) took 25 ms a step on 16,600 cells
+    and 27 ms on 12,000 with both on 2 cores, 5.3 ms with numba on one thread, and 3.9
+    ms with BLAS on one thread (2.7 ms on 8300 cells, below OpenBLAS's threshold, in
+    every case); the per-step energy sums are all BLAS does there, and they gain
+    nothing from threads.  Nothing is limited when numba runs on one thread."""
+    if _numba is None or _numba.get_num_threads() <= 1:
+        yield
+        return
+    from threadpoolctl import threadpool_limits
+
+    with threadpool_limits(limits=1, user_api="blas"):
+        yield
 
 
 def _cores_busy(threads: int) -> bool:

@@ -217,3 +217,35 @@ def test_a_gas_step_too_large_fails_alike_and_says_where(monkeypatch):
                          gas=AIR_STP)
         msgs.append(str(exc.value))
     assert msgs[0] == msgs[1]
+
+
+def test_blas_stays_on_one_thread_while_the_compiled_kernels_run(monkeypatch):
+    """numpy's long dot products run on OpenBLAS's threads, whose spinning kept the
+    compiled kernels' threads waiting (a 100 mm gas run on 16,600 cells: 25 ms a step,
+    3.9 ms with BLAS on one thread; femhotspot._jit.one_blas_thread): a compiled piston
+    run keeps BLAS on one thread, the numpy path leaves it alone, and the limit is
+    lifted after the run."""
+    from threadpoolctl import threadpool_info
+
+    import femhotspot.transient.controller as ctl
+
+    if numba.get_num_threads() < 2:
+        pytest.skip("numba runs on one thread here: nothing is limited")
+
+    def blas():
+        return [p["num_threads"] for p in threadpool_info() if p["user_api"] == "blas"]
+
+    before = blas()
+    seen = []
+    run = ctl.Controller.run
+
+    def watched(self, *a, **k):
+        seen.append(blas())
+        return run(self, *a, **k)
+
+    monkeypatch.setattr(ctl.Controller, "run", watched)
+    for backend in ("numba", "numpy"):
+        solve_piston(500.0, t_end=0.02e-6, length=0.2e-3, ncells=40, backend=backend,
+                     gas=AIR_STP)
+    assert seen[0] and all(n == 1 for n in seen[0]), seen
+    assert seen[1] == before and blas() == before

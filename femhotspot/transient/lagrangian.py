@@ -64,6 +64,7 @@ formula, and the work through the right end is in the energy account
 
 from __future__ import annotations
 
+import contextlib
 import math
 import time
 from typing import Any
@@ -475,7 +476,11 @@ def solve_piston(up: Any, t_end: float, phi0: float = 0.81, material: Material |
     stepper = ((JitStepper if gas is None else GasJitStepper) if use_jit else NumpyStepper)
     ctrl = Controller(bed, hs, history, t_end, snapshots, progress, stop_at_ignition, watch,
                        right, up_max=u_max)
-    ctrl.run(lambda: stepper(bed, strang, relaxation, right, cfl, hs is not None), strang)
+    from .._jit import one_blas_thread
+
+    with one_blas_thread() if use_jit else contextlib.nullcontext():
+        ctrl.run(lambda: stepper(bed, strang, relaxation, right, cfl, hs is not None),
+                 strang)
     return _piston_result(ctrl, material, phi0, mut, u_max, t_end, length, L, D_ref,
                           relaxation, q_limiter, tension, use_jit, start_length,
                           heat_capacity, time.perf_counter() - t0_wall)
