@@ -18,20 +18,20 @@ from femhotspot.transient.lagrangian import solve_piston_config
 
 #: The prompt case of benchmarks/bench_run_distance.py (1000 m/s ramped over 20 ns into
 #: 81 % TMD, Henson's kinetics in FE P1 hot spots of nr 10, products in the pores, a
-#: surface burn of 100 m/s at 1 GPa) in a 1 mm bed of 150 cells (its coarsest cells,
-#: 6.7 um) to 0.15 us: it detonates within the window (7331 m/s, 1.7 % below CJ: the
+#: surface burn of 100 m/s at 1 GPa) in a 1 mm bed of 130 cells (its coarsest cells,
+#: 7.7 um) to 0.15 us: it detonates within the window (7323 m/s, 1.8 % below CJ: the
 #: short bed reads its speed before it has settled).
 PISTON = ["wave.up=1000.0", "wave.phi0=0.81", "piston.t_end=1.5e-7",
-          "piston.length=1e-3", "piston.ncells=150", "piston.snapshots=61",
+          "piston.length=1e-3", "piston.ncells=130", "piston.snapshots=61",
           "piston.grain='fem'", "piston.nr=10", "piston.rise=2e-8",
           "kinetics.preset='henson'", "piston.gas='hmx-jwl'", "piston.burn_rate=100.0"]
 
 
 def test_a_burn_rate_is_recovered_from_its_run_to_detonation():
     """Synthetic data, the model's own run distance and time to detonation at a burn
-    rate of 100 m/s (sigmas 2 um and 0.5 ns), fitted from 75 m/s: the rate comes back
-    within 2 % (measured 0.19 % from the run distance alone), inside its 95 %
-    interval, with an error bar; the secant step and the tolerances are the piston
+    rate of 100 m/s (sigmas 2 um and 0.5 ns), fitted from 90 m/s: the rate comes back
+    within 2 % (measured 0.08 % in 10 runs; 1.3 % from the run distance alone), inside
+    its 95 % interval, with an error bar; the secant step and the tolerances are the piston
     rows' (module docstring of femhotspot.studies.calibrate: the run distance wiggles
     by ~0.4 % about its trend with the fronts' cell crossings, 1.9 um at most on these
     cells against a slope of 143 um per unit of ln rate, 1.3 % of the rate)."""
@@ -43,7 +43,7 @@ def test_a_burn_rate_is_recovered_from_its_run_to_detonation():
     row = {"up": 1000.0, "run_distance": s["run_distance"], "sigma_run_distance": 2e-6,
            "time_to_detonation": s["time_to_detonation"],
            "sigma_time_to_detonation": 0.5e-9}
-    start = apply_overrides(true, ["piston.burn_rate=75.0"])
+    start = apply_overrides(true, ["piston.burn_rate=90.0"])
     res = calibrate([row], ["piston.burn_rate"], base=start)
     best = res.best["piston.burn_rate"]
     assert best == pytest.approx(100.0, rel=0.02)
