@@ -281,3 +281,43 @@ def test_a_changed_source_drops_the_numba_cache(tmp_path):
     (pkg / "formula.py").write_text("def f(x):\n    return 2 * x\n")
     assert refresh_cache(pkg) and not cached.exists()          # the formula changed
     assert not refresh_cache(pkg)
+
+
+@pytest.mark.parametrize("element", ["P1", "P2"])
+def test_the_stage_module_runs_compiled_on_a_batch_as_from_python(element):
+    """femhotspot.grain.stage is the one copy of the conduction step: run from Python on
+    the model and the law, and compiled on the band tuples and the melting law's
+    numbers, a batch of spheres (solid, a melting surface, a hot liquid shell, with
+    steps of 1e-3, 0.05 and 0.5 in tau: the long one stalls Newton and takes the
+    Chernoff relaxation, which may not finish in its 300 iterations, whereupon the
+    caller halves the step) makes the same decisions (iterations, failed spheres) and
+    the same fields, to the solve's tolerance (1e-12 relative) and to the bit where the
+    band solve is dgtsv's (P1)."""
+    from numba import njit
+
+    from femhotspot.grain import stage
+
+    m = build("fem", 30, element=element)
+    law = Enthalpy(300.0, CV, 550.0, 2.1e5, True)
+    um, lat = law.theta_melt, law.latent
+    s = m.s
+    theta = np.stack([0.5 * um + 20.0 * s ** 2,
+                      np.where(s > 0.8, um + 0.5 * lat, 0.9 * um),
+                      np.where(s > 0.6, um + 1.5 * lat, 0.2 * um)])
+    dtau = np.array([1e-3, 0.05, 0.5])
+
+    @njit
+    def compiled(Mab, Kab, theta, dtau, trbdf2, Ts0, um, lat):
+        ops = (Mab, Kab, np.abs(Mab), np.abs(Kab))
+        return stage.step(ops, (True, Ts0, um, lat), theta, dtau, trbdf2, 1e-12)
+
+    relaxed = []
+    for trbdf2 in (True, False):
+        ref, it_ref, f_ref = stage.step(m, law, theta, dtau, trbdf2, 1e-12)
+        out, it, f = compiled(m.M.ab, m.K.ab, theta, dtau, trbdf2, law.Ts0, um, lat)
+        assert it == it_ref and (f == f_ref).all() and not f_ref[:2].any()
+        tol = 0.0 if element == "P1" else 1e-12 * np.abs(ref).max()
+        assert np.abs(out - ref).max() <= tol
+        # Newton takes at most 40 iterations a stage: beyond, the relaxation ran
+        relaxed.append(it_ref > 40 * (2 if trbdf2 else 1))
+    assert any(relaxed)

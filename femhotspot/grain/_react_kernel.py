@@ -41,7 +41,6 @@ import numpy as np
 
 from .._jit import njit
 from ._band import band_solve, matvec, stage_products
-from .base import GAMMA
 from .compiled import user_root
 from .enthalpy import melt_excess, melt_temperature
 from .rate_formulas import (
@@ -54,6 +53,7 @@ from .rate_formulas import (
     step_ratio,
 )
 from .reaction import HMIN, step_factor
+from .stage import GAMMA
 
 #: Return codes of :func:`react_batch` per sphere.
 OK, REDO = 0, 2

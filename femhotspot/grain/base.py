@@ -36,12 +36,12 @@ couple the last node of one sphere to the first of the next are the (zero) out-o
 corners of each sphere's band, so the system is block diagonal by construction.  The
 Newton iteration runs on the spheres that have not converged yet; a sphere is never
 touched after it has converged, so a batch of N gives the N single-sphere results to
-round-off.  Matrices are kept banded end to end (memory O(n bw), never O(n^2)).
+round-off.  The iteration itself is written once, in :mod:`.stage`, for this numpy
+path and the compiled march alike.  Matrices are kept banded end to end (memory
+O(n bw), never O(n^2)).
 """
 
 from __future__ import annotations
-
-import math
 
 import numpy as np
 from scipy import sparse
@@ -49,13 +49,14 @@ from scipy.linalg import lapack
 
 from .._deprecate import renamed_argument
 from ..errors import NumericalError
+from . import stage as _stage
 from .enthalpy import Enthalpy
+from .stage import GAMMA  # noqa: F401 (its old home)
 
 __all__ = ["RadialModel", "Banded"]
 
 _dgbsv = lapack.dgbsv
 _dgtsv = lapack.dgtsv
-GAMMA = 2.0 - math.sqrt(2.0)  # TR-BDF2 stage fraction: both stages share c = GAMMA dt / 2
 
 
 class Banded:
@@ -318,85 +319,8 @@ class RadialModel:
         return (theta[0] if single else theta), it
 
     def _solve_stage(self, c, b, theta0, law, tol):
-        """Batched stage solve: (theta, iterations, failed mask)."""
-        K = self.K
-        nb = b.shape[0]
-        if law.linear:
-            return self.banded_solve(c, None, b), 1, np.zeros(nb, bool)
-        # T(theta) - Ts0 = d theta + off on each linear piece (solid, plateau, liquid, and the
-        # segments of a tabulated Cv(T), see Enthalpy): the
-        # Newton step from a guess solves (M + c K diag(d)) theta = b - c K off exactly, and
-        # is the solution if no node changed piece.
-        out = theta0.copy()
-        theta = theta0.copy()
-        piece = law.piece(theta)
-        rn = np.full(nb, np.inf)
-        active = np.arange(nb)
-        relax = np.zeros(nb, bool)
-        iters = 0
-        for it in range(1, 41):
-            if active.size == 0:
-                break
-            iters = it
-            full = active.size == nb
-            ca, ba, ua, pa = ((c, b, theta, piece) if full else
-                              (c[active], b[active], theta[active], piece[active]))
-            d, off = law.linearization(pa)
-            rhs = ba - ca[:, None] * K.matvec(off) if off.any() else ba
-            un = self.banded_solve(ca, None if d.all() else d, rhs)
-            new_piece = law.piece(un)
-            same = np.all(new_piece == pa, axis=1)
-            if same.all():
-                out[active] = un
-                active = active[:0]
-                break
-            # Some node changed piece: backtrack along the step until the residual drops
-            # (the first iteration from the guess is always taken).
-            rnn, scale = self._residual(ca, ba, un, law)
-            step = np.ones(active.size)
-            back = ~same & (rnn >= rn[active])
-            while back.any() and step[back].min() > 1e-3:
-                step = np.where(back, 0.5 * step, step)
-                trial = ua + step[:, None] * (un - ua)
-                rt, st = self._residual(ca, ba, trial, law)
-                better = back & (rt < rn[active])
-                un = np.where(better[:, None], trial, un)
-                rnn = np.where(better, rt, rnn)
-                scale = np.where(better, st, scale)
-                back &= ~better
-            done = same | (rnn <= tol * scale)
-            stall = ~done & (rnn >= rn[active])
-            idx_done = active[done]
-            out[idx_done] = un[done]
-            relax[active[stall]] = True
-            out[active[stall]] = ua[stall]
-            go = ~done & ~stall
-            theta[active[go]] = un[go]
-            piece[active[go]] = law.piece(un[go])
-            rn[active[go]] = rnn[go]
-            active = active[go]
-        relax[active] = True
-        out[active] = theta[active]
-        failed = np.zeros(nb, bool)
-        if relax.any():
-            idx = np.nonzero(relax)[0]
-            ur, nrel, bad = self._relax(c[idx], b[idx], out[idx], law, tol)
-            out[idx] = ur
-            failed[idx] = bad
-            iters += nrel
-        return out, iters, failed
-
-    def _residual(self, c: np.ndarray, b: np.ndarray, theta: np.ndarray,
-                  law: Enthalpy) -> tuple[np.ndarray, np.ndarray]:
-        """Per sphere ``||M theta + c K T(theta) - b||`` and its scale
-        ``|| |M| |theta| + c |K| |T(theta)| + |b| ||``.
-
-        The scale bounds the terms that cancel in the residual, entry by entry, so the
-        relative residual has a round-off floor of a few machine epsilons whatever the
-        step size and the grid.
-        """
-        _, rn, scale = self.stage_residual(c[:, None], b, theta, law.temperature(theta) - law.Ts0)
-        return rn, scale
+        """Batched stage solve: (theta, iterations, failed mask) (:func:`.stage.stage`)."""
+        return _stage.stage(self, law, c, b, theta0, tol)
 
     def stage_residual(self, c, b, theta, T, source=None):
         """The residual ``F = M theta + c K T - source - b`` of a stage, ``||F||`` and its
@@ -415,31 +339,9 @@ class RadialModel:
                 np.linalg.norm(bound + np.abs(b), axis=-1) + 1e-300)
 
     def _relax(self, c, b, theta, law, tol):
-        """Chernoff relaxation, batched: with mu >= max T' (1 for a constant Cv),
-        (M + c mu K) e_new = mu (b - M theta) + M e(theta), theta += (e_new - e) / mu
-        with e = T - Ts0 (``tex`` below),
-        globally convergent since 0 <= T' <= mu."""
-        M = self.M
-        Ts0 = law.Ts0
-        mu = law.slope_max
-        nb = b.shape[0]
-        active = np.arange(nb)
-        theta = theta.copy()
-        k = 0
-        for k in range(1, 301):  # noqa: B007 (k is the count reported)
-            ua = theta[active]
-            tex = law.temperature(ua) - Ts0
-            rhs = mu * (b[active] - M.matvec(ua)) + M.matvec(tex)
-            tex_new = self.banded_solve(mu * c[active], None, rhs)
-            ua = ua + (tex_new - tex) / mu
-            theta[active] = ua
-            rn, scale = self._residual(c[active], b[active], ua, law)
-            active = active[rn > tol * scale]
-            if active.size == 0:
-                break
-        failed = np.zeros(nb, bool)
-        failed[active] = True
-        return theta, k, failed
+        """Chernoff relaxation, batched: (theta, iterations, failed mask)
+        (:func:`.stage.relax`)."""
+        return _stage.relax(self, law, c, b, theta, tol)
 
     # ------------------------------------------------------------ time steps
     @renamed_argument("u", "theta")
@@ -478,15 +380,4 @@ class RadialModel:
         return un, it
 
     def _step(self, theta, dtau, law, scheme, tol):
-        M, K = self.M, self.K
-        Ts0 = law.Ts0
-        if scheme == "euler":
-            return self._solve_stage(dtau, M.matvec(theta), theta, law, tol)
-        c = 0.5 * GAMMA * dtau
-        Mu = M.matvec(theta)
-        b1 = Mu - c[:, None] * K.matvec(law.temperature(theta) - Ts0)
-        ug, n1, f1 = self._solve_stage(c, b1, theta, law, tol)
-        g2 = GAMMA * (2.0 - GAMMA)
-        b2 = (M.matvec(ug) - (1.0 - GAMMA) ** 2 * Mu) / g2
-        un, n2, f2 = self._solve_stage(c, b2, ug, law, tol)
-        return un, n1 + n2, f1 | f2
+        return _stage.step(self, law, theta, dtau, scheme != "euler", tol)

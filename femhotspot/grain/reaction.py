@@ -62,7 +62,7 @@ import numpy as np
 from .._deprecate import renamed_argument
 from .._jit import jitable
 from ..errors import InputError, NumericalError
-from .base import GAMMA, RadialModel, per_sphere
+from .base import RadialModel, per_sphere
 from .enthalpy import Enthalpy
 from .rates import (
     MCGUIRE_TARVER_Q,
@@ -80,6 +80,7 @@ from .rates import (
     shipped_law,
     step_ratio,
 )
+from .stage import GAMMA
 
 __all__ = ["Reaction", "RateLaw", "ArrheniusRate", "SequentialRate", "ActivationVolumeRate",
            "CheckedRateLaw", "MCGUIRE_TARVER_Q",
