@@ -16,9 +16,11 @@ the rest Python: the dense output's density solves ~2 ms); SciPy's BDF with the
 compiled right-hand side is kept as the reference (femhotspot.steady.bulk
 .BDF_BACKEND = "scipy").
 2026-12-25, the inert grain step written once (femhotspot/grain/stage.py, batched and
-compiled on a batch of one sphere in place of the kernel's per-node copy): ~9 % slower
-in paired runs against the commit before (FE P1, best of 25: 17.3 -> 18.9 ms at
-D = 748.2, 15.2 -> 16.6 ms at 3500), the small-array allocations of the batched form.
+compiled on a batch of one sphere in place of the kernel's per-node copy): ~15 % slower
+in 10 paired runs against the commit before (FE P1, best of 25, medians: 21.3 -> 25.0
+ms at D = 748.2, 18.9 -> 21.9 ms at 3500, on a noisier day than the lines above; this
+table's grain column 12-14 -> 15-16 ms), the small-array allocations of the batched
+form.
 
 Run:  python benchmarks/bench_wave.py [--repeat 5] [--profile]
 Prints the best wall time of each case and where the time goes (bulk vs grain).

@@ -182,8 +182,8 @@ def band_solve(Mab, Kab, c, d, extra, rhs, x):
 @njit
 def stage_products(Mab, Kab, aMab, aKab, theta, T):
     """(M theta, K T, |M| |theta|, |K| |T|): the four products of a stage residual and
-    of its round-off scale (:meth:`femhotspot.grain.base.RadialModel._residual`, the
-    reacting stage's ``evaluate``), for the inert and the reacting kernels alike;
+    of its round-off scale (:meth:`femhotspot.grain.base.RadialModel.stage_residual`, the
+    reacting stage's residual), for the inert and the reacting kernels alike;
     ``aMab``, ``aKab`` hold |M|, |K| in band storage."""
     n = theta.size
     Mu = np.empty(n)

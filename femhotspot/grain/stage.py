@@ -29,8 +29,11 @@ So a change to the iteration is made here, once; the two ways agree to round-off
 residual norms are summed in another order; they decide convergence, never a value).
 The compiled form is batched too, and a single sphere pays for it: a stage of a
 101-node sphere costs ~1.2x what the per-node loop it replaces did (3.4 against 2.8 us),
-of an 11-node one ~1.9x (1.8 against 0.9 us), in small-array allocations; the march
-around it hides most of that (benchmarks/bench_wave.py).
+of an 11-node one ~1.9x (1.8 against 0.9 us), in small-array allocations; a coupled
+wave's grain march takes 15-16 ms against 12-14, the wave ~15 % longer
+(benchmarks/bench_wave.py).  The reacting stage in the same form cost 1.5-2x on its
+benchmarks (benchmarks/bench_rate_laws.py), so it is not written here yet: see
+docs/architecture.md.
 """
 
 from __future__ import annotations
