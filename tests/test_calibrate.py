@@ -348,3 +348,36 @@ def test_ctrl_c_in_the_sampler_prints_no_emcee_traceback(monkeypatch, capfd):
                   walkers=8, seed=1)
     out, err = capfd.readouterr()
     assert "emcee" not in out + err and "Traceback" not in out + err
+
+
+def test_a_warning_every_run_repeats_is_passed_on_once(monkeypatch):
+    """Each run of a fit near the same state says the same thing (a piston run's range
+    warning at its ZND spike): the fit passes each distinct warning on once, and one
+    it has not seen before still shows; the caller's filters still apply."""
+    import warnings
+
+    import femhotspot.studies.calibrate as cal
+
+    def model(cfg, obs):
+        s0 = cfg.material.compaction.sigma0
+        warnings.warn("T > 5000 K at the ZND spike", RuntimeWarning, stacklevel=2)
+        if s0 > 4.5e6:
+            warnings.warn("sigma0 above 4.5 MPa", UserWarning, stacklevel=2)
+        return {"beta": s0 * obs.controls["phi"]}
+
+    monkeypatch.setattr(cal, "_evaluate", model)
+    rows = [{"phi": 0.8, "beta": 4e6}, {"phi": 0.9, "beta": 4.5e6}]
+    base = load_config(None, ["compaction.sigma0=6e6"])
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        res = cal.calibrate(rows, ["compaction.sigma0"], base=base)
+    assert res.best["compaction.sigma0"] == pytest.approx(5e6, rel=1e-6)
+    assert res.nfev > 4
+    said = [(w.category, str(w.message)) for w in caught]
+    assert said.count((RuntimeWarning, "T > 5000 K at the ZND spike")) == 1
+    assert said.count((UserWarning, "sigma0 above 4.5 MPa")) == 1
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        warnings.filterwarnings("ignore", category=RuntimeWarning)
+        cal.calibrate(rows, ["compaction.sigma0"], base=base)
+    assert [str(w.message) for w in caught] == ["sigma0 above 4.5 MPa"]

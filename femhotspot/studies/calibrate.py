@@ -75,6 +75,10 @@ Choices, stated:
   the window) is a model failure, not a kink.
 * *Failure.*  A fit that does not converge raises :class:`~femhotspot.NumericalError`
   with its last parameters and cost; it is never returned as a result.
+* *Warnings.*  Each distinct warning of the model's runs is passed on once per fit
+  (the runs of a fit near one state all say the same: a piston run's range warning at
+  its ZND spike, ten or twenty times); the caller's filters still apply.  Runs on a
+  pool or a Dask cluster warn in their workers, where the fit cannot see them.
 """
 
 from __future__ import annotations
@@ -711,15 +715,34 @@ class _Problem:
         self.y = np.array([o.observed[q] for o, q in self.items])
         self.absolute = all(q in o.sigma for o, q in self.items)
         self.s = np.array([o.sigma.get(q, abs(o.observed[q]) or 1.0) for o, q in self.items])
+        self.warned: set[tuple[type, str]] = set()
         first = {}
         for o in obs:
-            first[o.row] = _evaluate(_configure(base, self.names, self.values(self.x0),
-                                                o.controls), o)
+            first[o.row] = self._once(_evaluate, _configure(base, self.names,
+                                                            self.values(self.x0),
+                                                            o.controls), o)
         self.cache: dict[bytes, np.ndarray] = {
             self.x0.tobytes(): np.array([first[o.row][q] for o, q in self.items])}
         self.nfev = len(obs)
         self.ex = None
         self.kinks: list[str] = []
+
+    def _once(self, f, *args):
+        """f(*args), its warnings passed on the first time each is seen in this fit:
+        every run of a fit near the same state says the same thing (a piston run's
+        range warning at the ZND spike), and once is news, twenty times noise.  The
+        caller's filters still apply (they see the warning passed on)."""
+        import warnings
+
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            out = f(*args)
+        for w in caught:
+            key = (w.category, str(w.message))
+            if key not in self.warned:
+                self.warned.add(key)
+                warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
+        return out
 
     def values(self, x: np.ndarray) -> np.ndarray:
         """The parameters at the fitted variables x."""
@@ -736,7 +759,8 @@ class _Problem:
         tasks = [(_configure(self.base, names, self.values(x), o.controls), o)
                  for x in todo for o in obs]
         ex = self.ex
-        outs = list(ex.map(_run, tasks)) if ex is not None else [_run(t) for t in tasks]
+        outs = (list(ex.map(_run, tasks)) if ex is not None else
+                [self._once(_run, t) for t in tasks])
         self.nfev += len(tasks)
         k = 0
         failed = {}
