@@ -27,7 +27,7 @@ LAYERS = [
     ["steady.result"],
     ["steady.solve", "steady.bed", "studies.compare", "studies.quasistatic"],
     ["io", "plot"],
-    ["studies.observations", "studies.workers", "studies.records"],
+    ["studies.observations", "studies.workers", "studies.records", "studies.posterior"],
     ["studies.sweep", "studies.threshold", "studies.calibrate", "studies.sensitivity"],
     ["cli", "_compat", "__init__"],
 ]

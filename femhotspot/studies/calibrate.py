@@ -104,6 +104,7 @@ from .observations import (
     merge_repeats,
     read_observations,
 )
+from .posterior import MIN_CHAIN, check_posterior_args, sample_posterior  # noqa: F401
 
 __all__ = ["OBSERVABLES", "PISTON_OBSERVABLES", "Observation", "CalibrationResult",
            "calibrate", "read_observations", "JAC_STEP", "PISTON_JAC_STEP", "TOL",
@@ -120,8 +121,6 @@ TOL = 1e-8
 PISTON_TOL = 1e-3
 #: A singular value below this fraction of the largest marks an undetermined direction.
 SINGULAR_RTOL = 1e-6
-#: Fewest kept steps of a posterior chain that can be called a posterior [-].
-MIN_CHAIN = 20
 
 
 def _parameters(fit: Any, config: RunConfig) -> list[tuple[str, float, float, float]]:
@@ -255,129 +254,6 @@ def _run(args):
         return _evaluate(cfg, obs), None
     except FemhotspotError as exc:
         return None, f"row {obs.row}: {exc}"
-
-
-def _check_posterior_args(posterior: Any, walkers: Any, burn: Any, p: int,
-                          seed: Any = 0) -> None:
-    for name, v, least in (("posterior", posterior, 0), ("burn", burn, 0),
-                           ("seed", seed, 0)):
-        if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < least:
-            raise InputError(f"{name} = {v!r} must be an integer >= {least}")
-    if walkers is not None and (isinstance(walkers, bool) or
-                                not isinstance(walkers, (int, np.integer)) or
-                                walkers < 2 * p):
-        raise InputError(f"walkers = {walkers!r} must be an integer >= {2 * p} (twice the "
-                         "fitted parameters: emcee's ensemble needs it)")
-    if posterior:
-        try:
-            import emcee  # noqa: F401
-        except ImportError:
-            raise InputError("posterior sampling needs emcee: pip install "
-                             "'femhotspot[uq]' (or pip install emcee)") from None
-
-
-def _sample_posterior(model, x_best, cov_x, xlo, xhi, y, s, scale, n, walkers, burn,
-                      seed, names, values):
-    """emcee samples of the posterior in the fitted variables -> (n, p) values, info."""
-    import emcee
-
-    p = x_best.size
-    nw = walkers if walkers is not None else max(8, 4 * p)
-    nw += nw % 2
-    rng = np.random.default_rng(seed)
-    if cov_x is not None and np.all(np.isfinite(cov_x)) and np.all(np.diag(cov_x) > 0):
-        # a ball a tenth of the error bars wide: inside the posterior's bulk
-        L = np.linalg.cholesky(cov_x + 1e-300 * np.eye(p))
-        start = x_best + 0.1 * rng.standard_normal((nw, p)) @ L.T
-    else:
-        start = x_best + 1e-3 * np.maximum(1.0, np.abs(x_best)) * rng.standard_normal((nw, p))
-    start = np.clip(start, xlo, xhi)
-    failures = [0]
-    stopped: list[BaseException] = []
-
-    def log_prob(X):
-        X = np.atleast_2d(X)
-        inside = np.all((X >= xlo) & (X <= xhi), axis=1)
-        out = np.full(X.shape[0], -np.inf)
-        idx = np.nonzero(inside)[0]
-        if idx.size and not stopped:
-            try:
-                ms = model([X[i].copy() for i in idx], tolerate=True)
-            except BaseException as exc:   # noqa: BLE001 - re-raised after the step
-                # an exception through emcee's wrapper prints its traceback (60 lines
-                # before our one line on Ctrl-C): keep it, end the chain, raise it then
-                stopped.append(exc)
-                return out
-            for i, m in zip(idx, ms):
-                r = (m - y) / s
-                if not np.all(np.isfinite(r)):
-                    failures[0] += 1
-                elif scale is None:
-                    # the scatter marginalised under Jeffreys' prior 1/sigma_s:
-                    # int sigma_s^-(n+1) exp(-RSS / (2 sigma_s^2)) d sigma_s ~ RSS^(-n/2)
-                    out[i] = -0.5 * y.size * math.log(max(float(r @ r), 1e-300))
-                else:
-                    out[i] = -0.5 * float(r @ r) / scale
-        return out
-
-    import logging
-    import warnings
-
-    sampler = emcee.EnsembleSampler(nw, p, log_prob, vectorize=True)
-    sampler.random_state = np.random.RandomState(seed).get_state()
-    steps = burn + math.ceil(n / nw)
-    log = logging.getLogger("emcee")
-    level = log.level
-    # emcee logs the traceback of an exception in the likelihood (Ctrl-C, SIGTERM's
-    # exception) before re-raising it, and warns of a short chain; the caller says both
-    # in one line (the interruption) or info["note"] (the chain)
-    log.setLevel(logging.CRITICAL)
-    try:
-        # -inf - (-inf) in emcee's acceptance where a walker and its proposal both lie
-        # outside the bounds (or the chain is being stopped): a rejection, not an error
-        with np.errstate(invalid="ignore"):
-            for _ in sampler.sample(start, iterations=steps, progress=False):
-                if stopped:
-                    break
-        if stopped:
-            raise stopped[0]
-        chain = sampler.get_chain(discard=burn, flat=True)[:n]
-        try:
-            with warnings.catch_warnings(), np.errstate(all="ignore"):
-                warnings.simplefilter("ignore", RuntimeWarning)   # a chain of one step
-                tau = [float(t) for t in sampler.get_autocorr_time(discard=burn,
-                                                                   quiet=True)]
-        except Exception:  # noqa: BLE001 - a short chain: no estimate, said as None
-            tau = None
-    finally:
-        log.setLevel(level)
-    vals = np.where(np.isfinite(chain), chain, np.nan)
-    vals = np.array([values(row) for row in vals])
-    with warnings.catch_warnings(), np.errstate(all="ignore"):
-        warnings.simplefilter("ignore", RuntimeWarning)
-        tau = None if tau is None or not all(math.isfinite(t) for t in tau) else tau
-        info = {"samples": int(vals.shape[0]), "walkers": nw, "steps": steps, "burn": burn,
-                "acceptance": float(np.mean(sampler.acceptance_fraction)),
-                "autocorr_steps": tau, "model_failures": failures[0], "seed": seed,
-                "scatter": ("marginalised (Jeffreys prior 1/sigma_s; the rows give no "
-                            "sigma)" if scale is None else "the rows' sigmas"),
-                "mean": {nm: float(np.mean(vals[:, j])) for j, nm in enumerate(names)},
-                "sd": {nm: float(np.std(vals[:, j], ddof=1)) if vals.shape[0] > 1
-                       else None for j, nm in enumerate(names)},
-                "q025": {nm: float(np.quantile(vals[:, j], 0.025))
-                         for j, nm in enumerate(names)},
-                "q975": {nm: float(np.quantile(vals[:, j], 0.975))
-                         for j, nm in enumerate(names)}}
-    kept = steps - burn
-    if kept < MIN_CHAIN or tau is None:
-        info["note"] = (f"the kept chain ({kept} step(s) of {nw} walkers) is too short to "
-                        "estimate its autocorrelation, and so to be a posterior: ask for "
-                        f"more samples (posterior >= {MIN_CHAIN * nw}) and a burn-in")
-    elif kept < 10 * max(tau):
-        info["note"] = (f"the kept chain ({kept} steps) is shorter than 10 "
-                        f"autocorrelation times ({max(tau):.3g} steps): the samples are "
-                        "correlated; ask for more (posterior=...) or a longer burn")
-    return vals, info
 
 
 # ------------------------------------------------------------------ the result
@@ -568,8 +444,6 @@ def calibrate(observations: Any, fit: Any, base: RunConfig | None = None,
         A model run failed at some parameters, or the fit did not converge (the
         message holds the last parameters and cost).
     """
-    from scipy.optimize import least_squares
-
     from .workers import make_executor, shutdown_executor
 
     t0 = time.perf_counter()
@@ -578,49 +452,14 @@ def calibrate(observations: Any, fit: Any, base: RunConfig | None = None,
         raise InputError(f"base must be a RunConfig, got {type(base).__name__}")
     obs, repeat_note = merge_repeats(read_observations(observations))
     params = _parameters(fit, base)
-    if isinstance(max_nfev, bool) or not isinstance(max_nfev, (int, np.integer)) \
-            or max_nfev < 1:
-        raise InputError(f"max_nfev = {max_nfev!r} must be an integer >= 1 (the largest "
-                         "number of residual evaluations of the fit)")
-    _check_posterior_args(posterior, walkers, burn, len(params), seed)
-    if jac_step is not None and (isinstance(jac_step, bool)
-                                 or not isinstance(jac_step, (int, float, np.floating))
-                                 or not 0.0 < jac_step <= 0.5):
-        raise InputError(f"jac_step = {jac_step!r} must be a number in (0, 0.5], the "
-                         "Jacobian's relative step in the fitted variables (unset: 1e-4, "
-                         "or 0.1 with a piston row)")
-    n_values = sum(len(o.observed) for o in obs)
-    if n_values < len(params):
-        raise InputError(f"{n_values} observed value(s) cannot determine {len(params)} "
-                         f"parameters ({', '.join(p[0] for p in params)}): give at least "
-                         "as many observed values as fitted parameters (more, for error "
-                         "bars without sigmas), or fit fewer")
+    _check_fit(obs, params, max_nfev, jac_step)
+    check_posterior_args(posterior, walkers, burn, len(params), seed)
     pb = _Problem(base, obs, params, jac_step)
     names, y, s = pb.names, pb.y, pb.s
     pb.ex, owned = make_executor(executor)
     clean = False
     try:
-        it = [0]
-
-        def resid_logged(x):
-            r = pb.resid(x)
-            it[0] += 1
-            if progress:
-                import sys
-
-                print(f"calibrate: evaluation {it[0]}: cost {0.5 * float(r @ r):.6g} at "
-                      f"{pb.describe(x)}", file=sys.stderr)
-            return r
-
-        res = least_squares(resid_logged, pb.x0, jac=pb.jac, bounds=(pb.xlo, pb.xhi),
-                            method="trf", x_scale="jac", xtol=pb.tol, ftol=pb.tol,
-                            gtol=pb.tol, max_nfev=max_nfev)
-        if res.status <= 0:
-            raise NumericalError(f"calibrate: the fit did not converge ({res.message}); "
-                                 f"last state {pb.describe(res.x)}, cost {res.cost:.6g}; "
-                                 "not a result: try other starting values, bounds, or "
-                                 "more data")
-        J = pb.jac(res.x, check=True)
+        res, J = _least_squares(pb, max_nfev, progress)
         clean = True
     finally:
         if owned:
@@ -629,22 +468,13 @@ def calibrate(observations: Any, fit: Any, base: RunConfig | None = None,
     chi2 = float(r @ r)
     bars = _error_bars(pb, res, J, chi2)
     cov_x = bars["cov_x"]
-    # the model's first-order 95 % band at each observation
-    band = (np.sqrt(np.einsum("ij,jk,ik->i", J * s[:, None], cov_x, J * s[:, None]))
-            * bars["quantile"] if cov_x is not None else np.full(y.size, math.nan))
-    fitted = y + r * s
-    residuals = [{"row": o.row, "quantity": q, "observed": float(y[i]),
-                  "model": float(fitted[i]), "sigma": o.sigma.get(q),
-                  "weighted_residual": float(r[i]),
-                  "band95": float(band[i]) if math.isfinite(band[i]) else None,
-                  "controls": dict(o.controls)}
-                 for i, (o, q) in enumerate(pb.items)]
+    residuals = _residual_rows(pb, r, J, bars)
     post, post_info = None, None
     if posterior:
         clean = False
         pb.ex, owned = make_executor(executor)
         try:
-            post, post_info = _sample_posterior(
+            post, post_info = sample_posterior(
                 pb.model, res.x, cov_x, pb.xlo, pb.xhi, y, s,
                 1.0 if pb.absolute else None, posterior, walkers, burn, seed, names,
                 pb.values)
@@ -818,6 +648,68 @@ class _Problem:
                         "linear error bars mean nothing")
         return J
 
+
+
+def _check_fit(obs: list, params: list, max_nfev: Any, jac_step: Any) -> None:
+    """Refuse a fit that cannot run, before any run."""
+    if isinstance(max_nfev, bool) or not isinstance(max_nfev, (int, np.integer)) \
+            or max_nfev < 1:
+        raise InputError(f"max_nfev = {max_nfev!r} must be an integer >= 1 (the largest "
+                         "number of residual evaluations of the fit)")
+    if jac_step is not None and (isinstance(jac_step, bool)
+                                 or not isinstance(jac_step, (int, float, np.floating))
+                                 or not 0.0 < jac_step <= 0.5):
+        raise InputError(f"jac_step = {jac_step!r} must be a number in (0, 0.5], the "
+                         "Jacobian's relative step in the fitted variables (unset: 1e-4, "
+                         "or 0.1 with a piston row)")
+    n_values = sum(len(o.observed) for o in obs)
+    if n_values < len(params):
+        raise InputError(f"{n_values} observed value(s) cannot determine {len(params)} "
+                         f"parameters ({', '.join(p[0] for p in params)}): give at least "
+                         "as many observed values as fitted parameters (more, for error "
+                         "bars without sigmas), or fit fewer")
+
+
+def _least_squares(pb: _Problem, max_nfev: int, progress: bool):
+    """SciPy's trust-region least squares on the problem: (result, Jacobian at the
+    optimum, checked for kinks); a fit that does not converge is an error."""
+    from scipy.optimize import least_squares
+
+    it = [0]
+
+    def resid_logged(x):
+        r = pb.resid(x)
+        it[0] += 1
+        if progress:
+            import sys
+
+            print(f"calibrate: evaluation {it[0]}: cost {0.5 * float(r @ r):.6g} at "
+                  f"{pb.describe(x)}", file=sys.stderr)
+        return r
+
+    res = least_squares(resid_logged, pb.x0, jac=pb.jac, bounds=(pb.xlo, pb.xhi),
+                        method="trf", x_scale="jac", xtol=pb.tol, ftol=pb.tol,
+                        gtol=pb.tol, max_nfev=max_nfev)
+    if res.status <= 0:
+        raise NumericalError(f"calibrate: the fit did not converge ({res.message}); "
+                             f"last state {pb.describe(res.x)}, cost {res.cost:.6g}; "
+                             "not a result: try other starting values, bounds, or "
+                             "more data")
+    return res, pb.jac(res.x, check=True)
+
+
+def _residual_rows(pb: _Problem, r: np.ndarray, J: np.ndarray, bars: dict) -> list[dict]:
+    """Each observed value against the model, with the model's first-order 95 % band."""
+    y, s, cov_x = pb.y, pb.s, bars["cov_x"]
+    band = (np.sqrt(np.einsum("ij,jk,ik->i", J * s[:, None], cov_x, J * s[:, None]))
+            * bars["quantile"] if cov_x is not None else np.full(y.size, math.nan))
+    fitted = y + r * s
+    return [{"row": o.row, "quantity": q, "observed": float(y[i]),
+             "model": float(fitted[i]), "sigma": o.sigma.get(q),
+             "weighted_residual": float(r[i]),
+             "band95": float(band[i]) if math.isfinite(band[i]) else None,
+             "controls": dict(o.controls)}
+            for i, (o, q) in enumerate(pb.items)]
 
 def _error_bars(pb: _Problem, res: Any, J: np.ndarray, chi2: float) -> dict[str, Any]:
     """Standard errors, 95 % intervals, correlation and covariance of the fit, and the

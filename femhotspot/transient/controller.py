@@ -85,44 +85,19 @@ class Controller:
     def run(self, make_stepper, strang: bool) -> None:
         """Advance from rest at t = 0 to the last output time (or to the ignition that
         stops a ``stop_at_ignition`` run)."""
-        bed, hs, history, out_t = self.bed, self.hs, self.history, self.out_t
-        t_end, ncells = self.t_end, bed.phi.size
+        bed, out_t = self.bed, self.out_t
         bar = None
         if self.progress:
             from tqdm import tqdm
 
-            bar = tqdm(total=round(t_end * 1e9), desc="piston", unit="ns", leave=False,
-                       delay=1.0)
-        bed.u[0] = history(0.0)
-        if self.right.kind == VELOCITY:
-            # a prescribed end starts impulsively, as the piston does
-            bed.u[-1] = self._right_value(0.0, 0.0)
-        T_prev = np.full(ncells, bed.s.Ts0)
-        # an impulsive start moves the end nodes
-        self.E0 = float(0.5 * bed.mnode[0] * bed.u[0] ** 2
-                        + 0.5 * bed.mnode[-1] * bed.u[-1] ** 2)
-        if bed.gas is not None:
-            # a gas at a pressure starts with energy in it (and the solid at that pressure)
-            self.E0 += bed.internal_energy()
-        self.snapshot()
-        if self.fronts is not None:
-            self.record_fronts()
+            bar = tqdm(total=round(self.t_end * 1e9), desc="piston", unit="ns",
+                       leave=False, delay=1.0)
+        stepper = self._start(make_stepper)
+        self._T_prev = np.full(bed.phi.size, bed.s.Ts0)
+        max_steps = step_limit(bed.phi.size)
+        pace = _Pace(self)
         k_out = 1
-        max_steps = step_limit(ncells)
         pending = 0.0       # relaxation time [s] owed to the bed (merged Strang halves)
-        stepper = self.stepper = make_stepper()
-        stepper.piston[1] = bed.u[0]    # the piston's speed at t = 0, in contact with the face
-        burning = bed.gas is not None and hs is not None and hs.reacting
-        if burning and bed.gas.burn is not None:
-            # the ignited grains' surfaces burn inside the step, around its relaxations
-            # (NumpyStepper.burn: a symmetric split); the parcels that have ignited so
-            # far burn
-            def surface(tau: float) -> None:
-                bed.burn(tau, None, bed.ignited)
-
-            stepper.burn = surface
-        t_loop, t_first = time.perf_counter(), 0.0
-        warned_long = slow_before = False
         t = 0.0
         while k_out < out_t.size:
             try:
@@ -138,8 +113,8 @@ class Controller:
             relax_after = not strang or due
             rv = self._right_value(t, dt)
             try:
-                dwork, dEc, rb, Tb = stepper.step(dt, pending, relax_after, history(t + dt),
-                                                  rv)
+                dwork, dEc, rb, Tb = stepper.step(dt, pending, relax_after,
+                                                  self.history(t + dt), rv)
             except NumericalError as exc:
                 raise NumericalError(f"{exc} (at t = {t:.6g} s, step {self.steps})") from None
             self.work += dwork
@@ -147,38 +122,14 @@ class Controller:
             t += dt
             self.t = t
             self.steps += 1
-            if self.steps == 1:
-                # the pace is measured from the end of the first step: that one may
-                # include compiling the kernel (~20 s when its cache was dropped)
-                t_loop, t_first = time.perf_counter(), t
-            E = stepper.energy
-            if hs is not None:
-                if bed.gas is not None and hs.reacting:
-                    # a burning parcel's hot spot has given way to its surface burn: its
-                    # sphere takes its heating uniformly (the ledger keeps the total)
-                    dEc = np.where(np.isfinite(hs.t_ignition), 0.0, dEc)
-                hs.add(dt, dEc, Tb - T_prev, rb, force=due, t_now=t)
-                T_prev = Tb
-                if burning:
-                    # the hot spots' reacted mass enters the gas (mixture mass and
-                    # energy unchanged); the parcels that ignited in this step start
-                    # their surface burn in the next
-                    bed.burn(dt, hs.reacted_mean(), None)
-                    bed.ignited = np.isfinite(hs.t_ignition)
-                    E = bed.internal_energy() + float(0.5 * bed.mnode @ (bed.u ** 2))
-            if self.fronts is not None:
-                self.record_fronts()
+            self._account(stepper, dt, dEc, rb, Tb, due, t)
             if bar is not None:
                 bar.update(round(t * 1e9) - bar.n)
-            wr = stepper.work_right
-            scale = abs(self.work) + abs(wr) + abs(self.E0)
-            if scale > 0.0:
-                self.err = max(self.err, abs(E - self.E0 - self.work - wr) / scale)
             if due:
                 self.snapshot()
                 k_out += 1
                 if self.stop_at_ignition and bool(np.isfinite(
-                        hs.t_ignition[self.watch]).any()):
+                        self.hs.t_ignition[self.watch]).any()):
                     # the grains are synchronised at a snapshot (force=due): the stop
                     # leaves a whole, consistent state, the relaxation's half-steps paid
                     self.stopped = True
@@ -187,20 +138,66 @@ class Controller:
             if self.steps > max_steps:
                 raise NumericalError(f"the run needs more than {max_steps} steps; shorten "
                                      "t_end or coarsen")
-            if not warned_long and self.steps % 64 == 0:
-                now = time.perf_counter()
-                if now - t_loop > 5.0:
-                    # the pace of the last window of at least 5 s; a warning needs two
-                    # windows in a row that project a long run, so that a one-off
-                    # stall (the grain or reacting kernel compiling at its first call,
-                    # ~20 s) does not project 27 min for a run of 45 s
-                    total = self._projected(now - t_loop, t, t_first)
-                    if total > 120.0 and slow_before:
-                        warned_long = self._warn_long(total, t, dt)
-                    slow_before = total > 120.0
-                    t_loop, t_first = now, t
+            pace.watch(t, dt)
         if bar is not None:
             bar.close()
+
+    def _start(self, make_stepper):
+        """The state at t = 0 (the piston's and a prescribed end's impulsive start, the
+        energy a gas starts with, the first snapshot) and the stepper."""
+        bed = self.bed
+        bed.u[0] = self.history(0.0)
+        if self.right.kind == VELOCITY:
+            # a prescribed end starts impulsively, as the piston does
+            bed.u[-1] = self._right_value(0.0, 0.0)
+        # an impulsive start moves the end nodes
+        self.E0 = float(0.5 * bed.mnode[0] * bed.u[0] ** 2
+                        + 0.5 * bed.mnode[-1] * bed.u[-1] ** 2)
+        if bed.gas is not None:
+            # a gas at a pressure starts with energy in it (and the solid at that pressure)
+            self.E0 += bed.internal_energy()
+        self.snapshot()
+        if self.fronts is not None:
+            self.record_fronts()
+        stepper = self.stepper = make_stepper()
+        stepper.piston[1] = bed.u[0]    # the piston's speed at t = 0, in contact with the face
+        hs = self.hs
+        self._burning = bed.gas is not None and hs is not None and hs.reacting
+        if self._burning and bed.gas.burn is not None:
+            # the ignited grains' surfaces burn inside the step, around its relaxations
+            # (NumpyStepper.burn: a symmetric split); the parcels that have ignited so
+            # far burn
+            def surface(tau: float) -> None:
+                bed.burn(tau, None, bed.ignited)
+
+            stepper.burn = surface
+        return stepper
+
+    def _account(self, stepper, dt, dEc, rb, Tb, due, t) -> None:
+        """After a step: the grains' heating and the burn's mass transfer, the fronts,
+        and the energy ledger's largest error so far."""
+        bed, hs = self.bed, self.hs
+        E = stepper.energy
+        if hs is not None:
+            if bed.gas is not None and hs.reacting:
+                # a burning parcel's hot spot has given way to its surface burn: its
+                # sphere takes its heating uniformly (the ledger keeps the total)
+                dEc = np.where(np.isfinite(hs.t_ignition), 0.0, dEc)
+            hs.add(dt, dEc, Tb - self._T_prev, rb, force=due, t_now=t)
+            self._T_prev = Tb
+            if self._burning:
+                # the hot spots' reacted mass enters the gas (mixture mass and energy
+                # unchanged); the parcels that ignited in this step start their surface
+                # burn in the next
+                bed.burn(dt, hs.reacted_mean(), None)
+                bed.ignited = np.isfinite(hs.t_ignition)
+                E = bed.internal_energy() + float(0.5 * bed.mnode @ (bed.u ** 2))
+        if self.fronts is not None:
+            self.record_fronts()
+        wr = stepper.work_right
+        scale = abs(self.work) + abs(wr) + abs(self.E0)
+        if scale > 0.0:
+            self.err = max(self.err, abs(E - self.E0 - self.work - wr) / scale)
 
     def _right_value(self, t: float, dt: float) -> float:
         """The right end's value for the step from t (:meth:`.Boundary.value`), checked."""
@@ -239,3 +236,30 @@ class Controller:
             "that is not what you meant"),
             stacklevel=4)
         return True
+
+
+class _Pace:
+    """The run's pace, watched every 64 steps: a warning when two windows in a row (of
+    at least 5 s each) project a run longer than 2 min, so that a one-off stall (the
+    grain or reacting kernel compiling at its first call, ~20 s) does not project 27
+    min for a run of 45 s.  The pace is measured from the end of the first step, which
+    may include compiling the kernel (~20 s when its cache was dropped)."""
+
+    def __init__(self, ctl: Controller) -> None:
+        self.ctl = ctl
+        self.t_loop, self.t_first = time.perf_counter(), 0.0
+        self.warned = self.slow_before = False
+
+    def watch(self, t: float, dt: float) -> None:
+        ctl = self.ctl
+        if ctl.steps == 1:
+            self.t_loop, self.t_first = time.perf_counter(), t
+        if self.warned or ctl.steps % 64:
+            return
+        now = time.perf_counter()
+        if now - self.t_loop > 5.0:
+            total = ctl._projected(now - self.t_loop, t, self.t_first)
+            if total > 120.0 and self.slow_before:
+                self.warned = ctl._warn_long(total, t, dt)
+            self.slow_before = total > 120.0
+            self.t_loop, self.t_first = now, t
