@@ -80,5 +80,29 @@ def test_melting_law_formulas():
     _both(enthalpy.melt_piece, c, ("theta", um, lat))
     _both(enthalpy.melt_liquid_fraction, c, ("theta", um, lat))
     _both(enthalpy.melt_linearization, c, ("piece", um, lat))
+    _both(enthalpy.melt_slope, c, ("theta", um, lat))
     # the pieces at the two switches: the onset is solid, the plateau's end liquid
     assert c["piece"][-4:].tolist() == [0, 2, 0, 0]
+
+
+def test_grain_step_formulas():
+    """The grain step's formulas (femhotspot.grain.stage): the stage residual and its
+    round-off scale, the reaction's Newton diagonal, the capped trapezoid, its
+    right-hand side and TR-BDF2's extrapolation, numpy's and the kernels' alike."""
+    from femhotspot.grain import stage
+
+    c = dict(Mu=RNG.normal(0, 300, N), KT=RNG.normal(0, 1e3, N), src=RNG.normal(0, 50, N),
+             b=RNG.normal(0, 300, N), aMu=RNG.uniform(0, 300, N), aKT=RNG.uniform(0, 1e3, N),
+             c=RNG.uniform(0, 0.1, N), qW=RNG.uniform(0, 30, N), jac=RNG.normal(0, 1, N),
+             slope=RNG.integers(0, 2, N).astype(float), lam=RNG.uniform(0, 1, N),
+             cp=RNG.uniform(0, 1e-6, N), rate=RNG.uniform(0, 2e6, N),
+             R1=RNG.uniform(0, 1, N), R0=RNG.uniform(0, 1, N))
+    _both(stage.residual_terms, c, ("Mu", "c", "KT", "src", "b"))
+    _both(stage.scale_terms, c, ("aMu", "c", "aKT", "src", "b"))
+    _both(stage.newton_diagonal, c, ("qW", "jac", "slope"))
+    _both(stage.capped_trapezoid, c, ("lam", "cp", "rate"))
+    _both(stage.reacting_trapezoid_rhs, c, ("Mu", "c", "KT", "qW", "R1", "R0"))
+    _both(stage.bdf2_extrapolation, c, ("lam", "R0"))
+    # the cap binds somewhere, and is never passed
+    capped = stage.capped_trapezoid(c["lam"], c["cp"], c["rate"])
+    assert (capped == 1.0).any() and (capped <= 1.0).all()

@@ -42,7 +42,7 @@ import numpy as np
 from .._jit import njit
 from ._band import band_solve, matvec, stage_products
 from .compiled import user_root
-from .enthalpy import melt_excess, melt_temperature
+from .enthalpy import melt_excess, melt_slope, melt_temperature
 from .rate_formulas import (
     chain_rate,
     chain_ratio,
@@ -53,7 +53,18 @@ from .rate_formulas import (
     step_ratio,
 )
 from .reaction import HMIN, step_factor
-from .stage import GAMMA
+from .stage import (
+    GAMMA,
+    LINE_SEARCH_HALVINGS,
+    NEWTON_ITERATIONS,
+    ROUNDOFF_FLOOR,
+    bdf2_extrapolation,
+    capped_trapezoid,
+    newton_diagonal,
+    reacting_trapezoid_rhs,
+    residual_terms,
+    scale_terms,
+)
 
 #: Return codes of :func:`react_batch` per sphere.
 OK, REDO = 0, 2
@@ -176,9 +187,9 @@ def _rx_evaluate(Mab, Kab, aMab, aKab, W, c, h, b, a, theta, melting, Ts0, um, l
         T = Ts0 + Tr[i]
         jac[i] = _law_local(kind, lp, prm, f3, buf, a[i], h, T, lam[i])
         dR = _released(kind, prm, lam[i]) - _released(kind, prm, a[i])
-        qw = q * W[i]
-        F[i] = Mu[i] + c * KT[i] - qw * dR - b[i]
-        sc = bM[i] + c * bK[i] + qw * abs(dR) + abs(b[i])
+        source = q * W[i] * dR
+        F[i] = residual_terms(Mu[i], c, KT[i], source, b[i])
+        sc = scale_terms(bM[i], c, bK[i], source, b[i])
         r2 += F[i] * F[i]
         s2 += sc * sc
     return math.sqrt(r2), math.sqrt(s2) + 1e-300
@@ -206,20 +217,19 @@ def _rx_stage(Mab, Kab, aMab, aKab, W, c, h, b, a, theta0, melting, Ts0, um, lat
     Ft = np.empty(n)
     lt = np.empty_like(lam)
     jt = np.empty(n)
-    for _ in range(40):
+    for _ in range(NEWTON_ITERATIONS):
         if done or failed:
             break
         iters += 1
         for i in range(n):
-            inside = melting and theta[i] > um and theta[i] < um + lat
-            d[i] = 0.0 if inside else 1.0
-            extra[i] = -q * W[i] * jac[i] * d[i]
+            d[i] = melt_slope(theta[i], um, lat) if melting else 1.0
+            extra[i] = newton_diagonal(q * W[i], jac[i], d[i])
             rhs[i] = -F[i]
         if band_solve(Mab, Kab, c, d, extra, rhs, delta) != 0:
             return iters, REDO
         step = 1.0
         taken = False
-        for _ls in range(12):
+        for _ls in range(LINE_SEARCH_HALVINGS):
             for i in range(n):
                 trial[i] = theta[i] + step * delta[i]
             rt, st = _rx_evaluate(Mab, Kab, aMab, aKab, W, c, h, b, a, trial, melting,
@@ -237,7 +247,7 @@ def _rx_stage(Mab, Kab, aMab, aKab, W, c, h, b, a, theta0, melting, Ts0, um, lat
             done = True
         elif not taken:
             # no descent: the round-off floor if the residual is already tiny
-            if rn <= 10.0 * tol * sc:
+            if rn <= ROUNDOFF_FLOOR * tol * sc:
                 done = True
             else:
                 failed = True
@@ -270,17 +280,15 @@ def _rx_one_step(Mab, Kab, aMab, aKab, W, theta, lam, h, tpt, euler, melting, Ts
     for i in range(n):
         _law_rate(kind, lp, prm, f3, buf, T0[i], lam[i], r)
         for j in range(p):
-            a1[i, j] = min(lam[i, j] + cp * r[j], 1.0)
-        b1[i] = Mu[i] - c * KE[i] + q * W[i] * (
-            _released(kind, prm, a1[i]) - _released(kind, prm, lam[i]))
+            a1[i, j] = capped_trapezoid(lam[i, j], cp, r[j])
+        b1[i] = reacting_trapezoid_rhs(Mu[i], c, KE[i], q * W[i], _released(kind, prm, a1[i]),
+                                       _released(kind, prm, lam[i]))
     ug = np.empty(n)
     lg = np.empty_like(lam)
     n1, c1 = _rx_stage(Mab, Kab, aMab, aKab, W, c, cp, b1, a1, theta, melting, Ts0, um, lat, q,
                        law, tol, ug, lg)
     if c1 == REDO:
         return n1, REDO
-    g2 = GAMMA * (2.0 - GAMMA)
-    w0 = (1.0 - GAMMA) ** 2
     Mg = np.empty(n)
     matvec(Mab, ug, Mg)
     a2 = np.empty_like(lam)
@@ -288,10 +296,10 @@ def _rx_one_step(Mab, Kab, aMab, aKab, W, theta, lam, h, tpt, euler, melting, Ts
     be = False
     for i in range(n):
         for j in range(p):
-            a2[i, j] = (lg[i, j] - w0 * lam[i, j]) / g2
+            a2[i, j] = bdf2_extrapolation(lg[i, j], lam[i, j])
             be = be or a2[i, j] > 1.0
             a2[i, j] = min(a2[i, j], 1.0)
-        b2[i] = (Mg[i] - w0 * Mu[i]) / g2
+        b2[i] = bdf2_extrapolation(Mg[i], Mu[i])
     n2, c2 = _rx_stage(Mab, Kab, aMab, aKab, W, c, cp, b2, a2, ug, melting, Ts0, um, lat,
                        q, law, tol, un, ln)
     if c2 == REDO:

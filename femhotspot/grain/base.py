@@ -329,14 +329,11 @@ class RadialModel:
         reacting one (the reaction's heat q W dR, :func:`femhotspot.grain.reaction`),
         as the compiled kernels share :func:`femhotspot.grain._band.stage_products`.
         ``c`` broadcasts against the rows ((nb, 1)); ``T`` is T(theta) - Ts0."""
-        F = self.M.matvec(theta) + c * self.K.matvec(T)
-        bound = self.M.matvec(np.abs(theta), True) + c * self.K.matvec(np.abs(T), True)
-        if source is not None:
-            F = F - source
-            bound = bound + np.abs(source)
-        F = F - b
-        return (F, np.linalg.norm(F, axis=-1),
-                np.linalg.norm(bound + np.abs(b), axis=-1) + 1e-300)
+        src = 0.0 if source is None else source
+        F = _stage.residual_terms(self.M.matvec(theta), c, self.K.matvec(T), src, b)
+        bound = _stage.scale_terms(self.M.matvec(np.abs(theta), True), c,
+                                   self.K.matvec(np.abs(T), True), src, b)
+        return F, np.linalg.norm(F, axis=-1), np.linalg.norm(bound, axis=-1) + 1e-300
 
     def _relax(self, c, b, theta, law, tol):
         """Chernoff relaxation, batched: (theta, iterations, failed mask)

@@ -53,7 +53,7 @@ from ..errors import InputError
 
 __all__ = ["Enthalpy", "HeatCapacity", "HEAT_CAPACITIES", "heat_capacity_law",
            "lindemann_tm", "melt_temperature", "melt_excess", "melt_piece",
-           "melt_liquid_fraction", "melt_linearization"]
+           "melt_liquid_fraction", "melt_linearization", "melt_slope"]
 
 
 # The constant-Cv melting law's formulas, once: Enthalpy calls them on arrays, the
@@ -77,6 +77,12 @@ def melt_piece(theta, um, lat):
     """The linear piece of T(theta): 0 solid, 1 plateau, 2 liquid (theta exactly at the onset
     counts as solid, exactly at the plateau's end as liquid: T is continuous there)."""
     return select(theta > um, select(theta >= um + lat, 2, 1), 0)
+
+
+@jitable
+def melt_slope(theta, um, lat):
+    """dT/dtheta [-]: 0 strictly inside the plateau, 1 elsewhere."""
+    return select((theta > um) & (theta < um + lat), 0.0, 1.0)
 
 
 @jitable
@@ -406,8 +412,7 @@ class Enthalpy:
                             np.where(theta < um + lat, 0.0, self._es_slope(theta - lat)))
         if not self.melting:
             return np.ones_like(theta)
-        um = self.theta_melt
-        return np.where((theta > um) & (theta < um + self.latent), 0.0, 1.0)
+        return melt_slope(theta, self.theta_melt, self.latent)
 
     @renamed_argument("u", "theta")
     def piece(self, theta: ArrayLike) -> np.ndarray:

@@ -80,7 +80,16 @@ from .rates import (
     shipped_law,
     step_ratio,
 )
-from .stage import GAMMA
+from .stage import (
+    GAMMA,
+    LINE_SEARCH_HALVINGS,
+    NEWTON_ITERATIONS,
+    ROUNDOFF_FLOOR,
+    bdf2_extrapolation,
+    capped_trapezoid,
+    newton_diagonal,
+    reacting_trapezoid_rhs,
+)
 
 __all__ = ["Reaction", "RateLaw", "ArrheniusRate", "SequentialRate", "ActivationVolumeRate",
            "CheckedRateLaw", "MCGUIRE_TARVER_Q",
@@ -302,18 +311,18 @@ def _stage(model: RadialModel, c: np.ndarray, h: np.ndarray, b: np.ndarray, a: n
     done = rn <= tol * sc
     failed = np.zeros(nb, bool)
     iters = 0
-    for _ in range(40):
+    for _ in range(NEWTON_ITERATIONS):
         act = np.nonzero(~done & ~failed)[0]
         if act.size == 0:
             break
         iters += 1
         slope = law.slope(theta[act])
-        extra = -rx.q * W * jac[act] * slope
+        extra = newton_diagonal(rx.q * W, jac[act], slope)
         delta = model.banded_solve(c[act], None if slope.all() else slope, -F[act], extra)
         ua = theta[act]
         step = np.ones(act.size)
         taken = np.zeros(act.size, bool)
-        for _ls in range(12):
+        for _ls in range(LINE_SEARCH_HALVINGS):
             trial = ua + step[:, None] * delta
             Ft, rt, st, lt, jt = evaluate(trial, act)
             take = ~taken & (rt < rn[act])
@@ -330,7 +339,7 @@ def _stage(model: RadialModel, c: np.ndarray, h: np.ndarray, b: np.ndarray, a: n
         stuck = ~taken & ~conv
         # no descent along the Newton direction: the round-off floor if the residual is
         # already tiny, a failure (the step is retried smaller) otherwise
-        floor = rn[act] <= 10.0 * tol * sc[act]
+        floor = rn[act] <= ROUNDOFF_FLOOR * tol * sc[act]
         done[act[stuck & floor]] = True
         failed[act[stuck & ~floor]] = True
     return theta, lam, iters, failed | ~done
@@ -357,13 +366,12 @@ def _one_step(model, theta, lam, h, tpt, law, rx, W, scheme, tol, euler=None, P=
     r0 = _bound(rl, P).rate(T0, lam)
     # The explicit half of the trapezoid may not take a node past complete reaction;
     # capping it there keeps the stage conservative (b1 uses the capped value).
-    a1 = np.minimum(lam + _per_row(cp, lam) * r0, 1.0)
+    a1 = capped_trapezoid(lam, _per_row(cp, lam), r0)
     Mu = M.matvec(theta)
-    b1 = (Mu - c[:, None] * K.matvec(law.excess(theta))
-          + rx.q * W * (rl.released(a1) - rl.released(lam)))
+    b1 = reacting_trapezoid_rhs(Mu, c[:, None], K.matvec(law.excess(theta)), rx.q * W,
+                                rl.released(a1), rl.released(lam))
     ug, lg, n1, f1 = _stage(model, c, cp, b1, a1, theta, law, rx, W, tol, P)
-    g2 = GAMMA * (2.0 - GAMMA)
-    a2 = (lg - (1.0 - GAMMA) ** 2 * lam) / g2
+    a2 = bdf2_extrapolation(lg, lam)
     # BDF2 extrapolates lambda; past 1 (a node completing within the step) it would not
     # conserve energy if capped, so such spheres take a backward-Euler step instead
     # (first order only where the reaction completes).
@@ -371,7 +379,7 @@ def _one_step(model, theta, lam, h, tpt, law, rx, W, scheme, tol, euler=None, P=
     if euler is not None:
         be |= euler
     a2 = np.minimum(a2, 1.0)
-    b2 = (M.matvec(ug) - (1.0 - GAMMA) ** 2 * Mu) / g2
+    b2 = bdf2_extrapolation(M.matvec(ug), Mu)
     un, ln, n2, f2 = _stage(model, c, cp, b2, a2, ug, law, rx, W, tol, P)
     failed = f1 | f2
     if be.any():

@@ -32,8 +32,10 @@ The compiled form is batched too, and a single sphere pays for it: a stage of a
 of an 11-node one ~1.9x (1.8 against 0.9 us), in small-array allocations; a coupled
 wave's grain march takes 15-16 ms against 12-14, the wave ~15 % longer
 (benchmarks/bench_wave.py).  The reacting stage in the same form cost 1.5-2x on its
-benchmarks (benchmarks/bench_rate_laws.py), so it is not written here yet: see
-docs/architecture.md.
+benchmarks (benchmarks/bench_rate_laws.py), so only its formulas are here (the
+residual, its scale, the Newton diagonal, the trapezoid and TR-BDF2's extrapolation,
+below), called by both of its forms (:mod:`.reaction`, :mod:`._react_kernel`); its
+control flow is written twice: see docs/architecture.md.
 """
 
 from __future__ import annotations
@@ -42,11 +44,61 @@ import math
 
 import numpy as np
 
-from .._jit import HAVE_NUMBA
+from .._jit import HAVE_NUMBA, jitable
 
-__all__ = ["GAMMA", "step", "stage", "relax"]
+__all__ = ["GAMMA", "step", "stage", "relax", "bdf2_extrapolation", "capped_trapezoid",
+           "reacting_trapezoid_rhs", "residual_terms", "scale_terms", "newton_diagonal",
+           "NEWTON_ITERATIONS", "LINE_SEARCH_HALVINGS", "ROUNDOFF_FLOOR"]
 
 GAMMA = 2.0 - math.sqrt(2.0)  # TR-BDF2 stage fraction: both stages share c = GAMMA dt / 2
+
+#: The reacting stage's Newton iterations, its line search's halvings, and the factor
+#: of the tolerance below which a residual without descent is the round-off floor.
+NEWTON_ITERATIONS, LINE_SEARCH_HALVINGS, ROUNDOFF_FLOOR = 40, 12, 10.0
+
+
+# ------------------------------------------------------------ the step's formulas
+# Written once, per node: numpy calls them on arrays (a per-sphere c as (nb, 1)), the
+# compiled kernels on floats.  The reacting stage's control flow is written twice
+# (grain/reaction.py batched, grain/_react_kernel.py per sphere; docs/architecture.md
+# says why), its formulas here once.
+
+@jitable
+def bdf2_extrapolation(x_stage, x0):
+    """TR-BDF2's second stage: (x_gamma - (1 - gamma)^2 x_0) / (gamma (2 - gamma)), the
+    right-hand side from M theta and the extrapolated progress alike."""
+    return (x_stage - (1.0 - GAMMA) ** 2 * x0) / (GAMMA * (2.0 - GAMMA))
+
+
+@jitable
+def capped_trapezoid(lam, cp, rate):
+    """The explicit half of the trapezoid, lambda + c' rate, capped at complete
+    reaction (the stage stays conservative: b1 uses the capped value)."""
+    return np.minimum(lam + cp * rate, 1.0)
+
+
+@jitable
+def reacting_trapezoid_rhs(Mu, c, KE, qW, R_start, R_now):
+    """b1 = M theta - c K (T - Ts0) + q W (R(a1) - R(lambda)) [K]."""
+    return Mu - c * KE + qW * (R_start - R_now)
+
+
+@jitable
+def residual_terms(Mu, c, KT, source, b):
+    """The stage residual M theta + c K T - source - b (source 0 when inert)."""
+    return Mu + c * KT - source - b
+
+
+@jitable
+def scale_terms(aMu, c, aKT, source, b):
+    """Its round-off bound |M| |theta| + c |K| |T| + |source| + |b|."""
+    return aMu + c * aKT + np.abs(source) + np.abs(b)
+
+
+@jitable
+def newton_diagonal(qW, jac, slope):
+    """The reaction's diagonal of the stage Jacobian, -q W (dR/dT) T'(theta)."""
+    return -qW * jac * slope
 
 
 # ---------------------------------------------------------------- the primitives
@@ -118,8 +170,7 @@ def step(ops, law, theta, dtau, trbdf2, tol):
     Mu = m_product(ops, theta)
     b1 = Mu - c[:, None] * k_product(ops, temperature_excess(law, theta))
     ug, n1, f1 = stage(ops, law, c, b1, theta, tol)
-    g2 = GAMMA * (2.0 - GAMMA)
-    b2 = (m_product(ops, ug) - (1.0 - GAMMA) ** 2 * Mu) / g2
+    b2 = bdf2_extrapolation(m_product(ops, ug), Mu)
     un, n2, f2 = stage(ops, law, c, b2, ug, tol)
     return un, n1 + n2, f1 | f2
 
@@ -315,8 +366,8 @@ if HAVE_NUMBA:
                 r2 = 0.0
                 s2 = 0.0
                 for i in range(n):
-                    f = Mu[i] + c[r] * KT[i] - b[r, i]
-                    s = bM[i] + c[r] * bK[i] + abs(b[r, i])
+                    f = residual_terms(Mu[i], c[r], KT[i], 0.0, b[r, i])
+                    s = scale_terms(bM[i], c[r], bK[i], 0.0, b[r, i])
                     r2 += f * f
                     s2 += s * s
                 rn[r] = math.sqrt(r2)
