@@ -106,3 +106,28 @@ def test_grain_step_formulas():
     # the cap binds somewhere, and is never passed
     capped = stage.capped_trapezoid(c["lam"], c["cp"], c["rate"])
     assert (capped == 1.0).any() and (capped <= 1.0).all()
+
+
+def test_reacting_substep_formulas():
+    """The reacting march's sub-step rules (femhotspot.grain.reaction: the sub-step and
+    its floor, acceptance, the threshold's first crossing and its time), numpy's and the
+    kernel's alike, with NaN ratios and forced steps among them."""
+    from femhotspot.grain import reaction
+
+    total = RNG.uniform(0.5, 2.0, N)
+    ratio = RNG.uniform(0, 2, N)
+    ratio[::17] = np.nan
+    cross = np.where(RNG.uniform(size=N) < 0.3, 0.5, np.nan)
+    c = dict(h=np.where(RNG.uniform(size=N) < 0.2, 1e-12, RNG.uniform(0, 1, N)),
+             total=total, done=total * RNG.uniform(0, 1, N), ratio=ratio,
+             failed=RNG.uniform(size=N) < 0.2, forced=RNG.uniform(size=N) < 0.2,
+             finite=RNG.uniform(size=N) < 0.9, cross=cross, m0=RNG.uniform(0, 1, N),
+             m1=RNG.uniform(0, 1, N), thr=np.full(N, 0.5), hh=RNG.uniform(0, 0.1, N))
+    _both(reaction.substep, c, ("h", "total", "done"))
+    _both(reaction.accepted, c, ("failed", "ratio", "forced", "finite"))
+    _both(reaction.first_crossing, c, ("cross", "m0", "m1", "thr"))
+    _both(reaction.crossing_time, c, ("m0", "m1", "thr", "done", "hh", "total"))
+    hh, forced = reaction.substep(c["h"], total, c["done"])
+    assert forced.any() and (~forced).any() and (hh <= total - c["done"] + 1e-300).all()
+    ok = reaction.accepted(c["failed"], ratio, c["forced"], c["finite"])
+    assert ok.any() and not ok[np.isnan(ratio)].any()

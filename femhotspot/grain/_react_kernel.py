@@ -52,7 +52,7 @@ from .rate_formulas import (
     reaction_rate,
     step_ratio,
 )
-from .reaction import HMIN, step_factor
+from .reaction import accepted, crossing_time, first_crossing, step_factor, substep
 from .stage import (
     GAMMA,
     LINE_SEARCH_HALVINGS,
@@ -380,11 +380,7 @@ def _rx_sphere(Mab, Kab, aMab, aKab, W, wavg, theta, lam, total, tpt, h, thr, tr
             break
         if stop and math.isfinite(cross):
             break
-        hh = min(h, total - done)
-        hmin = HMIN * total
-        forced = hh <= hmin
-        if forced:
-            hh = min(hmin, total - done)
+        hh, forced = substep(h, total, done)
         it, code = _rx_one_step(Mab, Kab, aMab, aKab, W, theta, lam, hh, tpt,
                                 forced or not trbdf2, melting, Ts0, um, lat, q, law, tol,
                                 un, ln)
@@ -398,15 +394,14 @@ def _rx_sphere(Mab, Kab, aMab, aKab, W, wavg, theta, lam, total, tpt, h, thr, tr
         finite = True
         for i in range(n):
             finite = finite and math.isfinite(un[i])
-        ok = (not failed) and math.isfinite(ratio) and (ratio <= 1.0 or forced) and finite
+        ok = accepted(failed, ratio, forced, finite)
         if forced and ok:
             counts[3] += 1
         if ok:
             m0 = _measure(kind, crit, theta, lam, wavg, melting, Ts0, um, lat, T0)
             m1 = _measure(kind, crit, un, ln, wavg, melting, Ts0, um, lat, T1)
-            if math.isnan(cross) and m0 < thr and m1 >= thr:
-                frac = (thr - m0) / (m1 - m0)
-                cross = (done + frac * hh) / total
+            if first_crossing(cross, m0, m1, thr):
+                cross = crossing_time(m0, m1, thr, done, hh, total)
                 node = _lead(kind, crit, un, ln, melting, Ts0, um, lat, T1)
             theta[:] = un
             lam[:] = ln

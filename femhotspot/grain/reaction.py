@@ -60,7 +60,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .._deprecate import renamed_argument
-from .._jit import jitable
+from .._jit import jitable, select
 from ..errors import InputError, NumericalError
 from .base import RadialModel, per_sphere
 from .enthalpy import Enthalpy
@@ -99,7 +99,8 @@ __all__ = ["Reaction", "RateLaw", "ArrheniusRate", "SequentialRate", "Activation
            "rate_constant",
            "reaction_rate", "first_order_root",
            "react_backend",
-           "step_ratio", "step_factor"]
+           "step_ratio", "step_factor", "substep", "accepted", "first_crossing",
+           "crossing_time"]
 
 #: Ignition criteria (see the module docstring) and the unit of their threshold.
 CRITERIA: dict[str, str] = {"local": "-", "mass": "-", "runaway": "K"}
@@ -121,6 +122,38 @@ def step_factor(ratio, ok, failed):
     bad = np.logical_or(failed, np.logical_not(np.isfinite(ratio)))
     return np.where(ok, np.clip(grow, 0.2, 2.0),
                     np.where(bad, 0.25, np.clip(grow, 0.1, 0.7)))
+
+
+@jitable
+def substep(h, total, done):
+    """(the sub-step to take [tau], forced): the one asked for within what is left of
+    the step; at or below the floor HMIN of the step it is forced (taken with backward
+    Euler and accepted whatever the step criteria say, as long as it converges)."""
+    hh = np.minimum(h, total - done)
+    hmin = HMIN * total
+    forced = hh <= hmin
+    return select(forced, np.minimum(hmin, total - done), hh), forced
+
+
+@jitable
+def accepted(failed, ratio, forced, finite):
+    """A sub-step is kept: its stages converged to finite fields, and its step-control
+    ratio is finite and at most 1 (or the step was forced)."""
+    return np.logical_and(np.logical_and(np.logical_not(failed), np.isfinite(ratio)),
+                          np.logical_and(np.logical_or(ratio <= 1.0, forced), finite))
+
+
+@jitable
+def first_crossing(cross, m0, m1, thr):
+    """The progress measure crosses its threshold in this sub-step, for the first time."""
+    return np.logical_and(np.isnan(cross), np.logical_and(m0 < thr, m1 >= thr))
+
+
+@jitable
+def crossing_time(m0, m1, thr, done, hh, total):
+    """When it crossed, as a fraction of the whole step: linear in the measure between
+    the sub-step's ends."""
+    return (done + (thr - m0) / (m1 - m0) * hh) / total
 
 
 @dataclass(frozen=True)
@@ -630,13 +663,11 @@ def _react_numpy(model, theta, lam, total, tpt, h, thr, law, rx, scheme, tol, wh
         act = np.nonzero(going)[0]
         if act.size == 0:
             break
-        hh = np.minimum(h[act], total[act] - done[act])
         # Past runaway the chemistry can outrun any resolvable time step (k grows like
         # exp(T_a dT / T^2)): steps at the floor hmin are taken with backward Euler and
         # accepted whatever the step criteria say, as long as they converge.
+        hh, forced = substep(h[act], total[act], done[act])
         hmin = HMIN * total[act]
-        forced = hh <= hmin
-        hh = np.where(forced, np.minimum(hmin, total[act] - done[act]), hh)
         Pa = None if P is None else P[act]
         un, ln, it, failed = _one_step(model, theta[act], lam[act], hh, tpt[act], law, rx, W,
                                        scheme, tol, forced, Pa)
@@ -679,19 +710,18 @@ def _react_numpy(model, theta, lam, total, tpt, h, thr, law, rx, scheme, tol, wh
         dl = ln - lam[act]
         ratio = _bound(rx.rate_law, Pa).step_ratio(rx.q, dl, np.minimum(T0, T1), lam[act],
                                                    rx.dlnk, rx.dlambda).max(axis=1)
-        ok = ~failed & np.isfinite(ratio) & ((ratio <= 1.0) | forced) & \
-            np.all(np.isfinite(un), axis=1)
+        ok = accepted(failed, ratio, forced, np.all(np.isfinite(un), axis=1))
         nforced += int((forced & ok).sum())
         acc = act[ok]
         if acc.size:
             m0 = progress(model, law, rx, theta[acc], lam[acc])
             m1 = progress(model, law, rx, un[ok], ln[ok])
             ta = thr[acc]
-            newly = np.isnan(cross[acc]) & (m0 < ta) & (m1 >= ta)
+            newly = first_crossing(cross[acc], m0, m1, ta)
             if newly.any():
                 i = acc[newly]
-                frac = (ta[newly] - m0[newly]) / (m1[newly] - m0[newly])
-                cross[i] = (done[i] + frac * hh[ok][newly]) / total[i]
+                cross[i] = crossing_time(m0[newly], m1[newly], ta[newly], done[i],
+                                         hh[ok][newly], total[i])
                 node[i] = _lead_node(rx, law, un[ok][newly], ln[ok][newly])
             theta[acc] = un[ok]
             lam[acc] = ln[ok]
