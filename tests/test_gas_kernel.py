@@ -249,3 +249,37 @@ def test_blas_stays_on_one_thread_while_the_compiled_kernels_run(monkeypatch):
                      gas=AIR_STP)
     assert seen[0] and all(n == 1 for n in seen[0]), seen
     assert seen[1] == before and blas() == before
+
+
+def test_the_gas_kernels_take_the_tuners_thread_count(monkeypatch):
+    """The compiled gas step's parallel passes run on the thread count its ThreadTuner
+    chooses (femhotspot._jit): where every core is already busy, one thread, for every
+    pass of every step (the threads would wait for a descheduled one: a piston fit's
+    runs beside a second test worker took 3x longer); on an idle machine the tuner
+    probes all threads too."""
+    import femhotspot._jit as jit
+    from femhotspot.transient import _gaskernel
+
+    most = numba.get_num_threads()
+    if most < 2:
+        pytest.skip("numba runs on one thread here: there is nothing to choose")
+    seen = []
+    for name in ("hydro", "relax", "start"):
+        kernel = getattr(_gaskernel, name)
+
+        def watched(*a, _k=kernel):
+            seen.append(numba.get_num_threads())
+            return _k(*a)
+
+        monkeypatch.setattr(_gaskernel, name, watched)
+    monkeypatch.setattr(jit.ThreadTuner, "WARM", 0)
+    kw = dict(t_end=0.05e-6, length=0.3e-3, ncells=60, backend="numba", gas=AIR_STP)
+    monkeypatch.setattr(jit, "_cores_busy", lambda n: True)
+    solve_piston(500.0, **kw)
+    # the bed's first state and first CFL bound come before the tuner's first decision
+    assert len(seen) > 50 and set(seen[2:]) == {1}, sorted(set(seen[2:]))
+    seen.clear()
+    monkeypatch.setattr(jit, "_cores_busy", lambda n: False)
+    solve_piston(500.0, **kw)
+    assert {1, most} <= set(seen)
+    assert numba.get_num_threads() == most

@@ -276,12 +276,19 @@ class GasJitStepper:
     the same operations in the same order, in place on the bed's arrays, the surface
     burn (``burn``, as :class:`NumpyStepper`'s) around each relaxation on the numpy
     path.  Only the cells the disturbance has touched are computed (:mod:`._gaskernel`).
-    Manufactured sources are the numpy stepper's only."""
+    Manufactured sources are the numpy stepper's only.
+
+    Its parallel passes run on the thread count a :class:`~femhotspot._jit.ThreadTuner`
+    chooses by timing the steps, as :class:`JitStepper`'s do: on a machine whose cores
+    are busy (two test workers, a sweep beside it) all threads would wait for a
+    descheduled one at every pass (a piston fit's runs took 3x longer)."""
 
     def __init__(self, bed: Bed, strang: bool, relaxation: str, right: Boundary,
                  cfl: float, grain: bool):
+        from .._jit import ThreadTuner
         from . import _gaskernel
 
+        self.tuner = ThreadTuner()
         self.k, self.bed, self.strang, self.cfl, self.grain = _gaskernel, bed, strang, cfl, grain
         self.relaxation, self.right = relaxation, right
         c = bed.c
@@ -326,12 +333,25 @@ class GasJitStepper:
                              f"{eg[i]:.6g} J/kg)")
 
     def cfl_dt(self) -> float:
-        """The CFL time step [s] of the current state (kept for :meth:`step`)."""
-        return self.cfl * self._start()
+        """The CFL time step [s] of the current state (kept for :meth:`step`), on the
+        tuner's current thread count."""
+        from .._jit import numba_threads
+
+        with numba_threads(self.tuner.n):
+            return self.cfl * self._start()
 
     def step(self, dt: float, pending: float, relax_after: bool, u_piston: float,
              right_value: float):
-        """As :meth:`NumpyStepper.step`."""
+        """As :meth:`NumpyStepper.step`, every kernel of the step (its surface burn's
+        included) on the thread count the tuner chose for it."""
+        self.tuner.start()
+        try:
+            return self._step(dt, pending, relax_after, u_piston, right_value)
+        finally:
+            self.tuner.stop()
+
+    def _step(self, dt: float, pending: float, relax_after: bool, u_piston: float,
+              right_value: float):
         if self.source is not None:
             raise InputError("manufactured sources run on the numpy stepper only")
         b, k, r = self.bed, self.k, self.right
