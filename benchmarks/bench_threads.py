@@ -22,7 +22,9 @@ repeats); before (a941181's tuner): 0.90, 1.64, 1.87 and 1.65.  Two such runs at
 tests/test_transient.py: 8.3 s each, against 19.3 s before.
 The gas step had no tuner until 2026-12-25.  Measured that day (``--case gas``,
 medians of 3): without it, 1 hog: 13.0 s against 3.4 s on one thread (3.82x); with it,
-0.92, 1.19 and 1.01 for 0, 1 and 2 hogs (3.8, 4.3, 5.4 s against 4.1, 3.6, 5.3 s).
+0.92, 1.19 and 1.01 for 0, 1 and 2 hogs (3.8, 4.3, 5.4 s against 4.1, 3.6, 5.3 s);
+medians of 5 a few minutes later: 1.04, 0.90 and 1.15 (the one-thread times moved
+from 3.8 to 7.5 s with the hogs: the noise of the busy machine).
 """
 
 from __future__ import annotations

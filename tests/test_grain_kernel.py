@@ -13,6 +13,8 @@ but OpenBLAS runs its own kernels for the rank-one updates).
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 import pytest
 
@@ -283,6 +285,22 @@ def test_a_changed_source_drops_the_numba_cache(tmp_path):
     assert not refresh_cache(pkg)
 
 
+@functools.cache
+def _compiled_step():
+    """stage.step compiled on the band tuples and the melting law's numbers (once for
+    both elements: their bands differ in size only)."""
+    from numba import njit
+
+    from femhotspot.grain import stage
+
+    @njit
+    def compiled(Mab, Kab, theta, dtau, trbdf2, Ts0, um, lat):
+        ops = (Mab, Kab, np.abs(Mab), np.abs(Kab))
+        return stage.step(ops, (True, Ts0, um, lat), theta, dtau, trbdf2, 1e-12)
+
+    return compiled
+
+
 @pytest.mark.parametrize("element", ["P1", "P2"])
 def test_the_stage_module_runs_compiled_on_a_batch_as_from_python(element):
     """femhotspot.grain.stage is the one copy of the conduction step: run from Python on
@@ -293,8 +311,6 @@ def test_the_stage_module_runs_compiled_on_a_batch_as_from_python(element):
     caller halves the step) makes the same decisions (iterations, failed spheres) and
     the same fields, to the solve's tolerance (1e-12 relative) and to the bit where the
     band solve is dgtsv's (P1)."""
-    from numba import njit
-
     from femhotspot.grain import stage
 
     m = build("fem", 30, element=element)
@@ -306,11 +322,7 @@ def test_the_stage_module_runs_compiled_on_a_batch_as_from_python(element):
                       np.where(s > 0.6, um + 1.5 * lat, 0.2 * um)])
     dtau = np.array([1e-3, 0.05, 0.5])
 
-    @njit
-    def compiled(Mab, Kab, theta, dtau, trbdf2, Ts0, um, lat):
-        ops = (Mab, Kab, np.abs(Mab), np.abs(Kab))
-        return stage.step(ops, (True, Ts0, um, lat), theta, dtau, trbdf2, 1e-12)
-
+    compiled = _compiled_step()
     relaxed = []
     for trbdf2 in (True, False):
         ref, it_ref, f_ref = stage.step(m, law, theta, dtau, trbdf2, 1e-12)
