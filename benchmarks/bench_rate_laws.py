@@ -19,7 +19,14 @@ first at once: the same physics with two progress variables); "mcguire-tarver"
 "subclass" (the same first-order law as a RateLaw subclass of one's own: the numpy
 path, for the ratio it had).
 
-Run:  python benchmarks/bench_rate_laws.py [--repeat 3] [--skip-piston]
+``--batches`` prints instead what the compiled reacting march is called on in each case
+(spheres per call, sub-steps per sphere, the slowest sphere's sub-steps over the
+mean's): the numbers behind keeping its control flow per sphere (docs/architecture.md,
+"Formulas written once"); measured 2026-12-25: the hot spot 79 calls on 1 sphere of
+101 nodes, 2.9 sub-steps each; the piston case 392 calls on 10.0 spheres (22 at most)
+of 9 nodes, 2.8 sub-steps each, the slowest 4.3x the mean.
+
+Run:  python benchmarks/bench_rate_laws.py [--repeat 3] [--skip-piston] [--batches]
 Measured 2026-12-24 on the 2-core machine (idle), ratios against "arrhenius" in the
 same run: see the closing note of issue 32 and docs/validation.md.
 """
@@ -104,12 +111,44 @@ def timed(run, law, kin, repeat: int) -> float:
     return statistics.median(out)
 
 
+def batches(run, kin) -> None:
+    """Print the compiled reacting march's calls in one run of ``run``."""
+    from femhotspot.grain import _react_kernel
+
+    real = _react_kernel.react_batch
+    calls = []
+
+    def counted(*args):
+        real(*args)
+        U, counts = args[6], args[28]
+        calls.append((U.shape[0], U.shape[1], counts[:, 0].copy()))
+
+    run(None, kin)                  # compile / warm up
+    _react_kernel.react_batch = counted
+    try:
+        run(None, kin)
+    finally:
+        _react_kernel.react_batch = real
+    nb = np.array([c[0] for c in calls])
+    subs = np.concatenate([c[2] for c in calls])
+    spread = np.mean([c[2].max() / max(c[2].mean(), 1e-300) for c in calls])
+    print(f"  {len(calls)} calls on {nb.mean():.1f} spheres (at most {nb.max()}) of "
+          f"{calls[0][1]} nodes; {subs.mean():.1f} sub-steps per sphere, the slowest "
+          f"{spread:.1f}x the mean")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--skip-piston", action="store_true")
+    ap.add_argument("--batches", action="store_true")
     args = ap.parse_args()
     cases = [("hot spot", hot_spot)] + ([] if args.skip_piston else [("piston", piston)])
+    if args.batches:
+        for title, run in cases:
+            print(f"{title}:")
+            batches(run, KIN)
+        return
     for title, run in cases:
         print(f"{title}: median of {args.repeat} [s], ratio to arrhenius")
         base = None

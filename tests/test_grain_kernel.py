@@ -192,7 +192,8 @@ def test_compiled_reaction_matches_numpy(case):
     # 1e-6 relative in h_last); the tridiagonal solves have no BLAS and agree to 1e-10
     h_rtol = 1e-10 if case["element"] == "P1" else 1e-5
     for a, b in zip(ia, ib):
-        assert (a.substeps, a.rejected, a.forced) == (b.substeps, b.rejected, b.forced)
+        assert (a.substeps, a.rejected, a.forced, a.iterations) == (
+            b.substeps, b.rejected, b.forced, b.iterations)
         assert np.array_equal(np.isnan(a.cross), np.isnan(b.cross))
         assert np.allclose(a.cross, b.cross, rtol=1e-10, equal_nan=True)
         assert np.array_equal(a.cross_node, b.cross_node)

@@ -323,7 +323,9 @@ def _stage(model: RadialModel, c: np.ndarray, h: np.ndarray, b: np.ndarray, a: n
            P: np.ndarray | None = None):
     """Solve the reacting stage for a batch; returns (theta, lambda, iterations, failed).
 
-    ``P``: the solid pressure per sphere [Pa] for a pressure-dependent law, else None.
+    ``iterations`` is summed over the spheres (each sphere's own Newton iterations, as
+    the compiled march counts them); ``P``: the solid pressure per sphere [Pa] for a
+    pressure-dependent law, else None.
     """
     Ts0 = law.Ts0
     rate_law = rx.rate_law
@@ -348,7 +350,7 @@ def _stage(model: RadialModel, c: np.ndarray, h: np.ndarray, b: np.ndarray, a: n
         act = np.nonzero(~done & ~failed)[0]
         if act.size == 0:
             break
-        iters += 1
+        iters += act.size
         slope = law.slope(theta[act])
         extra = newton_diagonal(rx.q * W, jac[act], slope)
         delta = model.banded_solve(c[act], None if slope.all() else slope, -F[act], extra)
@@ -386,12 +388,34 @@ def _per_row(x, lam):
 def _one_step(model, theta, lam, h, tpt, law, rx, W, scheme, tol, euler=None, P=None):
     """One reacting step of size h [tau] for a batch: (theta, lambda, iterations, failed).
 
-    ``euler`` (bool per sphere) forces backward Euler for those spheres; ``P`` the
-    solid pressure per sphere for a pressure-dependent law (else None).
+    ``euler`` (bool per sphere) forces backward Euler for those spheres (they take no
+    TR-BDF2 stage); ``P`` the solid pressure per sphere for a pressure-dependent law
+    (else None).
     """
-    M, K = model.M, model.K
-    if scheme == "euler" or (euler is not None and euler.all()):
-        return _stage(model, h, h * tpt, M.matvec(theta), lam, theta, law, rx, W, tol, P)
+    nb = theta.shape[0]
+    be = np.full(nb, scheme == "euler") if euler is None else euler | (scheme == "euler")
+    Mu = model.M.matvec(theta)
+    un, ln = theta.copy(), lam.copy()
+    failed = np.zeros(nb, bool)
+    iters = 0
+    tr = np.nonzero(~be)[0]
+    if tr.size:
+        ut, lt, iters, ft, bt = _trbdf2(model, theta[tr], lam[tr], Mu[tr], h[tr], tpt[tr],
+                                        law, rx, W, tol, None if P is None else P[tr])
+        un[tr], ln[tr], failed[tr] = ut, lt, ft
+        be[tr] = bt
+    if be.any():
+        i = np.nonzero(be)[0]
+        ub, lb, n3, f3 = _stage(model, h[i], h[i] * tpt[i], Mu[i], lam[i], theta[i], law, rx, W,
+                                tol, None if P is None else P[i])
+        un[i], ln[i], failed[i] = ub, lb, f3
+        iters += n3
+    return un, ln, iters, failed
+
+
+def _trbdf2(model, theta, lam, Mu, h, tpt, law, rx, W, tol, P):
+    """The two TR-BDF2 stages for a batch: (theta, lambda, iterations, failed, and the
+    spheres that must take a backward-Euler step instead)."""
     rl = rx.rate_law
     c = 0.5 * GAMMA * h
     cp = c * tpt
@@ -400,8 +424,7 @@ def _one_step(model, theta, lam, h, tpt, law, rx, W, scheme, tol, euler=None, P=
     # The explicit half of the trapezoid may not take a node past complete reaction;
     # capping it there keeps the stage conservative (b1 uses the capped value).
     a1 = capped_trapezoid(lam, _per_row(cp, lam), r0)
-    Mu = M.matvec(theta)
-    b1 = reacting_trapezoid_rhs(Mu, c[:, None], K.matvec(law.excess(theta)), rx.q * W,
+    b1 = reacting_trapezoid_rhs(Mu, c[:, None], model.K.matvec(law.excess(theta)), rx.q * W,
                                 rl.released(a1), rl.released(lam))
     ug, lg, n1, f1 = _stage(model, c, cp, b1, a1, theta, law, rx, W, tol, P)
     a2 = bdf2_extrapolation(lg, lam)
@@ -409,25 +432,21 @@ def _one_step(model, theta, lam, h, tpt, law, rx, W, scheme, tol, euler=None, P=
     # conserve energy if capped, so such spheres take a backward-Euler step instead
     # (first order only where the reaction completes).
     be = np.any(a2 > 1.0, axis=tuple(range(1, a2.ndim)))
-    if euler is not None:
-        be |= euler
     a2 = np.minimum(a2, 1.0)
-    b2 = bdf2_extrapolation(M.matvec(ug), Mu)
+    b2 = bdf2_extrapolation(model.M.matvec(ug), Mu)
     un, ln, n2, f2 = _stage(model, c, cp, b2, a2, ug, law, rx, W, tol, P)
-    failed = f1 | f2
-    if be.any():
-        i = np.nonzero(be)[0]
-        ub, lb, n3, f3 = _stage(model, h[i], h[i] * tpt[i], Mu[i], lam[i], theta[i], law, rx, W,
-                                tol, None if P is None else P[i])
-        un[i], ln[i], failed[i] = ub, lb, f3
-        n2 += n3
-    return un, ln, n1 + n2, failed
+    return un, ln, n1 + n2, f1 | f2, be
 
 
 @dataclass
 class ReactInfo:
     """What :func:`react` did: sub-steps, Newton iterations, rejected steps, and the
     first crossing of the threshold (fraction of the step, node index; nan/-1 if none).
+
+    The counts are summed over the spheres of the batch, each sphere's own (the same
+    on both backends): ``substeps`` accepted, ``iterations`` Newton iterations of
+    every stage, ``rejected`` steps retried smaller, ``forced`` steps accepted at the
+    smallest sub-step, ``burnt`` nodes burnt out in place there.
     """
 
     substeps: int
