@@ -21,6 +21,9 @@ in 10 paired runs against the commit before (FE P1, best of 25, medians: 21.3 ->
 ms at D = 748.2, 18.9 -> 21.9 ms at 3500, on a noisier day than the lines above; this
 table's grain column 12-14 -> 15-16 ms), the small-array allocations of the batched
 form.
+The target printed is issue 32's, 30 ms.  2026-12-25, best of 15: 17-20 ms (bulk 3-5 ms,
+grain 13-14 ms; the compiled inert march itself 7.2 ms of a wave at 748.2 m/s, 938
+steps of 7.6 us, by cProfile); best of 5 on the same machine minutes before: 27-29 ms.
 
 Run:  python benchmarks/bench_wave.py [--repeat 5] [--profile]
 Prints the best wall time of each case and where the time goes (bulk vs grain).
@@ -36,7 +39,7 @@ import time
 import femhotspot as fh
 
 CASES = [(748.2, "fem", "P1"), (748.2, "fd", "P1"), (3500.0, "fem", "P1"), (3500.0, "fd", "P1")]
-TARGET = 0.1
+TARGET = 0.030   # [s], issue 32 (issue 9 asked for 0.1 s)
 
 
 def run(D: float, grain: str, element: str) -> fh.WaveResult:
