@@ -18,7 +18,8 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["HAVE_NUMBA", "address", "clip", "jitable", "missing_numba_note", "njit", "numba_status",
+__all__ = ["HAVE_NUMBA", "address", "clip", "compile_notice", "jitable", "missing_numba_note",
+           "njit", "numba_status",
            "one_blas_thread",
            "numba_threads", "refresh_cache", "select", "use_numba"]
 
@@ -167,6 +168,51 @@ def missing_numba_note() -> str | None:
     return (f"numba is not importable ({_reason}): the compiled kernels are off and runs "
             "take the numpy path (the same results, piston runs ~6-10x slower); "
             "pip install numba to restore them")
+
+
+#: What the command line prints when its first kernel compiles (:func:`compile_notice`).
+COMPILE_NOTE = ("compiling the numba kernels this command needs: the first run after an "
+                "install or an edit of the package takes a minute or two more on 2 cores "
+                "(cached on disk after; FEMHOTSPOT_NUMBA=0 runs without them, slower)")
+
+
+@contextmanager
+def compile_notice(notify: Callable[[], None]) -> Iterator[None]:
+    """Call ``notify()`` once, when numba starts compiling a kernel of the package inside
+    the block (not when it loads one from its disk cache).
+
+    The command line prints :data:`COMPILE_NOTE` through it on a terminal's stderr, so
+    that the minute of a first run (after an install, an edit, a new CPU or numba
+    version) is not a silent hang.  numba's event API (``numba:compile``) fires on
+    compilation only; a kernel of another package does not count.  Without numba the
+    block runs as it is.
+    """
+    if _numba is None:
+        yield
+        return
+    from numba.core import event
+
+    class _First(event.Listener):
+        fired = False
+
+        def on_start(self, ev) -> None:  # noqa: ANN001
+            if self.fired:
+                return
+            data = ev.data if isinstance(ev.data, dict) else {}
+            func = getattr(data.get("dispatcher"), "py_func", None)
+            if (getattr(func, "__module__", None) or "").split(".")[0] == __name__.split(".")[0]:
+                self.fired = True
+                notify()
+
+        def on_end(self, ev) -> None:  # noqa: ANN001
+            pass
+
+    listener = _First()
+    event.register("numba:compile", listener)
+    try:
+        yield
+    finally:
+        event.unregister("numba:compile", listener)
 
 
 def numba_status() -> str:

@@ -255,13 +255,22 @@ def _main(argv: list[str], debug: bool) -> int:
             print("femhotspot: error: no command given; choose one of the commands above "
                   "(femhotspot run is the main job)", file=sys.stderr)
             return EXIT_INPUT
-        if not getattr(args, "quiet", False):
-            from .._jit import missing_numba_note
+        from .._jit import COMPILE_NOTE, compile_notice, missing_numba_note
 
+        quiet = getattr(args, "quiet", False)
+        if not quiet:
             note = missing_numba_note()
             if note:
                 print(f"femhotspot: note: {note}", file=sys.stderr)
-        rc = args.func(args)
+
+        def compiling() -> None:
+            # for a person watching a terminal, whom a silent minute would puzzle; logs,
+            # pipes and scripts that read stderr get nothing new
+            if not quiet and sys.stderr.isatty():
+                print(f"femhotspot: note: {COMPILE_NOTE}", file=sys.stderr, flush=True)
+
+        with compile_notice(compiling):
+            rc = args.func(args)
         sys.stdout.flush()          # a closed pipe shows here, inside the handler
         return rc
     except BrokenPipeError:
