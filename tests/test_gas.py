@@ -365,7 +365,11 @@ def prompt_runs():
     ramped smoothly over 20 ns, into HMX at 81 % of 1900 kg/m3 whose ignited grains burn
     fast (SurfaceBurn 100 m/s at 1 GPa, n = 1: a reaction zone of ~10 cells, so that the
     detonation settles within a 1.5 mm bed), Henson's kinetics in FE P1 hot spots (nr
-    10), 0.22 us, 111 snapshots; cells of 6.7, 3.3, 1.7 um (~1 min in all)."""
+    10), 0.22 us, 111 snapshots; cells of 6.7, 3.3, 1.7 um.  On the default backend,
+    as a user runs it: compiled where numba is installed (~30 s in all on one thread,
+    against ~65 s on the numpy path, whose steps tests/test_gas_kernel.py holds to
+    round-off); the summaries the tests below read are the numpy path's to 1e-6 of the
+    run distance and 5e-6 of the detonation speed (measured)."""
     from femhotspot.transient import ramp
     from femhotspot.transient.gas import SurfaceBurn
 
@@ -373,7 +377,7 @@ def prompt_runs():
         warnings.simplefilter("ignore", RuntimeWarning)     # the first step's pace
         return {n: solve_piston(ramp(1000.0, 20e-9, smooth=True), t_end=0.22e-6,
                                 length=1.5e-3, ncells=n, grain="fem", nr=10, snapshots=111,
-                                kinetics="henson", backend="numpy",
+                                kinetics="henson", backend="auto",
                                 gas=GasPhase(burn=SurfaceBurn(rate=100.0, pressure=1e9,
                                                               n=1.0)))
                 for n in PROMPT_CELLS}
@@ -450,7 +454,7 @@ def test_the_run_distance_does_not_depend_on_the_snapshots(prompt_runs):
         warnings.simplefilter("ignore", RuntimeWarning)
         sparse = solve_piston(ramp(1000.0, 20e-9, smooth=True), t_end=0.22e-6,
                               length=1.5e-3, ncells=PROMPT_CELLS[0], grain="fem", nr=10,
-                              snapshots=41, kinetics="henson", backend="numpy",
+                              snapshots=41, kinetics="henson", backend="auto",
                               gas=GasPhase(burn=SurfaceBurn(rate=100.0, pressure=1e9,
                                                             n=1.0)))
     h = sparse.fronts_history

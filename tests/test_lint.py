@@ -45,3 +45,21 @@ def test_modules_and_functions_stay_a_readable_size():
                                       f"{body[-1].end_lineno - body[0].lineno + 1} lines")
     assert not long_modules, f"modules over {MODULE_LINES} lines: {long_modules}"
     assert not long_functions, f"function bodies over {FUNCTION_LINES} lines: {long_functions}"
+
+
+def test_the_suite_order_names_what_exists():
+    """tests/conftest.py's FIRST (the costly units the two test processes take first)
+    names test files and xdist groups that exist: a renamed one would silently fall
+    back to the collection's order and the kernels' double compilation."""
+    import re
+
+    from conftest import FIRST
+
+    tests = ROOT / "tests"
+    groups = {m for f in tests.glob("test_*.py")
+              for m in re.findall(r"xdist_group\(\"([^\"]+)\"\)", f.read_text())}
+    for key in FIRST:
+        if key.startswith("group:"):
+            assert key[6:] in groups, key
+        else:
+            assert (ROOT / key).is_file(), key
